@@ -1,0 +1,381 @@
+//! The experiment config: one TOML file describes a whole experiment.
+//!
+//! ```toml
+//! name = "quickstart"
+//! seed = 7
+//! repetitions = 3
+//! [world]                 # a plugin table: `kind` plus that plugin's params
+//! kind = "synthetic-terrain"
+//! size = 512
+//! [seed_set]
+//! size = 2
+//! [[arms]]
+//! name = "random"
+//! rounds = 4
+//! batch = 3
+//! [arms.strategy]
+//! kind = "random"
+//! ```
+//!
+//! Unknown keys are rejected everywhere; plugin tables are checked by the
+//! registry (see [`crate::registry`]). `--set key=value` overrides any key
+//! before parsing (`world.size=128`, `arms[0].rounds=2`).
+
+use crate::error::ConfigError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A plugin table: `kind` plus the plugin's own params.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(transparent)]
+pub struct PluginSpec(toml::Table);
+
+impl PluginSpec {
+    /// A table holding only `kind`.
+    pub fn of_kind(kind: &str) -> Self {
+        let mut t = toml::Table::new();
+        t.insert("kind".into(), toml::Value::String(kind.into()));
+        Self(t)
+    }
+    /// A spec from a table.
+    pub fn from_table(t: toml::Table) -> Self {
+        Self(t)
+    }
+    /// The table.
+    pub fn table(&self) -> &toml::Table {
+        &self.0
+    }
+    /// The `kind`, if it is a string.
+    pub fn kind(&self) -> Option<&str> {
+        self.0.get("kind").and_then(|v| v.as_str())
+    }
+}
+
+/// Which rounds get map figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MapRounds {
+    /// `"none"`, `"final"` (last round of each arm) or `"all"`.
+    Named(String),
+    /// Explicit round numbers (0 = after the seed set).
+    List(Vec<usize>),
+}
+
+impl MapRounds {
+    /// True when round `round` of an arm with `rounds` rounds gets maps.
+    pub fn includes(&self, round: usize, rounds: usize) -> bool {
+        match self {
+            MapRounds::Named(s) if s == "all" => true,
+            MapRounds::Named(s) if s == "final" => round == rounds,
+            MapRounds::Named(_) => false,
+            MapRounds::List(v) => v.contains(&round),
+        }
+    }
+}
+
+/// What is written besides `metrics.csv`, `summary.md` and the manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Rounds whose maps (learned cost, strategy maps) are drawn: `"none"`,
+    /// `"final"`, `"all"`, or a list of rounds.
+    pub maps: MapRounds,
+    /// How many repetitions (from the first) get maps.
+    pub map_repetitions: usize,
+    /// Draw learning curves.
+    pub plots: bool,
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        Self { maps: MapRounds::Named("final".into()), map_repetitions: 1, plots: true }
+    }
+}
+
+/// The initial training set each arm starts from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SeedSetConfig {
+    /// Number of queries answered before round 1 (0: start empty).
+    pub size: usize,
+    /// The strategy choosing them (chosen under the learner's prior model).
+    pub strategy: PluginSpec,
+}
+
+impl Default for SeedSetConfig {
+    fn default() -> Self {
+        Self { size: 0, strategy: PluginSpec::of_kind("random") }
+    }
+}
+
+/// One compared arm: a strategy, its budget, optionally its own learner or seed set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArmConfig {
+    /// Name in tables and plots; letters, digits, `-` and `_`.
+    pub name: String,
+    /// The query strategy.
+    pub strategy: PluginSpec,
+    /// Active-learning rounds after the seed set.
+    pub rounds: usize,
+    /// Queries per round.
+    pub batch: usize,
+    /// Stop asking once this many queries (follow-ups included) were asked; 0 = no limit.
+    pub max_queries: usize,
+    /// A learner for this arm only (default: the experiment's).
+    pub learner: Option<PluginSpec>,
+    /// A seed set for this arm only (default: the experiment's, shared by all arms).
+    pub seed_set: Option<SeedSetConfig>,
+}
+
+impl Default for ArmConfig {
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            strategy: PluginSpec::of_kind("random"),
+            rounds: 3,
+            batch: 5,
+            max_queries: 0,
+            learner: None,
+            seed_set: None,
+        }
+    }
+}
+
+/// The experimental design.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum DesignConfig {
+    /// Active-learning rounds from a seed set, per arm and repetition.
+    Sequential {},
+}
+
+impl Default for DesignConfig {
+    fn default() -> Self {
+        DesignConfig::Sequential {}
+    }
+}
+
+/// A whole experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Experiment name (default: the config file's stem); names the run folder.
+    pub name: String,
+    /// Free text for the summary.
+    pub description: String,
+    /// Master seed: every random draw derives from it.
+    pub seed: u64,
+    /// Independent repetitions (new world, seed set and validation set each).
+    pub repetitions: usize,
+    /// Worker threads (0 = one per core). Results do not depend on it.
+    pub threads: usize,
+    /// The design.
+    pub design: DesignConfig,
+    /// The world.
+    pub world: PluginSpec,
+    /// The teacher (default: the domain's simulated teacher).
+    pub oracle: Option<PluginSpec>,
+    /// The learner (default: the domain's).
+    pub learner: Option<PluginSpec>,
+    /// The grid planner (navigation; default `dijkstra`).
+    pub planner: Option<PluginSpec>,
+    /// The metric set (default: the domain's).
+    pub evaluation: Option<PluginSpec>,
+    /// The shared seed set.
+    pub seed_set: SeedSetConfig,
+    /// The compared arms.
+    pub arms: Vec<ArmConfig>,
+    /// Figures and maps.
+    pub output: OutputConfig,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            description: String::new(),
+            seed: 0,
+            repetitions: 1,
+            threads: 0,
+            design: DesignConfig::default(),
+            world: PluginSpec::of_kind("synthetic-terrain"),
+            oracle: None,
+            learner: None,
+            planner: None,
+            evaluation: None,
+            seed_set: SeedSetConfig::default(),
+            arms: Vec::new(),
+            output: OutputConfig::default(),
+        }
+    }
+}
+
+impl ExperimentConfig {
+    /// Reads `path`, applies `--set` overrides, parses and checks the
+    /// top-level fields (plugin tables are checked when resolved).
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Usage(format!("{file}: cannot read: {e}")))?;
+        let mut cfg = Self::parse(&text, &file, overrides)?;
+        if cfg.name.is_empty() {
+            cfg.name = path.file_stem().map_or_else(|| "experiment".into(), |s| s.to_string_lossy().into_owned());
+        }
+        Ok(cfg)
+    }
+
+    /// Parses TOML text (`file` names it in messages) with overrides.
+    pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Self, ConfigError> {
+        let syntax = |message: String| ConfigError::Syntax { file: file.into(), message };
+        let cfg: Self = if overrides.is_empty() {
+            // Parsing the text itself keeps line and column in messages.
+            toml::from_str(text).map_err(|e| syntax(e.to_string()))?
+        } else {
+            let mut table: toml::Table = toml::from_str(text).map_err(|e| syntax(e.to_string()))?;
+            for o in overrides {
+                apply_override(&mut table, o)?;
+            }
+            table.try_into().map_err(|e: toml::de::Error| syntax(format!("after --set: {}", e.message().trim())))?
+        };
+        cfg.check()?;
+        Ok(cfg)
+    }
+
+    /// Checks the top-level values.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        let invalid = |key: String, value: String, allowed: &str| ConfigError::InvalidValue { key, value, allowed: allowed.into() };
+        if self.repetitions == 0 {
+            return Err(invalid("repetitions".into(), "0".into(), "at least 1"));
+        }
+        if self.arms.is_empty() {
+            return Err(invalid("arms".into(), "[]".into(), "at least one [[arms]] table"));
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for (i, a) in self.arms.iter().enumerate() {
+            let ok = !a.name.is_empty() && a.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+            if !ok {
+                return Err(invalid(format!("arms[{i}].name"), format!("\"{}\"", a.name), "a non-empty name of letters, digits, '-' and '_'"));
+            }
+            if !seen.insert(a.name.as_str()) {
+                return Err(invalid(format!("arms[{i}].name"), format!("\"{}\"", a.name), "a name no other arm has"));
+            }
+            if a.rounds > 0 && a.batch == 0 {
+                return Err(invalid(format!("arms[{i}].batch"), "0".into(), "at least 1 when rounds > 0"));
+            }
+        }
+        if let MapRounds::Named(s) = &self.output.maps {
+            if !["none", "final", "all"].contains(&s.as_str()) {
+                return Err(invalid("output.maps".into(), format!("\"{s}\""), "\"none\", \"final\", \"all\" or a list of rounds"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Applies one `key=value` override to a parsed TOML table. Keys are dotted
+/// paths; array elements are written `arms[1]` (or `arms.1`). The value is
+/// parsed as TOML (`3`, `0.5`, `"x"`, `[1, 2]`), else taken as a string.
+pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), ConfigError> {
+    let usage = |m: String| ConfigError::Usage(format!("--set {assignment}: {m}"));
+    let (key, raw) = assignment.split_once('=').ok_or_else(|| usage("expected key=value".into()))?;
+    let key = key.trim();
+    let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", raw.trim())) {
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.trim().into())),
+        Err(_) => toml::Value::String(raw.trim().into()),
+    };
+    // "arms[1].rounds" -> ["arms", "1", "rounds"]
+    let parts: Vec<String> = key.replace('[', ".").replace(']', "").split('.').filter(|s| !s.is_empty()).map(String::from).collect();
+    if parts.is_empty() {
+        return Err(usage("empty key".into()));
+    }
+    apply_rest(table, &parts, value).map_err(usage)
+}
+
+fn apply_rest(table: &mut toml::Table, parts: &[String], value: toml::Value) -> Result<(), String> {
+    let (first, rest) = parts.split_first().ok_or("empty key")?;
+    if rest.is_empty() {
+        table.insert(first.clone(), value);
+        return Ok(());
+    }
+    let entry = table.entry(first.clone()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    match (entry, rest[0].parse::<usize>().ok()) {
+        (toml::Value::Array(arr), Some(i)) => {
+            let len = arr.len();
+            let elem = arr.get_mut(i).ok_or(format!("{first} has {len} elements, no index {i}"))?;
+            if rest.len() == 1 {
+                *elem = value;
+                return Ok(());
+            }
+            match elem {
+                toml::Value::Table(t) => apply_rest(t, &rest[1..], value),
+                _ => Err(format!("{first}[{i}] is not a table")),
+            }
+        }
+        (toml::Value::Table(t), _) => apply_rest(t, rest, value),
+        _ => Err(format!("{first} is not a table")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = r#"
+seed = 3
+[world]
+kind = "synthetic-terrain"
+size = 64
+[[arms]]
+name = "a"
+[arms.strategy]
+kind = "random"
+[[arms]]
+name = "b"
+rounds = 2
+"#;
+
+    #[test]
+    fn parses_with_defaults() {
+        let c = ExperimentConfig::parse(BASE, "t.toml", &[]).unwrap();
+        assert_eq!(c.seed, 3);
+        assert_eq!(c.repetitions, 1);
+        assert_eq!(c.arms[0].rounds, 3);
+        assert_eq!(c.arms[1].rounds, 2);
+        assert_eq!(c.world.kind(), Some("synthetic-terrain"));
+    }
+
+    #[test]
+    fn overrides_reach_nested_and_array_keys() {
+        let o = vec!["world.size=32".to_string(), "arms[1].rounds=5".into(), "arms.0.strategy.kind=\"novelty\"".into(), "seed=9".into()];
+        let c = ExperimentConfig::parse(BASE, "t.toml", &o).unwrap();
+        assert_eq!(c.world.table().get("size").and_then(|v| v.as_integer()), Some(32));
+        assert_eq!(c.arms[1].rounds, 5);
+        assert_eq!(c.arms[0].strategy.kind(), Some("novelty"));
+        assert_eq!(c.seed, 9);
+        assert!(matches!(
+            ExperimentConfig::parse(BASE, "t.toml", &["arms[7].rounds=1".into()]),
+            Err(ConfigError::Usage(_))
+        ));
+    }
+
+    #[test]
+    fn unknown_top_level_key_is_named() {
+        let e = ExperimentConfig::parse(&format!("{BASE}\nrepetitons = 3\n"), "t.toml", &[]).unwrap_err();
+        assert!(e.to_string().contains("repetitons"), "{e}");
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let e = ExperimentConfig::parse(&BASE.replace("seed = 3", "seed = 3\nrepetitions = 0"), "t.toml", &[]).unwrap_err();
+        assert!(matches!(e, ConfigError::InvalidValue { ref key, .. } if key == "repetitions"));
+        let e = ExperimentConfig::parse(&BASE.replace("name = \"b\"", "name = \"a\""), "t.toml", &[]).unwrap_err();
+        assert!(matches!(e, ConfigError::InvalidValue { ref key, .. } if key == "arms[1].name"));
+    }
+
+    #[test]
+    fn map_rounds() {
+        assert!(MapRounds::Named("final".into()).includes(3, 3));
+        assert!(!MapRounds::Named("final".into()).includes(2, 3));
+        assert!(MapRounds::List(vec![0, 2]).includes(2, 3));
+    }
+}

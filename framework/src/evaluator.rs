@@ -1,0 +1,37 @@
+//! Evaluation: the metrics of a fitted model against the hidden truth.
+
+use crate::domain::Domain;
+use crate::error::{Error, PluginError};
+use crate::figure::Figure;
+use crate::metrics::{MetricInfo, MetricValue};
+use crate::oracle::Oracle;
+use crate::rng::StreamRng;
+use crate::world::Scene;
+
+/// Measures a model. Only `metrics` and `evaluate` are required.
+///
+/// An evaluator is built once per repetition (its validation set is then
+/// shared by every arm, so the arms are compared on the same questions).
+pub trait Evaluator<D: Domain>: Send + Sync {
+    /// The metrics `evaluate` returns, in that order; the first is the
+    /// primary one (learning curves, summaries).
+    fn metrics(&self) -> Vec<MetricInfo>;
+    /// One value per metric of [`Evaluator::metrics`] (a metric that cannot be
+    /// computed, e.g. regret without a reference, is left out).
+    fn evaluate(&self, model: &D::Model, data: &D::Dataset) -> Result<Vec<MetricValue>, PluginError>;
+    /// Pictures of a model (learned costmap with the training paths, ...).
+    fn model_figures(&self, _model: &D::Model, _data: &D::Dataset) -> Vec<Figure> {
+        Vec::new()
+    }
+    /// Pictures of the world itself (true cost, imagery), once per repetition.
+    fn scene_figures(&self) -> Vec<Figure> {
+        Vec::new()
+    }
+}
+
+/// Builds the evaluator of one world.
+pub trait EvaluatorFactory<D: Domain>: Send + Sync {
+    /// The evaluator for `scene`. It may ask `oracle` for validation answers
+    /// (not counted as teacher effort) and use `oracle.reference()`.
+    fn make(&self, scene: &Scene<D>, oracle: &dyn Oracle<D>, rng: &mut StreamRng) -> Result<Box<dyn Evaluator<D>>, Error>;
+}

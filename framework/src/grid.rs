@@ -1,0 +1,474 @@
+//! Grids: cells, generic rasters, cost grids and feature rasters.
+//!
+//! All grids are row-major: cell `(row, col)` has index `row * cols + col`.
+
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+/// One grid cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct Cell {
+    /// Row, from the top.
+    pub row: u32,
+    /// Column, from the left.
+    pub col: u32,
+}
+
+impl Cell {
+    /// The cell at `(row, col)`.
+    pub const fn new(row: u32, col: u32) -> Self {
+        Self { row, col }
+    }
+
+    /// Chebyshev (8-connected step) distance to `other`.
+    pub fn chebyshev(self, other: Cell) -> u32 {
+        self.row.abs_diff(other.row).max(self.col.abs_diff(other.col))
+    }
+
+    /// Euclidean distance to `other`, in cells.
+    pub fn euclidean(self, other: Cell) -> f64 {
+        let dr = f64::from(self.row) - f64::from(other.row);
+        let dc = f64::from(self.col) - f64::from(other.col);
+        (dr * dr + dc * dc).sqrt()
+    }
+
+    /// Octile distance: the length of the shortest 8-connected path on a
+    /// uniform grid (diagonal steps cost √2).
+    pub fn octile(self, other: Cell) -> f64 {
+        let dr = self.row.abs_diff(other.row);
+        let dc = self.col.abs_diff(other.col);
+        let (lo, hi) = if dr < dc { (dr, dc) } else { (dc, dr) };
+        f64::from(hi - lo) + std::f64::consts::SQRT_2 * f64::from(lo)
+    }
+}
+
+/// Height and width of a grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Shape {
+    /// Number of rows (height).
+    pub rows: usize,
+    /// Number of columns (width).
+    pub cols: usize,
+}
+
+impl Shape {
+    /// A `rows × cols` shape.
+    pub const fn new(rows: usize, cols: usize) -> Self {
+        Self { rows, cols }
+    }
+    /// Number of cells.
+    pub const fn len(self) -> usize {
+        self.rows * self.cols
+    }
+    /// True when the grid has no cell.
+    pub const fn is_empty(self) -> bool {
+        self.len() == 0
+    }
+    /// Row-major index of `c`. The cell must be inside.
+    #[inline]
+    pub fn index(self, c: Cell) -> usize {
+        c.row as usize * self.cols + c.col as usize
+    }
+    /// The cell of a row-major index.
+    #[inline]
+    pub fn cell(self, index: usize) -> Cell {
+        // Grids are at most u32::MAX cells on a side (checked at construction).
+        Cell::new((index / self.cols) as u32, (index % self.cols) as u32)
+    }
+    /// True when `c` lies inside the grid.
+    #[inline]
+    pub fn contains(self, c: Cell) -> bool {
+        (c.row as usize) < self.rows && (c.col as usize) < self.cols
+    }
+}
+
+/// A dense row-major raster of `T`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid<T> {
+    shape: Shape,
+    data: Vec<T>,
+}
+
+impl<T> Grid<T> {
+    /// A grid from row-major data.
+    ///
+    /// # Panics
+    /// If `data.len() != shape.len()`; callers build the data for the shape.
+    pub fn from_vec(shape: Shape, data: Vec<T>) -> Self {
+        assert_eq!(data.len(), shape.len(), "grid data length must equal rows * cols");
+        Self { shape, data }
+    }
+    /// A grid filled by `f(cell)`.
+    pub fn from_fn(shape: Shape, mut f: impl FnMut(Cell) -> T) -> Self {
+        let data = (0..shape.len()).map(|i| f(shape.cell(i))).collect();
+        Self { shape, data }
+    }
+    /// The grid's shape.
+    pub fn shape(&self) -> Shape {
+        self.shape
+    }
+    /// Row-major values.
+    pub fn as_slice(&self) -> &[T] {
+        &self.data
+    }
+    /// Mutable row-major values.
+    pub fn as_mut_slice(&mut self) -> &mut [T] {
+        &mut self.data
+    }
+    /// The values, consuming the grid.
+    pub fn into_vec(self) -> Vec<T> {
+        self.data
+    }
+    /// Value at `c`.
+    pub fn get(&self, c: Cell) -> &T {
+        &self.data[self.shape.index(c)]
+    }
+    /// Mutable value at `c`.
+    pub fn get_mut(&mut self, c: Cell) -> &mut T {
+        let i = self.shape.index(c);
+        &mut self.data[i]
+    }
+    /// A new grid of `f(value)`.
+    pub fn map<U>(&self, f: impl FnMut(&T) -> U) -> Grid<U> {
+        Grid { shape: self.shape, data: self.data.iter().map(f).collect() }
+    }
+}
+
+impl<T: Clone> Grid<T> {
+    /// A grid with every cell `value`.
+    pub fn filled(shape: Shape, value: T) -> Self {
+        Self { shape, data: vec![value; shape.len()] }
+    }
+}
+
+/// Why a cost grid was rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CostGridError {
+    /// A cost that is not finite and > 0 (planning needs positive edge costs).
+    #[error("cost at row {row}, column {col} is {value}; costs must be finite and > 0")]
+    NotPositive {
+        /// Cell row.
+        row: usize,
+        /// Cell column.
+        col: usize,
+        /// The value.
+        value: f64,
+    },
+    /// Wrong number of values, or an empty grid.
+    #[error("cost grid needs rows * cols = {expected} values (rows, cols >= 1), got {got}")]
+    Length {
+        /// rows * cols.
+        expected: usize,
+        /// values given.
+        got: usize,
+    },
+}
+
+/// Per-cell traversal costs: finite and strictly positive.
+///
+/// The edge cost between 8-neighbours `u`, `v` is `step × (c[u] + c[v]) / 2`
+/// with `step` 1 or √2 (scikit-image `MCP_Geometric`'s definition). Planners
+/// read a padded half-cost copy ([`CostGrid::padded_half`]) that is built once,
+/// on first use, and shared by every later query on this grid.
+#[derive(Debug)]
+pub struct CostGrid {
+    grid: Grid<f64>,
+    padded: OnceLock<PaddedHalfCost>,
+    min: f64,
+}
+
+impl Clone for CostGrid {
+    fn clone(&self) -> Self {
+        Self { grid: self.grid.clone(), padded: OnceLock::new(), min: self.min }
+    }
+}
+
+impl PartialEq for CostGrid {
+    fn eq(&self, other: &Self) -> bool {
+        self.grid == other.grid
+    }
+}
+
+/// Half costs on a grid padded by one cell on every side (border = NaN).
+///
+/// Index of cell `(r, c)` is `(r + 1) * width + (c + 1)`; the 8 neighbours of
+/// any interior index are at fixed offsets, with no bounds checks.
+#[derive(Debug, Clone)]
+pub struct PaddedHalfCost {
+    /// Padded width, `cols + 2`.
+    pub width: usize,
+    /// `cost / 2` per padded cell; NaN on the border.
+    pub half: Vec<f64>,
+}
+
+impl PaddedHalfCost {
+    /// Padded index of `c`.
+    #[inline]
+    pub fn index(&self, c: Cell) -> usize {
+        (c.row as usize + 1) * self.width + c.col as usize + 1
+    }
+    /// The cell of a padded index (must be interior).
+    #[inline]
+    pub fn cell(&self, index: usize) -> Cell {
+        Cell::new((index / self.width - 1) as u32, (index % self.width - 1) as u32)
+    }
+}
+
+impl CostGrid {
+    /// A cost grid from row-major costs, checking that every one is finite and > 0.
+    pub fn new(shape: Shape, costs: Vec<f64>) -> Result<Self, CostGridError> {
+        if costs.len() != shape.len() || shape.is_empty() {
+            return Err(CostGridError::Length { expected: shape.len(), got: costs.len() });
+        }
+        let mut min = f64::INFINITY;
+        for (i, &v) in costs.iter().enumerate() {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(CostGridError::NotPositive { row: i / shape.cols, col: i % shape.cols, value: v });
+            }
+            min = min.min(v);
+        }
+        Ok(Self { grid: Grid::from_vec(shape, costs), padded: OnceLock::new(), min })
+    }
+
+    /// A grid of one constant cost.
+    pub fn constant(shape: Shape, cost: f64) -> Result<Self, CostGridError> {
+        Self::new(shape, vec![cost; shape.len()])
+    }
+
+    /// The grid's shape.
+    pub fn shape(&self) -> Shape {
+        self.grid.shape()
+    }
+    /// Cost at `c`.
+    pub fn get(&self, c: Cell) -> f64 {
+        *self.grid.get(c)
+    }
+    /// Row-major costs.
+    pub fn as_slice(&self) -> &[f64] {
+        self.grid.as_slice()
+    }
+    /// The costs as a plain grid.
+    pub fn as_grid(&self) -> &Grid<f64> {
+        &self.grid
+    }
+    /// Smallest cost (for admissible A* heuristics).
+    pub fn min_cost(&self) -> f64 {
+        self.min
+    }
+
+    /// The padded half-cost layout planners search on (built once, then cached).
+    pub fn padded_half(&self) -> &PaddedHalfCost {
+        self.padded.get_or_init(|| {
+            let s = self.shape();
+            let width = s.cols + 2;
+            let mut half = vec![f64::NAN; width * (s.rows + 2)];
+            for (r, row) in self.grid.as_slice().chunks_exact(s.cols).enumerate() {
+                let base = (r + 1) * width + 1;
+                for (dst, &c) in half[base..base + s.cols].iter_mut().zip(row) {
+                    *dst = 0.5 * c;
+                }
+            }
+            PaddedHalfCost { width, half }
+        })
+    }
+
+    /// Cost of the edge between 8-neighbours `a` and `b`.
+    pub fn edge_cost(&self, a: Cell, b: Cell) -> f64 {
+        let diag = a.row != b.row && a.col != b.col;
+        let step = if diag { std::f64::consts::SQRT_2 } else { 1.0 };
+        step * 0.5 * (self.get(a) + self.get(b))
+    }
+
+    /// Cost of a path (consecutive cells must be 8-neighbours); 0 for fewer than 2 cells.
+    pub fn path_cost(&self, path: &[Cell]) -> f64 {
+        path.windows(2).map(|w| self.edge_cost(w[0], w[1])).sum()
+    }
+}
+
+/// Per-cell feature vectors: `bands` `f32` values per cell, cell-interleaved.
+///
+/// The learner's whole view of the terrain. Band names say what each is
+/// (`ms_red`, `elevation`, `slope`, `texture_nir_5`, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeatureRaster {
+    shape: Shape,
+    bands: usize,
+    names: Vec<String>,
+    data: Vec<f32>,
+}
+
+/// Why a feature raster was rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FeatureRasterError {
+    /// Wrong number of values or names.
+    #[error("feature raster of {rows}x{cols}x{bands} needs {expected} values and {bands} names, got {got} values and {names} names")]
+    Length {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+        /// Bands.
+        bands: usize,
+        /// Expected value count.
+        expected: usize,
+        /// Given value count.
+        got: usize,
+        /// Given name count.
+        names: usize,
+    },
+    /// A non-finite value.
+    #[error("feature at row {row}, column {col}, band {band} ({name}) is {value}; features must be finite")]
+    NotFinite {
+        /// Row.
+        row: usize,
+        /// Column.
+        col: usize,
+        /// Band index.
+        band: usize,
+        /// Band name.
+        name: String,
+        /// The value.
+        value: f32,
+    },
+}
+
+impl FeatureRaster {
+    /// A raster from cell-interleaved values (`data[(cell * bands) + band]`).
+    pub fn new(shape: Shape, names: Vec<String>, data: Vec<f32>) -> Result<Self, FeatureRasterError> {
+        let bands = names.len();
+        if data.len() != shape.len() * bands || bands == 0 || shape.is_empty() {
+            return Err(FeatureRasterError::Length {
+                rows: shape.rows,
+                cols: shape.cols,
+                bands,
+                expected: shape.len() * bands,
+                got: data.len(),
+                names: names.len(),
+            });
+        }
+        if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+            let cell = i / bands;
+            let band = i % bands;
+            return Err(FeatureRasterError::NotFinite {
+                row: cell / shape.cols,
+                col: cell % shape.cols,
+                band,
+                name: names[band].clone(),
+                value: data[i],
+            });
+        }
+        Ok(Self { shape, bands, names, data })
+    }
+
+    /// A raster from separate band grids of one shape.
+    pub fn from_bands(shape: Shape, bands: Vec<(String, Vec<f32>)>) -> Result<Self, FeatureRasterError> {
+        let n = bands.len();
+        let mut data = vec![0.0f32; shape.len() * n];
+        let mut names = Vec::with_capacity(n);
+        for (b, (name, values)) in bands.into_iter().enumerate() {
+            if values.len() != shape.len() {
+                return Err(FeatureRasterError::Length {
+                    rows: shape.rows,
+                    cols: shape.cols,
+                    bands: n,
+                    expected: shape.len() * n,
+                    got: values.len() * n,
+                    names: n,
+                });
+            }
+            for (i, v) in values.into_iter().enumerate() {
+                data[i * n + b] = v;
+            }
+            names.push(name);
+        }
+        Self::new(shape, names, data)
+    }
+
+    /// The raster's grid shape.
+    pub fn shape(&self) -> Shape {
+        self.shape
+    }
+    /// Number of bands per cell.
+    pub fn bands(&self) -> usize {
+        self.bands
+    }
+    /// Band names.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+    /// Index of the band called `name`.
+    pub fn band_index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+    /// Feature vector of the cell with row-major index `cell`.
+    #[inline]
+    pub fn at(&self, cell: usize) -> &[f32] {
+        &self.data[cell * self.bands..(cell + 1) * self.bands]
+    }
+    /// All values, cell-interleaved.
+    pub fn as_slice(&self) -> &[f32] {
+        &self.data
+    }
+    /// One band as a grid.
+    pub fn band(&self, band: usize) -> Grid<f32> {
+        Grid::from_vec(self.shape, self.data.iter().skip(band).step_by(self.bands).copied().collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cost_grid_rejects_bad_costs() {
+        let s = Shape::new(2, 2);
+        assert!(matches!(
+            CostGrid::new(s, vec![1.0, 0.0, 1.0, 1.0]),
+            Err(CostGridError::NotPositive { row: 0, col: 1, .. })
+        ));
+        assert!(matches!(
+            CostGrid::new(s, vec![1.0, 1.0, f64::NAN, 1.0]),
+            Err(CostGridError::NotPositive { row: 1, col: 0, .. })
+        ));
+        assert!(matches!(CostGrid::new(s, vec![1.0]), Err(CostGridError::Length { .. })));
+    }
+
+    #[test]
+    fn path_cost_uses_mean_of_cells_and_step_length() {
+        let g = CostGrid::new(Shape::new(2, 2), vec![1.0, 3.0, 5.0, 7.0]).unwrap();
+        let p = [Cell::new(0, 0), Cell::new(0, 1), Cell::new(1, 0)];
+        let want = 2.0 + std::f64::consts::SQRT_2 * 4.0;
+        assert!((g.path_cost(&p) - want).abs() < 1e-12);
+        assert_eq!(g.min_cost(), 1.0);
+    }
+
+    #[test]
+    fn padded_layout_round_trips_cells() {
+        let g = CostGrid::new(Shape::new(3, 4), (1..=12).map(f64::from).collect()).unwrap();
+        let p = g.padded_half();
+        for i in 0..12 {
+            let c = g.shape().cell(i);
+            assert_eq!(p.cell(p.index(c)), c);
+            assert_eq!(p.half[p.index(c)], 0.5 * g.get(c));
+        }
+        assert!(p.half[0].is_nan());
+    }
+
+    #[test]
+    fn feature_raster_names_bad_cell() {
+        let s = Shape::new(1, 2);
+        let e = FeatureRaster::new(s, vec!["a".into(), "b".into()], vec![0.0, 1.0, f32::NAN, 2.0]).unwrap_err();
+        assert!(matches!(e, FeatureRasterError::NotFinite { row: 0, col: 1, band: 0, .. }));
+        let r = FeatureRaster::from_bands(s, vec![("a".into(), vec![1.0, 2.0]), ("b".into(), vec![3.0, 4.0])]).unwrap();
+        assert_eq!(r.at(1), &[2.0, 4.0]);
+        assert_eq!(r.band(1).as_slice(), &[3.0, 4.0]);
+    }
+
+    #[test]
+    fn octile_distance() {
+        assert!((Cell::new(0, 0).octile(Cell::new(3, 1)) - (2.0 + std::f64::consts::SQRT_2)).abs() < 1e-12);
+        assert_eq!(Cell::new(0, 0).chebyshev(Cell::new(3, 1)), 3);
+    }
+}

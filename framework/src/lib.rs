@@ -1,0 +1,62 @@
+//! # alfd-framework
+//!
+//! The core of alfd, a framework for *active learning from demonstration*:
+//! the learner chooses which demonstrations (or yes/no answers) to ask a
+//! teacher for. This crate holds the extension points and everything that
+//! is shared by the plugins:
+//!
+//! * one file per core trait: [`learner::Learner`], [`oracle::Oracle`],
+//!   [`query::QueryStrategy`], [`density::DensityModel`], [`planner::Planner`]
+//!   (plus [`world::World`] and [`evaluator::Evaluator`]);
+//! * the domains ([`nav`], [`skill`]) and their types, generic over
+//!   [`domain::Domain`] so both run through one [`experiment`] loop;
+//! * the TOML [`config`], the plugin [`registry`], [`metrics`], [`report`]s
+//!   and [`figure`]s, seeded [`rng`] streams and [`error`] types.
+//!
+//! Plugins live in `alfd-learners`, `alfd-strategies` and `alfd-worlds`; the
+//! `alfd` crate wires them into the command line.
+
+pub mod config;
+pub mod density;
+pub mod domain;
+pub mod error;
+pub mod evaluator;
+pub mod experiment;
+pub mod figure;
+pub mod grid;
+pub mod learner;
+pub mod metrics;
+pub mod nav;
+pub mod oracle;
+pub mod output;
+pub mod params;
+pub mod planner;
+pub mod query;
+pub mod registry;
+pub mod report;
+pub mod rng;
+pub mod skill;
+pub mod test_utils;
+pub mod world;
+
+/// The names most plugins need.
+pub mod prelude {
+    pub use crate::config::PluginSpec;
+    pub use crate::density::{DensityModel, Samples};
+    pub use crate::domain::{Answer, Dataset, Domain, Effort};
+    pub use crate::error::{ConfigError, DataError, Error, ParamError, PluginError};
+    pub use crate::evaluator::{Evaluator, EvaluatorFactory};
+    pub use crate::figure::Figure;
+    pub use crate::grid::{Cell, CostGrid, FeatureRaster, Grid, Shape};
+    pub use crate::learner::Learner;
+    pub use crate::metrics::{MetricInfo, MetricValue};
+    pub use crate::nav::{Demonstration, NavDataset, NavModel, NavTruth, NavView, Navigation, PathQuery};
+    pub use crate::oracle::{Oracle, OracleFactory};
+    pub use crate::params::{NoParams, Params, check};
+    pub use crate::planner::{DistanceField, Plan, Planner};
+    pub use crate::query::{QueryContext, QueryStrategy, SelectionRule};
+    pub use crate::registry::{BuildContext, Entry, Registry};
+    pub use crate::rng::{StreamRng, stream};
+    pub use crate::skill::{Skill, SkillAnswer, SkillDataset, SkillModel, SkillQuery, SkillView, Trajectory};
+    pub use crate::world::{Scene, World};
+}

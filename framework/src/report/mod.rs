@@ -1,0 +1,289 @@
+//! Reports: `summary.md` and the learning-curve plots, built from the
+//! measurement table alone, so `alfd report DIR` can rebuild them from
+//! `metrics.csv` and the manifest.
+
+pub mod render;
+
+use crate::error::Error;
+use crate::figure::{ChartFigure, Figure, Panel, Series};
+use crate::metrics::{Measurement, MetricInfo, mean_std};
+use crate::output::RunDir;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// What the report needs besides the measurements (stored in the manifest).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunMeta {
+    /// Experiment name.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// Domain name.
+    pub domain: String,
+    /// Arm names in config order.
+    pub arms: Vec<String>,
+    /// The evaluator's metrics (first = primary).
+    pub metrics: Vec<MetricInfo>,
+    /// Number of repetitions.
+    pub repetitions: usize,
+}
+
+/// Per (arm, round): the values of one metric over repetitions, and the examples.
+#[derive(Debug, Clone, Default)]
+pub struct CurvePoint {
+    /// Training examples per repetition.
+    pub examples: Vec<f64>,
+    /// Metric values per repetition.
+    pub values: Vec<f64>,
+}
+
+/// `arm → round → point` for `metric`.
+pub fn curve(rows: &[Measurement], metric: &str) -> BTreeMap<String, BTreeMap<usize, CurvePoint>> {
+    let mut out: BTreeMap<String, BTreeMap<usize, CurvePoint>> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.metric == metric) {
+        let p = out.entry(r.arm.clone()).or_default().entry(r.round).or_default();
+        p.examples.push(r.examples as f64);
+        p.values.push(r.value);
+    }
+    out
+}
+
+/// `1.234 ± 0.012`: 4 significant digits for the mean, the std to the same decimals.
+pub fn format_mean_std(mean: f64, std: f64) -> String {
+    if !mean.is_finite() {
+        return "–".into();
+    }
+    let a = mean.abs();
+    let decimals = if a == 0.0 { 3 } else { (3 - a.log10().floor() as i32).clamp(0, 6) as usize };
+    format!("{mean:.decimals$} ± {std:.decimals$}")
+}
+
+/// Metric names in a stable order: the evaluator's, then effort and counts as they appear.
+fn metric_order(meta: &RunMeta, rows: &[Measurement]) -> Vec<String> {
+    let mut names: Vec<String> = meta.metrics.iter().map(|m| m.name.clone()).collect();
+    for r in rows {
+        if !names.contains(&r.metric) {
+            names.push(r.metric.clone());
+        }
+    }
+    names
+}
+
+/// The text of `summary.md`.
+pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}\n", meta.name);
+    if !meta.description.is_empty() {
+        let _ = writeln!(s, "{}\n", meta.description.trim());
+    }
+    let _ = writeln!(
+        s,
+        "Domain: {}; {} repetition{}. Values are mean ± sample std over repetitions.\n",
+        meta.domain,
+        meta.repetitions,
+        if meta.repetitions == 1 { "" } else { "s" }
+    );
+    let names = metric_order(meta, rows);
+    let arrow = |n: &str| match meta.metrics.iter().find(|m| m.name == n) {
+        Some(m) if m.higher_is_better => " ↑",
+        Some(_) => " ↓",
+        None => "",
+    };
+    // Final round of each arm (per repetition: the last round it reached).
+    let _ = writeln!(s, "## Final round\n");
+    let _ = write!(s, "| arm | round | examples |");
+    for n in &names {
+        let _ = write!(s, " {n}{} |", arrow(n));
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|{}", "---|".repeat(names.len() + 3));
+    for arm in &meta.arms {
+        let arm_rows: Vec<&Measurement> = rows.iter().filter(|r| &r.arm == arm).collect();
+        let Some(last) = arm_rows.iter().map(|r| r.round).max() else { continue };
+        let at_last: Vec<&&Measurement> = arm_rows.iter().filter(|r| r.round == last).collect();
+        let ex: Vec<f64> = dedup_reps(&at_last, |r| r.examples as f64);
+        let (em, _) = mean_std(&ex);
+        let _ = write!(s, "| {arm} | {last} | {} |", fmt_count(em));
+        for n in &names {
+            let v: Vec<f64> = at_last.iter().filter(|r| &r.metric == n).map(|r| r.value).collect();
+            let (m, sd) = mean_std(&v);
+            let _ = write!(s, " {} |", format_mean_std(m, sd));
+        }
+        let _ = writeln!(s);
+    }
+    // Learning curve of the primary metric.
+    if let Some(primary) = meta.metrics.first() {
+        let c = curve(rows, &primary.name);
+        let rounds: Vec<usize> = {
+            let mut r: Vec<usize> = c.values().flat_map(|m| m.keys().copied()).collect();
+            r.sort_unstable();
+            r.dedup();
+            r
+        };
+        let _ = writeln!(s, "\n## {}{} by round\n", primary.name, arrow(&primary.name));
+        let _ = writeln!(s, "{}\n", primary.description);
+        let _ = write!(s, "| round |");
+        for arm in &meta.arms {
+            let _ = write!(s, " {arm} (examples) |");
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(s, "|{}", "---|".repeat(meta.arms.len() + 1));
+        for r in rounds {
+            let _ = write!(s, "| {r} |");
+            for arm in &meta.arms {
+                match c.get(arm).and_then(|m| m.get(&r)) {
+                    Some(p) => {
+                        let (m, sd) = mean_std(&p.values);
+                        let (e, _) = mean_std(&p.examples);
+                        let _ = write!(s, " {} ({}) |", format_mean_std(m, sd), fmt_count(e));
+                    }
+                    None => {
+                        let _ = write!(s, " – |");
+                    }
+                }
+            }
+            let _ = writeln!(s);
+        }
+    }
+    let _ = writeln!(s, "\n## Metrics\n");
+    for m in &meta.metrics {
+        let _ = writeln!(s, "- `{}` ({} is better): {}", m.name, if m.higher_is_better { "higher" } else { "lower" }, m.description);
+    }
+    s
+}
+
+fn dedup_reps(rows: &[&&Measurement], f: impl Fn(&Measurement) -> f64) -> Vec<f64> {
+    let mut per: BTreeMap<usize, f64> = BTreeMap::new();
+    for r in rows {
+        per.entry(r.repetition).or_insert_with(|| f(r));
+    }
+    per.into_values().collect()
+}
+
+fn fmt_count(v: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 { format!("{}", v.round()) } else { format!("{v:.1}") }
+}
+
+/// Learning-curve figures: the primary metric alone, and every evaluator metric in panels.
+pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
+    let panel = |m: &MetricInfo| {
+        let c = curve(rows, &m.name);
+        let series = meta
+            .arms
+            .iter()
+            .filter_map(|arm| {
+                let pts = c.get(arm)?;
+                let mut x = Vec::new();
+                let mut y = Vec::new();
+                let mut err = Vec::new();
+                for p in pts.values() {
+                    let (ym, ys) = mean_std(&p.values);
+                    let (xm, _) = mean_std(&p.examples);
+                    x.push(xm);
+                    y.push(ym);
+                    err.push(ys);
+                }
+                Some(Series::line(arm.clone(), x, y).with_err(err))
+            })
+            .collect();
+        Panel {
+            title: format!("{} ({} is better)", m.name, if m.higher_is_better { "higher" } else { "lower" }),
+            x_label: "training examples".into(),
+            y_label: m.name.clone(),
+            series,
+            ..Panel::default()
+        }
+    };
+    let mut figs = Vec::new();
+    if let Some(primary) = meta.metrics.first() {
+        figs.push(Figure::Chart(ChartFigure {
+            name: "learning_curve".into(),
+            title: format!("{}: {} (mean ± std over {} repetitions)", meta.name, primary.name, meta.repetitions),
+            panels: vec![panel(primary)],
+            columns: 1,
+        }));
+    }
+    if meta.metrics.len() > 1 {
+        figs.push(Figure::Chart(ChartFigure {
+            name: "all_metrics".into(),
+            title: format!("{}: every metric (mean ± std)", meta.name),
+            panels: meta.metrics.iter().map(panel).collect(),
+            columns: 2,
+        }));
+    }
+    figs
+}
+
+/// Writes `summary.md` and (if `plots`) `plots/*.{png,svg}`; returns the summary text.
+pub fn write_report(dir: &RunDir, meta: &RunMeta, rows: &[Measurement], plots: bool) -> Result<String, Error> {
+    let summary = summary_markdown(meta, rows);
+    dir.write("summary.md", summary.as_bytes())?;
+    if plots {
+        for fig in learning_curves(meta, rows) {
+            for (ext, bytes) in render::render(&fig)? {
+                dir.write(&format!("plots/{}.{ext}", fig.name()), &bytes)?;
+            }
+        }
+    }
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows() -> Vec<Measurement> {
+        let mut v = Vec::new();
+        for rep in 0..2 {
+            for round in 0..3 {
+                for (arm, base) in [("a", 2.0), ("b", 3.0)] {
+                    v.push(Measurement {
+                        arm: arm.into(),
+                        repetition: rep,
+                        round,
+                        examples: round * 5,
+                        metric: "cost_ratio_mean".into(),
+                        value: base - round as f64 * 0.25 + rep as f64 * 0.1,
+                    });
+                }
+            }
+        }
+        v
+    }
+
+    fn meta() -> RunMeta {
+        RunMeta {
+            name: "t".into(),
+            description: String::new(),
+            domain: "navigation".into(),
+            arms: vec!["a".into(), "b".into()],
+            metrics: vec![MetricInfo::new("cost_ratio_mean", "mean cost ratio", false)],
+            repetitions: 2,
+        }
+    }
+
+    #[test]
+    fn summary_has_final_means() {
+        let s = summary_markdown(&meta(), &rows());
+        // arm a, final round 2: values 1.5 and 1.6 -> mean 1.55, std 0.0707
+        assert!(s.contains("| a | 2 | 10 | 1.550 ± 0.071 |"), "{s}");
+        assert!(s.contains("cost_ratio_mean ↓"));
+    }
+
+    #[test]
+    fn curves_have_error_bars_per_arm() {
+        let f = learning_curves(&meta(), &rows());
+        let Figure::Chart(c) = &f[0] else { panic!() };
+        assert_eq!(c.panels[0].series.len(), 2);
+        let s = &c.panels[0].series[0];
+        assert_eq!(s.x, vec![0.0, 5.0, 10.0]);
+        assert!((s.err.as_ref().unwrap()[0] - 0.070_710_678).abs() < 1e-6);
+    }
+
+    #[test]
+    fn mean_std_format() {
+        assert_eq!(format_mean_std(1.23456, 0.01234), "1.235 ± 0.012");
+        assert_eq!(format_mean_std(1234.4, 10.0), "1234 ± 10");
+    }
+}

@@ -1,0 +1,1 @@
+//! The `alfd` command line and its built-in plugin registry.

@@ -1,0 +1,2 @@
+//! `alfd` binary.
+fn main() {}
