@@ -1,1 +1,38 @@
-//! The `alfd` command line and its built-in plugin registry.
+//! # alfd
+//!
+//! The `alfd` command line and the registry of built-in plugins.
+//!
+//! A researcher's own crate can add plugins without editing alfd: build the
+//! built-in registry, register more kinds into it, and hand it to
+//! [`cli::main_with`], which is the very command line `alfd` runs:
+//!
+//! ```no_run
+//! fn main() -> std::process::ExitCode {
+//!     let mut registry = match alfd::builtin_registry() {
+//!         Ok(r) => r,
+//!         Err(e) => { eprintln!("{e}"); return std::process::ExitCode::from(1); }
+//!     };
+//!     // registry.navigation.strategies.add("my-strategy", "...", |p: MyParams, _| Ok(Box::new(My::new(p))))?;
+//!     alfd::cli::main_with(registry)
+//! }
+//! ```
+//!
+//! `examples/custom_strategy.rs` is a complete example, and `docs/plugins.md`
+//! the guide.
+
+pub mod cli;
+
+use alfd_framework::error::RegistryError;
+use alfd_framework::registry::Registry;
+
+pub use alfd_framework as framework;
+
+/// Every built-in plugin: learners and planners, strategies and density
+/// models, worlds, oracles and evaluators.
+pub fn builtin_registry() -> Result<Registry, RegistryError> {
+    let mut registry = Registry::new();
+    alfd_learners::register(&mut registry)?;
+    alfd_strategies::register(&mut registry)?;
+    alfd_worlds::register(&mut registry)?;
+    Ok(registry)
+}

@@ -216,7 +216,8 @@ impl ExperimentConfig {
     /// top-level fields (plugin tables are checked when resolved).
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Usage(format!("{file}: cannot read: {e}")))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| ConfigError::Usage(format!("{file}: cannot read: {e}")))?;
         let mut cfg = Self::parse(&text, &file, overrides)?;
         if cfg.name.is_empty() {
             cfg.name = path.file_stem().map_or_else(|| "experiment".into(), |s| s.to_string_lossy().into_owned());
@@ -243,7 +244,11 @@ impl ExperimentConfig {
 
     /// Checks the top-level values.
     pub fn check(&self) -> Result<(), ConfigError> {
-        let invalid = |key: String, value: String, allowed: &str| ConfigError::InvalidValue { key, value, allowed: allowed.into() };
+        let invalid = |key: String, value: String, allowed: &str| ConfigError::InvalidValue {
+            key,
+            value,
+            allowed: allowed.into(),
+        };
         if self.repetitions == 0 {
             return Err(invalid("repetitions".into(), "0".into(), "at least 1"));
         }
@@ -254,7 +259,11 @@ impl ExperimentConfig {
         for (i, a) in self.arms.iter().enumerate() {
             let ok = !a.name.is_empty() && a.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
             if !ok {
-                return Err(invalid(format!("arms[{i}].name"), format!("\"{}\"", a.name), "a non-empty name of letters, digits, '-' and '_'"));
+                return Err(invalid(
+                    format!("arms[{i}].name"),
+                    format!("\"{}\"", a.name),
+                    "a non-empty name of letters, digits, '-' and '_'",
+                ));
             }
             if !seen.insert(a.name.as_str()) {
                 return Err(invalid(format!("arms[{i}].name"), format!("\"{}\"", a.name), "a name no other arm has"));
@@ -265,7 +274,11 @@ impl ExperimentConfig {
         }
         if let MapRounds::Named(s) = &self.output.maps {
             if !["none", "final", "all"].contains(&s.as_str()) {
-                return Err(invalid("output.maps".into(), format!("\"{s}\""), "\"none\", \"final\", \"all\" or a list of rounds"));
+                return Err(invalid(
+                    "output.maps".into(),
+                    format!("\"{s}\""),
+                    "\"none\", \"final\", \"all\" or a list of rounds",
+                ));
             }
         }
         Ok(())
@@ -284,7 +297,8 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), C
         Err(_) => toml::Value::String(raw.trim().into()),
     };
     // "arms[1].rounds" -> ["arms", "1", "rounds"]
-    let parts: Vec<String> = key.replace('[', ".").replace(']', "").split('.').filter(|s| !s.is_empty()).map(String::from).collect();
+    let parts: Vec<String> =
+        key.replace('[', ".").replace(']', "").split('.').filter(|s| !s.is_empty()).map(String::from).collect();
     if parts.is_empty() {
         return Err(usage("empty key".into()));
     }
@@ -346,7 +360,12 @@ rounds = 2
 
     #[test]
     fn overrides_reach_nested_and_array_keys() {
-        let o = vec!["world.size=32".to_string(), "arms[1].rounds=5".into(), "arms.0.strategy.kind=\"novelty\"".into(), "seed=9".into()];
+        let o = vec![
+            "world.size=32".to_string(),
+            "arms[1].rounds=5".into(),
+            "arms.0.strategy.kind=\"novelty\"".into(),
+            "seed=9".into(),
+        ];
         let c = ExperimentConfig::parse(BASE, "t.toml", &o).unwrap();
         assert_eq!(c.world.table().get("size").and_then(|v| v.as_integer()), Some(32));
         assert_eq!(c.arms[1].rounds, 5);
@@ -366,7 +385,8 @@ rounds = 2
 
     #[test]
     fn bad_values_are_named() {
-        let e = ExperimentConfig::parse(&BASE.replace("seed = 3", "seed = 3\nrepetitions = 0"), "t.toml", &[]).unwrap_err();
+        let e =
+            ExperimentConfig::parse(&BASE.replace("seed = 3", "seed = 3\nrepetitions = 0"), "t.toml", &[]).unwrap_err();
         assert!(matches!(e, ConfigError::InvalidValue { ref key, .. } if key == "repetitions"));
         let e = ExperimentConfig::parse(&BASE.replace("name = \"b\"", "name = \"a\""), "t.toml", &[]).unwrap_err();
         assert!(matches!(e, ConfigError::InvalidValue { ref key, .. } if key == "arms[1].name"));

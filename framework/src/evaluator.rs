@@ -33,5 +33,10 @@ pub trait Evaluator<D: Domain>: Send + Sync {
 pub trait EvaluatorFactory<D: Domain>: Send + Sync {
     /// The evaluator for `scene`. It may ask `oracle` for validation answers
     /// (not counted as teacher effort) and use `oracle.reference()`.
-    fn make(&self, scene: &Scene<D>, oracle: &dyn Oracle<D>, rng: &mut StreamRng) -> Result<Box<dyn Evaluator<D>>, Error>;
+    fn make(
+        &self,
+        scene: &Scene<D>,
+        oracle: &dyn Oracle<D>,
+        rng: &mut StreamRng,
+    ) -> Result<Box<dyn Evaluator<D>>, Error>;
 }

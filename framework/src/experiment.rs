@@ -66,10 +66,11 @@ pub struct ResolvedConfig {
 /// The domain of a config (from its world kind).
 pub fn domain_of(config: &ExperimentConfig, registry: &Registry) -> Result<&'static str, ConfigError> {
     let known = registry.all_world_kinds().join(", ");
-    let kind = config
-        .world
-        .kind()
-        .ok_or_else(|| ConfigError::MissingKind { key: "world".into(), role: "world".into(), known: known.clone() })?;
+    let kind = config.world.kind().ok_or_else(|| ConfigError::MissingKind {
+        key: "world".into(),
+        role: "world".into(),
+        known: known.clone(),
+    })?;
     registry.domain_of_world(kind).ok_or_else(|| ConfigError::UnknownKind {
         key: "world".into(),
         role: "world".into(),
@@ -122,7 +123,10 @@ fn resolve<D: Domain>(config: &ExperimentConfig, registry: &Registry) -> Result<
         registry.planners.build(&planner, registry, "planner")?;
         c.planner = Some(planner);
     } else if config.planner.is_some() {
-        return Err(ConfigError::Schema { key: "planner".into(), message: format!("the {} domain has no planner", D::NAME) });
+        return Err(ConfigError::Schema {
+            key: "planner".into(),
+            message: format!("the {} domain has no planner", D::NAME),
+        });
     }
     D::tools(&c, registry)?;
     let resolve_seed = |s: &SeedSetConfig, key: &str| -> Result<SeedSetConfig, ConfigError> {
@@ -174,7 +178,11 @@ impl<D: Domain> Clone for Answered<D> {
     }
 }
 
-fn run_domain<D: Domain>(config: &ExperimentConfig, registry: &Registry, options: &RunOptions) -> Result<RunOutcome, Error> {
+fn run_domain<D: Domain>(
+    config: &ExperimentConfig,
+    registry: &Registry,
+    options: &RunOptions,
+) -> Result<RunOutcome, Error> {
     let resolved = resolve::<D>(config, registry)?;
     let cfg = &resolved.config;
     let dir = RunDir::create(&options.out, options.force)?;
@@ -182,7 +190,8 @@ fn run_domain<D: Domain>(config: &ExperimentConfig, registry: &Registry, options
     let tools = D::tools(cfg, registry)?;
     let world = p.worlds.build(&cfg.world, registry, "world")?;
     let oracle_factory = p.oracles.build(cfg.oracle.as_ref().unwrap_or(&PluginSpec::default()), registry, "oracle")?;
-    let eval_factory = p.evaluators.build(cfg.evaluation.as_ref().unwrap_or(&PluginSpec::default()), registry, "evaluation")?;
+    let eval_factory =
+        p.evaluators.build(cfg.evaluation.as_ref().unwrap_or(&PluginSpec::default()), registry, "evaluation")?;
 
     let steps: u64 = cfg.arms.iter().map(|a| a.rounds as u64 + 1).sum::<u64>() * cfg.repetitions as u64;
     let bar = progress_bar(options.progress, steps, &cfg.name);
@@ -270,7 +279,9 @@ fn progress_bar(show: bool, steps: u64, name: &str) -> indicatif::ProgressBar {
         return indicatif::ProgressBar::hidden();
     }
     let bar = indicatif::ProgressBar::new(steps);
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} rounds  {msg}") {
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} rounds  {msg}")
+    {
         bar.set_style(style);
     }
     bar.set_prefix(name.to_string());
@@ -287,7 +298,8 @@ fn answer_seed_set<D: Domain>(env: &RepEnv<'_, D>, s: &SeedSetConfig, stream_nam
     let learner = build_learner(env, None)?;
     let mut strategy = p.strategies.build(&s.strategy, env.registry, "seed_set.strategy")?;
     let model = learner.fit(&env.scene.view, &out.data, &mut stream(env.seed, &format!("{stream_name}/fit"), 0))?;
-    let ctx = QueryContext { view: &*env.scene.view, data: &out.data, model: &model, learner: learner.as_ref(), round: 0 };
+    let ctx =
+        QueryContext { view: &*env.scene.view, data: &out.data, model: &model, learner: learner.as_ref(), round: 0 };
     let queries = strategy.select(&ctx, s.size, &mut stream(env.seed, &format!("{stream_name}/select"), 0))?;
     let mut rng = stream(env.seed, &format!("{stream_name}/oracle"), 0);
     let mut answered = Vec::with_capacity(queries.len());
@@ -303,7 +315,10 @@ fn answer_seed_set<D: Domain>(env: &RepEnv<'_, D>, s: &SeedSetConfig, stream_nam
     Ok(out)
 }
 
-fn build_learner<D: Domain>(env: &RepEnv<'_, D>, arm: Option<(usize, &ArmConfig)>) -> Result<Box<dyn Learner<D>>, Error> {
+fn build_learner<D: Domain>(
+    env: &RepEnv<'_, D>,
+    arm: Option<(usize, &ArmConfig)>,
+) -> Result<Box<dyn Learner<D>>, Error> {
     let p = D::plugins(env.registry);
     let (spec, key) = match arm {
         Some((i, a)) if a.learner.is_some() => (a.learner.clone().unwrap_or_default(), format!("arms[{i}].learner")),
@@ -326,11 +341,17 @@ struct ArmResult {
     queries: Vec<QueryRecord>,
 }
 
-fn run_arm<D: Domain>(env: &RepEnv<'_, D>, arm: &ArmConfig, seed_set: Answered<D>, bar: &indicatif::ProgressBar) -> Result<ArmResult, Error> {
+fn run_arm<D: Domain>(
+    env: &RepEnv<'_, D>,
+    arm: &ArmConfig,
+    seed_set: Answered<D>,
+    bar: &indicatif::ProgressBar,
+) -> Result<ArmResult, Error> {
     let index = env.config.arms.iter().position(|a| a.name == arm.name).unwrap_or(0);
     let p = D::plugins(env.registry);
     let learner = build_learner(env, Some((index, arm)))?;
-    let mut strategy: Box<dyn QueryStrategy<D>> = p.strategies.build(&arm.strategy, env.registry, &format!("arms[{index}].strategy"))?;
+    let mut strategy: Box<dyn QueryStrategy<D>> =
+        p.strategies.build(&arm.strategy, env.registry, &format!("arms[{index}].strategy"))?;
     let name = &arm.name;
     let Answered { mut data, mut effort, queries: mut asked } = seed_set;
     let mut rows = Vec::new();
@@ -345,7 +366,14 @@ fn run_arm<D: Domain>(env: &RepEnv<'_, D>, arm: &ArmConfig, seed_set: Answered<D
         let values = env.evaluator.evaluate(&model, &data)?;
         let examples = data.len();
         let mut push = |metric: &str, value: f64| {
-            rows.push(Measurement { arm: name.clone(), repetition: env.rep, round, examples, metric: metric.into(), value });
+            rows.push(Measurement {
+                arm: name.clone(),
+                repetition: env.rep,
+                round,
+                examples,
+                metric: metric.into(),
+                value,
+            });
         };
         for v in &values {
             push(&v.name, v.value);
@@ -367,7 +395,8 @@ fn run_arm<D: Domain>(env: &RepEnv<'_, D>, arm: &ArmConfig, seed_set: Answered<D
         }
         let ctx = QueryContext { view, data: &data, model: &model, learner: learner.as_ref(), round: round + 1 };
         let budget = arm.batch.min(limit - asked);
-        let queries = strategy.select(&ctx, budget, &mut stream(env.seed, &format!("arm/{name}/select"), round as u64))?;
+        let queries =
+            strategy.select(&ctx, budget, &mut stream(env.seed, &format!("arm/{name}/select"), round as u64))?;
         if draw {
             let mut f = figures.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             for fig in strategy.figures() {

@@ -303,7 +303,9 @@ pub struct FeatureRaster {
 #[non_exhaustive]
 pub enum FeatureRasterError {
     /// Wrong number of values or names.
-    #[error("feature raster of {rows}x{cols}x{bands} needs {expected} values and {bands} names, got {got} values and {names} names")]
+    #[error(
+        "feature raster of {rows}x{cols}x{bands} needs {expected} values and {bands} names, got {got} values and {names} names"
+    )]
     Length {
         /// Rows.
         rows: usize,

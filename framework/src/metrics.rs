@@ -69,7 +69,8 @@ pub fn write_csv(rows: &[Measurement]) -> Result<Vec<u8>, Error> {
 
 /// Reads a `metrics.csv` written by [`write_csv`]; errors name the row.
 pub fn read_csv(path: &Path) -> Result<Vec<Measurement>, DataError> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| DataError::Read { file: path.into(), message: e.to_string() })?;
+    let mut r =
+        csv::Reader::from_path(path).map_err(|e| DataError::Read { file: path.into(), message: e.to_string() })?;
     let mut out = Vec::new();
     for (i, rec) in r.deserialize::<Measurement>().enumerate() {
         let m = rec.map_err(|e| DataError::BadValue {

@@ -8,6 +8,8 @@ use crate::figure::Rgb;
 use crate::grid::{Cell, CostGrid, FeatureRaster, Grid, Shape};
 use crate::planner::Planner;
 use crate::registry::{DomainPlugins, Registry};
+use crate::rng::StreamRng;
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -81,6 +83,23 @@ impl NavView {
     /// The grid shape.
     pub fn shape(&self) -> Shape {
         self.features.shape()
+    }
+
+    /// A uniformly random query whose start and goal are at least
+    /// `min_separation` cells apart (Chebyshev), or `self.min_separation`
+    /// when `min_separation` is 0. The separation is capped at what the grid allows.
+    pub fn random_query(&self, min_separation: u32, rng: &mut StreamRng) -> PathQuery {
+        let s = self.shape();
+        let want = if min_separation == 0 { self.min_separation } else { min_separation };
+        let cap = (s.rows.max(s.cols) as u32).saturating_sub(1) / 2;
+        let sep = want.min(cap);
+        let cell = |rng: &mut StreamRng| Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
+        loop {
+            let (a, b) = (cell(rng), cell(rng));
+            if a.chebyshev(b) >= sep && a != b {
+                return PathQuery::new(a, b);
+            }
+        }
     }
 
     /// An RGB composite of the imagery for figures: bands named

@@ -70,20 +70,12 @@ pub mod check {
 
     /// `lo <= value <= hi`.
     pub fn in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
-        if value >= lo && value <= hi {
-            Ok(())
-        } else {
-            Err(ParamError::new(field, value, format!("in [{lo}, {hi}]")))
-        }
+        if value >= lo && value <= hi { Ok(()) } else { Err(ParamError::new(field, value, format!("in [{lo}, {hi}]"))) }
     }
 
     /// `lo < value <= hi`.
     pub fn in_half_open(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), ParamError> {
-        if value > lo && value <= hi {
-            Ok(())
-        } else {
-            Err(ParamError::new(field, value, format!("in ({lo}, {hi}]")))
-        }
+        if value > lo && value <= hi { Ok(()) } else { Err(ParamError::new(field, value, format!("in ({lo}, {hi}]"))) }
     }
 
     /// `value` is one of `allowed`.

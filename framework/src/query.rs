@@ -38,7 +38,12 @@ pub trait QueryStrategy<D: Domain>: Send {
     fn name(&self) -> &'static str;
     /// Up to `budget` queries to ask now, most wanted first. An empty result
     /// means the strategy has nothing left to ask (the arm stops early).
-    fn select(&mut self, ctx: &QueryContext<'_, D>, budget: usize, rng: &mut StreamRng) -> Result<Vec<D::Query>, PluginError>;
+    fn select(
+        &mut self,
+        ctx: &QueryContext<'_, D>,
+        budget: usize,
+        rng: &mut StreamRng,
+    ) -> Result<Vec<D::Query>, PluginError>;
     /// A query that follows from an answer (skills: "show me this part again"
     /// after a "no" label). Default: none.
     fn follow_up(&mut self, _ctx: &QueryContext<'_, D>, _query: &D::Query, _answer: &D::Answer) -> Option<D::Query> {

@@ -98,9 +98,12 @@ pub enum SkillAnswer {
 impl Answer for SkillAnswer {
     fn effort(&self) -> Effort {
         match self {
-            SkillAnswer::Demonstration(t) => {
-                Effort(vec![("demonstrations", 1.0), ("demo_queries", 0.0), ("label_queries", 0.0), ("demo_seconds", t.duration())])
-            }
+            SkillAnswer::Demonstration(t) => Effort(vec![
+                ("demonstrations", 1.0),
+                ("demo_queries", 0.0),
+                ("label_queries", 0.0),
+                ("demo_seconds", t.duration()),
+            ]),
             SkillAnswer::Label(_) => Effort(vec![("label_queries", 1.0)]),
             SkillAnswer::Correction(t) => Effort(vec![("demo_queries", 1.0), ("demo_seconds", t.duration())]),
         }
@@ -127,7 +130,9 @@ impl Dataset<Skill> for SkillDataset {
             // A label answer to a non-label query is an oracle bug; keep the
             // label with an empty segment rather than losing it.
             (_, SkillAnswer::Label(y)) => self.labels.push((Segment { start_s: 0.0, end_s: 0.0 }, y)),
-            (_, SkillAnswer::Correction(t)) => self.corrections.push((Segment { start_s: 0.0, end_s: t.duration() }, t)),
+            (_, SkillAnswer::Correction(t)) => {
+                self.corrections.push((Segment { start_s: 0.0, end_s: t.duration() }, t))
+            }
         }
     }
     fn len(&self) -> usize {

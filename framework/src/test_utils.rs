@@ -16,13 +16,13 @@
 use crate::domain::Domain;
 use crate::error::PluginError;
 use crate::grid::{Cell, CostGrid, FeatureRaster, Grid, Shape};
+use crate::learner::Learner;
 use crate::nav::{ClassMap, Demonstration, NavModel, NavTruth, NavView, Navigation, PathQuery};
 use crate::oracle::Oracle;
 use crate::planner::{DistanceField, NEIGHBOURS, NO_PRED, Plan, Planner};
 use crate::query::{QueryContext, QueryStrategy};
 use crate::rng::StreamRng;
 use crate::world::Scene;
-use crate::learner::Learner;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::Arc;
@@ -115,7 +115,12 @@ pub fn two_terrain_scene(shape: Shape) -> Scene<Navigation> {
     }
     let names = vec!["road".to_string(), "grass".to_string(), "one".to_string()];
     let features = FeatureRaster::new(shape, names, data).expect("two-terrain features are finite and sized");
-    let view = NavView { features: Arc::new(features), planner: Arc::new(SimpleDijkstra), cell_size_m: 1.0, min_separation: 2 };
+    let view = NavView {
+        features: Arc::new(features),
+        planner: Arc::new(SimpleDijkstra),
+        cell_size_m: 1.0,
+        min_separation: 2,
+    };
     let truth = NavTruth {
         classes: Some(Arc::new(ClassMap {
             classes,
@@ -170,9 +175,17 @@ impl Learner<Navigation> for ConstantLearner {
     fn name(&self) -> &'static str {
         "constant"
     }
-    fn fit(&self, view: &NavView, data: &<Navigation as Domain>::Dataset, _rng: &mut StreamRng) -> Result<NavModel, PluginError> {
-        let cost = Arc::new(CostGrid::constant(view.shape(), self.0).map_err(|e| PluginError::failed("constant", e.to_string()))?);
-        let encountered = data.demos.iter().flat_map(|d| d.path.iter().map(|&c| view.shape().index(c) as u32)).collect();
+    fn fit(
+        &self,
+        view: &NavView,
+        data: &<Navigation as Domain>::Dataset,
+        _rng: &mut StreamRng,
+    ) -> Result<NavModel, PluginError> {
+        let cost = Arc::new(
+            CostGrid::constant(view.shape(), self.0).map_err(|e| PluginError::failed("constant", e.to_string()))?,
+        );
+        let encountered =
+            data.demos.iter().flat_map(|d| d.path.iter().map(|&c| view.shape().index(c) as u32)).collect();
         Ok(NavModel { initial: Arc::clone(&cost), cost, encountered: Arc::new(encountered), diagnostics: Vec::new() })
     }
 }
@@ -188,7 +201,12 @@ impl QueryStrategy<Navigation> for ScriptedStrategy {
     fn name(&self) -> &'static str {
         "scripted"
     }
-    fn select(&mut self, _ctx: &QueryContext<'_, Navigation>, budget: usize, _rng: &mut StreamRng) -> Result<Vec<PathQuery>, PluginError> {
+    fn select(
+        &mut self,
+        _ctx: &QueryContext<'_, Navigation>,
+        budget: usize,
+        _rng: &mut StreamRng,
+    ) -> Result<Vec<PathQuery>, PluginError> {
         let n = budget.min(self.queue.len());
         Ok(self.queue.drain(..n).collect())
     }

@@ -4,10 +4,10 @@
 
 pub mod render;
 
-use crate::error::Error;
+use crate::error::{DataError, Error};
 use crate::figure::{ChartFigure, Figure, Panel, Series};
 use crate::metrics::{Measurement, MetricInfo, mean_std};
-use crate::output::RunDir;
+use crate::output::{RunDir, write_atomic};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -148,7 +148,13 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
     }
     let _ = writeln!(s, "\n## Metrics\n");
     for m in &meta.metrics {
-        let _ = writeln!(s, "- `{}` ({} is better): {}", m.name, if m.higher_is_better { "higher" } else { "lower" }, m.description);
+        let _ = writeln!(
+            s,
+            "- `{}` ({} is better): {}",
+            m.name,
+            if m.higher_is_better { "higher" } else { "lower" },
+            m.description
+        );
     }
     s
 }
@@ -223,6 +229,33 @@ pub fn write_report(dir: &RunDir, meta: &RunMeta, rows: &[Measurement], plots: b
         for fig in learning_curves(meta, rows) {
             for (ext, bytes) in render::render(&fig)? {
                 dir.write(&format!("plots/{}.{ext}", fig.name()), &bytes)?;
+            }
+        }
+    }
+    Ok(summary)
+}
+
+/// Rebuilds `summary.md` and the plots of run folder `dir` from its
+/// `metrics.csv` and `manifest.json`; returns the summary text. Each file is
+/// replaced atomically.
+pub fn rebuild(dir: &std::path::Path) -> Result<String, Error> {
+    let manifest_path = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&manifest_path).map_err(|e| Error::io(&manifest_path, e))?;
+    let bad = |m: String| Error::Data(DataError::Read { file: manifest_path.clone(), message: m });
+    let manifest: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let meta: RunMeta =
+        serde_json::from_value(manifest.get("report").cloned().ok_or_else(|| bad("no `report` entry".into()))?)
+            .map_err(|e| bad(format!("`report` entry: {e}")))?;
+    let plots = manifest.pointer("/config/output/plots").and_then(serde_json::Value::as_bool).unwrap_or(true);
+    let rows = crate::metrics::read_csv(&dir.join("metrics.csv"))?;
+    let summary = summary_markdown(&meta, &rows);
+    write_atomic(&dir.join("summary.md"), summary.as_bytes())?;
+    if plots {
+        let plot_dir = dir.join("plots");
+        std::fs::create_dir_all(&plot_dir).map_err(|e| Error::io(&plot_dir, e))?;
+        for fig in learning_curves(&meta, &rows) {
+            for (ext, bytes) in render::render(&fig)? {
+                write_atomic(&plot_dir.join(format!("{}.{ext}", fig.name())), &bytes)?;
             }
         }
     }

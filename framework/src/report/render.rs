@@ -161,7 +161,8 @@ fn render_map(m: &MapFigure) -> Result<Vec<u8>, Error> {
             }
             let color = rgb(p.color);
             let pts: Vec<(i32, i32)> = p.cells.iter().map(to_px).collect();
-            root.draw(&PathElement::new(pts.clone(), color.stroke_width(stroke))).map_err(|x| render_err(&m.name, x))?;
+            root.draw(&PathElement::new(pts.clone(), color.stroke_width(stroke)))
+                .map_err(|x| render_err(&m.name, x))?;
             if p.endpoints {
                 let (s, g) = (pts[0], pts[pts.len() - 1]);
                 root.draw(&Circle::new(s, 5, color.filled())).map_err(|x| render_err(&m.name, x))?;
@@ -196,7 +197,8 @@ fn render_map(m: &MapFigure) -> Result<Vec<u8>, Error> {
         let mut lx = x0 as i32;
         let ly = (y0 + mh + 8) as i32;
         for (c, text) in &m.legend {
-            root.draw(&Rectangle::new([(lx, ly + 2), (lx + 14, ly + 14)], rgb(*c).filled())).map_err(|x| render_err(&m.name, x))?;
+            root.draw(&Rectangle::new([(lx, ly + 2), (lx + 14, ly + 14)], rgb(*c).filled()))
+                .map_err(|x| render_err(&m.name, x))?;
             root.draw(&Text::new(text.clone(), (lx + 18, ly), ("sans-serif", 14).into_font().color(&BLACK)))
                 .map_err(|x| render_err(&m.name, x))?;
             lx += 30 + 8 * text.chars().count() as i32;
@@ -259,7 +261,11 @@ where
     root.fill(&WHITE).map_err(e)?;
     let (title_area, body) = root.split_vertically(40);
     title_area
-        .draw(&Text::new(c.title.clone(), (12, 10), ("sans-serif", 20).into_font().style(FontStyle::Bold).color(&BLACK)))
+        .draw(&Text::new(
+            c.title.clone(),
+            (12, 10),
+            ("sans-serif", 20).into_font().style(FontStyle::Bold).color(&BLACK),
+        ))
         .map_err(e)?;
     let cols = c.columns.clamp(1, c.panels.len().max(1));
     let rows = c.panels.len().div_ceil(cols).max(1);
@@ -282,7 +288,11 @@ fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     (lo - d, hi + d)
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, p: &Panel, name: &str) -> Result<(), Error>
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    p: &Panel,
+    name: &str,
+) -> Result<(), Error>
 where
     DB::ErrorType: 'static,
 {
@@ -338,7 +348,12 @@ where
         .draw()
         .map_err(e)?;
     for &(a, b) in &p.spans {
-        chart.draw_series(std::iter::once(Rectangle::new([(a, y0), (b, y1)], RGBColor(200, 200, 200).mix(0.35).filled()))).map_err(e)?;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(a, y0), (b, y1)],
+                RGBColor(200, 200, 200).mix(0.35).filled(),
+            )))
+            .map_err(e)?;
     }
     for &v in &p.vlines {
         chart
@@ -348,25 +363,30 @@ where
     let mut labelled = false;
     for (k, s) in p.series.iter().enumerate() {
         let color = rgb(s.color.unwrap_or(PALETTE[k % PALETTE.len()]));
-        let pts: Vec<(f64, f64)> = s.x.iter().zip(&s.y).map(|(&x, &y)| (x, y)).filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+        let pts: Vec<(f64, f64)> =
+            s.x.iter().zip(&s.y).map(|(&x, &y)| (x, y)).filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
         let anno = match s.style {
             SeriesStyle::Line => chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2))).map_err(e)?,
-            SeriesStyle::Dashed => chart.draw_series(DashedLineSeries::new(pts.clone(), 8, 5, color.stroke_width(2))).map_err(e)?,
-            SeriesStyle::Points => chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled()))).map_err(e)?,
+            SeriesStyle::Dashed => {
+                chart.draw_series(DashedLineSeries::new(pts.clone(), 8, 5, color.stroke_width(2))).map_err(e)?
+            }
+            SeriesStyle::Points => {
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled()))).map_err(e)?
+            }
         };
         if !s.label.is_empty() {
             labelled = true;
-            anno.label(s.label.clone()).legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
+            anno.label(s.label.clone())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
         }
         if let Some(err) = &s.err {
-            let bars: Vec<_> = s
-                .x
-                .iter()
-                .zip(&s.y)
-                .zip(err)
-                .filter(|((x, y), e)| x.is_finite() && y.is_finite() && e.is_finite())
-                .map(|((&x, &y), &d)| ErrorBar::new_vertical(x, y - d, y, y + d, color.stroke_width(1), 8))
-                .collect();
+            let bars: Vec<_> =
+                s.x.iter()
+                    .zip(&s.y)
+                    .zip(err)
+                    .filter(|((x, y), e)| x.is_finite() && y.is_finite() && e.is_finite())
+                    .map(|((&x, &y), &d)| ErrorBar::new_vertical(x, y - d, y, y + d, color.stroke_width(1), 8))
+                    .collect();
             chart.draw_series(bars).map_err(e)?;
         }
         if s.style == SeriesStyle::Line && pts.len() <= 40 {
@@ -414,7 +434,11 @@ mod tests {
             name: "m".into(),
             title: "test map".into(),
             layer: MapLayer::Scalar { values, colormap: ColorMap::Viridis, log: true, label: "cost".into() },
-            paths: vec![PathOverlay { cells: vec![Cell::new(0, 0), Cell::new(5, 5), Cell::new(15, 19)], color: [255, 0, 0], endpoints: true }],
+            paths: vec![PathOverlay {
+                cells: vec![Cell::new(0, 0), Cell::new(5, 5), Cell::new(15, 19)],
+                color: [255, 0, 0],
+                endpoints: true,
+            }],
             legend: vec![([255, 0, 0], "demo".into())],
         });
         let a = render(&m).unwrap();

@@ -1,0 +1,225 @@
+//! The command line, parameterised by the registry it runs with.
+//!
+//! Exit codes: 0 success, 2 usage or config error, 1 runtime failure.
+
+use alfd_framework::config::ExperimentConfig;
+use alfd_framework::error::{ConfigError, Error};
+use alfd_framework::experiment::{self, RunOptions};
+use alfd_framework::registry::{PluginTable, Registry};
+use clap::{Parser, Subcommand};
+use std::ffi::OsString;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// alfd — active learning from demonstration.
+#[derive(Debug, Parser)]
+#[command(name = "alfd", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run an experiment and write its run folder.
+    Run {
+        /// The experiment config (TOML).
+        config: PathBuf,
+        /// Run folder (default: runs/<experiment name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override the master seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Override a config key, e.g. --set world.size=128 --set arms[0].rounds=2.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Replace an existing run folder.
+        #[arg(long)]
+        force: bool,
+        /// No progress bars, no summary on stdout.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Check a config and print it with every default filled in.
+    Validate {
+        /// The experiment config (TOML).
+        config: PathBuf,
+        /// Override a config key (as for `run`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// List every registered plugin with its parameters and defaults.
+    Plugins {
+        /// Print the config reference as Markdown (docs/guide.md's tables).
+        #[arg(long)]
+        markdown: bool,
+    },
+    /// Rebuild summary.md and the plots of a run folder from its metrics.csv.
+    Report {
+        /// The run folder.
+        dir: PathBuf,
+    },
+}
+
+/// Runs the command line in `std::env::args_os()` with `registry`.
+pub fn main_with(registry: Registry) -> ExitCode {
+    run_args(std::env::args_os(), &registry)
+}
+
+/// Runs the command line `args` (first item: the program name) with `registry`.
+pub fn run_args<I, T>(args: I, registry: &Registry) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match execute(cli.command, registry) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
+    match command {
+        Command::Run { config, out, seed, mut set, force, quiet } => {
+            if let Some(s) = seed {
+                set.push(format!("seed={s}"));
+            }
+            let cfg = ExperimentConfig::load(&config, &set)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
+            let progress = !quiet && std::io::stderr().is_terminal();
+            let started = std::time::Instant::now();
+            let outcome = experiment::run(&cfg, registry, &RunOptions { out, force, progress })?;
+            if !quiet {
+                println!("{}", outcome.summary);
+                eprintln!("wrote {} in {:.1} s", outcome.dir.display(), started.elapsed().as_secs_f64());
+            }
+            Ok(())
+        }
+        Command::Validate { config, set } => {
+            let cfg = ExperimentConfig::load(&config, &set)?;
+            let resolved = experiment::validate(&cfg, registry)?;
+            let text = toml::to_string(&resolved.config)
+                .map_err(|e| ConfigError::Usage(format!("cannot print config: {e}")))?;
+            println!("# {}: valid ({} domain); every default filled in\n{text}", config.display(), resolved.domain);
+            Ok(())
+        }
+        Command::Plugins { markdown } => {
+            print!("{}", if markdown { plugins_markdown(registry) } else { plugins_text(registry) });
+            Ok(())
+        }
+        Command::Report { dir } => {
+            let summary = alfd_framework::report::rebuild(&dir)?;
+            println!("{summary}");
+            Ok(())
+        }
+    }
+}
+
+/// One plugin, for listings: kind, summary, parameter docs, defaults.
+type PluginDoc<'a> = (&'static str, &'static str, &'static [(&'static str, &'static str)], &'a toml::Table);
+
+/// One role's table, for listings.
+struct Role<'a> {
+    title: String,
+    key: &'static str,
+    entries: Vec<PluginDoc<'a>>,
+}
+
+fn role<'a, T: ?Sized + 'static>(title: &str, key: &'static str, t: &'a PluginTable<T>) -> Role<'a> {
+    Role {
+        title: title.to_string(),
+        key,
+        entries: t.entries().iter().map(|e| (e.kind(), e.summary(), e.docs(), e.defaults())).collect(),
+    }
+}
+
+fn roles(r: &Registry) -> Vec<Role<'_>> {
+    vec![
+        role("Navigation worlds", "[world]", &r.navigation.worlds),
+        role("Navigation oracles", "[oracle]", &r.navigation.oracles),
+        role("Navigation learners", "[learner]", &r.navigation.learners),
+        role("Navigation strategies", "[arms.strategy]", &r.navigation.strategies),
+        role("Navigation evaluators", "[evaluation]", &r.navigation.evaluators),
+        role("Planners", "[planner]", &r.planners),
+        role("Density models", "density = { kind = ... }", &r.densities),
+        role("Skill worlds", "[world]", &r.skill.worlds),
+        role("Skill oracles", "[oracle]", &r.skill.oracles),
+        role("Skill learners", "[learner]", &r.skill.learners),
+        role("Skill strategies", "[arms.strategy]", &r.skill.strategies),
+        role("Skill evaluators", "[evaluation]", &r.skill.evaluators),
+    ]
+}
+
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Table(t) => {
+            let inner: Vec<String> = t.iter().map(|(k, v)| format!("{k} = {}", value_text(v))).collect();
+            format!("{{ {} }}", inner.join(", "))
+        }
+        other => other.to_string(),
+    }
+}
+
+/// The text `alfd plugins` prints.
+pub fn plugins_text(registry: &Registry) -> String {
+    let mut s = String::new();
+    for role in roles(registry) {
+        if role.entries.is_empty() {
+            continue;
+        }
+        s.push_str(&format!("{} ({})\n", role.title, role.key));
+        for (kind, summary, docs, defaults) in role.entries {
+            s.push_str(&format!("  {kind}: {summary}\n"));
+            for (k, v) in defaults {
+                let doc = docs.iter().find(|(n, _)| n == k).map_or("", |(_, d)| d);
+                s.push_str(&format!("      {k} = {}    # {doc}\n", value_text(v)));
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The Markdown config reference (`alfd plugins --markdown`), kept in docs/guide.md.
+pub fn plugins_markdown(registry: &Registry) -> String {
+    let mut s =
+        String::from("<!-- generated by `alfd plugins --markdown`; a test checks it matches the registry -->\n");
+    for role in roles(registry) {
+        if role.entries.is_empty() {
+            continue;
+        }
+        s.push_str(&format!("\n### {} (`{}`)\n", role.title, role.key));
+        for (kind, summary, docs, defaults) in role.entries {
+            s.push_str(&format!("\n#### `kind = \"{kind}\"`\n\n{summary}\n\n"));
+            if defaults.is_empty() {
+                s.push_str("No parameters.\n");
+                continue;
+            }
+            s.push_str("| key | default | meaning |\n|---|---|---|\n");
+            for (k, v) in defaults {
+                let doc = docs.iter().find(|(n, _)| n == k).map_or("", |(_, d)| d);
+                s.push_str(&format!(
+                    "| `{k}` | `{}` | {} |\n",
+                    value_text(v).replace('|', "\\|"),
+                    doc.replace('|', "\\|")
+                ));
+            }
+        }
+    }
+    s
+}

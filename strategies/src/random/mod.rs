@@ -1,0 +1,93 @@
+//! `random`: uniformly random waypoint pairs — the passive baseline
+//! (Silver, Bagnell & Stentz, §IV: "randomly chosen" training paths).
+//!
+//! Start and goal are drawn uniformly over the map, rejecting pairs closer
+//! than `min_separation` cells (Chebyshev distance), so that every
+//! demonstration is a real route rather than a few cells.
+
+use alfd_framework::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of [`RandomPairs`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct RandomParams {
+    /// Minimum start–goal distance in cells; 0 uses the world's `min_separation`.
+    pub min_separation: u32,
+}
+
+impl Params for RandomParams {
+    const DOCS: &'static [(&'static str, &'static str)] =
+        &[("min_separation", "minimum start-goal distance in cells (Chebyshev); 0 = the world's min_separation")];
+}
+
+/// Uniform random start/goal pairs.
+#[derive(Debug, Clone)]
+pub struct RandomPairs {
+    params: RandomParams,
+}
+
+impl RandomPairs {
+    /// A random strategy.
+    pub fn new(params: RandomParams) -> Self {
+        Self { params }
+    }
+}
+
+impl QueryStrategy<Navigation> for RandomPairs {
+    fn name(&self) -> &'static str {
+        "random"
+    }
+    fn select(
+        &mut self,
+        ctx: &QueryContext<'_, Navigation>,
+        budget: usize,
+        rng: &mut StreamRng,
+    ) -> Result<Vec<PathQuery>, PluginError> {
+        Ok((0..budget).map(|_| ctx.view.random_query(self.params.min_separation, rng)).collect())
+    }
+}
+
+/// Registers `random`.
+pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
+    registry.navigation.strategies.add(
+        "random",
+        "uniformly random start/goal pairs (passive baseline)",
+        |p: RandomParams, _| Ok(Box::new(RandomPairs::new(p))),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alfd_framework::test_utils::{ConstantLearner, two_terrain_scene};
+
+    fn select(min_sep: u32, seed: u64) -> Vec<PathQuery> {
+        let scene = two_terrain_scene(Shape::new(20, 30));
+        let data = NavDataset::default();
+        let learner = ConstantLearner(1.0);
+        let model = learner.fit(&scene.view, &data, &mut stream(0, "fit", 0)).unwrap();
+        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        RandomPairs::new(RandomParams { min_separation: min_sep }).select(&ctx, 50, &mut stream(seed, "s", 0)).unwrap()
+    }
+
+    #[test]
+    fn pairs_respect_separation_and_bounds() {
+        for q in select(8, 1) {
+            assert!(q.start.chebyshev(q.goal) >= 8);
+            assert!(q.start.row < 20 && q.goal.col < 30);
+        }
+    }
+
+    #[test]
+    fn same_seed_same_queries() {
+        assert_eq!(select(5, 3), select(5, 3));
+        assert_ne!(select(5, 3), select(5, 4));
+    }
+
+    #[test]
+    fn impossible_separation_is_capped() {
+        // 20x30 grid: no pair is 100 cells apart; the cap keeps sampling finite.
+        assert_eq!(select(100, 2).len(), 50);
+    }
+}
