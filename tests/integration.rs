@@ -1,1 +1,17 @@
-//! Integration tests.
+//! Integration tests of the `alfd` binary and of small whole experiments,
+//! built as one test binary. Each module holds one kind of test:
+
+// Shared helpers: run the binary, make temporary configs, read run folders.
+mod util;
+// The command line: exit codes and messages for bad configs and data.
+#[path = "integration/cli.rs"]
+mod cli;
+// Whole experiments at tiny size: every shipped config, outputs, reproducibility.
+#[path = "integration/experiments.rs"]
+mod experiments;
+// The registry: every plugin documented, buildable from its defaults, used by a config.
+#[path = "integration/registry.rs"]
+mod registry;
+// Plugins from a user's own crate: the custom-strategy example end to end.
+#[path = "integration/custom_plugin.rs"]
+mod custom_plugin;

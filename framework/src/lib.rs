@@ -36,6 +36,7 @@ pub mod registry;
 pub mod report;
 pub mod rng;
 pub mod skill;
+pub mod stats;
 pub mod test_utils;
 pub mod world;
 

@@ -96,7 +96,10 @@ impl ExpertChoice {
             landmarks.push(next);
         }
         if landmarks.len() < 2 {
-            return Err(PluginError::precondition("expert-choice", "fewer than 2 distinct familiar landmarks were found"));
+            return Err(PluginError::precondition(
+                "expert-choice",
+                "fewer than 2 distinct familiar landmarks were found",
+            ));
         }
         let mut routes = Vec::new();
         for a in 0..landmarks.len() {

@@ -93,7 +93,10 @@ mod tests {
 
     #[test]
     fn rejects_tiny_fit_and_candidates() {
-        assert_eq!(ExpertChoiceParams { fit_cells: 1, ..Default::default() }.validate().unwrap_err().field, "fit_cells");
+        assert_eq!(
+            ExpertChoiceParams { fit_cells: 1, ..Default::default() }.validate().unwrap_err().field,
+            "fit_cells"
+        );
         assert_eq!(
             ExpertChoiceParams { candidates: 1, ..Default::default() }.validate().unwrap_err().field,
             "candidates"

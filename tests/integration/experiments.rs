@@ -1,0 +1,130 @@
+//! Whole experiments at tiny size: shipped configs, outputs, reproducibility.
+
+use crate::util::{TINY_NAV, alfd, files, outcome, root, write_config};
+use std::path::Path;
+
+/// Overrides that shrink a shipped config to a few seconds.
+fn tiny_overrides(config: &str) -> Vec<&'static str> {
+    let text = std::fs::read_to_string(root().join(config)).unwrap();
+    if text.contains("synthetic-terrain") {
+        let mut v = vec!["world.size=64", "evaluation.validation_pairs=6", "repetitions=1", "learner.iterations=4"];
+        if text.contains("[output]") || text.contains("output.") {
+            v.push("output.map_repetitions=1");
+        }
+        v
+    } else {
+        vec!["repetitions=1"]
+    }
+}
+
+fn shipped_configs() -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![root().join("configs")];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "toml") {
+                out.push(p.strip_prefix(root()).unwrap().to_string_lossy().into_owned());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn every_shipped_config_validates() {
+    let configs = shipped_configs();
+    assert!(configs.iter().any(|c| c.ends_with("quickstart.toml")), "{configs:?}");
+    for c in configs {
+        let (code, _, err) = outcome(&alfd(&["validate", &c]));
+        assert_eq!(code, 0, "{c}: {err}");
+    }
+}
+
+#[test]
+fn quickstart_runs_end_to_end_and_writes_every_output() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("qs");
+    let mut args = vec!["run", "configs/quickstart.toml", "-q", "--out", out.to_str().unwrap()];
+    let over: Vec<String> =
+        tiny_overrides("configs/quickstart.toml").iter().flat_map(|o| ["--set".to_string(), o.to_string()]).collect();
+    args.extend(over.iter().map(String::as_str));
+    let (code, _, err) = outcome(&alfd(&args));
+    assert_eq!(code, 0, "{err}");
+    for f in [
+        "manifest.json",
+        "metrics.csv",
+        "summary.md",
+        "queries.json",
+        "plots/learning_curve.png",
+        "plots/learning_curve.svg",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert!(csv.starts_with("arm,repetition,round,examples,metric,value\n"), "{}", &csv[..80.min(csv.len())]);
+    assert!(csv.contains("cost_ratio_mean"));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    for key in ["alfd_version", "seed", "config", "plugins"] {
+        assert!(manifest.get(key).is_some(), "manifest lacks {key}");
+    }
+    // resolved config: defaults filled in
+    assert!(manifest.pointer("/config/oracle/kind").is_some());
+    let maps: Vec<String> = files(&out.join("maps")).into_iter().map(|(p, _)| p).collect();
+    for stem in ["true_cost", "learned_cost", "imagery"] {
+        assert!(maps.iter().any(|p| p.contains(stem) && p.ends_with(".png")), "no {stem} map in {maps:?}");
+    }
+}
+
+fn run_tiny(dir: &Path, name: &str, extra: &[&str]) -> std::path::PathBuf {
+    let cfg = write_config(dir, &format!("{name}.toml"), TINY_NAV);
+    let out = dir.join(name);
+    let mut args = vec!["run", cfg.as_str(), "-q", "--out", out.to_str().unwrap()];
+    for e in extra {
+        args.push("--set");
+        args.push(e);
+    }
+    let (code, _, err) = outcome(&alfd(&args));
+    assert_eq!(code, 0, "{err}");
+    out
+}
+
+#[test]
+fn same_seed_gives_identical_files() {
+    let d = tempfile::tempdir().unwrap();
+    let a = run_tiny(d.path(), "a", &[]);
+    let b = run_tiny(d.path(), "b", &[]);
+    let (fa, fb) = (files(&a), files(&b));
+    assert_eq!(fa.iter().map(|f| &f.0).collect::<Vec<_>>(), fb.iter().map(|f| &f.0).collect::<Vec<_>>());
+    for ((name, x), (_, y)) in fa.iter().zip(&fb) {
+        assert!(x == y, "{name} differs between identical runs");
+    }
+    let c = run_tiny(d.path(), "c", &["seed=6"]);
+    assert_ne!(std::fs::read(a.join("metrics.csv")).unwrap(), std::fs::read(c.join("metrics.csv")).unwrap());
+}
+
+#[test]
+fn thread_count_does_not_change_results() {
+    let d = tempfile::tempdir().unwrap();
+    let one = run_tiny(d.path(), "one", &["threads=1"]);
+    let two = run_tiny(d.path(), "two", &["threads=2"]);
+    assert_eq!(std::fs::read(one.join("metrics.csv")).unwrap(), std::fs::read(two.join("metrics.csv")).unwrap());
+}
+
+#[test]
+fn report_rebuilds_summary_byte_for_byte() {
+    let d = tempfile::tempdir().unwrap();
+    let out = run_tiny(d.path(), "r", &[]);
+    let before = std::fs::read(out.join("summary.md")).unwrap();
+    let png_before = std::fs::read(out.join("plots/learning_curve.png")).unwrap();
+    std::fs::remove_file(out.join("summary.md")).unwrap();
+    std::fs::remove_dir_all(out.join("plots")).unwrap();
+    let (code, _, err) = outcome(&alfd(&["report", out.to_str().unwrap()]));
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read(out.join("summary.md")).unwrap(), before);
+    assert_eq!(std::fs::read(out.join("plots/learning_curve.png")).unwrap(), png_before);
+}
