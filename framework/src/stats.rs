@@ -5,6 +5,8 @@
 //! All tests are two-sided. Values are checked against scipy 1.17 in the
 //! unit tests (`scipy.stats.ttest_rel`, `wilcoxon`, `levene`).
 
+#![allow(clippy::excessive_precision, reason = "published coefficients and reference values are kept digit for digit")]
+
 use serde::{Deserialize, Serialize};
 
 /// The outcome of a hypothesis test.
@@ -441,6 +443,7 @@ mod tests {
     // Reference values: scipy 1.17.1 (`ttest_rel`, `wilcoxon`, `levene`) on
     // the same data; the script that produced them is in the test's comment.
     const A: [f64; 9] = [1.83, 0.50, 1.62, 2.48, 1.68, 1.88, 1.55, 3.06, 1.30];
+    #[allow(clippy::approx_constant, reason = "3.14 is a data value, not pi")]
     const B: [f64; 9] = [0.878, 0.647, 0.598, 2.05, 1.06, 1.29, 1.06, 3.14, 1.29];
     const X: [f64; 60] = [
         1.61, 0.23, 1.13, 0.83, 0.86, 0.94, 0.39, 0.93, 0.74, 2.0, 1.07, 0.89, 0.92, 0.8, 0.68, 0.88, 1.14, 0.93, 1.29,
