@@ -1,6 +1,8 @@
 //! Integration tests of the `alfd` binary and of small whole experiments,
 //! built as one test binary. Each module holds one kind of test:
 
+#![allow(clippy::unwrap_used, reason = "integration tests fail by panicking")]
+
 // Shared helpers: run the binary, make temporary configs, read run folders.
 mod util;
 // The command line: exit codes and messages for bad configs and data.
