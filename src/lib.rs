@@ -36,3 +36,9 @@ pub fn builtin_registry() -> Result<Registry, RegistryError> {
     alfd_worlds::register(&mut registry)?;
     Ok(registry)
 }
+
+/// The plugin guide (`docs/plugins.md`), compiled as a doctest so its code
+/// cannot drift from the API.
+#[doc = include_str!("../docs/plugins.md")]
+#[cfg(doctest)]
+pub struct PluginGuide;
