@@ -47,6 +47,15 @@ pub trait DensityModel: Send + Sync {
     fn fit(&mut self, samples: Samples<'_>, rng: &mut StreamRng) -> Result<(), PluginError>;
     /// Novelty of one vector (must have the fitted dimension).
     fn score(&self, x: &[f32]) -> f64;
+    /// The fitted model's low-dimensional embedding of `x` (PCA scores for
+    /// `pca-kmeans`), for feature-space plots. Default: none.
+    fn project(&self, _x: &[f32]) -> Option<Vec<f64>> {
+        None
+    }
+    /// Cluster centres / components in the embedding space, for plots. Default: none.
+    fn centres(&self) -> Vec<Vec<f64>> {
+        Vec::new()
+    }
     /// Novelty of every vector of `samples`, written into `out`.
     fn score_many(&self, samples: Samples<'_>, out: &mut [f64]) {
         for (i, o) in out.iter_mut().enumerate() {

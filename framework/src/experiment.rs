@@ -136,10 +136,27 @@ fn resolve<D: Domain>(config: &ExperimentConfig, registry: &Registry) -> Result<
         Ok(SeedSetConfig { size: s.size, strategy })
     };
     c.seed_set = resolve_seed(&config.seed_set, "seed_set")?;
+    let shared_seed_size = c.seed_set.size;
     for (i, arm) in c.arms.iter_mut().enumerate() {
         let key = format!("arms[{i}]");
         arm.strategy = p.strategies.resolve(&arm.strategy, &format!("{key}.strategy"))?;
-        p.strategies.build(&arm.strategy, registry, &format!("{key}.strategy"))?;
+        let strategy = p.strategies.build(&arm.strategy, registry, &format!("{key}.strategy"))?;
+        let need = strategy.min_training_set();
+        let (have, seed_key) = match &arm.seed_set {
+            Some(s) => (s.size, format!("{key}.seed_set.size")),
+            None => (shared_seed_size, "seed_set.size".to_string()),
+        };
+        if have < need {
+            return Err(ConfigError::InvalidValue {
+                key: seed_key,
+                value: have.to_string(),
+                allowed: format!(
+                    "at least {need}: arm \"{}\" uses strategy {}, which needs a training set to start from",
+                    arm.name,
+                    strategy.name()
+                ),
+            });
+        }
         if let Some(l) = &arm.learner {
             let l = p.learners.resolve(l, &format!("{key}.learner"))?;
             p.learners.build(&l, registry, &format!("{key}.learner"))?;

@@ -54,6 +54,13 @@ pub trait QueryStrategy<D: Domain>: Send {
     fn figures(&self) -> Vec<Figure> {
         Vec::new()
     }
+    /// The smallest training set this strategy can work from (query by
+    /// bagging needs demonstrations to resample). The loop checks it against
+    /// the seed set before running, so the mistake is a config error.
+    /// Default: 0.
+    fn min_training_set(&self) -> usize {
+        0
+    }
 }
 
 /// How a batch is drawn from scored candidates.

@@ -3,6 +3,9 @@
 //! Query strategies and density models:
 //!
 //! * [`random`] — uniform random waypoint pairs (the passive baseline);
+//! * [`novelty`] — pairs whose paths cross terrain unlike the training data;
+//! * [`qbb`] — query by bagging: where bootstrap-trained costmaps disagree;
+//! * [`plan_divergence`] — where plans under lower and upper cost bounds differ;
 //! * [`expert_choice`] — a person's choice: routes between familiar landmarks, repeated;
 //!
 //! Each plugin is one module with its params, implementation and unit
@@ -11,12 +14,21 @@
 use alfd_framework::error::RegistryError;
 use alfd_framework::registry::Registry;
 
+pub mod candidates;
+pub mod committee;
 pub mod expert_choice;
+pub mod maps;
+pub mod novelty;
+pub mod plan_divergence;
+pub mod qbb;
 pub mod random;
 
 /// Adds every strategy and density model of this crate to `registry`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     expert_choice::register(registry)?;
+    novelty::register(registry)?;
+    qbb::register(registry)?;
+    plan_divergence::register(registry)?;
     random::register(registry)?;
     Ok(())
 }

@@ -1,0 +1,266 @@
+//! `novelty`: ask about terrain unlike anything the learner has seen
+//! (Silver, Bagnell & Stentz, "Active Learning from Demonstration for Robust
+//! Autonomous Navigation", ICRA 2012, §III-A and Figs. 2 and 4).
+//!
+//! 1. A density model (default `pca-kmeans`: PCA 30 → 3, K-means with 40
+//!    centres, novelty = squared distance to the nearest centre) is fitted on
+//!    every feature vector the learner met in training — the cells of the
+//!    demonstrated and planned paths ([`NavModel::encountered`]). With an empty
+//!    training set it is fitted on a random subset of the whole map.
+//! 2. Every cell of the map gets a novelty score (the novelty map).
+//! 3. `candidates` random start/goal pairs are planned under the current cost
+//!    and, when `hypotheses` includes `"initial"`, under the initial
+//!    constant-cost hypothesis; novelty is aggregated along each plan (`sum`,
+//!    `mean` or `max`) and a pair scores the largest aggregate.
+//! 4. The batch is drawn at random with probability proportional to the
+//!    score (`proportional`, the paper's choice) or the top scores are taken
+//!    (`greedy`).
+//!
+//! Our choices beyond the paper: candidates share start cells (one
+//! one-to-all search per start), and the fit set is capped at
+//! `max_fit_vectors` by a seeded random subsample.
+
+mod params;
+
+pub use params::NoveltyParams;
+pub(crate) use params::check_candidates;
+
+use crate::candidates::{self, Scored};
+use crate::maps;
+use alfd_framework::density::{DensityModel, Samples};
+use alfd_framework::figure::{ChartFigure, ColorMap, Figure, Panel, Series};
+use alfd_framework::prelude::*;
+use rand::Rng;
+
+/// The novelty strategy.
+pub struct Novelty {
+    params: NoveltyParams,
+    density: Box<dyn DensityModel>,
+    last: Option<LastRound>,
+}
+
+/// What the last selection saw, for figures.
+struct LastRound {
+    shape: Shape,
+    novelty: Vec<f64>,
+    chosen_paths: Vec<Vec<Cell>>,
+    imagery: Figure,
+    scatter: Option<Figure>,
+}
+
+impl Novelty {
+    /// A novelty strategy with its (unfitted) density model.
+    pub fn new(params: NoveltyParams, density: Box<dyn DensityModel>) -> Result<Self, ParamError> {
+        params.validate()?;
+        Ok(Self { params, density, last: None })
+    }
+
+    /// Fits the density on what the learner met (or a random map subset) and
+    /// returns the row-major novelty of every cell, and the fit vectors used.
+    pub fn novelty_map(
+        &mut self,
+        view: &NavView,
+        model: &NavModel,
+        rng: &mut StreamRng,
+    ) -> Result<(Vec<f64>, Vec<f32>), PluginError> {
+        let f = &view.features;
+        let s = f.shape();
+        let cells: Vec<usize> = if model.encountered.is_empty() {
+            (0..self.params.seed_cells.min(s.len())).map(|_| rng.gen_range(0..s.len())).collect()
+        } else if model.encountered.len() > self.params.max_fit_vectors {
+            (0..self.params.max_fit_vectors)
+                .map(|_| model.encountered[rng.gen_range(0..model.encountered.len())] as usize)
+                .collect()
+        } else {
+            model.encountered.iter().map(|&i| i as usize).collect()
+        };
+        let mut fit = Vec::with_capacity(cells.len() * f.bands());
+        for &c in &cells {
+            fit.extend_from_slice(f.at(c));
+        }
+        self.density.fit(Samples::new(&fit, f.bands()), rng)?;
+        let mut novelty = vec![0.0; s.len()];
+        self.density.score_many(Samples::new(f.as_slice(), f.bands()), &mut novelty);
+        Ok((novelty, fit))
+    }
+
+    fn scatter(&self, view: &NavView, fit: &[f32], chosen: &[Vec<Cell>], rng: &mut StreamRng) -> Option<Figure> {
+        let f = &view.features;
+        let bands = f.bands();
+        let n_fit = fit.len() / bands;
+        let take = 3000.min(n_fit);
+        let mut old = Vec::with_capacity(take);
+        for _ in 0..take {
+            let i = rng.gen_range(0..n_fit);
+            old.push(self.density.project(&fit[i * bands..(i + 1) * bands])?);
+        }
+        let new: Vec<Vec<f64>> = chosen
+            .iter()
+            .flatten()
+            .step_by(2)
+            .filter_map(|&c| self.density.project(f.at(f.shape().index(c))))
+            .collect();
+        let centres = self.density.centres();
+        let dims = old.first().map_or(0, Vec::len);
+        if dims < 2 {
+            return None;
+        }
+        let axes: Vec<(usize, usize)> = if dims >= 3 { vec![(0, 1), (0, 2)] } else { vec![(0, 1)] };
+        let col = |v: &[Vec<f64>], k: usize| v.iter().map(|p| p[k]).collect::<Vec<f64>>();
+        let panels = axes
+            .into_iter()
+            .map(|(a, b)| Panel {
+                title: format!("PC{} vs PC{}", a + 1, b + 1),
+                x_label: format!("PC{}", a + 1),
+                y_label: format!("PC{}", b + 1),
+                series: vec![
+                    Series::points("training examples", col(&old, a), col(&old, b)).with_color([150, 150, 150]),
+                    Series::points("queried paths", col(&new, a), col(&new, b)).with_color([255, 127, 14]),
+                    Series::points("K-means centres", col(&centres, a), col(&centres, b)).with_color([20, 20, 20]),
+                ],
+                ..Panel::default()
+            })
+            .collect();
+        Some(Figure::Chart(ChartFigure {
+            name: "novelty_feature_space".into(),
+            title: "Feature space (PCA) of training examples and new queries".into(),
+            panels,
+            columns: 2,
+        }))
+    }
+}
+
+impl QueryStrategy<Navigation> for Novelty {
+    fn name(&self) -> &'static str {
+        "novelty"
+    }
+
+    fn select(
+        &mut self,
+        ctx: &QueryContext<'_, Navigation>,
+        budget: usize,
+        rng: &mut StreamRng,
+    ) -> Result<Vec<PathQuery>, PluginError> {
+        let (novelty, fit) = self.novelty_map(ctx.view, ctx.model, rng)?;
+        let spec = self.params.candidate_spec();
+        let pool = candidates::draw(ctx.view, &spec, rng);
+        let Scored { queries, scores, plans } = candidates::score(ctx.view, ctx.model, pool, &novelty, &spec);
+        let chosen = alfd_framework::query::choose(self.params.selection, &scores, budget, rng);
+        let chosen_paths: Vec<Vec<Cell>> =
+            chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect();
+        let scatter = self.scatter(ctx.view, &fit, &chosen_paths, rng);
+        let imagery = maps::paths_over_imagery(
+            "novelty_queries",
+            "Queries chosen by novelty (predicted paths)",
+            ctx.view,
+            chosen_paths.clone(),
+            "predicted path",
+        );
+        self.last = Some(LastRound { shape: ctx.view.shape(), novelty, chosen_paths, imagery, scatter });
+        Ok(chosen.into_iter().map(|i| queries[i]).collect())
+    }
+
+    fn figures(&self) -> Vec<Figure> {
+        let Some(l) = &self.last else { return Vec::new() };
+        let map = maps::scalar(
+            "novelty_map",
+            "Novelty of every cell",
+            l.shape,
+            l.novelty.clone(),
+            ColorMap::Viridis,
+            false,
+            "novelty",
+        );
+        let mut figs = vec![maps::with_paths(map, &l.chosen_paths, [255, 255, 255]), l.imagery.clone()];
+        figs.extend(l.scatter.clone());
+        figs
+    }
+}
+
+/// Registers `novelty`.
+pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
+    registry.navigation.strategies.add(
+        "novelty",
+        "pairs whose paths cross terrain unlike the training data (PCA + K-means density)",
+        |p: NoveltyParams, ctx| {
+            let density = ctx.registry.densities.build(&p.density, ctx.registry, &ctx.key_of("density"))?;
+            Ok(Box::new(Novelty::new(p, density).map_err(|e| ConfigError::from_param(ctx.key, e))?))
+        },
+    )
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::candidates::Hypothesis;
+    use alfd_framework::test_utils::{ConstantLearner, PlanningOracle, two_terrain_cost, two_terrain_scene};
+
+    /// Novelty = squared distance to the nearest fitted vector's first two
+    /// features, on distinct fitted values: a tiny exact density for tests.
+    pub(crate) struct NearestValue(pub Vec<(f32, f32)>);
+    impl DensityModel for NearestValue {
+        fn name(&self) -> &'static str {
+            "nearest-value"
+        }
+        fn fit(&mut self, s: Samples<'_>, _rng: &mut StreamRng) -> Result<(), PluginError> {
+            self.0 = (0..s.len()).map(|i| (s.row(i)[0], s.row(i)[1])).collect();
+            self.0.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            self.0.dedup();
+            Ok(())
+        }
+        fn score(&self, x: &[f32]) -> f64 {
+            self.0
+                .iter()
+                .map(|&(a, b)| f64::from((x[0] - a).powi(2) + (x[1] - b).powi(2)))
+                .fold(f64::INFINITY, f64::min)
+        }
+    }
+
+    #[test]
+    fn novelty_is_high_on_unseen_terrain_and_queries_go_there() {
+        // Train only on the road rows: grass is novel.
+        let scene = two_terrain_scene(Shape::new(24, 24));
+        let oracle = PlanningOracle::new(two_terrain_cost(&scene));
+        let mut data = NavDataset::default();
+        let q = PathQuery::new(Cell::new(0, 0), Cell::new(0, 23));
+        data.push(q, oracle.answer(&q, &mut stream(0, "o", 0)).unwrap());
+        let learner = ConstantLearner(1.0);
+        let model = learner.fit(&scene.view, &data, &mut stream(0, "f", 0)).unwrap();
+        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        let params = NoveltyParams {
+            candidates: 60,
+            starts: 6,
+            hypotheses: vec![Hypothesis::Current],
+            selection: SelectionRule::Greedy,
+            ..Default::default()
+        };
+        let mut s = Novelty::new(params, Box::new(NearestValue(Vec::new()))).unwrap();
+        let chosen = s.select(&ctx, 3, &mut stream(2, "s", 0)).unwrap();
+        let (nov, _) = s.novelty_map(&scene.view, &model, &mut stream(3, "s", 0)).unwrap();
+        let classes = &scene.truth.classes.as_ref().unwrap().classes;
+        let mean_of = |k: u8| {
+            let v: Vec<f64> = classes.as_slice().iter().zip(&nov).filter(|(c, _)| **c == k).map(|(_, n)| *n).collect();
+            v.iter().sum::<f64>() / v.len() as f64
+        };
+        assert!(mean_of(1) > mean_of(0) + 0.5, "grass {} vs road {}", mean_of(1), mean_of(0));
+        assert_eq!(chosen.len(), 3);
+        assert_eq!(s.figures().len(), 2, "novelty map and chosen paths (the test density has no projection)");
+    }
+
+    #[test]
+    fn same_seed_same_queries() {
+        let scene = two_terrain_scene(Shape::new(16, 16));
+        let data = NavDataset::default();
+        let learner = ConstantLearner(1.0);
+        let model = learner.fit(&scene.view, &data, &mut stream(0, "f", 0)).unwrap();
+        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        let run = |seed| {
+            let p = NoveltyParams { candidates: 20, starts: 4, seed_cells: 50, ..Default::default() };
+            Novelty::new(p, Box::new(NearestValue(Vec::new())))
+                .unwrap()
+                .select(&ctx, 4, &mut stream(seed, "s", 0))
+                .unwrap()
+        };
+        assert_eq!(run(1), run(1));
+    }
+}
