@@ -126,6 +126,8 @@ pub struct ArmConfig {
     pub learner: Option<PluginSpec>,
     /// A seed set for this arm only (default: the experiment's, shared by all arms).
     pub seed_set: Option<SeedSetConfig>,
+    /// Start from another arm's or a saved training set instead of a seed set.
+    pub seed_from: Option<SeedFrom>,
 }
 
 impl Default for ArmConfig {
@@ -138,6 +140,7 @@ impl Default for ArmConfig {
             max_queries: 0,
             learner: None,
             seed_set: None,
+            seed_from: None,
         }
     }
 }
@@ -148,12 +151,66 @@ impl Default for ArmConfig {
 pub enum DesignConfig {
     /// Active-learning rounds from a seed set, per arm and repetition.
     Sequential {},
+    /// Each arm's training set (from its rounds, a saved file or another arm)
+    /// is evaluated on random subsets of each size (Silver et al. Fig. 1b, 6b/c).
+    Subsets(SubsetsDesign),
+    /// From random base subsets of a fixed pool of expert paths, active rounds
+    /// per strategy versus more paths from the pool (Silver et al. Fig. 7).
+    Augment(AugmentDesign),
 }
 
 impl Default for DesignConfig {
     fn default() -> Self {
         DesignConfig::Sequential {}
     }
+}
+
+/// Parameters of the `subsets` design.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SubsetsDesign {
+    /// Subset sizes, increasing (sizes above an arm's set size are skipped for it).
+    pub sizes: Vec<usize>,
+    /// Random subsets drawn per size (R); the draws are shared by all arms.
+    pub subsets: usize,
+}
+
+impl Default for SubsetsDesign {
+    fn default() -> Self {
+        Self { sizes: (1..=12).map(|k| 5 * k).collect(), subsets: 20 }
+    }
+}
+
+/// Parameters of the `augment` design. The world (and validation set) is the
+/// same for every repetition; repetition `r` starts from base subset `r`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AugmentDesign {
+    /// Size of the pool of expert queries, chosen once per world.
+    pub pool_size: usize,
+    /// The strategy choosing the pool (under the learner's prior).
+    pub pool_strategy: PluginSpec,
+    /// Size of each repetition's random base subset of the pool.
+    pub base_size: usize,
+}
+
+impl Default for AugmentDesign {
+    fn default() -> Self {
+        Self { pool_size: 60, pool_strategy: PluginSpec::of_kind("expert-choice"), base_size: 30 }
+    }
+}
+
+/// Where an arm's initial training set comes from instead of a seed set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct SeedFrom {
+    /// Another arm of this experiment: its training set (same repetition).
+    pub arm: Option<String>,
+    /// A saved training set (`training_sets/<arm>/rep<r>.json` of a run);
+    /// `{rep}` in the path is replaced by the repetition number.
+    pub file: Option<String>,
+    /// Use the first `count` examples (0 = all).
+    pub count: usize,
 }
 
 /// A whole experiment.
@@ -271,6 +328,81 @@ impl ExperimentConfig {
             if a.rounds > 0 && a.batch == 0 {
                 return Err(invalid(format!("arms[{i}].batch"), "0".into(), "at least 1 when rounds > 0"));
             }
+        }
+        for (i, a) in self.arms.iter().enumerate() {
+            if let Some(f) = &a.seed_from {
+                let key = format!("arms[{i}].seed_from");
+                match (&f.arm, &f.file) {
+                    (Some(_), Some(_)) | (None, None) => {
+                        return Err(invalid(key, "{..}".into(), "a table with exactly one of `arm` or `file`"));
+                    }
+                    (Some(other), None) => {
+                        let Some(j) = self.arms.iter().position(|b| &b.name == other) else {
+                            return Err(invalid(
+                                format!("{key}.arm"),
+                                format!("\"{other}\""),
+                                "the name of another arm",
+                            ));
+                        };
+                        if j == i {
+                            return Err(invalid(
+                                format!("{key}.arm"),
+                                format!("\"{other}\""),
+                                "another arm than itself",
+                            ));
+                        }
+                    }
+                    (None, Some(_)) => {}
+                }
+                if a.seed_set.is_some() {
+                    return Err(invalid(
+                        format!("arms[{i}].seed_set"),
+                        "{..}".into(),
+                        "absent when seed_from is given",
+                    ));
+                }
+            }
+        }
+        // seed_from chains must not loop
+        for (i, a) in self.arms.iter().enumerate() {
+            let mut cur = a;
+            for _ in 0..=self.arms.len() {
+                match cur.seed_from.as_ref().and_then(|f| f.arm.as_ref()) {
+                    Some(n) => cur = self.arms.iter().find(|b| &b.name == n).unwrap_or(cur),
+                    None => break,
+                }
+                if std::ptr::eq(cur, a) {
+                    return Err(invalid(
+                        format!("arms[{i}].seed_from.arm"),
+                        format!("\"{}\"", a.name),
+                        "a chain of arms without a cycle",
+                    ));
+                }
+            }
+        }
+        match &self.design {
+            DesignConfig::Subsets(d) => {
+                if d.sizes.is_empty() || d.sizes.contains(&0) || d.sizes.windows(2).any(|w| w[0] >= w[1]) {
+                    return Err(invalid(
+                        "design.sizes".into(),
+                        format!("{:?}", d.sizes),
+                        "a non-empty increasing list of sizes >= 1",
+                    ));
+                }
+                if d.subsets == 0 {
+                    return Err(invalid("design.subsets".into(), "0".into(), "at least 1"));
+                }
+            }
+            DesignConfig::Augment(d) => {
+                if d.base_size == 0 || d.base_size > d.pool_size {
+                    return Err(invalid(
+                        "design.base_size".into(),
+                        d.base_size.to_string(),
+                        &format!("between 1 and pool_size = {}", d.pool_size),
+                    ));
+                }
+            }
+            DesignConfig::Sequential {} => {}
         }
         if let MapRounds::Named(s) = &self.output.maps {
             if !["none", "final", "all"].contains(&s.as_str()) {

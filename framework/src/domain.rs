@@ -17,6 +17,7 @@ use crate::registry::{DomainPlugins, Registry};
 use crate::rng::StreamRng;
 use rand::Rng;
 use serde::Serialize;
+use serde::de::DeserializeOwned;
 use std::fmt::Debug;
 
 /// One family of experiments (navigation, skills).
@@ -32,10 +33,10 @@ pub trait Domain: Sized + Send + Sync + 'static {
     /// What a simulated oracle can hand to the evaluation (navigation: the
     /// true cost grid), so that metrics like regret need no back door.
     type Reference: Send + Sync + 'static;
-    /// A question to the teacher.
-    type Query: Clone + Debug + Send + Sync + Serialize + 'static;
+    /// A question to the teacher (serialisable: runs save their training sets).
+    type Query: Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 'static;
     /// The teacher's answer.
-    type Answer: Answer + Clone + Debug + Send + Sync + 'static;
+    type Answer: Answer + Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 'static;
     /// The training set.
     type Dataset: Dataset<Self>;
     /// A fitted model.

@@ -1,4 +1,4 @@
-//! The experiment loop (`sequential` design).
+//! The experiment loop and its designs (`sequential`, `subsets`, `augment`).
 //!
 //! For every repetition: generate the world, build its oracle and evaluator
 //! (the validation set is shared by all arms of the repetition), answer the
@@ -11,13 +11,13 @@
 //! run is bit-identical on any number of threads, and adding an arm does not
 //! change the numbers of the others.
 
-use crate::config::{ArmConfig, ExperimentConfig, PluginSpec, SeedSetConfig};
+use crate::config::{ArmConfig, DesignConfig, ExperimentConfig, PluginSpec, SeedSetConfig, SubsetsDesign};
 use crate::domain::{Answer, Dataset, Domain, Effort};
-use crate::error::{ConfigError, Error, PluginError};
+use crate::error::{ConfigError, DataError, Error, PluginError};
 use crate::evaluator::Evaluator;
 use crate::figure::Figure;
 use crate::learner::Learner;
-use crate::metrics::{Measurement, MetricInfo};
+use crate::metrics::{Measurement, MetricInfo, MetricValue};
 use crate::nav::Navigation;
 use crate::oracle::Oracle;
 use crate::output::RunDir;
@@ -27,10 +27,11 @@ use crate::report::{self, RunMeta};
 use crate::rng::{derive_seed, stream};
 use crate::skill::Skill;
 use crate::world::Scene;
+use rand::seq::SliceRandom;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 /// How to run (from the command line, not the config).
 #[derive(Debug, Clone)]
@@ -136,15 +137,33 @@ fn resolve<D: Domain>(config: &ExperimentConfig, registry: &Registry) -> Result<
         Ok(SeedSetConfig { size: s.size, strategy })
     };
     c.seed_set = resolve_seed(&config.seed_set, "seed_set")?;
-    let shared_seed_size = c.seed_set.size;
+    let mut shared_seed_size = c.seed_set.size;
+    let mut shared_seed_key = "seed_set.size".to_string();
+    if let DesignConfig::Augment(d) = &mut c.design {
+        d.pool_strategy = p.strategies.resolve(&d.pool_strategy, "design.pool_strategy")?;
+        p.strategies.build(&d.pool_strategy, registry, "design.pool_strategy")?;
+        if c.seed_set.size > 0 {
+            return Err(ConfigError::Schema {
+                key: "seed_set".into(),
+                message:
+                    "the augment design starts every repetition from design.base_size pool examples; remove [seed_set]"
+                        .into(),
+            });
+        }
+        shared_seed_size = d.base_size;
+        shared_seed_key = "design.base_size".into();
+    }
     for (i, arm) in c.arms.iter_mut().enumerate() {
         let key = format!("arms[{i}]");
         arm.strategy = p.strategies.resolve(&arm.strategy, &format!("{key}.strategy"))?;
         let strategy = p.strategies.build(&arm.strategy, registry, &format!("{key}.strategy"))?;
         let need = strategy.min_training_set();
-        let (have, seed_key) = match &arm.seed_set {
-            Some(s) => (s.size, format!("{key}.seed_set.size")),
-            None => (shared_seed_size, "seed_set.size".to_string()),
+        let (have, seed_key) = match (&arm.seed_set, &arm.seed_from) {
+            // a saved or another arm's set: its size is known only when running
+            (_, Some(f)) if f.count == 0 => (need, String::new()),
+            (_, Some(f)) => (f.count, format!("{key}.seed_from.count")),
+            (Some(s), None) => (s.size, format!("{key}.seed_set.size")),
+            (None, None) => (shared_seed_size, shared_seed_key.clone()),
         };
         if have < need {
             return Err(ConfigError::InvalidValue {
@@ -174,25 +193,72 @@ struct RepEnv<'a, D: Domain> {
     rep: usize,
     seed: u64,
     scene: Scene<D>,
-    oracle: Box<dyn Oracle<D>>,
-    evaluator: Box<dyn Evaluator<D>>,
+    oracle: Arc<dyn Oracle<D>>,
+    evaluator: Arc<dyn Evaluator<D>>,
     registry: &'a Registry,
     config: &'a ExperimentConfig,
     dir: &'a RunDir,
     figures: bool,
 }
 
-/// A training set and what it cost.
+/// A training set, the (query, answer) pairs it was built from, and what it cost.
 struct Answered<D: Domain> {
     data: D::Dataset,
+    pairs: Vec<(D::Query, D::Answer)>,
     effort: Effort,
-    queries: usize,
 }
 
 impl<D: Domain> Clone for Answered<D> {
     fn clone(&self) -> Self {
-        Self { data: self.data.clone(), effort: self.effort.clone(), queries: self.queries }
+        Self { data: self.data.clone(), pairs: self.pairs.clone(), effort: self.effort.clone() }
     }
+}
+
+impl<D: Domain> Answered<D> {
+    fn empty() -> Self {
+        Self { data: D::Dataset::default(), pairs: Vec::new(), effort: Effort::default() }
+    }
+    fn from_pairs(pairs: Vec<(D::Query, D::Answer)>) -> Self {
+        let mut out = Self::empty();
+        for (q, a) in pairs {
+            out.push(q, a);
+        }
+        out
+    }
+    fn push(&mut self, q: D::Query, a: D::Answer) {
+        self.effort.add(&a.effort());
+        self.pairs.push((q.clone(), a.clone()));
+        self.data.push(q, a);
+    }
+    fn queries(&self) -> usize {
+        self.pairs.len()
+    }
+}
+
+/// One saved example of a training set (`training_sets/<arm>/rep<r>.json`).
+#[derive(Serialize, serde::Deserialize)]
+struct SavedExample<Q, A> {
+    query: Q,
+    answer: A,
+}
+
+/// The world, oracle and evaluator of one world seed.
+fn build_world<D: Domain>(
+    cfg: &ExperimentConfig,
+    registry: &Registry,
+    tools: &D::Tools,
+    world_seed: u64,
+) -> Result<(Scene<D>, Arc<dyn Oracle<D>>, Arc<dyn Evaluator<D>>), Error> {
+    let p = D::plugins(registry);
+    let world = p.worlds.build(&cfg.world, registry, "world")?;
+    let oracle_factory = p.oracles.build(cfg.oracle.as_ref().unwrap_or(&PluginSpec::default()), registry, "oracle")?;
+    let eval_factory =
+        p.evaluators.build(cfg.evaluation.as_ref().unwrap_or(&PluginSpec::default()), registry, "evaluation")?;
+    let scene = world.generate(tools, &mut stream(world_seed, "world", 0))?;
+    let oracle: Arc<dyn Oracle<D>> = Arc::from(oracle_factory.make(&scene)?);
+    let evaluator: Arc<dyn Evaluator<D>> =
+        Arc::from(eval_factory.make(&scene, oracle.as_ref(), &mut stream(world_seed, "evaluation", 0))?);
+    Ok((scene, oracle, evaluator))
 }
 
 fn run_domain<D: Domain>(
@@ -203,25 +269,35 @@ fn run_domain<D: Domain>(
     let resolved = resolve::<D>(config, registry)?;
     let cfg = &resolved.config;
     let dir = RunDir::create(&options.out, options.force)?;
-    let p = D::plugins(registry);
     let tools = D::tools(cfg, registry)?;
-    let world = p.worlds.build(&cfg.world, registry, "world")?;
-    let oracle_factory = p.oracles.build(cfg.oracle.as_ref().unwrap_or(&PluginSpec::default()), registry, "oracle")?;
-    let eval_factory =
-        p.evaluators.build(cfg.evaluation.as_ref().unwrap_or(&PluginSpec::default()), registry, "evaluation")?;
 
-    let steps: u64 = cfg.arms.iter().map(|a| a.rounds as u64 + 1).sum::<u64>() * cfg.repetitions as u64;
-    let bar = progress_bar(options.progress, steps, &cfg.name);
+    let per_rep: u64 = match &cfg.design {
+        DesignConfig::Subsets(d) => cfg.arms.len() as u64 * d.sizes.len() as u64,
+        _ => cfg.arms.iter().map(|a| a.rounds as u64 + 1).sum::<u64>(),
+    };
+    let bar = progress_bar(options.progress, per_rep * cfg.repetitions as u64, &cfg.name);
     let mut rows: Vec<Measurement> = Vec::new();
     let mut query_log: Vec<QueryRecord> = Vec::new();
     let mut metric_infos: Vec<MetricInfo> = Vec::new();
+    // The augment design keeps one world (and its expert pool) for every repetition.
+    let mut fixed_world: Option<(Scene<D>, Arc<dyn Oracle<D>>, Arc<dyn Evaluator<D>>)> = None;
+    let mut fixed_pool: Option<Answered<D>> = None;
 
     for rep in 0..cfg.repetitions {
         let seed = derive_seed(cfg.seed, "repetition", rep as u64);
+        let fixed = matches!(cfg.design, DesignConfig::Augment(_));
         bar.set_message(format!("repetition {}/{}: world", rep + 1, cfg.repetitions));
-        let scene = world.generate(&tools, &mut stream(seed, "world", 0))?;
-        let oracle = oracle_factory.make(&scene)?;
-        let evaluator = eval_factory.make(&scene, oracle.as_ref(), &mut stream(seed, "evaluation", 0))?;
+        let (scene, oracle, evaluator) = match (&fixed_world, fixed) {
+            (Some((s, o, e)), true) => (s.clone(), Arc::clone(o), Arc::clone(e)),
+            _ => {
+                let world_seed = if fixed { derive_seed(cfg.seed, "world", 0) } else { seed };
+                let built = build_world::<D>(cfg, registry, &tools, world_seed)?;
+                if fixed {
+                    fixed_world = Some((built.0.clone(), Arc::clone(&built.1), Arc::clone(&built.2)));
+                }
+                built
+            }
+        };
         if metric_infos.is_empty() {
             metric_infos = evaluator.metrics();
         }
@@ -236,27 +312,71 @@ fn run_domain<D: Domain>(
             dir: &dir,
             figures: rep < cfg.output.map_repetitions,
         };
-        if env.figures {
+        if env.figures && !(fixed && rep > 0) {
             for f in env.evaluator.scene_figures() {
                 write_figure(&dir, &format!("maps/rep{rep}"), &f)?;
             }
         }
         bar.set_message(format!("repetition {}/{}: seed set", rep + 1, cfg.repetitions));
-        let shared_seed = answer_seed_set(&env, &cfg.seed_set, "seed-set")?;
+        let (shared_seed, pool) = match &cfg.design {
+            DesignConfig::Augment(d) => {
+                if fixed_pool.is_none() {
+                    let spec = SeedSetConfig { size: d.pool_size, strategy: d.pool_strategy.clone() };
+                    let world_seed = derive_seed(cfg.seed, "world", 0);
+                    fixed_pool =
+                        Some(answer_seed_set(&env, &spec, "design.pool_strategy", world_seed, "augment/pool")?);
+                }
+                let all = fixed_pool.as_ref().map(|p| p.pairs.clone()).unwrap_or_default();
+                let mut order: Vec<usize> = (0..all.len()).collect();
+                order.shuffle(&mut stream(seed, "augment/base", 0));
+                let base =
+                    Answered::from_pairs(order[..d.base_size.min(all.len())].iter().map(|&i| all[i].clone()).collect());
+                let rest: Vec<D::Query> =
+                    order[d.base_size.min(all.len())..].iter().map(|&i| all[i].0.clone()).collect();
+                (base, rest)
+            }
+            _ => (answer_seed_set(&env, &cfg.seed_set, "seed_set.strategy", seed, "seed-set")?, Vec::new()),
+        };
         bar.set_message(format!("repetition {}/{}: arms", rep + 1, cfg.repetitions));
-        let results: Vec<Result<ArmResult, Error>> = cfg
-            .arms
-            .par_iter()
-            .map(|arm| {
-                let seed_set = match &arm.seed_set {
-                    Some(s) => answer_seed_set(&env, s, &format!("arm/{}/seed-set", arm.name))?,
-                    None => shared_seed.clone(),
-                };
-                run_arm(&env, arm, seed_set, &bar)
-            })
-            .collect();
-        for r in results {
-            let r = r?;
+        let evaluate_rounds = !matches!(cfg.design, DesignConfig::Subsets(_));
+        let mut finished: Vec<Option<ArmResult<D>>> = (0..cfg.arms.len()).map(|_| None).collect();
+        // Arms run in waves: an arm seeded from another arm waits for it.
+        while finished.iter().any(Option::is_none) {
+            let ready: Vec<usize> = (0..cfg.arms.len())
+                .filter(|&i| finished[i].is_none())
+                .filter(|&i| match cfg.arms[i].seed_from.as_ref().and_then(|f| f.arm.as_ref()) {
+                    Some(other) => {
+                        cfg.arms.iter().position(|a| &a.name == other).is_some_and(|j| finished[j].is_some())
+                    }
+                    None => true,
+                })
+                .collect();
+            if ready.is_empty() {
+                return Err(ConfigError::Usage("arms[].seed_from forms a cycle".into()).into());
+            }
+            let results: Vec<Result<ArmResult<D>, Error>> = ready
+                .par_iter()
+                .map(|&i| {
+                    let arm = &cfg.arms[i];
+                    let start = arm_start(&env, arm, &shared_seed, &finished)?;
+                    run_arm(&env, arm, start, &pool, evaluate_rounds, &bar)
+                })
+                .collect();
+            for (&i, r) in ready.iter().zip(results) {
+                finished[i] = Some(r?);
+            }
+        }
+        let finished: Vec<ArmResult<D>> = finished.into_iter().flatten().collect();
+        if let DesignConfig::Subsets(d) = &cfg.design {
+            bar.set_message(format!("repetition {}/{}: subsets", rep + 1, cfg.repetitions));
+            rows.extend(evaluate_subsets(&env, d, &finished, &bar)?);
+        }
+        for (arm, r) in cfg.arms.iter().zip(finished) {
+            let saved: Vec<SavedExample<&D::Query, &D::Answer>> =
+                r.training.pairs.iter().map(|(q, a)| SavedExample { query: q, answer: a }).collect();
+            let json = serde_json::to_string(&saved)
+                .map_err(|e| Error::Render { name: "training set".into(), message: e.to_string() })?;
+            dir.write(&format!("training_sets/{}/rep{rep}.json", arm.name), json.as_bytes())?;
             rows.extend(r.rows);
             query_log.extend(r.queries);
         }
@@ -269,7 +389,10 @@ fn run_domain<D: Domain>(
         domain: D::NAME.into(),
         arms: cfg.arms.iter().map(|a| a.name.clone()).collect(),
         metrics: metric_infos,
-        repetitions: cfg.repetitions,
+        repetitions: match &cfg.design {
+            DesignConfig::Subsets(d) => cfg.repetitions * d.subsets,
+            _ => cfg.repetitions,
+        },
     };
     let manifest = Manifest {
         alfd_version: env!("CARGO_PKG_VERSION").into(),
@@ -291,13 +414,60 @@ fn run_domain<D: Domain>(
     Ok(RunOutcome { dir: out, summary, measurements: rows })
 }
 
+/// The training set an arm starts from: another arm's, a saved file, its own seed set, or the shared one.
+fn arm_start<D: Domain>(
+    env: &RepEnv<'_, D>,
+    arm: &ArmConfig,
+    shared: &Answered<D>,
+    finished: &[Option<ArmResult<D>>],
+) -> Result<Answered<D>, Error> {
+    let index = env.config.arms.iter().position(|a| a.name == arm.name).unwrap_or(0);
+    let take = |pairs: &[(D::Query, D::Answer)], count: usize| {
+        let n = if count == 0 { pairs.len() } else { count.min(pairs.len()) };
+        Answered::from_pairs(pairs[..n].to_vec())
+    };
+    if let Some(from) = &arm.seed_from {
+        if let Some(other) = &from.arm {
+            let j = env.config.arms.iter().position(|a| &a.name == other);
+            let done = j.and_then(|j| finished[j].as_ref()).ok_or_else(|| {
+                Error::Config(ConfigError::Usage(format!("arms[{index}].seed_from.arm: {other} has not run")))
+            })?;
+            return Ok(take(&done.training.pairs, from.count));
+        }
+        if let Some(file) = &from.file {
+            let path = PathBuf::from(file.replace("{rep}", &env.rep.to_string()));
+            let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+            let saved: Vec<SavedExample<D::Query, D::Answer>> = serde_json::from_str(&text).map_err(|e| {
+                Error::Data(DataError::BadValue {
+                    file: path.clone(),
+                    row: e.line(),
+                    column: e.column().to_string(),
+                    message: format!("not a saved training set: {e}"),
+                })
+            })?;
+            let pairs: Vec<_> = saved.into_iter().map(|s| (s.query, s.answer)).collect();
+            return Ok(take(&pairs, from.count));
+        }
+    }
+    match &arm.seed_set {
+        Some(s) => answer_seed_set(
+            env,
+            s,
+            &format!("arms[{index}].seed_set.strategy"),
+            env.seed,
+            &format!("arm/{}/seed-set", arm.name),
+        ),
+        None => Ok(shared.clone()),
+    }
+}
+
 fn progress_bar(show: bool, steps: u64, name: &str) -> indicatif::ProgressBar {
     if !show {
         return indicatif::ProgressBar::hidden();
     }
     let bar = indicatif::ProgressBar::new(steps);
     if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} rounds  {msg}")
+        indicatif::ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} steps  {msg}")
     {
         bar.set_style(style);
     }
@@ -305,29 +475,40 @@ fn progress_bar(show: bool, steps: u64, name: &str) -> indicatif::ProgressBar {
     bar
 }
 
-/// Asks the seed-set queries under the learner's prior model.
-fn answer_seed_set<D: Domain>(env: &RepEnv<'_, D>, s: &SeedSetConfig, stream_name: &str) -> Result<Answered<D>, Error> {
-    let mut out = Answered { data: D::Dataset::default(), effort: Effort::default(), queries: 0 };
+/// Asks `s.size` queries chosen by `s.strategy` under the learner's prior model,
+/// drawing from streams of `seed` named `stream_name/...`.
+fn answer_seed_set<D: Domain>(
+    env: &RepEnv<'_, D>,
+    s: &SeedSetConfig,
+    key: &str,
+    seed: u64,
+    stream_name: &str,
+) -> Result<Answered<D>, Error> {
+    let mut out = Answered::empty();
     if s.size == 0 {
         return Ok(out);
     }
     let p = D::plugins(env.registry);
     let learner = build_learner(env, None)?;
-    let mut strategy = p.strategies.build(&s.strategy, env.registry, "seed_set.strategy")?;
-    let model = learner.fit(&env.scene.view, &out.data, &mut stream(env.seed, &format!("{stream_name}/fit"), 0))?;
-    let ctx =
-        QueryContext { view: &*env.scene.view, data: &out.data, model: &model, learner: learner.as_ref(), round: 0 };
-    let queries = strategy.select(&ctx, s.size, &mut stream(env.seed, &format!("{stream_name}/select"), 0))?;
-    let mut rng = stream(env.seed, &format!("{stream_name}/oracle"), 0);
+    let mut strategy = p.strategies.build(&s.strategy, env.registry, key)?;
+    let model = learner.fit(&env.scene.view, &out.data, &mut stream(seed, &format!("{stream_name}/fit"), 0))?;
+    let ctx = QueryContext {
+        view: &*env.scene.view,
+        data: &out.data,
+        model: &model,
+        learner: learner.as_ref(),
+        round: 0,
+        pool: &[],
+    };
+    let queries = strategy.select(&ctx, s.size, &mut stream(seed, &format!("{stream_name}/select"), 0))?;
+    let mut rng = stream(seed, &format!("{stream_name}/oracle"), 0);
     let mut answered = Vec::with_capacity(queries.len());
     for q in queries {
         let a = env.oracle.answer(&q, &mut rng)?;
-        out.effort.add(&a.effort());
-        out.queries += 1;
         answered.push((q, a));
     }
     for (q, a) in answered {
-        out.data.push(q, a);
+        out.push(q, a);
     }
     Ok(out)
 }
@@ -353,90 +534,115 @@ struct QueryRecord {
     query: serde_json::Value,
 }
 
-struct ArmResult {
+struct ArmResult<D: Domain> {
     rows: Vec<Measurement>,
     queries: Vec<QueryRecord>,
+    training: Answered<D>,
+}
+
+fn push_rows(
+    rows: &mut Vec<Measurement>,
+    key: (&str, usize, usize, usize),
+    values: &[MetricValue],
+    effort: &Effort,
+    asked: usize,
+) {
+    let (arm, repetition, round, examples) = key;
+    let mut push = |metric: &str, value: f64| {
+        rows.push(Measurement { arm: arm.into(), repetition, round, examples, metric: metric.into(), value });
+    };
+    for v in values {
+        push(&v.name, v.value);
+    }
+    for &(k, v) in &effort.0 {
+        push(k, v);
+    }
+    push("queries", asked as f64);
 }
 
 fn run_arm<D: Domain>(
     env: &RepEnv<'_, D>,
     arm: &ArmConfig,
-    seed_set: Answered<D>,
+    start: Answered<D>,
+    pool: &[D::Query],
+    evaluate: bool,
     bar: &indicatif::ProgressBar,
-) -> Result<ArmResult, Error> {
+) -> Result<ArmResult<D>, Error> {
     let index = env.config.arms.iter().position(|a| a.name == arm.name).unwrap_or(0);
     let p = D::plugins(env.registry);
     let learner = build_learner(env, Some((index, arm)))?;
     let mut strategy: Box<dyn QueryStrategy<D>> =
         p.strategies.build(&arm.strategy, env.registry, &format!("arms[{index}].strategy"))?;
     let name = &arm.name;
-    let Answered { mut data, mut effort, queries: mut asked } = seed_set;
+    let mut training = start;
     let mut rows = Vec::new();
     let mut log = Vec::new();
     let view: &D::View = &env.scene.view;
     let limit = if arm.max_queries == 0 { usize::MAX } else { arm.max_queries };
     let figure_dir = format!("maps/rep{}/{}", env.rep, name);
-    let figures = Mutex::new(Vec::<(String, Figure)>::new());
+    let mut figures = Vec::<(String, Figure)>::new();
 
     for round in 0..=arm.rounds {
-        let model = learner.fit(view, &data, &mut stream(env.seed, &format!("arm/{name}/fit"), round as u64))?;
-        let values = env.evaluator.evaluate(&model, &data)?;
-        let examples = data.len();
-        let mut push = |metric: &str, value: f64| {
-            rows.push(Measurement {
-                arm: name.clone(),
-                repetition: env.rep,
-                round,
-                examples,
-                metric: metric.into(),
-                value,
-            });
-        };
-        for v in &values {
-            push(&v.name, v.value);
-        }
-        for &(k, v) in &effort.0 {
-            push(k, v);
-        }
-        push("queries", asked as f64);
-        let draw = env.figures && env.config.output.maps.includes(round, arm.rounds);
-        if draw {
-            let mut f = figures.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-            for fig in env.evaluator.model_figures(&model, &data) {
-                f.push((format!("round{round}_{}", fig.name()), fig));
-            }
-        }
-        bar.inc(1);
-        if round == arm.rounds || asked >= limit {
+        let draw = evaluate && env.figures && env.config.output.maps.includes(round, arm.rounds);
+        let last = round == arm.rounds || training.queries() >= limit;
+        // Without per-round evaluation (the subsets design) only the final
+        // set matters: skip fitting unless the strategy needs the model.
+        if !evaluate && last {
             break;
         }
-        let ctx = QueryContext { view, data: &data, model: &model, learner: learner.as_ref(), round: round + 1 };
-        let budget = arm.batch.min(limit - asked);
+        let model =
+            learner.fit(view, &training.data, &mut stream(env.seed, &format!("arm/{name}/fit"), round as u64))?;
+        if evaluate {
+            let values = env.evaluator.evaluate(&model, &training.data)?;
+            push_rows(
+                &mut rows,
+                (name, env.rep, round, training.data.len()),
+                &values,
+                &training.effort,
+                training.queries(),
+            );
+            bar.inc(1);
+        }
+        if draw {
+            for fig in env.evaluator.model_figures(&model, &training.data) {
+                figures.push((format!("round{round}_{}", fig.name()), fig));
+            }
+        }
+        if last {
+            break;
+        }
+        let ctx = QueryContext {
+            view,
+            data: &training.data,
+            model: &model,
+            learner: learner.as_ref(),
+            round: round + 1,
+            pool,
+        };
+        let budget = arm.batch.min(limit - training.queries());
         let queries =
             strategy.select(&ctx, budget, &mut stream(env.seed, &format!("arm/{name}/select"), round as u64))?;
         if draw {
-            let mut f = figures.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             for fig in strategy.figures() {
-                f.push((format!("round{round}_{}", fig.name()), fig));
+                figures.push((format!("round{round}_{}", fig.name()), fig));
             }
         }
         if queries.is_empty() {
-            bar.inc((arm.rounds - round) as u64);
+            if evaluate {
+                bar.inc((arm.rounds - round) as u64);
+            }
             break;
         }
         let mut rng = stream(env.seed, &format!("arm/{name}/oracle"), round as u64);
         let mut answered = Vec::new();
+        let mut asked = training.queries();
         for q in queries {
-            if asked >= limit {
-                break;
-            }
             let mut next = Some(q);
             while let Some(q) = next.take() {
                 if asked >= limit {
                     break;
                 }
                 let a = env.oracle.answer(&q, &mut rng)?;
-                effort.add(&a.effort());
                 asked += 1;
                 log.push(QueryRecord {
                     arm: name.clone(),
@@ -449,13 +655,68 @@ fn run_arm<D: Domain>(
             }
         }
         for (q, a) in answered {
-            data.push(q, a);
+            training.push(q, a);
         }
     }
-    for (stem, fig) in figures.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner) {
+    for (stem, fig) in figures {
         write_figure(env.dir, &figure_dir, &fig.renamed(stem))?;
     }
-    Ok(ArmResult { rows, queries: log })
+    Ok(ArmResult { rows, queries: log, training })
+}
+
+/// The `subsets` design: every arm's final training set, evaluated on `subsets`
+/// random subsets of each size. Draw `r` of size `n` picks the same example
+/// positions for every arm whose set has the same size (a paired design).
+fn evaluate_subsets<D: Domain>(
+    env: &RepEnv<'_, D>,
+    design: &SubsetsDesign,
+    arms: &[ArmResult<D>],
+    bar: &indicatif::ProgressBar,
+) -> Result<Vec<Measurement>, Error> {
+    let mut jobs = Vec::new();
+    for (a, result) in arms.iter().enumerate() {
+        for (k, &n) in design.sizes.iter().enumerate() {
+            if n <= result.training.queries() {
+                for r in 0..design.subsets {
+                    jobs.push((a, k, n, r));
+                }
+            }
+        }
+    }
+    let done = Mutex::new(std::collections::BTreeSet::new());
+    let rows: Vec<Result<Vec<Measurement>, Error>> = jobs
+        .par_iter()
+        .map(|&(a, k, n, r)| {
+            let arm = &env.config.arms[a];
+            let pairs = &arms[a].training.pairs;
+            let mut idx: Vec<usize> = (0..pairs.len()).collect();
+            idx.shuffle(&mut stream(env.seed, &format!("subsets/n{n}"), r as u64));
+            idx.truncate(n);
+            idx.sort_unstable();
+            let subset = Answered::<D>::from_pairs(idx.iter().map(|&i| pairs[i].clone()).collect());
+            let learner = build_learner(env, Some((a, arm)))?;
+            let model = learner.fit(
+                &env.scene.view,
+                &subset.data,
+                &mut stream(env.seed, &format!("subsets/n{n}/fit"), r as u64),
+            )?;
+            let values = env.evaluator.evaluate(&model, &subset.data)?;
+            let mut out = Vec::new();
+            let repetition = env.rep * design.subsets + r;
+            push_rows(&mut out, (&arm.name, repetition, k, n), &values, &subset.effort, n);
+            let mut d = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            d.insert((a, k, r));
+            if (0..design.subsets).all(|rr| d.contains(&(a, k, rr))) {
+                bar.inc(1);
+            }
+            Ok(out)
+        })
+        .collect();
+    let mut out = Vec::new();
+    for r in rows {
+        out.extend(r?);
+    }
+    Ok(out)
 }
 
 fn write_figure(dir: &RunDir, sub: &str, fig: &Figure) -> Result<(), Error> {

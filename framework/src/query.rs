@@ -23,6 +23,9 @@ pub struct QueryContext<'a, D: Domain> {
     pub learner: &'a dyn Learner<D>,
     /// Round number, 0 for the seed set.
     pub round: usize,
+    /// Queries a design offers to pick from (the `augment` design's unused
+    /// expert pool, in random order); empty otherwise.
+    pub pool: &'a [D::Query],
 }
 
 /// Chooses the next queries. Only [`QueryStrategy::select`] is required.

@@ -92,7 +92,8 @@ mod tests {
         data.push(q, oracle.answer(&q, &mut stream(0, "o", 0)).unwrap());
         let learner = ConstantLearner(2.0);
         let model = learner.fit(&scene.view, &data, &mut stream(0, "f", 0)).unwrap();
-        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        let ctx =
+            QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         let c = Committee::train(&ctx, 4, &mut stream(1, "q", 0)).unwrap();
         let s = c.stats(false);
         assert!(s.var.iter().all(|&v| v == 0.0));
@@ -105,7 +106,8 @@ mod tests {
         let data = NavDataset::default();
         let learner = ConstantLearner(1.0);
         let model = learner.fit(&scene.view, &data, &mut stream(0, "f", 0)).unwrap();
-        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        let ctx =
+            QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         assert!(matches!(Committee::train(&ctx, 3, &mut stream(1, "q", 0)), Err(PluginError::Precondition { .. })));
     }
 }

@@ -6,6 +6,7 @@
 //! * [`novelty`] — pairs whose paths cross terrain unlike the training data;
 //! * [`qbb`] — query by bagging: where bootstrap-trained costmaps disagree;
 //! * [`plan_divergence`] — where plans under lower and upper cost bounds differ;
+//! * [`from_pool`] — the next queries of a design's pool (augment: more expert paths);
 //! * [`expert_choice`] — a person's choice: routes between familiar landmarks, repeated;
 //!
 //! Each plugin is one module with its params, implementation and unit
@@ -17,6 +18,7 @@ use alfd_framework::registry::Registry;
 pub mod candidates;
 pub mod committee;
 pub mod expert_choice;
+pub mod from_pool;
 pub mod maps;
 pub mod novelty;
 pub mod plan_divergence;
@@ -30,5 +32,6 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     qbb::register(registry)?;
     plan_divergence::register(registry)?;
     random::register(registry)?;
+    from_pool::register(registry)?;
     Ok(())
 }

@@ -201,7 +201,8 @@ mod tests {
         let data = NavDataset::default();
         let learner = ConstantLearner(1.0);
         let model = learner.fit(&scene.view, &data, &mut stream(0, "f", 0)).unwrap();
-        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        let ctx =
+            QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         let mut s = ExpertChoice::new(params, Box::new(MeanDistance(0.0))).unwrap();
         let mut rng = stream(seed, "s", 0);
         let mut q = s.select(&ctx, n / 2, &mut rng).unwrap();

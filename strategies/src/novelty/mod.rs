@@ -226,7 +226,8 @@ pub(crate) mod tests {
         data.push(q, oracle.answer(&q, &mut stream(0, "o", 0)).unwrap());
         let learner = ConstantLearner(1.0);
         let model = learner.fit(&scene.view, &data, &mut stream(0, "f", 0)).unwrap();
-        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        let ctx =
+            QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         let params = NoveltyParams {
             candidates: 60,
             starts: 6,
@@ -253,7 +254,8 @@ pub(crate) mod tests {
         let data = NavDataset::default();
         let learner = ConstantLearner(1.0);
         let model = learner.fit(&scene.view, &data, &mut stream(0, "f", 0)).unwrap();
-        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        let ctx =
+            QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         let run = |seed| {
             let p = NoveltyParams { candidates: 20, starts: 4, seed_cells: 50, ..Default::default() };
             Novelty::new(p, Box::new(NearestValue(Vec::new())))

@@ -225,7 +225,8 @@ mod tests {
         }
         let learner = ConstantLearner(3.0);
         let model = learner.fit(&scene.view, &data, &mut stream(0, "f", 0)).unwrap();
-        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        let ctx =
+            QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         for score in [DivergenceScore::Path, DivergenceScore::Cost] {
             let p = PlanDivergenceParams { bags: 3, candidates: 12, starts: 3, score, ..Default::default() };
             let mut s = PlanDivergence::new(p).unwrap();

@@ -67,7 +67,8 @@ mod tests {
         let data = NavDataset::default();
         let learner = ConstantLearner(1.0);
         let model = learner.fit(&scene.view, &data, &mut stream(0, "fit", 0)).unwrap();
-        let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1 };
+        let ctx =
+            QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         RandomPairs::new(RandomParams { min_separation: min_sep }).select(&ctx, 50, &mut stream(seed, "s", 0)).unwrap()
     }
 
