@@ -242,13 +242,26 @@ struct SavedExample<Q, A> {
     answer: A,
 }
 
+/// A world with its oracle and evaluator.
+struct BuiltWorld<D: Domain> {
+    scene: Scene<D>,
+    oracle: Arc<dyn Oracle<D>>,
+    evaluator: Arc<dyn Evaluator<D>>,
+}
+
+impl<D: Domain> Clone for BuiltWorld<D> {
+    fn clone(&self) -> Self {
+        Self { scene: self.scene.clone(), oracle: Arc::clone(&self.oracle), evaluator: Arc::clone(&self.evaluator) }
+    }
+}
+
 /// The world, oracle and evaluator of one world seed.
 fn build_world<D: Domain>(
     cfg: &ExperimentConfig,
     registry: &Registry,
     tools: &D::Tools,
     world_seed: u64,
-) -> Result<(Scene<D>, Arc<dyn Oracle<D>>, Arc<dyn Evaluator<D>>), Error> {
+) -> Result<BuiltWorld<D>, Error> {
     let p = D::plugins(registry);
     let world = p.worlds.build(&cfg.world, registry, "world")?;
     let oracle_factory = p.oracles.build(cfg.oracle.as_ref().unwrap_or(&PluginSpec::default()), registry, "oracle")?;
@@ -258,7 +271,7 @@ fn build_world<D: Domain>(
     let oracle: Arc<dyn Oracle<D>> = Arc::from(oracle_factory.make(&scene)?);
     let evaluator: Arc<dyn Evaluator<D>> =
         Arc::from(eval_factory.make(&scene, oracle.as_ref(), &mut stream(world_seed, "evaluation", 0))?);
-    Ok((scene, oracle, evaluator))
+    Ok(BuiltWorld { scene, oracle, evaluator })
 }
 
 fn run_domain<D: Domain>(
@@ -280,20 +293,20 @@ fn run_domain<D: Domain>(
     let mut query_log: Vec<QueryRecord> = Vec::new();
     let mut metric_infos: Vec<MetricInfo> = Vec::new();
     // The augment design keeps one world (and its expert pool) for every repetition.
-    let mut fixed_world: Option<(Scene<D>, Arc<dyn Oracle<D>>, Arc<dyn Evaluator<D>>)> = None;
+    let mut fixed_world: Option<BuiltWorld<D>> = None;
     let mut fixed_pool: Option<Answered<D>> = None;
 
     for rep in 0..cfg.repetitions {
         let seed = derive_seed(cfg.seed, "repetition", rep as u64);
         let fixed = matches!(cfg.design, DesignConfig::Augment(_));
         bar.set_message(format!("repetition {}/{}: world", rep + 1, cfg.repetitions));
-        let (scene, oracle, evaluator) = match (&fixed_world, fixed) {
-            (Some((s, o, e)), true) => (s.clone(), Arc::clone(o), Arc::clone(e)),
+        let BuiltWorld { scene, oracle, evaluator } = match (&fixed_world, fixed) {
+            (Some(w), true) => w.clone(),
             _ => {
                 let world_seed = if fixed { derive_seed(cfg.seed, "world", 0) } else { seed };
                 let built = build_world::<D>(cfg, registry, &tools, world_seed)?;
                 if fixed {
-                    fixed_world = Some((built.0.clone(), Arc::clone(&built.1), Arc::clone(&built.2)));
+                    fixed_world = Some(built.clone());
                 }
                 built
             }
