@@ -146,6 +146,9 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
             let _ = writeln!(s);
         }
     }
+    if let Some(primary) = meta.metrics.first() {
+        s.push_str(&comparisons(meta, rows, primary));
+    }
     let _ = writeln!(s, "\n## Metrics\n");
     for m in &meta.metrics {
         let _ = writeln!(
@@ -155,6 +158,112 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
             if m.higher_is_better { "higher" } else { "lower" },
             m.description
         );
+    }
+    s
+}
+
+/// Values of `metric` for `arm` at `round`, by repetition.
+fn by_rep(rows: &[Measurement], arm: &str, round: usize, metric: &str) -> BTreeMap<usize, (f64, usize)> {
+    rows.iter()
+        .filter(|r| r.arm == arm && r.round == round && r.metric == metric)
+        .map(|r| (r.repetition, (r.value, r.examples)))
+        .collect()
+}
+
+/// Joins numbers into "5, 10, 20".
+fn list(v: &[usize]) -> String {
+    if v.is_empty() { "none".into() } else { v.iter().map(usize::to_string).collect::<Vec<_>>().join(", ") }
+}
+
+/// Paired comparisons of every pair of arms on the primary metric, at each
+/// round (or subset size), over repetitions present for both arms: paired
+/// t-test and Wilcoxon signed-rank p-values, and the Pitman–Morgan test of
+/// equal paired variances; then one sentence per comparison.
+pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) -> String {
+    let mut s = String::new();
+    if meta.arms.len() < 2 {
+        return s;
+    }
+    let mut rounds: Vec<usize> = rows.iter().filter(|r| r.metric == metric.name).map(|r| r.round).collect();
+    rounds.sort_unstable();
+    rounds.dedup();
+    let _ = writeln!(s, "\n## Paired comparisons of {}\n", metric.name);
+    let _ = writeln!(
+        s,
+        "Pairs are repetitions (same world, validation set and subset draw). p-values: paired t-test / Wilcoxon \
+         signed-rank / Pitman–Morgan (equal variances); `*` p < 0.05, `**` p < 0.01. {} is better when {}.\n",
+        metric.name,
+        if metric.higher_is_better { "higher" } else { "lower" }
+    );
+    let mut sentences = Vec::new();
+    for (i, a) in meta.arms.iter().enumerate() {
+        for b in &meta.arms[i + 1..] {
+            let _ = writeln!(s, "### {a} vs {b}\n");
+            let _ = writeln!(s, "| examples | {a} | {b} | pairs | t-test p | Wilcoxon p | variance p |");
+            let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+            let (mut a_better, mut b_better, mut same) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut strong, mut a_less_var, mut b_less_var) = (Vec::new(), Vec::new(), Vec::new());
+            for &r in &rounds {
+                let va = by_rep(rows, a, r, &metric.name);
+                let vb = by_rep(rows, b, r, &metric.name);
+                let common: Vec<usize> = va.keys().filter(|k| vb.contains_key(k)).copied().collect();
+                if common.is_empty() {
+                    continue;
+                }
+                let xa: Vec<f64> = common.iter().map(|k| va[k].0).collect();
+                let xb: Vec<f64> = common.iter().map(|k| vb[k].0).collect();
+                let examples = va[&common[0]].1;
+                let t = crate::stats::paired_t_test(&xa, &xb);
+                let w = crate::stats::wilcoxon_signed_rank(&xa, &xb);
+                let v = crate::stats::pitman_morgan(&xa, &xb);
+                let (ma, sa) = mean_std(&xa);
+                let (mb, sb) = mean_std(&xb);
+                let p = |t: &crate::stats::TestResult| {
+                    if t.p_value.is_nan() { "–".to_string() } else { format!("{:.3}{}", t.p_value, t.stars()) }
+                };
+                let _ = writeln!(
+                    s,
+                    "| {examples} | {} | {} | {} | {} | {} | {} |",
+                    format_mean_std(ma, sa),
+                    format_mean_std(mb, sb),
+                    common.len(),
+                    p(&t),
+                    p(&w),
+                    p(&v)
+                );
+                let a_wins = if metric.higher_is_better { ma > mb } else { ma < mb };
+                if t.p_value < 0.05 {
+                    if a_wins {
+                        a_better.push(examples)
+                    } else {
+                        b_better.push(examples)
+                    }
+                    if t.p_value < 0.01 {
+                        strong.push(examples);
+                    }
+                } else {
+                    same.push(examples);
+                }
+                if v.p_value < 0.05 {
+                    if sa < sb { a_less_var.push(examples) } else { b_less_var.push(examples) }
+                }
+            }
+            let _ = writeln!(s);
+            sentences.push(format!(
+                "- **{a} vs {b}**: {a} is better at {} examples, {b} at {}{}; no significant difference at {} \
+                 (paired t-test, p < 0.05). Lower variance (Pitman–Morgan, p < 0.05): {a} at {}, {b} at {}.",
+                list(&a_better),
+                list(&b_better),
+                if strong.is_empty() { String::new() } else { format!(" (p < 0.01 at {})", list(&strong)) },
+                list(&same),
+                list(&a_less_var),
+                list(&b_less_var),
+            ));
+        }
+    }
+    let _ = writeln!(s, "### In words\n");
+    for line in sentences {
+        let _ = writeln!(s, "{line}");
     }
     s
 }
@@ -312,6 +421,14 @@ mod tests {
         let s = &c.panels[0].series[0];
         assert_eq!(s.x, vec![0.0, 5.0, 10.0]);
         assert!((s.err.as_ref().unwrap()[0] - 0.070_710_678).abs() < 1e-6);
+    }
+
+    #[test]
+    fn comparisons_name_the_better_arm() {
+        let s = summary_markdown(&meta(), &rows());
+        // a is lower than b by exactly 1 in every repetition: significant everywhere
+        assert!(s.contains("**a vs b**: a is better at 0, 5, 10 examples, b at none (p < 0.01 at 0, 5, 10)"), "{s}");
+        assert!(s.contains("| 5 | 1.800 ± 0.071 | 2.800 ± 0.071 | 2 |"), "{s}");
     }
 
     #[test]
