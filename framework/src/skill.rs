@@ -218,6 +218,11 @@ pub trait Kinematics: Send + Sync {
     fn joint_names(&self) -> &[String];
     /// End-effector position for joint vector `q`.
     fn forward(&self, q: &[f64]) -> [f64; 3];
+    /// Position limits `(lower, upper)` of each joint (rad), if known.
+    /// Default: none.
+    fn joint_limits(&self) -> Option<Vec<(f64, f64)>> {
+        None
+    }
 }
 
 /// What the skill learner sees.

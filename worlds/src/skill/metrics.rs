@@ -1,0 +1,371 @@
+//! `skill-metrics`: how well the model motion does the task on the target
+//! instance, against its ideal motion M_Std.
+//!
+//! * `success` (1 = yes, higher is better): executed on the target instance,
+//!   the model motion reaches every key state **in order** within
+//!   `tolerance_m` (holds included; see [`super::check`]); for a writing task
+//!   the key states use `stroke_tolerance_m`, and in addition no ink strays
+//!   farther than `stroke_tolerance_m` from the ideal ink and no ideal ink is
+//!   farther than that from the written ink.
+//! * `key_states_reached` (fraction, higher is better): key states reached
+//!   before the first one that is not.
+//! * `rmse_joint_rad`, `rmse_ee_m` (lower is better): root-mean-square
+//!   difference to M_Std after **time normalisation**: both motions are
+//!   resampled (linear interpolation) to the same number of samples
+//!   `max(len)`, spread uniformly over each motion's own duration. Joint
+//!   RMSE is over all samples and joints, `sqrt(Σᵢⱼ (aᵢⱼ − bᵢⱼ)² / (N·7))`
+//!   (rad); end-effector RMSE is the RMS of the Euclidean distance between
+//!   the FK positions, `sqrt(Σᵢ ‖pᵢ − p̂ᵢ‖² / N)` (m).
+//! * `duration_s`: the model motion's duration (no preferred direction, reported as lower is better).
+//!
+//! DTW-aligned RMSE (the second alignment the issue asks for) will use
+//! `alfd_learners::dtw` once that branch lands; it is not computed here yet.
+//!
+//! Figures: the demonstrations per joint (one panel per joint) with M_Std
+//! and the model motion; the end-effector paths as x–y and x–z panels with
+//! equal aspect; for writing, the ink on the page seen along the page normal.
+
+use super::check::{directed_hausdorff, ink_strokes, reach_in_order};
+use alfd_framework::error::{Error, ParamError, PluginError};
+use alfd_framework::evaluator::{Evaluator, EvaluatorFactory};
+use alfd_framework::figure::{ChartFigure, Figure, PALETTE, Panel, Series, SeriesStyle};
+use alfd_framework::metrics::{MetricInfo, MetricValue};
+use alfd_framework::oracle::Oracle;
+use alfd_framework::params::{Params, check};
+use alfd_framework::rng::StreamRng;
+use alfd_framework::skill::{
+    KeyState, Kinematics, Skill, SkillDataset, SkillModel, SkillTruth, Trajectory, WritingSurface,
+};
+use alfd_framework::world::Scene;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Parameters of [`SkillMetrics`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SkillMetricsParams {
+    /// Key-state tolerance of pick/place tasks (m).
+    pub tolerance_m: f64,
+    /// Stroke tolerance of writing tasks (m).
+    pub stroke_tolerance_m: f64,
+}
+
+impl Default for SkillMetricsParams {
+    fn default() -> Self {
+        Self { tolerance_m: 0.015, stroke_tolerance_m: 0.01 }
+    }
+}
+
+impl Params for SkillMetricsParams {
+    const DOCS: &'static [(&'static str, &'static str)] = &[
+        ("tolerance_m", "success: every key state reached in order within this distance (m), > 0"),
+        ("stroke_tolerance_m", "success of writing: key states and ink within this distance (m), > 0"),
+    ];
+    fn validate(&self) -> Result<(), ParamError> {
+        check::positive("tolerance_m", self.tolerance_m)?;
+        check::positive("stroke_tolerance_m", self.stroke_tolerance_m)
+    }
+}
+
+/// The outcome of a success check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskOutcome {
+    /// All key states reached in order (and, writing, the ink within tolerance).
+    pub success: bool,
+    /// Key states reached before the first miss.
+    pub reached: usize,
+    /// Key states in all.
+    pub total: usize,
+    /// Writing: largest distance of written ink from the ideal ink (m).
+    pub stray_ink_m: Option<f64>,
+    /// Writing: largest distance of ideal ink from the written ink (m).
+    pub missing_ink_m: Option<f64>,
+}
+
+/// End-effector positions of a joint trajectory.
+pub fn ee_path(kin: &dyn Kinematics, tr: &Trajectory) -> Vec<[f64; 3]> {
+    (0..tr.len()).map(|i| kin.forward(tr.sample(i))).collect()
+}
+
+/// Task success of `motion` against key states (and a writing surface with its ideal ink path).
+pub fn task_outcome(
+    kin: &dyn Kinematics,
+    motion: &Trajectory,
+    keys: &[KeyState],
+    tol: f64,
+    writing: Option<(&WritingSurface, &[[f64; 3]], f64)>,
+) -> TaskOutcome {
+    let ee = ee_path(kin, motion);
+    let tol = writing.map_or(tol, |w| w.2);
+    let m = reach_in_order(&ee, &motion.t, keys, tol);
+    let reached = m.iter().take_while(|x| x.is_some()).count();
+    let mut success = reached == keys.len();
+    let (mut stray, mut missing) = (None, None);
+    if let Some((surface, ideal_ee, stol)) = writing {
+        let ink = ink_strokes(&ee, surface).concat();
+        let ideal_ink = ink_strokes(ideal_ee, surface).concat();
+        let s = if ink.is_empty() { 0.0 } else { directed_hausdorff(&ink, &ideal_ink) };
+        let mi = if ink.is_empty() { f64::INFINITY } else { directed_hausdorff(&ideal_ink, &ink) };
+        success &= s <= stol && mi <= stol;
+        stray = Some(s);
+        missing = Some(mi);
+    }
+    TaskOutcome { success, reached, total: keys.len(), stray_ink_m: stray, missing_ink_m: missing }
+}
+
+/// Time-normalised RMSE of two trajectories of the same dimension:
+/// `sqrt(mean over samples and dims of the squared difference)` after
+/// resampling both to `max(len)` samples over their own durations.
+pub fn rmse_time_normalised(a: &Trajectory, b: &Trajectory) -> Option<f64> {
+    if a.dims() != b.dims() || a.is_empty() || b.is_empty() || a.dims() == 0 {
+        return None;
+    }
+    let n = a.len().max(b.len());
+    let (ra, rb) = (a.resample(n), b.resample(n));
+    let sum: f64 = ra.data.iter().zip(&rb.data).map(|(x, y)| (x - y) * (x - y)).sum();
+    Some((sum / (n * a.dims()) as f64).sqrt())
+}
+
+/// Time-normalised end-effector RMSE (m): RMS Euclidean distance of the
+/// FK positions after resampling both joint motions to `max(len)` samples.
+pub fn rmse_ee_time_normalised(kin: &dyn Kinematics, a: &Trajectory, b: &Trajectory) -> Option<f64> {
+    if a.dims() != b.dims() || a.is_empty() || b.is_empty() {
+        return None;
+    }
+    let n = a.len().max(b.len());
+    let (pa, pb) = (ee_path(kin, &a.resample(n)), ee_path(kin, &b.resample(n)));
+    let sum: f64 = pa.iter().zip(&pb).map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>()).sum();
+    Some((sum / n as f64).sqrt())
+}
+
+/// The evaluator of one world.
+pub struct SkillMetrics {
+    params: SkillMetricsParams,
+    truth: Arc<SkillTruth>,
+    kin: Option<Arc<dyn Kinematics>>,
+    target: usize,
+    names: Vec<String>,
+}
+
+impl SkillMetrics {
+    /// The evaluator of `scene`.
+    pub fn new(params: SkillMetricsParams, scene: &Scene<Skill>) -> Self {
+        Self {
+            params,
+            truth: Arc::clone(&scene.truth),
+            kin: scene.view.kinematics.clone(),
+            target: scene.view.target_instance,
+            names: scene.view.names.clone(),
+        }
+    }
+
+    fn ideal(&self) -> Option<&Trajectory> {
+        self.truth.ideal.get(self.target)
+    }
+
+    /// The success check of `motion` on the target instance (`None` without kinematics or key states).
+    pub fn outcome(&self, motion: &Trajectory) -> Option<TaskOutcome> {
+        let kin = self.kin.as_deref()?;
+        let keys = self.truth.key_states.get(self.target).filter(|k| !k.is_empty())?;
+        let ideal_ee = self.ideal().map(|i| ee_path(kin, i)).unwrap_or_default();
+        let writing = self.truth.surface.as_ref().map(|s| (s, ideal_ee.as_slice(), self.params.stroke_tolerance_m));
+        Some(task_outcome(kin, motion, keys, self.params.tolerance_m, writing))
+    }
+}
+
+impl Evaluator<Skill> for SkillMetrics {
+    fn metrics(&self) -> Vec<MetricInfo> {
+        vec![
+            MetricInfo::new("rmse_ee_m", "end-effector RMSE to M_Std, time-normalised (m)", false),
+            MetricInfo::new("rmse_joint_rad", "joint-space RMSE to M_Std, time-normalised (rad)", false),
+            MetricInfo::new("success", "1 if every key state is reached in order within tolerance", true),
+            MetricInfo::new("key_states_reached", "fraction of key states reached before the first miss", true),
+            MetricInfo::new("duration_s", "duration of the model motion (s)", false),
+        ]
+    }
+
+    fn evaluate(&self, model: &SkillModel, _data: &SkillDataset) -> Result<Vec<MetricValue>, PluginError> {
+        let m = &model.motion;
+        if m.dims() != self.names.len() {
+            return Err(PluginError::precondition(
+                "skill-metrics",
+                format!("the model motion has {} dimensions, the world {}", m.dims(), self.names.len()),
+            ));
+        }
+        let mut out = Vec::new();
+        if let Some(ideal) = self.ideal() {
+            if let Some(kin) = self.kin.as_deref() {
+                if let Some(v) = rmse_ee_time_normalised(kin, m, ideal) {
+                    out.push(MetricValue::new("rmse_ee_m", v));
+                }
+            }
+            if let Some(v) = rmse_time_normalised(m, ideal) {
+                out.push(MetricValue::new("rmse_joint_rad", v));
+            }
+        }
+        if let Some(o) = self.outcome(m) {
+            out.push(MetricValue::new("success", if o.success { 1.0 } else { 0.0 }));
+            out.push(MetricValue::new("key_states_reached", o.reached as f64 / o.total.max(1) as f64));
+        }
+        out.push(MetricValue::new("duration_s", m.duration()));
+        Ok(out)
+    }
+
+    fn model_figures(&self, model: &SkillModel, data: &SkillDataset) -> Vec<Figure> {
+        figures(
+            self.kin.as_deref(),
+            &self.truth,
+            self.target,
+            &data.demos,
+            Some(&model.motion),
+            model.raw_average.as_ref(),
+        )
+    }
+
+    fn scene_figures(&self) -> Vec<Figure> {
+        figures(self.kin.as_deref(), &self.truth, self.target, &[], None, None)
+    }
+}
+
+const GREY: [u8; 3] = [150, 150, 150];
+const BLACK: [u8; 3] = [0, 0, 0];
+const RED: [u8; 3] = [214, 39, 40];
+
+fn traj_series(label: &str, tr: &Trajectory, j: usize, color: [u8; 3], style: SeriesStyle) -> Series {
+    let x: Vec<f64> = tr.t.iter().map(|t| t - tr.t.first().copied().unwrap_or(0.0)).collect();
+    Series::line(label, x, tr.column(j)).with_color(color).with_style(style)
+}
+
+/// The figures of a skill world (see the module docs): `joints`,
+/// `ee_path` and, for writing, `page`. Without a model motion they show
+/// the ideal motion and the key states only.
+pub fn figures(
+    kin: Option<&dyn Kinematics>,
+    truth: &SkillTruth,
+    target: usize,
+    demos: &[Trajectory],
+    motion: Option<&Trajectory>,
+    raw: Option<&Trajectory>,
+) -> Vec<Figure> {
+    let ideal = truth.ideal.get(target);
+    let names: Vec<String> = motion.or(ideal).or(demos.first()).map(|t| t.names.clone()).unwrap_or_default();
+    let mut figs = Vec::new();
+    // Demonstrations per joint.
+    let mut panels = Vec::new();
+    for (j, name) in names.iter().enumerate() {
+        let mut p =
+            Panel { title: name.clone(), x_label: "time (s)".into(), y_label: "rad".into(), ..Panel::default() };
+        for (i, d) in demos.iter().enumerate() {
+            let label = if j == 0 { format!("demo {}", i + 1) } else { String::new() };
+            p.series.push(traj_series(&label, d, j, PALETTE[(i + 1) % PALETTE.len()], SeriesStyle::Line));
+        }
+        if let Some(r) = raw {
+            p.series.push(traj_series(if j == 0 { "average (raw)" } else { "" }, r, j, GREY, SeriesStyle::Line));
+        }
+        if let Some(i) = ideal {
+            p.series.push(traj_series(if j == 0 { "M_Std" } else { "" }, i, j, BLACK, SeriesStyle::Dashed));
+        }
+        if let Some(m) = motion {
+            p.series.push(traj_series(if j == 0 { "model" } else { "" }, m, j, RED, SeriesStyle::Line));
+        }
+        panels.push(p);
+    }
+    if !panels.is_empty() {
+        figs.push(Figure::Chart(ChartFigure {
+            name: "joints".into(),
+            title: "Demonstrations per joint".into(),
+            panels,
+            columns: 4,
+        }));
+    }
+    let Some(kin) = kin else { return figs };
+    // End-effector paths: x–y (top view) and x–z (side view).
+    let paths = |tr: &Trajectory| ee_path(kin, tr);
+    let proj = |pts: &[[f64; 3]], a: usize, b: usize| -> (Vec<f64>, Vec<f64>) {
+        (pts.iter().map(|p| p[a]).collect(), pts.iter().map(|p| p[b]).collect())
+    };
+    let mut ee_panels = Vec::new();
+    for (a, b, title) in [(0, 1, "top view (x-y)"), (0, 2, "side view (x-z)")] {
+        let axis = ["x (m)", "y (m)", "z (m)"];
+        let mut p = Panel {
+            title: title.into(),
+            x_label: axis[a].into(),
+            y_label: axis[b].into(),
+            equal_aspect: true,
+            ..Panel::default()
+        };
+        for (i, d) in demos.iter().enumerate() {
+            let (x, y) = proj(&paths(d), a, b);
+            let label = if a == 0 && b == 1 { format!("demo {}", i + 1) } else { String::new() };
+            p.series.push(Series::line(label, x, y).with_color(PALETTE[(i + 1) % PALETTE.len()]));
+        }
+        if let Some(i) = ideal {
+            let (x, y) = proj(&paths(i), a, b);
+            p.series.push(
+                Series::line(if b == 1 { "M_Std" } else { "" }, x, y).with_color(BLACK).with_style(SeriesStyle::Dashed),
+            );
+        }
+        if let Some(m) = motion {
+            let (x, y) = proj(&paths(m), a, b);
+            p.series.push(Series::line(if b == 1 { "model" } else { "" }, x, y).with_color(RED));
+        }
+        if let Some(keys) = truth.key_states.get(target) {
+            let pts: Vec<[f64; 3]> = keys.iter().map(|k| k.position).collect();
+            let (x, y) = proj(&pts, a, b);
+            p.series.push(Series::points(if b == 1 { "key states" } else { "" }, x, y).with_color(BLACK));
+        }
+        ee_panels.push(p);
+    }
+    figs.push(Figure::Chart(ChartFigure {
+        name: "ee_path".into(),
+        title: "End-effector path".into(),
+        panels: ee_panels,
+        columns: 2,
+    }));
+    // The page, seen along its normal.
+    if let Some(s) = &truth.surface {
+        let mut p = Panel {
+            title: "written digits (page view)".into(),
+            x_label: "page right (m)".into(),
+            y_label: "page up (m)".into(),
+            equal_aspect: true,
+            ..Panel::default()
+        };
+        let mut add = |tr: &Trajectory, label: &str, color: [u8; 3], style: SeriesStyle| {
+            for (k, stroke) in ink_strokes(&paths(tr), s).into_iter().enumerate() {
+                let (x, y) = (stroke.iter().map(|q| q[0]).collect(), stroke.iter().map(|q| q[1]).collect());
+                p.series.push(Series::line(if k == 0 { label } else { "" }, x, y).with_color(color).with_style(style));
+            }
+        };
+        for (i, d) in demos.iter().enumerate() {
+            add(d, &format!("demo {}", i + 1), PALETTE[(i + 1) % PALETTE.len()], SeriesStyle::Line);
+        }
+        if let Some(i) = ideal {
+            add(i, "M_Std", BLACK, SeriesStyle::Dashed);
+        }
+        if let Some(m) = motion {
+            add(m, "model", RED, SeriesStyle::Line);
+        }
+        figs.push(Figure::Chart(ChartFigure {
+            name: "page".into(),
+            title: "Writing".into(),
+            panels: vec![p],
+            columns: 1,
+        }));
+    }
+    figs
+}
+
+/// Builds a [`SkillMetrics`] per scene.
+pub struct SkillMetricsFactory(pub SkillMetricsParams);
+
+impl EvaluatorFactory<Skill> for SkillMetricsFactory {
+    fn make(
+        &self,
+        scene: &Scene<Skill>,
+        _oracle: &dyn Oracle<Skill>,
+        _rng: &mut StreamRng,
+    ) -> Result<Box<dyn Evaluator<Skill>>, Error> {
+        Ok(Box::new(SkillMetrics::new(self.0.clone(), scene)))
+    }
+}

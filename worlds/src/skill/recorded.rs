@@ -1,0 +1,434 @@
+//! Recorded demonstrations from CSV files: the `recorded` world and oracle.
+//!
+//! File format: a header `t,<name1>,<name2>,…` (any number of dimensions
+//! ≥ 1), then one row per sample: time in seconds (strictly increasing) and
+//! one finite value per dimension. Blank lines are skipped; fields are
+//! trimmed. All files of one world must have the same header. So 2-D
+//! handwriting (`t,x,y`) and 7-D arm data (`t,right_s0,…`) load the same way.
+//!
+//! Errors are [`DataError`]s naming the file, the 1-based row (the header is
+//! row 1) and the column (`"<1-based index> (<name>)"`):
+//! ragged row → `BadValue` at the first missing or extra field; NaN,
+//! infinite or unparsable value → `BadValue` at that field; non-increasing
+//! time → `BadValue` in column `1 (t)`; header differing from the first
+//! file's → `BadValue` at row 1, first differing column; a bad header (not
+//! starting with `t`, fewer than 2 columns, empty or duplicate names) →
+//! `BadValue` at row 1; fewer than 2 samples → `Shape`; unreadable file → `Read`.
+
+use alfd_framework::error::{DataError, Error, PluginError};
+use alfd_framework::oracle::{Oracle, OracleFactory};
+use alfd_framework::params::{Params, check};
+use alfd_framework::rng::StreamRng;
+use alfd_framework::skill::{Skill, SkillAnswer, SkillQuery, SkillTruth, SkillView, Trajectory};
+use alfd_framework::world::{Scene, World};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+fn col(i: usize, names: &[String]) -> String {
+    match names.get(i) {
+        Some(n) => format!("{} ({n})", i + 1),
+        None => format!("{} (extra)", i + 1),
+    }
+}
+
+fn bad(file: &Path, row: usize, column: String, message: impl Into<String>) -> DataError {
+    DataError::BadValue { file: file.to_path_buf(), row, column, message: message.into() }
+}
+
+/// Parses CSV text (see the module docs); `file` names it in errors.
+pub fn parse_csv(text: &str, file: &Path) -> Result<Trajectory, DataError> {
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let Some((h, header)) = lines.next() else {
+        return Err(DataError::Shape { file: file.into(), message: "empty file: no header `t,<name>,...`".into() });
+    };
+    let header: Vec<String> = header.split(',').map(|s| s.trim().trim_matches('"').to_string()).collect();
+    let hrow = h + 1;
+    if header.len() < 2 {
+        return Err(bad(file, hrow, "2".into(), "the header needs `t` and at least one dimension name"));
+    }
+    if header[0] != "t" {
+        return Err(bad(
+            file,
+            hrow,
+            col(0, &header),
+            format!("the first column must be `t` (seconds), found `{}`", header[0]),
+        ));
+    }
+    for (i, n) in header.iter().enumerate().skip(1) {
+        if n.is_empty() {
+            return Err(bad(file, hrow, format!("{}", i + 1), "empty column name"));
+        }
+        if header[..i].contains(n) {
+            return Err(bad(file, hrow, col(i, &header), format!("duplicate column name `{n}`")));
+        }
+    }
+    let width = header.len();
+    let mut t: Vec<f64> = Vec::new();
+    let mut data = Vec::new();
+    for (i, line) in lines {
+        let row = i + 1;
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != width {
+            let at = fields.len().min(width);
+            return Err(bad(
+                file,
+                row,
+                col(at, &header),
+                format!("row has {} fields, the header has {width}", fields.len()),
+            ));
+        }
+        for (j, f) in fields.iter().enumerate() {
+            let v: f64 = f.parse().map_err(|_| bad(file, row, col(j, &header), format!("`{f}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(bad(file, row, col(j, &header), format!("`{f}` is not a finite number")));
+            }
+            if j == 0 {
+                if let Some(&prev) = t.last() {
+                    if v <= prev {
+                        return Err(bad(
+                            file,
+                            row,
+                            col(0, &header),
+                            format!("time {v} s does not increase (previous row: {prev} s)"),
+                        ));
+                    }
+                }
+                t.push(v);
+            } else {
+                data.push(v);
+            }
+        }
+    }
+    if t.len() < 2 {
+        return Err(DataError::Shape {
+            file: file.into(),
+            message: format!("{} sample(s); a demonstration needs at least 2", t.len()),
+        });
+    }
+    Ok(Trajectory { names: header[1..].to_vec(), t, data })
+}
+
+/// Reads one CSV file.
+pub fn read_csv(path: &Path) -> Result<Trajectory, DataError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| DataError::Read { file: path.into(), message: e.to_string() })?;
+    parse_csv(&text, path)
+}
+
+/// Writes a trajectory in the same format (shortest round-trip number formatting).
+pub fn write_csv(tr: &Trajectory) -> String {
+    let mut s = String::from("t");
+    for n in &tr.names {
+        s.push(',');
+        s.push_str(n);
+    }
+    s.push('\n');
+    for i in 0..tr.len() {
+        s.push_str(&format!("{}", tr.t[i]));
+        for v in tr.sample(i) {
+            s.push_str(&format!(",{v}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Reads several files that must share one header (error: the first
+/// differing column of the offending file, row 1).
+pub fn read_all(paths: &[PathBuf]) -> Result<Vec<Trajectory>, DataError> {
+    let mut out: Vec<Trajectory> = Vec::with_capacity(paths.len());
+    for p in paths {
+        let tr = read_csv(p)?;
+        if let Some(first) = out.first() {
+            if first.names != tr.names {
+                let k = (0..first.names.len().max(tr.names.len()))
+                    .find(|&k| first.names.get(k) != tr.names.get(k))
+                    .unwrap_or(0);
+                let mut header = vec!["t".to_string()];
+                header.extend(tr.names.iter().cloned());
+                return Err(bad(
+                    p,
+                    1,
+                    col(k + 1, &header),
+                    format!(
+                        "header t,{} differs from {}'s t,{}",
+                        tr.names.join(","),
+                        paths[0].display(),
+                        first.names.join(",")
+                    ),
+                ));
+            }
+        }
+        out.push(tr);
+    }
+    Ok(out)
+}
+
+/// Parameters of the `recorded` world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecordedParams {
+    /// Demonstration files, in instance order (paths relative to the working directory).
+    pub files: Vec<String>,
+    /// A folder whose `*.csv` files (sorted by name) are added after `files`.
+    pub dir: String,
+    /// An optional reference motion (M_Std) for the metrics; empty = none.
+    pub reference: String,
+    /// Instance the learned motion is compared on (its recorded demonstration's timing).
+    pub target_instance: usize,
+    /// Sampling rate (Hz); 0 = from the median time step of the first file.
+    pub rate_hz: f64,
+}
+
+impl Default for RecordedParams {
+    fn default() -> Self {
+        Self { files: Vec::new(), dir: String::new(), reference: String::new(), target_instance: 0, rate_hz: 0.0 }
+    }
+}
+
+impl Params for RecordedParams {
+    const DOCS: &'static [(&'static str, &'static str)] = &[
+        ("files", "demonstration CSV files (header t,<name>,...), in instance order"),
+        ("dir", "folder whose *.csv files (sorted by name) are added after files; empty = none"),
+        ("reference", "optional reference motion CSV (M_Std) for the metrics; empty = none"),
+        ("target_instance", "instance the learned motion is executed on"),
+        ("rate_hz", "sampling rate (Hz), >= 0; 0 = from the median time step of the first file"),
+    ];
+    fn validate(&self) -> Result<(), alfd_framework::error::ParamError> {
+        check::non_negative("rate_hz", self.rate_hz)?;
+        if self.files.is_empty() && self.dir.is_empty() {
+            return Err(alfd_framework::error::ParamError::new("files", "[]", "at least one file, or a dir"));
+        }
+        Ok(())
+    }
+}
+
+/// The `recorded` world: loads its files each repetition.
+pub struct RecordedWorld {
+    params: RecordedParams,
+}
+
+impl RecordedWorld {
+    /// A world over `params`' files.
+    pub fn new(params: RecordedParams) -> Self {
+        Self { params }
+    }
+
+    /// The file list: `files`, then the folder's `*.csv` sorted by name.
+    pub fn paths(&self) -> Result<Vec<PathBuf>, DataError> {
+        let mut out: Vec<PathBuf> = self.params.files.iter().map(PathBuf::from).collect();
+        if !self.params.dir.is_empty() {
+            let dir = PathBuf::from(&self.params.dir);
+            let rd =
+                std::fs::read_dir(&dir).map_err(|e| DataError::Read { file: dir.clone(), message: e.to_string() })?;
+            let mut found: Vec<PathBuf> = rd
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("csv")))
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                return Err(DataError::Shape { file: dir, message: "no *.csv files in the folder".into() });
+            }
+            out.extend(found);
+        }
+        Ok(out)
+    }
+
+    /// Loads the scene.
+    pub fn load(&self) -> Result<Scene<Skill>, DataError> {
+        let paths = self.paths()?;
+        let demos = read_all(&paths)?;
+        let first = &demos[0];
+        let rate_hz = if self.params.rate_hz > 0.0 {
+            self.params.rate_hz
+        } else {
+            let mut dts: Vec<f64> = first.t.windows(2).map(|w| w[1] - w[0]).collect();
+            dts.sort_by(f64::total_cmp);
+            1.0 / dts[dts.len() / 2]
+        };
+        let mut ideal = Vec::new();
+        if !self.params.reference.is_empty() {
+            let p = PathBuf::from(&self.params.reference);
+            let r = read_csv(&p)?;
+            if r.names != first.names {
+                return Err(bad(
+                    &p,
+                    1,
+                    "2".into(),
+                    format!(
+                        "reference header t,{} differs from the demonstrations' t,{}",
+                        r.names.join(","),
+                        first.names.join(",")
+                    ),
+                ));
+            }
+            ideal = vec![r; demos.len().max(self.params.target_instance + 1)];
+        }
+        let view = SkillView {
+            task: "recorded".into(),
+            names: first.names.clone(),
+            rate_hz,
+            instances: demos.len(),
+            target_instance: self.params.target_instance,
+            kinematics: None,
+        };
+        let key_states = vec![Vec::new(); ideal.len()];
+        let truth = SkillTruth { ideal, key_states, surface: None, recorded: demos };
+        Ok(Scene { view: Arc::new(view), truth: Arc::new(truth) })
+    }
+}
+
+impl World<Skill> for RecordedWorld {
+    fn name(&self) -> &'static str {
+        "recorded"
+    }
+    fn generate(&self, _tools: &(), _rng: &mut StreamRng) -> Result<Scene<Skill>, Error> {
+        Ok(self.load()?)
+    }
+}
+
+/// The `recorded` oracle: demonstration `i` is the `i`-th recorded file.
+pub struct RecordedOracle {
+    truth: Arc<SkillTruth>,
+}
+
+impl Oracle<Skill> for RecordedOracle {
+    fn name(&self) -> &'static str {
+        "recorded"
+    }
+    fn answer(&self, query: &SkillQuery, _rng: &mut StreamRng) -> Result<SkillAnswer, PluginError> {
+        match query {
+            SkillQuery::Demonstration { instance } => {
+                self.truth.recorded.get(*instance).map(|t| SkillAnswer::Demonstration(t.clone())).ok_or_else(|| {
+                    PluginError::precondition(
+                        "recorded",
+                        format!("demonstration {instance} asked for; {} were recorded", self.truth.recorded.len()),
+                    )
+                })
+            }
+            _ => Err(PluginError::precondition("recorded", "recorded data answers demonstration queries only")),
+        }
+    }
+    fn reference(&self) -> Option<&SkillTruth> {
+        Some(&self.truth)
+    }
+}
+
+/// Builds a [`RecordedOracle`].
+pub struct RecordedOracleFactory;
+
+impl OracleFactory<Skill> for RecordedOracleFactory {
+    fn make(&self, scene: &Scene<Skill>) -> Result<Box<dyn Oracle<Skill>>, Error> {
+        if scene.truth.recorded.is_empty() {
+            return Err(PluginError::precondition(
+                "recorded",
+                "the world has no recorded demonstrations; use world kind `recorded`",
+            )
+            .into());
+        }
+        Ok(Box::new(RecordedOracle { truth: Arc::clone(&scene.truth) }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p() -> PathBuf {
+        PathBuf::from("demo.csv")
+    }
+
+    fn bad_at(text: &str) -> (usize, String) {
+        match parse_csv(text, &p()) {
+            Err(DataError::BadValue { file, row, column, .. }) => {
+                assert_eq!(file, p());
+                (row, column)
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn handwriting_2d_round_trips() {
+        let tr = Trajectory {
+            names: vec!["x".into(), "y".into()],
+            t: vec![0.0, 0.01, 0.02, 0.035],
+            data: vec![0.1, 0.2, 0.11, 0.19, 0.123_456_789_012_345_6, -0.2, 1e-9, 3.0],
+        };
+        let back = parse_csv(&write_csv(&tr), &p()).unwrap();
+        assert_eq!(back, tr);
+    }
+
+    #[test]
+    fn ragged_row_names_row_and_column() {
+        assert_eq!(bad_at("t,x,y\n0,1,2\n0.1,1\n"), (3, "3 (y)".into()));
+        assert_eq!(bad_at("t,x,y\n0,1,2\n0.1,1,2,3\n"), (3, "4 (extra)".into()));
+    }
+
+    #[test]
+    fn nan_and_unparsable_values_name_row_and_column() {
+        assert_eq!(bad_at("t,x,y\n0,1,2\n0.1,NaN,2\n"), (3, "2 (x)".into()));
+        assert_eq!(bad_at("t,x,y\n\n0,1,2\n0.1,1,abc\n"), (4, "3 (y)".into()));
+        assert_eq!(bad_at("t,x\n0,inf\n0.1,1\n"), (2, "2 (x)".into()));
+    }
+
+    #[test]
+    fn non_increasing_time_names_row_and_t() {
+        assert_eq!(bad_at("t,x\n0,1\n0.1,1\n0.1,2\n"), (4, "1 (t)".into()));
+        assert_eq!(bad_at("t,x\n0,1\n-0.1,1\n"), (3, "1 (t)".into()));
+    }
+
+    #[test]
+    fn fewer_than_two_samples_is_a_shape_error() {
+        assert!(matches!(parse_csv("t,x\n0,1\n", &p()), Err(DataError::Shape { .. })));
+        assert!(matches!(parse_csv("", &p()), Err(DataError::Shape { .. })));
+    }
+
+    #[test]
+    fn bad_headers_name_row_one() {
+        assert_eq!(bad_at("time,x\n0,1\n1,2\n"), (1, "1 (time)".into()));
+        assert_eq!(bad_at("t\n0\n1\n"), (1, "2".into()));
+        assert_eq!(bad_at("t,x,x\n0,1,1\n1,2,2\n"), (1, "3 (x)".into()));
+    }
+
+    #[test]
+    fn header_mismatch_between_files_names_file_and_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.csv");
+        let b = dir.path().join("b.csv");
+        std::fs::write(&a, "t,x,y\n0,1,2\n0.1,1,2\n").unwrap();
+        std::fs::write(&b, "t,x,z\n0,1,2\n0.1,1,2\n").unwrap();
+        match read_all(&[a.clone(), b.clone()]) {
+            Err(DataError::BadValue { file, row, column, .. }) => {
+                assert_eq!(file, b);
+                assert_eq!(row, 1);
+                assert_eq!(column, "3 (z)");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(read_csv(&dir.path().join("missing.csv")), Err(DataError::Read { .. })));
+    }
+
+    #[test]
+    fn recorded_world_and_oracle_serve_the_files() {
+        let dir = tempfile::tempdir().unwrap();
+        for (i, name) in ["b.csv", "a.csv"].iter().enumerate() {
+            std::fs::write(dir.path().join(name), format!("t,x,y\n0,{i},0\n0.02,{i},1\n0.04,{i},2\n")).unwrap();
+        }
+        let w =
+            RecordedWorld::new(RecordedParams { dir: dir.path().display().to_string(), ..RecordedParams::default() });
+        let scene = w.load().unwrap();
+        assert_eq!(scene.view.instances, 2);
+        assert_eq!(scene.view.names, vec!["x", "y"]);
+        assert!((scene.view.rate_hz - 50.0).abs() < 1e-9);
+        let oracle = RecordedOracleFactory.make(&scene).unwrap();
+        let mut rng = alfd_framework::rng::stream(0, "t", 0);
+        // Sorted by name: a.csv (written with i = 1) is instance 0.
+        match oracle.answer(&SkillQuery::Demonstration { instance: 0 }, &mut rng).unwrap() {
+            SkillAnswer::Demonstration(t) => assert_eq!(t.sample(0), &[1.0, 0.0]),
+            other => panic!("{other:?}"),
+        }
+        assert!(oracle.answer(&SkillQuery::Demonstration { instance: 5 }, &mut rng).is_err());
+    }
+}
