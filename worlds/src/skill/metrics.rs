@@ -228,6 +228,9 @@ impl Evaluator<Skill> for SkillMetrics {
 }
 
 const GREY: [u8; 3] = [150, 150, 150];
+/// Demonstration colours: the palette without its red (the model's colour).
+const DEMO: [[u8; 3]; 9] =
+    [PALETTE[0], PALETTE[1], PALETTE[2], PALETTE[4], PALETTE[5], PALETTE[6], PALETTE[7], PALETTE[8], PALETTE[9]];
 const BLACK: [u8; 3] = [0, 0, 0];
 const RED: [u8; 3] = [214, 39, 40];
 
@@ -257,7 +260,7 @@ pub fn figures(
             Panel { title: name.clone(), x_label: "time (s)".into(), y_label: "rad".into(), ..Panel::default() };
         for (i, d) in demos.iter().enumerate() {
             let label = if j == 0 { format!("demo {}", i + 1) } else { String::new() };
-            p.series.push(traj_series(&label, d, j, PALETTE[(i + 1) % PALETTE.len()], SeriesStyle::Line));
+            p.series.push(traj_series(&label, d, j, DEMO[i % DEMO.len()], SeriesStyle::Line));
         }
         if let Some(r) = raw {
             p.series.push(traj_series(if j == 0 { "average (raw)" } else { "" }, r, j, GREY, SeriesStyle::Line));
@@ -297,7 +300,7 @@ pub fn figures(
         for (i, d) in demos.iter().enumerate() {
             let (x, y) = proj(&paths(d), a, b);
             let label = if a == 0 && b == 1 { format!("demo {}", i + 1) } else { String::new() };
-            p.series.push(Series::line(label, x, y).with_color(PALETTE[(i + 1) % PALETTE.len()]));
+            p.series.push(Series::line(label, x, y).with_color(DEMO[i % DEMO.len()]));
         }
         if let Some(i) = ideal {
             let (x, y) = proj(&paths(i), a, b);
@@ -338,7 +341,7 @@ pub fn figures(
             }
         };
         for (i, d) in demos.iter().enumerate() {
-            add(d, &format!("demo {}", i + 1), PALETTE[(i + 1) % PALETTE.len()], SeriesStyle::Line);
+            add(d, &format!("demo {}", i + 1), DEMO[i % DEMO.len()], SeriesStyle::Line);
         }
         if let Some(i) = ideal {
             add(i, "M_Std", BLACK, SeriesStyle::Dashed);

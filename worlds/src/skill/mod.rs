@@ -283,7 +283,7 @@ impl Default for WriteParams {
             pen_lift_m: 0.03,
             pen_speed_m_s: 0.05,
             travel_speed_m_s: 0.10,
-            contact_m: 0.002,
+            contact_m: 0.005,
             min_move_s: 0.5,
             instances: 4,
             target_instance: 0,

@@ -9,7 +9,7 @@
 //! `offset_rad`) and smooth joint noise (std `noise_rad`, correlation time
 //! `noise_knot_s`). Humans are careful where it matters: offset and noise
 //! are scaled down to `precision` within `precision_window_s` of every key
-//! state (and over every pen-down stroke of a writing task), so each
+//! state and dwell (and, writing, from the first stroke to the last), so each
 //! demonstration still does the task while the demonstrations visibly
 //! differ (as in Lekha's Figs. 10, 14 and 19). Joints are clamped into their
 //! limits.
@@ -84,9 +84,9 @@ impl Style {
                 warp_sigma: 0.3,
                 warp_knot_s: 1.5,
                 pauses_per_s: 0.0,
-                noise_rad: 0.03,
+                noise_rad: 0.02,
                 noise_knot_s: 1.0,
-                offset_rad: 0.04,
+                offset_rad: 0.03,
                 precision: 0.05,
             },
             Style::Keyboard => Variability {
@@ -168,9 +168,9 @@ impl Params for TeacherParams {
         ("warp_sigma", "std of the log speed of the smooth time warp, >= 0 (style: 0.3 / 0.2)"),
         ("warp_knot_s", "correlation time of the time warp (s), > 0 (style: 1.5 / 1.0)"),
         ("pauses_per_s", "stop-and-go pauses per second of demonstration, >= 0 (style: 0 / 0.25)"),
-        ("noise_rad", "std of the smooth joint noise (rad), >= 0 (style: 0.03 / 0.015)"),
+        ("noise_rad", "std of the smooth joint noise (rad), >= 0 (style: 0.02 / 0.015)"),
         ("noise_knot_s", "correlation time of the joint noise (s), > 0 (style: 1.0 / 1.0)"),
-        ("offset_rad", "std of the per-demonstration joint offset (rad), >= 0 (style: 0.04 / 0.02)"),
+        ("offset_rad", "std of the per-demonstration joint offset (rad), >= 0 (style: 0.03 / 0.02)"),
         ("precision", "factor of offset and noise near key states and on strokes, in (0, 1] (style: 0.05 / 0.08)"),
         ("precision_window_s", "half-width of the careful window around each key state (s of ideal time), >= 0"),
         ("tolerance_m", "label answers: a key state is reached within this distance (m), > 0"),
@@ -304,6 +304,13 @@ impl SimulatedTeacher {
                 }
                 if let Some(a) = start {
                     iv.push((a, ideal.duration()));
+                }
+                // The pen stays close to the page between strokes too: a
+                // writer is careful from the first stroke to the last.
+                let first = iv.iter().filter(|x| x.1 > x.0).map(|x| x.0).fold(f64::INFINITY, f64::min);
+                let last = iv.iter().map(|x| x.1).fold(f64::NEG_INFINITY, f64::max);
+                if first < last {
+                    iv.push((first, last));
                 }
                 ink = ink_strokes(&ee, s).concat();
             }
