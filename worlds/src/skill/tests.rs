@@ -305,3 +305,90 @@ fn params_reject_bad_values() {
     assert!(t.validate().is_err());
     assert!(SkillMetricsParams { tolerance_m: 0.0, ..SkillMetricsParams::default() }.validate().is_err());
 }
+
+/// Test-only learner: the time-normalised mean of the demonstrations.
+struct MeanDemo;
+impl alfd_framework::learner::Learner<Skill> for MeanDemo {
+    fn name(&self) -> &'static str {
+        "mean-demo"
+    }
+    fn fit(&self, view: &SkillView, data: &SkillDataset, _rng: &mut StreamRng) -> Result<SkillModel, alfd_framework::error::PluginError> {
+        let n = data.demos.iter().map(Trajectory::len).max().unwrap_or(2);
+        let mut motion = Trajectory {
+            names: view.names.clone(),
+            t: (0..n).map(|i| i as f64 / view.rate_hz).collect(),
+            data: vec![0.0; n * view.names.len()],
+        };
+        for d in &data.demos {
+            let r = d.resample(n);
+            for (a, b) in motion.data.iter_mut().zip(&r.data) {
+                *a += b / data.demos.len() as f64;
+            }
+        }
+        Ok(SkillModel { motion, raw_average: None })
+    }
+}
+
+/// Test-only strategy: demonstrations of instances 0, 1, … in turn.
+struct EachInstance(usize);
+impl alfd_framework::query::QueryStrategy<Skill> for EachInstance {
+    fn name(&self) -> &'static str {
+        "each-instance"
+    }
+    fn select(
+        &mut self,
+        ctx: &alfd_framework::query::QueryContext<'_, Skill>,
+        budget: usize,
+        _rng: &mut StreamRng,
+    ) -> Result<Vec<SkillQuery>, alfd_framework::error::PluginError> {
+        let n = ctx.view.instances;
+        let out = (0..budget).map(|k| SkillQuery::Demonstration { instance: (self.0 + k) % n }).collect();
+        self.0 += budget;
+        Ok(out)
+    }
+}
+
+#[test]
+fn a_whole_experiment_runs_through_the_loop_and_writes_figures() {
+    let mut reg = Registry::new();
+    register(&mut reg).unwrap();
+    reg.skill.learners.add("mean-demo", "test", |_: alfd_framework::params::NoParams, _| Ok(Box::new(MeanDemo) as Box<dyn alfd_framework::learner::Learner<Skill>>)).unwrap();
+    reg.skill
+        .strategies
+        .add("each-instance", "test", |_: alfd_framework::params::NoParams, _| {
+            Ok(Box::new(EachInstance(0)) as Box<dyn alfd_framework::query::QueryStrategy<Skill>>)
+        })
+        .unwrap();
+    let text = r#"
+name = "skill-smoke"
+seed = 4
+[world]
+kind = "baxter-pick-place-varying"
+[learner]
+kind = "mean-demo"
+[seed_set]
+size = 4
+strategy = { kind = "each-instance" }
+[[arms]]
+name = "passive"
+rounds = 1
+batch = 1
+strategy = { kind = "each-instance" }
+"#;
+    let cfg = alfd_framework::config::ExperimentConfig::parse(text, "smoke.toml", &[]).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = alfd_framework::experiment::RunOptions { out: out.clone(), force: false, progress: false };
+    let r = alfd_framework::experiment::run(&cfg, &reg, &opts).unwrap();
+    let metric = |name: &str, round: usize| {
+        r.measurements.iter().find(|m| m.metric == name && m.round == round).map(|m| m.value).unwrap()
+    };
+    // The plain average of four demonstrations over a box moving 15 cm misses instance 0's box.
+    assert!(metric("rmse_ee_m", 0) > 0.01);
+    assert_eq!(metric("success", 0), 0.0);
+    assert_eq!(metric("demonstrations", 1), 5.0);
+    assert!(metric("demo_seconds", 0) > 40.0);
+    for f in ["joints", "ee_path"] {
+        assert!(out.join(format!("maps/rep0/passive/round1_{f}.png")).exists(), "{f}");
+    }
+}
