@@ -117,8 +117,9 @@ pub enum SkillQuery {
     /// "Was this subtask done right?" about a segment of the executed motion.
     ///
     /// The teacher maps the segment to the task's subtasks by *phase*: a
-    /// time `t` on the executed clock corresponds to the fraction
-    /// `(t - start) / motion_s` of the task.
+    /// time `t` (s from the executed motion's start) corresponds to the
+    /// fraction `t / motion_s` of the task, i.e. to time
+    /// `t · T_ideal / motion_s` of the ideal motion.
     Label {
         /// Task instance the motion was executed on (usually `SkillView::target_instance`).
         instance: usize,

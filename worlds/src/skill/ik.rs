@@ -172,6 +172,18 @@ fn norm(v: &[f64]) -> f64 {
 ///
 /// Deterministic; never panics. Seeding with the previous sample's solution
 /// keeps a sampled path continuous in joint space.
+///
+/// ```
+/// use alfd_worlds::skill::baxter::{BaxterArm, NEUTRAL, dist};
+/// use alfd_worlds::skill::ik::{IkParams, IkStatus, IkTarget, solve};
+/// let arm = BaxterArm::default();
+/// let target = [0.65, -0.45, 0.05];
+/// let s = solve(&arm, &IkTarget::Position(target), &NEUTRAL, &IkParams::default());
+/// assert_eq!(s.status, IkStatus::Converged);
+/// assert!(dist(arm.fk(&s.q).pos, target) < 1e-3);
+/// let far = solve(&arm, &IkTarget::Position([3.0, 0.0, 0.0]), &NEUTRAL, &IkParams::default());
+/// assert_eq!(far.status, IkStatus::Unreachable);
+/// ```
 pub fn solve(arm: &BaxterArm, target: &IkTarget, seed: &[f64; 7], params: &IkParams) -> IkSolution {
     let mut q = arm.clamp(seed);
     let (lo, hi) = (*arm.lower(), *arm.upper());

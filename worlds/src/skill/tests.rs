@@ -312,7 +312,12 @@ impl alfd_framework::learner::Learner<Skill> for MeanDemo {
     fn name(&self) -> &'static str {
         "mean-demo"
     }
-    fn fit(&self, view: &SkillView, data: &SkillDataset, _rng: &mut StreamRng) -> Result<SkillModel, alfd_framework::error::PluginError> {
+    fn fit(
+        &self,
+        view: &SkillView,
+        data: &SkillDataset,
+        _rng: &mut StreamRng,
+    ) -> Result<SkillModel, alfd_framework::error::PluginError> {
         let n = data.demos.iter().map(Trajectory::len).max().unwrap_or(2);
         let mut motion = Trajectory {
             names: view.names.clone(),
@@ -352,7 +357,12 @@ impl alfd_framework::query::QueryStrategy<Skill> for EachInstance {
 fn a_whole_experiment_runs_through_the_loop_and_writes_figures() {
     let mut reg = Registry::new();
     register(&mut reg).unwrap();
-    reg.skill.learners.add("mean-demo", "test", |_: alfd_framework::params::NoParams, _| Ok(Box::new(MeanDemo) as Box<dyn alfd_framework::learner::Learner<Skill>>)).unwrap();
+    reg.skill
+        .learners
+        .add("mean-demo", "test", |_: alfd_framework::params::NoParams, _| {
+            Ok(Box::new(MeanDemo) as Box<dyn alfd_framework::learner::Learner<Skill>>)
+        })
+        .unwrap();
     reg.skill
         .strategies
         .add("each-instance", "test", |_: alfd_framework::params::NoParams, _| {
