@@ -392,7 +392,8 @@ mod tests {
         ];
         for q in &poses {
             let a = arm.fk(q).pos;
-            let b = reference_fk(q, HAND_Z + GRIPPER_Z);
+            // right_hand 0.11355 + right_endpoint 0.05, typed from the URDF.
+            let b = reference_fk(q, 0.11355 + 0.05);
             assert!(close(a, b, 1e-12), "{q:?}: {a:?} vs {b:?}");
         }
     }
