@@ -40,6 +40,10 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+/// A writer is already careful this long (s of ideal time) before the first
+/// ink, while lowering the pen onto the page.
+const DESCENT_S: f64 = 1.0;
+
 /// Preset of human variability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -310,7 +314,8 @@ impl SimulatedTeacher {
                 let first = iv.iter().filter(|x| x.1 > x.0).map(|x| x.0).fold(f64::INFINITY, f64::min);
                 let last = iv.iter().map(|x| x.1).fold(f64::NEG_INFINITY, f64::max);
                 if first < last {
-                    iv.push((first, last));
+                    // ... and while lowering the pen for the first stroke.
+                    iv.push(((first - DESCENT_S).max(0.0), last));
                 }
                 ink = ink_strokes(&ee, s).concat();
             }

@@ -99,6 +99,36 @@ fn demonstrations_differ_but_stay_close_and_do_the_task() {
 }
 
 #[test]
+fn pick_place_demonstrations_of_every_instance_do_the_task() {
+    let scene = pick_place_scene();
+    let t = teacher(scene);
+    let (mut ok, mut all) = (0, 0);
+    for seed in 0..3 {
+        for inst in 0..4 {
+            let mut rng = stream(seed, "teacher", inst as u64);
+            let d = t.demonstrate(inst, &mut rng).unwrap();
+            let o = metrics::task_outcome(kin(scene), &d, &scene.truth.key_states[inst], 0.015, None);
+            ok += usize::from(o.success);
+            all += 1;
+        }
+    }
+    assert!(ok == all, "{ok}/{all} demonstrations do the task");
+}
+
+#[test]
+fn writing_demonstrations_write_the_digits() {
+    let scene = write_scene();
+    let t = teacher(scene);
+    let m = SkillMetrics::new(SkillMetricsParams::default(), scene);
+    for seed in 0..3 {
+        for (i, d) in demos(&t, 0, seed).iter().enumerate() {
+            let o = m.outcome(d).unwrap();
+            assert!(o.success, "seed {seed} demo {i}: {o:?}");
+        }
+    }
+}
+
+#[test]
 fn same_seed_same_demonstrations() {
     let t = teacher(pick_place_scene());
     assert_eq!(demos(&t, 0, 5), demos(&t, 0, 5));
