@@ -3,6 +3,9 @@
 //! Learners and the planners they plan with:
 //!
 //! * [`planner`] — exact 8-connected grid planners (`dijkstra`, `a-star`);
+//! * [`dba`] — the `dba` skill learner: DTW Barycenter Averaging, Gaussian
+//!   smoothing and splicing of corrections;
+//! * [`dtw`] — multivariate dynamic time warping (cost, alignment path, band);
 //!
 //! Each plugin is one module with its params, implementation and unit
 //! tests; [`register`] adds them all to a registry.
@@ -10,8 +13,11 @@
 use alfd_framework::error::RegistryError;
 use alfd_framework::registry::Registry;
 
+pub mod dba;
+pub mod dtw;
+
 /// Adds every learner and planner of this crate to `registry`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    let _ = registry;
+    dba::register(registry)?;
     Ok(())
 }

@@ -1,0 +1,71 @@
+//! `dba`: the skill learner of Lekha's thesis — DTW Barycenter Averaging of
+//! the demonstrations, Gaussian smoothing, corrections spliced in.
+//!
+//! **DBA** (Petitjean, Ketterlin & Gançarski 2011, "A global averaging
+//! method for dynamic time warping, with applications to clustering",
+//! Pattern Recognition 44(3), §4, Algorithm 5 "DBA"): starting from an
+//! initial average, repeat — align every demonstration to the average with
+//! DTW ([`crate::dtw`], squared Euclidean cost over all joints), then move
+//! each average sample to the barycentre (mean) of the demonstration samples
+//! aligned to it. Each iteration can only lower the summed squared DTW
+//! distance (the new average is optimal for the old alignments, and the new
+//! alignments are optimal for it); we stop when an iteration lowers it by at
+//! most `tolerance` (relative) or after `max_iter`.
+//!
+//! Our choices beyond the paper:
+//! * initialisation: `medoid` (the demonstration with the least summed
+//!   squared DTW to the others; the paper starts from a random one), or
+//!   `first`, or `longest`; the average keeps the initial length;
+//! * an optional Sakoe–Chiba band ([`crate::dtw::Band`]);
+//! * demonstrations not sampled at the view's `rate_hz` are linearly
+//!   resampled to it first (DTW pairs samples, so a common rate keeps the
+//!   average's timing meaningful); the average gets times `i / rate_hz`;
+//! * alignments run in parallel over demonstrations (rayon, longest first),
+//!   barycentres are summed in demonstration order: bit-identical results
+//!   whatever the thread count.
+//!
+//! **Smoothing** ([`gaussian_smooth`], thesis §3.6): Gaussian with σ =
+//! `smoothing_s` seconds, edge-aware (point reflection by default, which
+//! keeps the start and end poses exactly; see [`Edge`]).
+//!
+//! **Corrections** ([`splice`], thesis §3.7.3): each corrective
+//! demonstration in `data.corrections` is smoothed like the average,
+//! time-scaled onto its segment and cross-faded in over `blend_s` at both
+//! seams; see [`splice`] for why time-scaling.
+//!
+//! Works on any dimension: 2-D handwriting and 7-D arm data fit the same way.
+//! Deviation from the [`Learner`](alfd_framework::learner::Learner) contract:
+//! an empty dataset is an error ([`DbaSkillError::NoDemonstrations`]) — a
+//! motion cannot be averaged from nothing, and no prior motion exists.
+
+mod average;
+mod learner;
+mod params;
+pub mod smooth;
+mod splice;
+mod trajectory;
+
+pub use average::{DbaError, DbaInit, DbaOptions, DbaResult, dba, medoid};
+pub use learner::{DbaSkill, DbaSkillError};
+pub use params::DbaParams;
+pub use smooth::{Edge, SmoothError, gaussian_smooth};
+pub use splice::{SpliceError, splice};
+pub use trajectory::{TrajectoryError, check_trajectory, is_sampled_at, resample};
+
+use alfd_framework::error::{ConfigError, RegistryError};
+use alfd_framework::registry::Registry;
+
+/// Registers the `dba` skill learner.
+///
+/// # Errors
+/// [`RegistryError::Duplicate`] if `dba` is already registered.
+pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
+    registry.skill.learners.add(
+        "dba",
+        "DTW Barycenter Averaging of the demonstrations, Gaussian smoothing, corrections spliced in",
+        |p: DbaParams, ctx| Ok(Box::new(DbaSkill::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?)),
+    )
+}
+
+#[cfg(test)]
+mod tests;
