@@ -166,7 +166,14 @@ fn demo(data: Vec<f64>, d: usize, rate: f64) -> Trajectory {
 }
 
 fn view(d: usize) -> SkillView {
-    SkillView { task: "test".into(), names: names(d), rate_hz: RATE, instances: 4, target_instance: 0, kinematics: None }
+    SkillView {
+        task: "test".into(),
+        names: names(d),
+        rate_hz: RATE,
+        instances: 4,
+        target_instance: 0,
+        kinematics: None,
+    }
 }
 
 fn dataset(d: usize, seed: u64) -> SkillDataset {

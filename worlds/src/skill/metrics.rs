@@ -16,10 +16,15 @@
 //!   RMSE is over all samples and joints, `sqrt(Σᵢⱼ (aᵢⱼ − bᵢⱼ)² / (N·7))`
 //!   (rad); end-effector RMSE is the RMS of the Euclidean distance between
 //!   the FK positions, `sqrt(Σᵢ ‖pᵢ − p̂ᵢ‖² / N)` (m).
+//! * `rmse_joint_dtw_rad`, `rmse_ee_dtw_m` (lower is better): the same
+//!   errors after **DTW alignment** (`alfd_learners::dtw`, squared Euclidean
+//!   local cost, no band): the optimal warping path between the model motion
+//!   and M_Std pairs their samples; joint RMSE is
+//!   `sqrt(Σ_(i,j)∈path ‖aᵢ − bⱼ‖² / (|path|·7))` (rad), aligned in joint
+//!   space; end-effector RMSE is `sqrt(Σ_(i,j)∈path ‖pᵢ − p̂ⱼ‖² / |path|)`
+//!   (m), aligned separately on the FK positions. DTW does not charge for
+//!   timing differences, only for shape.
 //! * `duration_s`: the model motion's duration (no preferred direction, reported as lower is better).
-//!
-//! DTW-aligned RMSE (the second alignment the issue asks for) will use
-//! `alfd_learners::dtw` once that branch lands; it is not computed here yet.
 //!
 //! Figures: the demonstrations per joint (one panel per joint) with M_Std
 //! and the model motion; the end-effector paths as x–y and x–z panels with
@@ -138,6 +143,24 @@ pub fn rmse_ee_time_normalised(kin: &dyn Kinematics, a: &Trajectory, b: &Traject
     Some((sum / n as f64).sqrt())
 }
 
+/// DTW-aligned RMSE of two trajectories of the same dimension: the RMS
+/// per-dimension difference over the optimal warping path (see the module docs).
+pub fn rmse_dtw(a: &Trajectory, b: &Trajectory) -> Option<f64> {
+    alfd_learners::dtw::aligned_rmse(a, b, alfd_learners::dtw::Band::Full).ok()
+}
+
+/// DTW-aligned end-effector RMSE (m): the FK paths aligned by DTW on the
+/// positions, RMS Euclidean distance over the path.
+pub fn rmse_ee_dtw(kin: &dyn Kinematics, a: &Trajectory, b: &Trajectory) -> Option<f64> {
+    let to_xyz = |tr: &Trajectory| Trajectory {
+        names: vec!["x".into(), "y".into(), "z".into()],
+        t: tr.t.clone(),
+        data: ee_path(kin, tr).concat(),
+    };
+    // aligned_rmse divides by 3 dimensions; the Euclidean RMS is √3 times that.
+    rmse_dtw(&to_xyz(a), &to_xyz(b)).map(|r| r * 3f64.sqrt())
+}
+
 /// The evaluator of one world.
 pub struct SkillMetrics {
     params: SkillMetricsParams,
@@ -178,6 +201,8 @@ impl Evaluator<Skill> for SkillMetrics {
         vec![
             MetricInfo::new("rmse_ee_m", "end-effector RMSE to M_Std, time-normalised (m)", false),
             MetricInfo::new("rmse_joint_rad", "joint-space RMSE to M_Std, time-normalised (rad)", false),
+            MetricInfo::new("rmse_ee_dtw_m", "end-effector RMSE to M_Std, DTW-aligned (m)", false),
+            MetricInfo::new("rmse_joint_dtw_rad", "joint-space RMSE to M_Std, DTW-aligned (rad)", false),
             MetricInfo::new("success", "1 if every key state is reached in order within tolerance", true),
             MetricInfo::new("key_states_reached", "fraction of key states reached before the first miss", true),
             MetricInfo::new("duration_s", "duration of the model motion (s)", false),
@@ -201,6 +226,14 @@ impl Evaluator<Skill> for SkillMetrics {
             }
             if let Some(v) = rmse_time_normalised(m, ideal) {
                 out.push(MetricValue::new("rmse_joint_rad", v));
+            }
+            if let Some(kin) = self.kin.as_deref() {
+                if let Some(v) = rmse_ee_dtw(kin, m, ideal) {
+                    out.push(MetricValue::new("rmse_ee_dtw_m", v));
+                }
+            }
+            if let Some(v) = rmse_dtw(m, ideal) {
+                out.push(MetricValue::new("rmse_joint_dtw_rad", v));
             }
         }
         if let Some(o) = self.outcome(m) {

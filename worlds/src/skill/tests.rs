@@ -243,12 +243,18 @@ fn metrics_are_zero_and_successful_on_m_std_and_fail_when_displaced() {
         let v = m.evaluate(&model, &SkillDataset::default()).unwrap();
         assert_eq!(get(&v, "rmse_joint_rad"), 0.0);
         assert_eq!(get(&v, "rmse_ee_m"), 0.0);
+        assert_eq!(get(&v, "rmse_joint_dtw_rad"), 0.0);
+        assert_eq!(get(&v, "rmse_ee_dtw_m"), 0.0);
         assert_eq!(get(&v, "success"), 1.0);
         assert_eq!(get(&v, "key_states_reached"), 1.0);
         let bad = SkillModel { motion: displaced(&ideal, [0.0, 0.02, 0.0]), raw_average: None };
         let v = m.evaluate(&bad, &SkillDataset::default()).unwrap();
         assert!(get(&v, "rmse_joint_rad") > 0.0);
         assert!((get(&v, "rmse_ee_m") - 0.02).abs() < 1e-3, "{}", get(&v, "rmse_ee_m"));
+        // A constant 2 cm shift: DTW cannot align it away (it can only get
+        // below 2 cm by pairing samples along the direction of motion).
+        assert!(get(&v, "rmse_ee_dtw_m") > 0.01 && get(&v, "rmse_ee_dtw_m") <= 0.02 + 1e-6);
+        assert!(get(&v, "rmse_joint_dtw_rad") > 0.0);
         assert_eq!(get(&v, "success"), 0.0);
         // Within tolerance: RMSE > 0 but still a success (pick-place; 5 mm).
         if scene.truth.surface.is_none() {
@@ -258,6 +264,27 @@ fn metrics_are_zero_and_successful_on_m_std_and_fail_when_displaced() {
             assert_eq!(get(&v, "success"), 1.0);
         }
     }
+}
+
+#[test]
+fn dtw_rmse_forgives_timing_that_time_normalisation_charges() {
+    // M_Std replayed with a pause: the same path, different timing.
+    let ideal = &pick_place_scene().truth.ideal[0];
+    let n = ideal.len();
+    let mut slow = ideal.clone();
+    let hold: Vec<f64> = ideal.sample(n / 3).to_vec();
+    let mut data = ideal.data[..(n / 3) * 7].to_vec();
+    for _ in 0..200 {
+        data.extend_from_slice(&hold);
+    }
+    data.extend_from_slice(&ideal.data[(n / 3) * 7..]);
+    slow.t = (0..data.len() / 7).map(|i| i as f64 * 0.01).collect();
+    slow.data = data;
+    let tn = rmse_time_normalised(&slow, ideal).unwrap();
+    let dtw = metrics::rmse_dtw(&slow, ideal).unwrap();
+    assert!(tn > 0.01, "{tn}");
+    assert!(dtw < 1e-12, "{dtw}");
+    assert!(metrics::rmse_ee_dtw(kin(pick_place_scene()), &slow, ideal).unwrap() < 1e-9);
 }
 
 #[test]
