@@ -28,10 +28,10 @@
 //! assert_eq!(al.path, vec![(0, 0), (1, 1), (1, 2), (2, 3)]);
 //! ```
 //!
-//! Speed: the unbanded kernel sweeps eight rows at once as a wavefront (see
-//! `kernel.rs`) with AVX-512 / AVX2 chosen at run time; the cost-only
-//! call keeps two rolling rows, the path call two bytes of direction bits
-//! per eight cells. `docs/perf/dtw.md` has the measurements against
+//! Speed: the unbanded kernel sweeps 8 (cost) or 16 (path) rows at once as
+//! a wavefront (see `kernel.rs`) with AVX-512 / AVX2 chosen at run time; the
+//! cost-only call keeps two rolling rows, the path call one direction byte
+//! per cell. `docs/perf/dtw.md` has the measurements against
 //! dtaidistance, tslearn and a strip-mined C reference. Local costs are
 //! computed as `Σ (a − b)²` directly rather than from precomputed norms
 //! (`|a|² + |b|² − 2a·b`): the norm trick saves one subtraction per
@@ -44,7 +44,7 @@ mod kernel;
 use alfd_framework::skill::Trajectory;
 use band::BandBuffers;
 pub use kernel::Isa;
-use kernel::LANES;
+use kernel::{COST_LANES, MAX_LANES, PATH_LANES};
 
 pub(crate) const INF: f64 = f64::INFINITY;
 
@@ -197,7 +197,7 @@ pub struct DtwWorkspace {
     isa: Isa,
     bt: Vec<f64>,
     rows: Vec<f64>,
-    lanes: Vec<[f64; LANES]>,
+    lanes: Vec<f64>,
     dirs: Vec<u8>,
     band: BandBuffers,
 }
@@ -241,7 +241,7 @@ impl DtwWorkspace {
             None => {
                 // The shorter sequence forms the strips (fewer wasted fill steps).
                 let (a, n, b, m) = if n <= m { (a, n, b, m) } else { (b, m, a, n) };
-                Ok(self.full::<false>(a, n, b, m, dims))
+                Ok(self.full::<COST_LANES, false>(a, n, b, m, dims))
             }
         }
     }
@@ -271,12 +271,12 @@ impl DtwWorkspace {
             None => {
                 let swap = n > m;
                 let (a, n, b, m) = if swap { (b, m, a, n) } else { (a, n, b, m) };
-                let need = kernel::dir_bytes(n, m);
+                let need = kernel::dir_bytes::<PATH_LANES>(n, m);
                 if self.dirs.len() < need {
                     self.dirs.resize(need, 0);
                 }
-                let cost = self.full::<true>(a, n, b, m, dims);
-                kernel::backtrack(&self.dirs, n, m, swap, path);
+                let cost = self.full::<PATH_LANES, true>(a, n, b, m, dims);
+                kernel::backtrack::<PATH_LANES>(&self.dirs, n, m, swap, path);
                 Ok(cost)
             }
         }
@@ -289,17 +289,17 @@ impl DtwWorkspace {
         Ok((check("a", a, dims)?, check("b", b, dims)?))
     }
 
-    fn full<const PATH: bool>(&mut self, a: &[f64], n: usize, b: &[f64], m: usize, dims: usize) -> f64 {
-        kernel::fill_soa(b, m, dims, &mut self.bt);
-        let width = 2 * kernel::row_len(m);
+    fn full<const L: usize, const PATH: bool>(&mut self, a: &[f64], n: usize, b: &[f64], m: usize, dims: usize) -> f64 {
+        kernel::fill_soa::<L>(b, m, dims, &mut self.bt);
+        let width = 2 * kernel::row_len::<L>(m);
         if self.rows.len() < width {
             self.rows.resize(width, INF);
         }
-        if self.lanes.len() < dims {
-            self.lanes.resize(dims, [0.0; LANES]);
+        if self.lanes.len() < dims * MAX_LANES {
+            self.lanes.resize(dims * MAX_LANES, 0.0);
         }
-        let dirs: &mut [u8] = if PATH { &mut self.dirs[..kernel::dir_bytes(n, m)] } else { &mut [] };
-        kernel::run::<PATH>(
+        let dirs: &mut [u8] = if PATH { &mut self.dirs[..kernel::dir_bytes::<L>(n, m)] } else { &mut [] };
+        kernel::run::<L, PATH>(
             self.isa,
             kernel::Full {
                 a,
@@ -308,7 +308,7 @@ impl DtwWorkspace {
                 bt: &self.bt,
                 m,
                 rows: &mut self.rows[..width],
-                lanes: &mut self.lanes[..dims],
+                lanes: &mut self.lanes[..dims * L],
                 dirs,
             },
         )
