@@ -230,3 +230,20 @@ fn workspace_is_send() {
     send::<DtwWorkspace>();
     send::<Alignment>();
 }
+
+/// Why local costs are not computed as `|a|² + |b|² − 2 a·b` (one subtraction
+/// per dimension cheaper): for nearly equal samples far from the origin — the
+/// usual case in DTW of joint angles or positions — it cancels badly, misses
+/// the 1e-9 relative accuracy by orders of magnitude and can even go
+/// negative, while the direct form is exact to rounding.
+#[test]
+fn norm_expansion_is_not_exact_enough() {
+    let a = [1000.0, -750.0, 420.0];
+    let b = [1000.0 + 1e-6, -750.0 - 2e-6, 420.0 + 1e-6];
+    let direct: f64 = a.iter().zip(&b).map(|(x, y)| (x - y) * (x - y)).sum();
+    let dot: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+    let sq = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
+    let expanded = sq(&a) + sq(&b) - 2.0 * dot;
+    assert!(((expanded - direct) / direct).abs() > 1e-3, "expanded {expanded} vs direct {direct}");
+    assert!((dtw_cost(&a, &b, 3, Band::Full).unwrap() - direct).abs() <= 1e-15 * direct);
+}
