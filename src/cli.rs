@@ -28,14 +28,18 @@ pub enum Command {
     Run {
         /// The experiment config (TOML).
         config: PathBuf,
-        /// Run folder (default: runs/<experiment name>).
+        /// Run folder (default: `runs/<experiment name>`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Override the master seed.
         #[arg(long)]
         seed: Option<u64>,
-        /// Override a config key, e.g. --set world.size=128 --set arms[0].rounds=2.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
+        /// Override a config key (repeatable).
+        #[arg(
+            long = "set",
+            value_name = "KEY=VALUE",
+            help = "Override a config key, e.g. --set world.size=128 --set arms[0].rounds=2"
+        )]
         set: Vec<String>,
         /// Replace an existing run folder.
         #[arg(long)]

@@ -293,8 +293,7 @@ macro_rules! isa_variant {
         /// `.
         ///
         /// # Safety
-        /// The CPU must support that instruction set. (An `unsafe fn`, not a
-        /// safe `#[target_feature]` fn, to build with Rust 1.85.)
+        /// The CPU must support that instruction set.
         $(#[$cfg])*
         #[target_feature(enable = $feat)]
         #[expect(unsafe_code, reason = "a #[target_feature] kernel for run-time dispatch")]
@@ -304,9 +303,8 @@ macro_rules! isa_variant {
     };
 }
 
-// `avx512f` is a stable target feature from Rust 1.89; `build.rs` sets
-// `alfd_avx512` on such compilers.
-isa_variant!(#[cfg(all(target_arch = "x86_64", alfd_avx512))] body_avx512 => "avx512f");
+// `avx512f` is a stable target feature from Rust 1.89 (the workspace's rust-version).
+isa_variant!(#[cfg(target_arch = "x86_64")] body_avx512 => "avx512f");
 isa_variant!(#[cfg(target_arch = "x86_64")] body_avx2 => "avx2");
 
 /// Which instruction set the kernel runs with (for benchmarks and tests).
@@ -322,11 +320,10 @@ pub enum Isa {
 
 impl Isa {
     /// The widest instruction set this CPU supports (and this build has a
-    /// kernel for: AVX-512 needs a compiler from Rust 1.89 on).
+    /// kernel for).
     pub fn detect() -> Isa {
         #[cfg(target_arch = "x86_64")]
         {
-            #[cfg(alfd_avx512)]
             if std::arch::is_x86_feature_detected!("avx512f") {
                 return Isa::Avx512;
             }
@@ -343,7 +340,7 @@ impl Isa {
             Isa::Baseline => true,
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
-            #[cfg(all(target_arch = "x86_64", alfd_avx512))]
+            #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
             #[allow(unreachable_patterns, reason = "reachable only on builds without some kernels")]
             _ => false,
@@ -360,7 +357,7 @@ impl Isa {
 )]
 fn run_dims<const D: usize, const L: usize, const PATH: bool>(isa: Isa, f: Full<'_>) -> f64 {
     match isa {
-        #[cfg(all(target_arch = "x86_64", alfd_avx512))]
+        #[cfg(target_arch = "x86_64")]
         Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
             // SAFETY: the CPU supports AVX-512F (checked on the line above),
             // the only requirement of a `#[target_feature(enable = "avx512f")]` fn.
