@@ -176,11 +176,12 @@ pub struct CostGrid {
     grid: Grid<f64>,
     padded: OnceLock<PaddedHalfCost>,
     min: f64,
+    max: f64,
 }
 
 impl Clone for CostGrid {
     fn clone(&self) -> Self {
-        Self { grid: self.grid.clone(), padded: OnceLock::new(), min: self.min }
+        Self { grid: self.grid.clone(), padded: OnceLock::new(), min: self.min, max: self.max }
     }
 }
 
@@ -221,14 +222,15 @@ impl CostGrid {
         if costs.len() != shape.len() || shape.is_empty() {
             return Err(CostGridError::Length { expected: shape.len(), got: costs.len() });
         }
-        let mut min = f64::INFINITY;
+        let (mut min, mut max) = (f64::INFINITY, 0.0f64);
         for (i, &v) in costs.iter().enumerate() {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(CostGridError::NotPositive { row: i / shape.cols, col: i % shape.cols, value: v });
             }
             min = min.min(v);
+            max = max.max(v);
         }
-        Ok(Self { grid: Grid::from_vec(shape, costs), padded: OnceLock::new(), min })
+        Ok(Self { grid: Grid::from_vec(shape, costs), padded: OnceLock::new(), min, max })
     }
 
     /// A grid of one constant cost.
@@ -255,6 +257,10 @@ impl CostGrid {
     /// Smallest cost (for admissible A* heuristics).
     pub fn min_cost(&self) -> f64 {
         self.min
+    }
+    /// Largest cost (bounds the key range a bucket queue must span).
+    pub fn max_cost(&self) -> f64 {
+        self.max
     }
 
     /// The padded half-cost layout planners search on (built once, then cached).
@@ -444,6 +450,7 @@ mod tests {
         let want = 2.0 + std::f64::consts::SQRT_2 * 4.0;
         assert!((g.path_cost(&p) - want).abs() < 1e-12);
         assert_eq!(g.min_cost(), 1.0);
+        assert_eq!(g.max_cost(), 7.0);
     }
 
     #[test]
