@@ -7,11 +7,13 @@
 //! Each plugin is one module with its params, implementation and unit
 //! tests; [`register`] adds them all to a registry.
 
+pub mod planner;
+
 use alfd_framework::error::RegistryError;
 use alfd_framework::registry::Registry;
 
 /// Adds every learner and planner of this crate to `registry`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    let _ = registry;
+    planner::register(registry)?;
     Ok(())
 }

@@ -1,0 +1,523 @@
+//! The search kernels and their reusable workspaces.
+//!
+//! Searches run on the cost grid's padded half-cost layout
+//! ([`CostGrid::padded_half`]): cell `(r, c)` sits at `(r + 1)·W + c + 1`
+//! with `W = cols + 2`, so the 8 neighbours of any cell are at fixed
+//! offsets and the NaN border needs no bounds test: an edge into the
+//! border costs NaN and `NaN < d` is false, so it is never relaxed.
+//! Edge cost is `(h[u] + h[v]) · step` with `h = cost / 2`, bit-identical
+//! to [`CostGrid::edge_cost`] (halving is exact), so a path's
+//! [`CostGrid::path_cost`] equals the distance the search reports.
+
+use super::queue::{BinaryQueue, BucketQueue, MonotoneQueue, RadixHeap};
+use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
+use alfd_framework::planner::{DistanceField, NEIGHBOURS, NO_PRED};
+use serde::{Deserialize, Serialize};
+use std::sync::Mutex;
+
+/// Which priority queue a search uses. All are exact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum QueueKind {
+    /// Circular bucket queue of width `min_cost` (Dial); the fastest on
+    /// grids whose cost range needs at most 65 536 buckets
+    /// (`√2 · max_cost / min_cost` below that), otherwise the radix heap.
+    /// Dijkstra only; A* falls back to the radix heap.
+    #[default]
+    Bucket,
+    /// Monotone radix heap on the `f64` key bits.
+    Radix,
+    /// Binary heap (reference / comparison).
+    Binary,
+}
+
+impl QueueKind {
+    /// The TOML spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Bucket => "bucket",
+            Self::Radix => "radix",
+            Self::Binary => "binary",
+        }
+    }
+}
+
+const SQRT2: f64 = std::f64::consts::SQRT_2;
+/// Step lengths in [`NEIGHBOURS`] order.
+const STEP: [f64; 8] = [SQRT2, 1.0, SQRT2, 1.0, 1.0, SQRT2, 1.0, SQRT2];
+
+/// Padded-index offsets of the 8 neighbours, in [`NEIGHBOURS`] order.
+#[inline]
+fn offsets(width: usize) -> [isize; 8] {
+    let w = width as isize;
+    NEIGHBOURS.map(|(dr, dc)| dr as isize * w + dc as isize)
+}
+
+/// When a search may stop.
+pub(crate) trait Stop {
+    /// Called when `u` is settled (its distance is final); true stops the search.
+    fn settled(&mut self, u: usize) -> bool;
+}
+
+/// Search everything (one-to-all).
+pub(crate) struct Never;
+impl Stop for Never {
+    #[inline]
+    fn settled(&mut self, _: usize) -> bool {
+        false
+    }
+}
+
+/// Stop at one goal.
+pub(crate) struct AtGoal(pub usize);
+impl Stop for AtGoal {
+    #[inline]
+    fn settled(&mut self, u: usize) -> bool {
+        u == self.0
+    }
+}
+
+/// Stop once every marked goal is settled (marks are cleared as they settle).
+pub(crate) struct AllGoals<'a> {
+    marks: &'a mut [u64],
+    remaining: usize,
+}
+impl Stop for AllGoals<'_> {
+    #[inline]
+    fn settled(&mut self, u: usize) -> bool {
+        let (w, b) = (u / 64, 1u64 << (u % 64));
+        if self.marks[w] & b != 0 {
+            self.marks[w] &= !b;
+            self.remaining -= 1;
+            return self.remaining == 0;
+        }
+        false
+    }
+}
+
+/// What the distance buffer holds between queries.
+#[derive(Debug, Clone, PartialEq)]
+enum Dirty {
+    /// Every entry is `+inf`.
+    Clean,
+    /// `+inf` except the listed padded indices.
+    Touched,
+    /// Anything: reset all before use.
+    All,
+}
+
+/// Reusable per-thread buffers for one grid shape: padded distances and
+/// predecessor codes, the queues, and the list of touched cells that lets an
+/// early-stopped query reset only what it wrote.
+#[derive(Debug)]
+pub(crate) struct Workspace {
+    shape: Shape,
+    /// Padded distances: `+inf` when unreached; A* stores `-g` once closed.
+    pub dist: Vec<f64>,
+    /// Padded predecessor codes (valid only where `dist` was written this query).
+    pub pred: Vec<u8>,
+    touched: Vec<u32>,
+    dirty: Dirty,
+    marks: Vec<u64>,
+    bucket: BucketQueue,
+    radix: RadixHeap,
+    binary: BinaryQueue,
+}
+
+impl Workspace {
+    fn new(shape: Shape) -> Self {
+        let n = (shape.rows + 2) * (shape.cols + 2);
+        Self {
+            shape,
+            dist: vec![f64::INFINITY; n],
+            pred: vec![NO_PRED; n],
+            touched: Vec::new(),
+            dirty: Dirty::Clean,
+            marks: vec![0; n.div_ceil(64)],
+            bucket: BucketQueue::default(),
+            radix: RadixHeap::default(),
+            binary: BinaryQueue::default(),
+        }
+    }
+
+    fn reshape(&mut self, shape: Shape) {
+        if self.shape != shape {
+            let n = (shape.rows + 2) * (shape.cols + 2);
+            self.shape = shape;
+            self.dist.clear();
+            self.dist.resize(n, f64::INFINITY);
+            self.pred.clear();
+            self.pred.resize(n, NO_PRED);
+            self.marks.clear();
+            self.marks.resize(n.div_ceil(64), 0);
+            self.touched.clear();
+            self.dirty = Dirty::Clean;
+        }
+    }
+
+    /// Makes every distance `+inf` again, as cheaply as the last query allows.
+    fn reset(&mut self) {
+        match self.dirty {
+            Dirty::Clean => {}
+            Dirty::Touched => {
+                for &i in &self.touched {
+                    self.dist[i as usize] = f64::INFINITY;
+                }
+            }
+            Dirty::All => self.dist.fill(f64::INFINITY),
+        }
+        self.touched.clear();
+        self.dirty = Dirty::Clean;
+    }
+}
+
+/// A pool of workspaces shared by the threads using one planner.
+#[derive(Debug, Default)]
+pub(crate) struct WorkspacePool {
+    free: Mutex<Vec<Workspace>>,
+}
+
+impl WorkspacePool {
+    /// Runs `f` with a workspace for `shape`, taken from the pool (one of the
+    /// same shape when there is one) and returned afterwards.
+    pub fn with<R>(&self, shape: Shape, f: impl FnOnce(&mut Workspace) -> R) -> R {
+        let taken = {
+            // A poisoned lock only means another query panicked; the pool's
+            // buffers are reset before every use, so they are still valid.
+            let mut free = self.free.lock().unwrap_or_else(|e| e.into_inner());
+            match free.iter().rposition(|w| w.shape == shape) {
+                Some(i) => Some(free.swap_remove(i)),
+                None => free.pop(),
+            }
+        };
+        let mut ws = match taken {
+            Some(mut w) => {
+                w.reshape(shape);
+                w
+            }
+            None => Workspace::new(shape),
+        };
+        let r = f(&mut ws);
+        let mut free = self.free.lock().unwrap_or_else(|e| e.into_inner());
+        // Keep about one workspace per thread that ever ran concurrently.
+        if free.len() < rayon::current_num_threads() + 2 {
+            free.push(ws);
+        }
+        r
+    }
+}
+
+/// How A* is steered: the goal in padded coordinates and the cost scale.
+#[derive(Clone, Copy)]
+struct Heuristic {
+    goal_row: usize,
+    goal_col: usize,
+    scale: f64,
+}
+
+impl Heuristic {
+    /// `scale · octile((row, col), goal)`: admissible and consistent when
+    /// `scale <= min_cost` (every step of length `s` costs at least `s · min_cost`).
+    #[inline]
+    fn at(self, row: usize, col: usize) -> f64 {
+        let dr = row.abs_diff(self.goal_row) as f64;
+        let dc = col.abs_diff(self.goal_col) as f64;
+        let (lo, hi) = if dr < dc { (dr, dc) } else { (dc, dr) };
+        self.scale * (hi + (SQRT2 - 1.0) * lo)
+    }
+}
+
+/// What a kernel searches on and writes to.
+struct Buffers<'a> {
+    /// Padded half costs (NaN border).
+    h: &'a [f64],
+    /// Padded width.
+    width: usize,
+    dist: &'a mut [f64],
+    pred: &'a mut [u8],
+    /// Cells whose distance left `+inf` (only kept when tracking).
+    touched: &'a mut Vec<u32>,
+}
+
+/// Dijkstra from padded index `start` until `stop` says so or the queue is
+/// empty. Returns the settled node that stopped the search, if any.
+///
+/// Stale entries are recognised by `key > dist[u]`: a node is pushed only
+/// when its distance strictly improves, so exactly one of its entries
+/// carries its final distance. Settled and border nodes are never relaxed
+/// again: `du + w >= du >= dist[v]` for settled `v` (edge costs are
+/// positive) and border edges cost NaN.
+#[inline(never)]
+fn dijkstra_kernel<Q: MonotoneQueue, S: Stop, const TRACK: bool>(
+    b: Buffers<'_>,
+    q: &mut Q,
+    start: usize,
+    stop: &mut S,
+) -> Option<usize> {
+    let Buffers { h, width, dist, pred, touched } = b;
+    let off = offsets(width);
+    q.clear();
+    dist[start] = 0.0;
+    pred[start] = NO_PRED;
+    if TRACK {
+        touched.push(start as u32);
+    }
+    q.push(0.0, start as u32);
+    while let Some(it) = q.pop() {
+        let u = it.node as usize;
+        let du = dist[u];
+        if it.key > du {
+            continue;
+        }
+        if stop.settled(u) {
+            return Some(u);
+        }
+        let hu = h[u];
+        for k in 0..8 {
+            let v = u.wrapping_add_signed(off[k]);
+            let nd = du + (hu + h[v]) * STEP[k];
+            let dv = dist[v];
+            if nd < dv {
+                if TRACK && dv == f64::INFINITY {
+                    touched.push(v as u32);
+                }
+                dist[v] = nd;
+                pred[v] = k as u8;
+                q.push(nd, v as u32);
+            }
+        }
+    }
+    None
+}
+
+/// A* from `start` to `goal` (padded indices); returns the goal's cost.
+///
+/// Keys are `g + h`. A node is closed when first popped by storing `-g`
+/// (sign bit set; the start's `-0.0` included), which also stops any later
+/// relaxation into it since every `g + w > 0 >= -g`. With a consistent
+/// heuristic a closed node's `g` is optimal, so closing never loses a path;
+/// rounding can make a key undershoot the last popped one by an ulp, which
+/// the queue absorbs (the radix heap raises it, the binary heap does not care).
+#[inline(never)]
+fn astar_kernel<Q: MonotoneQueue>(
+    b: Buffers<'_>,
+    q: &mut Q,
+    start: usize,
+    goal: usize,
+    heur: Heuristic,
+) -> Option<f64> {
+    let Buffers { h, width, dist, pred, touched } = b;
+    let off = offsets(width);
+    q.clear();
+    dist[start] = 0.0;
+    pred[start] = NO_PRED;
+    touched.push(start as u32);
+    q.push(heur.at(start / width, start % width), start as u32);
+    while let Some(it) = q.pop() {
+        let u = it.node as usize;
+        let g = dist[u];
+        if g.is_sign_negative() {
+            continue;
+        }
+        dist[u] = -g;
+        if u == goal {
+            return Some(g);
+        }
+        let (ur, uc) = (u / width, u % width);
+        let hu = h[u];
+        for k in 0..8 {
+            let v = u.wrapping_add_signed(off[k]);
+            let nd = g + (hu + h[v]) * STEP[k];
+            let dv = dist[v];
+            if nd < dv {
+                if dv == f64::INFINITY {
+                    touched.push(v as u32);
+                }
+                dist[v] = nd;
+                pred[v] = k as u8;
+                let (dr, dc) = NEIGHBOURS[k];
+                let hv = heur.at(ur.wrapping_add_signed(dr as isize), uc.wrapping_add_signed(dc as isize));
+                q.push(nd + hv, v as u32);
+            }
+        }
+    }
+    None
+}
+
+/// The queue to use on `cost` for `kind`, with the bucket queue configured.
+enum Chosen {
+    Bucket,
+    Radix,
+    Binary,
+}
+
+fn choose(ws: &mut Workspace, cost: &CostGrid, kind: QueueKind) -> Chosen {
+    match kind {
+        QueueKind::Bucket => {
+            let width = cost.min_cost();
+            match BucketQueue::buckets_needed(width, SQRT2 * cost.max_cost()) {
+                Some(n) => {
+                    ws.bucket.configure(width, n);
+                    Chosen::Bucket
+                }
+                None => Chosen::Radix,
+            }
+        }
+        QueueKind::Radix => Chosen::Radix,
+        QueueKind::Binary => Chosen::Binary,
+    }
+}
+
+/// Runs a Dijkstra search in `ws` with the chosen queue.
+fn run_dijkstra<S: Stop, const TRACK: bool>(
+    ws: &mut Workspace,
+    p: &PaddedHalfCost,
+    which: Chosen,
+    start: usize,
+    stop: &mut S,
+) -> Option<usize> {
+    let Workspace { dist, pred, touched, bucket, radix, binary, .. } = ws;
+    let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
+    match which {
+        Chosen::Bucket => dijkstra_kernel::<_, S, TRACK>(b, bucket, start, stop),
+        Chosen::Radix => dijkstra_kernel::<_, S, TRACK>(b, radix, start, stop),
+        Chosen::Binary => dijkstra_kernel::<_, S, TRACK>(b, binary, start, stop),
+    }
+}
+
+/// The path from `start` to `goal` (padded indices) along predecessor codes.
+fn trace(ws: &Workspace, p: &PaddedHalfCost, start: usize, goal: usize) -> Vec<Cell> {
+    let off = offsets(p.width);
+    let mut path = vec![p.cell(goal)];
+    let mut v = goal;
+    while v != start {
+        let k = ws.pred[v] as usize;
+        v = v.wrapping_add_signed(-off[k]);
+        path.push(p.cell(v));
+    }
+    path.reverse();
+    path
+}
+
+/// Optimal single-pair plan by Dijkstra with early stop; cells must be inside.
+pub(crate) fn dijkstra_pair(
+    pool: &WorkspacePool,
+    cost: &CostGrid,
+    kind: QueueKind,
+    s: Cell,
+    g: Cell,
+) -> (Vec<Cell>, f64) {
+    let p = cost.padded_half();
+    let (start, goal) = (p.index(s), p.index(g));
+    pool.with(cost.shape(), |ws| {
+        ws.reset();
+        ws.dirty = Dirty::Touched;
+        let which = choose(ws, cost, kind);
+        let hit = run_dijkstra::<_, true>(ws, p, which, start, &mut AtGoal(goal));
+        debug_assert_eq!(hit, Some(goal), "every cell of a cost grid is reachable");
+        (trace(ws, p, start, goal), ws.dist[goal])
+    })
+}
+
+/// Optimal single-pair plan by A*; cells must be inside.
+pub(crate) fn astar_pair(pool: &WorkspacePool, cost: &CostGrid, kind: QueueKind, s: Cell, g: Cell) -> (Vec<Cell>, f64) {
+    let p = cost.padded_half();
+    let (start, goal) = (p.index(s), p.index(g));
+    let heur = Heuristic { goal_row: goal / p.width, goal_col: goal % p.width, scale: cost.min_cost() };
+    pool.with(cost.shape(), |ws| {
+        ws.reset();
+        ws.dirty = Dirty::Touched;
+        let Workspace { dist, pred, touched, radix, binary, .. } = &mut *ws;
+        let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
+        let found = match kind {
+            QueueKind::Binary => astar_kernel(b, binary, start, goal, heur),
+            QueueKind::Bucket | QueueKind::Radix => astar_kernel(b, radix, start, goal, heur),
+        };
+        let c = found.expect("every cell of a cost grid is reachable");
+        (trace(ws, p, start, goal), c)
+    })
+}
+
+/// Optimal plans from `s` to each of `goals` (all inside) by one Dijkstra
+/// search that stops once every goal is settled. Result `i` is for `goals[i]`.
+pub(crate) fn dijkstra_multi(
+    pool: &WorkspacePool,
+    cost: &CostGrid,
+    kind: QueueKind,
+    s: Cell,
+    goals: &[Cell],
+) -> Vec<(Vec<Cell>, f64)> {
+    let p = cost.padded_half();
+    let start = p.index(s);
+    pool.with(cost.shape(), |ws| {
+        ws.reset();
+        ws.dirty = Dirty::Touched;
+        let mut remaining = 0;
+        for g in goals {
+            let i = p.index(*g);
+            let b = 1u64 << (i % 64);
+            if ws.marks[i / 64] & b == 0 {
+                ws.marks[i / 64] |= b;
+                remaining += 1;
+            }
+        }
+        let which = choose(ws, cost, kind);
+        let mut marks = std::mem::take(&mut ws.marks);
+        let mut stop = AllGoals { marks: &mut marks, remaining };
+        run_dijkstra::<_, true>(ws, p, which, start, &mut stop);
+        // Leave the marks all-zero for the next query (they are if every goal settled).
+        if stop.remaining > 0 {
+            marks.fill(0);
+        }
+        ws.marks = marks;
+        goals
+            .iter()
+            .map(|g| {
+                let i = p.index(*g);
+                (trace(ws, p, start, i), ws.dist[i])
+            })
+            .collect()
+    })
+}
+
+/// One-to-all Dijkstra from `s` into `field` (its shape must be `cost`'s).
+pub(crate) fn dijkstra_all_into(
+    pool: &WorkspacePool,
+    cost: &CostGrid,
+    kind: QueueKind,
+    s: Cell,
+    field: &mut DistanceField,
+) {
+    let shape = cost.shape();
+    let (dist_out, pred_out, start_out) = field.parts_mut();
+    *start_out = s;
+    dist_out.resize(shape.len(), f64::INFINITY);
+    pred_out.resize(shape.len(), NO_PRED);
+    if !shape.contains(s) {
+        dist_out.fill(f64::INFINITY);
+        pred_out.fill(NO_PRED);
+        return;
+    }
+    let p = cost.padded_half();
+    let start = p.index(s);
+    pool.with(shape, |ws| {
+        ws.reset();
+        ws.dirty = Dirty::All;
+        let which = choose(ws, cost, kind);
+        run_dijkstra::<_, false>(ws, p, which, start, &mut Never);
+        // Every cell of a cost grid is reachable, so every non-start cell's
+        // predecessor was written by this search.
+        for r in 0..shape.rows {
+            let base = (r + 1) * p.width + 1;
+            let row = r * shape.cols..(r + 1) * shape.cols;
+            dist_out[row.clone()].copy_from_slice(&ws.dist[base..base + shape.cols]);
+            pred_out[row].copy_from_slice(&ws.pred[base..base + shape.cols]);
+        }
+        pred_out[shape.index(s)] = NO_PRED;
+    });
+}
+
+/// A field of `shape` with nothing reached (all `+inf`, no predecessors).
+pub fn unreached_field(shape: Shape, start: Cell) -> DistanceField {
+    DistanceField::from_parts(shape, start, vec![f64::INFINITY; shape.len()], vec![NO_PRED; shape.len()])
+}
