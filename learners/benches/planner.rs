@@ -11,7 +11,8 @@
 //! Ids: `one_to_all/<planner>/<n>x<n>`, `pair/<planner>/<n>x<n>/{corner,center}`
 //! with start (0, 0), corner goal (n-1, n-1), centre goal (n/2, n/2).
 //! `<planner>` is `dijkstra` (bucket queue), `dijkstra-radix`,
-//! `dijkstra-binary`, `a-star` (radix heap) or `a-star-binary`; `one_to_all_into`
+//! `dijkstra-binary`, `a-star` (bucket ring + heap), `a-star-radix` or
+//! `a-star-binary`; `one_to_all_into`
 //! fills a reused field instead of returning a new one. Every result is checked:
 //! against the peers' recorded goal costs with their data, else against the
 //! reference `SimpleDijkstra`. Under `cargo test --benches` (no `--bench`
@@ -110,7 +111,8 @@ fn planners() -> Vec<(&'static str, Box<dyn Planner>)> {
         ("dijkstra", d(QueueKind::Bucket)),
         ("dijkstra-radix", d(QueueKind::Radix)),
         ("dijkstra-binary", d(QueueKind::Binary)),
-        ("a-star", a(QueueKind::Radix)),
+        ("a-star", a(QueueKind::Bucket)),
+        ("a-star-radix", a(QueueKind::Radix)),
         ("a-star-binary", a(QueueKind::Binary)),
     ]
 }

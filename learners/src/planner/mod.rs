@@ -18,9 +18,11 @@
 //! are exactly Dijkstra's while push and pop are O(1). It needs
 //! `√2 · max_cost / min_cost` buckets and falls back to a radix heap on the
 //! `f64` key bits (exact: non-negative `f64` order is their `u64` bit order)
-//! when that exceeds 65 536. A* keys (`g + h`) can have zero reduced edge
-//! cost, so A* uses the radix heap. A binary heap is kept for comparison
-//! (`queue = "binary"`). See `docs/perf/planner.md` for measurements.
+//! when that exceeds 65 536. A* keys (`g + h`) can rise by less than any
+//! fixed width (zero reduced edge cost), so A* uses the same ring with an
+//! exact binary heap for the current bucket only. The radix and binary heaps
+//! are kept for comparison (`queue = "radix" | "binary"`). See
+//! `docs/perf/planner.md` for measurements.
 //!
 //! **Workspaces.** Searches run on the grid's cached padded half-cost layout
 //! ([`CostGrid::padded_half`]) with padded distance / predecessor buffers
@@ -91,7 +93,7 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     )?;
     registry.planners.add(
         "a-star",
-        "exact 8-connected A* (octile heuristic x min cost, radix heap); one-to-all by Dijkstra",
+        "exact 8-connected A* (octile heuristic x min cost); one-to-all by Dijkstra",
         |p: AStarParams, ctx| {
             let planner = AStarPlanner::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?;
             Ok(Box::new(planner))
@@ -145,7 +147,7 @@ fn planners() -> Vec<(&'static str, Box<dyn Planner>)> {
     for q in [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary] {
         v.push(("dijkstra", Box::new(DijkstraPlanner::new(DijkstraParams { queue: q }).unwrap())));
     }
-    for q in [QueueKind::Radix, QueueKind::Binary] {
+    for q in [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary] {
         v.push(("a-star", Box::new(AStarPlanner::new(AStarParams { queue: q }).unwrap())));
     }
     v
@@ -196,9 +198,9 @@ mod tests {
         register(&mut r).unwrap();
         let mut t = toml::Table::new();
         t.insert("kind".into(), "a-star".into());
-        t.insert("queue".into(), "bucket".into());
+        t.insert("queue".into(), "fibonacci".into());
         let e = r.planners.build(&PluginSpec::from_table(t), &r, "planner").err().unwrap();
-        assert!(matches!(e, ConfigError::InvalidValue { ref key, .. } if key == "planner.queue"), "{e:?}");
+        assert!(matches!(e, ConfigError::Schema { ref key, .. } if key == "planner"), "{e:?}");
     }
 
     #[test]

@@ -36,27 +36,29 @@ impl Params for DijkstraParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AStarParams {
-    /// Priority queue of the pair search: `radix` (default) or `binary`.
-    /// Searches that share a start in `plan_many` and `distances` run
-    /// Dijkstra with the bucket queue.
+    /// Priority queue of the pair search: `bucket` (default: bucket ring with
+    /// an exact heap per bucket; radix when the cost range is too wide),
+    /// `radix` or `binary`. Searches that share a start in `plan_many` and
+    /// `distances` run Dijkstra with the bucket queue.
     pub queue: QueueKind,
 }
 
 impl Default for AStarParams {
     fn default() -> Self {
-        Self { queue: QueueKind::Radix }
+        Self { queue: QueueKind::Bucket }
     }
 }
 
 impl Params for AStarParams {
     const DOCS: &'static [(&'static str, &'static str)] = &[(
         "queue",
-        "priority queue of the A* pair search: \"radix\" (radix heap on the f64 key bits) or \"binary\" \
-         (binary heap, for comparison); the bucket queue is not exact for A* keys",
+        "priority queue of the A* pair search, all exact: \"bucket\" (buckets of width min_cost, each popped \
+         through a binary heap; radix when sqrt(2) (max_cost + min_cost) / min_cost > 65533), \"radix\" (radix \
+         heap on the f64 key bits) or \"binary\" (binary heap, for comparison)",
     )];
 
     fn validate(&self) -> Result<(), ParamError> {
-        check::one_of("queue", self.queue.as_str(), &["radix", "binary"])
+        check::one_of("queue", self.queue.as_str(), &["bucket", "radix", "binary"])
     }
 }
 
@@ -71,10 +73,11 @@ mod tests {
     }
 
     #[test]
-    fn astar_rejects_bucket_queue() {
-        let e = AStarParams { queue: QueueKind::Bucket }.validate().unwrap_err();
-        assert_eq!(e.field, "queue");
-        assert!(AStarParams { queue: QueueKind::Binary }.validate().is_ok());
+    fn every_queue_is_valid_for_both() {
+        for queue in [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary] {
+            assert!(AStarParams { queue }.validate().is_ok());
+            assert!(DijkstraParams { queue }.validate().is_ok());
+        }
     }
 
     #[test]

@@ -19,103 +19,124 @@ pub(crate) struct Item {
 /// What a search needs from its priority queue. Keys are finite and `>= 0`
 /// and never smaller than the last popped key (monotone use).
 pub(crate) trait MonotoneQueue {
-    /// Empties the queue, keeping its allocations.
-    fn clear(&mut self);
+    /// Empties the queue, keeping its allocations; no key below `origin`
+    /// (up to rounding) will be pushed until the next `clear`.
+    fn clear(&mut self, origin: f64);
     /// Adds an entry.
     fn push(&mut self, key: f64, node: u32);
     /// Removes an entry of smallest key (bucket: smallest bucket).
     fn pop(&mut self) -> Option<Item>;
 }
 
-/// Circular bucket queue (Dial's algorithm with bucket width `w`) for keys
-/// that start at 0 after [`MonotoneQueue::clear`].
+/// `2^52`: adding it to `x` in `[0, 2^52)` leaves `round(x)` in the low mantissa bits.
+const ROUND_MAGIC: f64 = 4_503_599_627_370_496.0;
+
+/// Bucket index `round(key · inv_width)`, for `0 <= key · inv_width < 2^52`.
 ///
-/// Bucket `b` holds keys in `[b·w, (b+1)·w)`. When `w` is at most the
-/// smallest edge cost, relaxing a node of the current bucket can only
-/// produce keys in later buckets, so every entry of the lowest non-empty
-/// bucket is already final and they may be settled in any (here LIFO)
-/// order: the distances are exactly Dijkstra's. Keys pending at once span
-/// at most the largest edge cost, so `⌈max_edge / w⌉ + 2` buckets suffice;
-/// the ring grows if an entry ever lands beyond it.
-#[derive(Debug, Default)]
-pub(crate) struct BucketQueue {
-    buckets: Vec<Vec<Item>>,
-    mask: u64,
-    inv_width: f64,
-    cur: u64,
-    len: usize,
+/// Monotone in `key` (both the product and the addition round monotonically),
+/// which is all the bucket queue needs; cheaper than a saturating `as u64`.
+#[inline(always)]
+pub(crate) fn bucket_index(key: f64, inv_width: f64) -> u64 {
+    (key * inv_width + ROUND_MAGIC).to_bits() - ROUND_MAGIC.to_bits()
 }
 
-/// Largest ring the bucket queue is used with; wider cost ranges use the radix heap.
+/// Widens the ring so that bucket `need` fits ahead of `cur`; returns the new mask.
+#[cold]
+#[inline(never)]
+pub(crate) fn grow_ring(buckets: &mut Vec<Vec<Item>>, mask: u64, inv: f64, cur: u64, need: u64) -> u64 {
+    let n = ((need - cur + 1).next_power_of_two() as usize).max(2 * (mask as usize + 1));
+    let mut items = Vec::new();
+    for b in &mut buckets[..=mask as usize] {
+        items.append(b);
+    }
+    if buckets.len() < n {
+        buckets.resize_with(n, Vec::new);
+    }
+    let mask = n as u64 - 1;
+    for it in items {
+        buckets[(bucket_index(it.key, inv) & mask) as usize].push(it);
+    }
+    mask
+}
+
+/// Circular bucket queue (Dial's algorithm with bucket width `w`).
+///
+/// Bucket `b` holds the keys with `round(key / w) = b`. When `w` is at most
+/// the smallest edge cost, relaxing a node of the current bucket cannot
+/// strictly improve a key in that same bucket, so every entry of the lowest
+/// non-empty bucket is already final and they may be settled in any (here
+/// LIFO) order: the distances are exactly Dijkstra's. Keys pending at once
+/// span at most the largest edge cost, so `⌈max_edge / w⌉ + 2` buckets
+/// suffice; the ring grows if an entry ever lands beyond it.
+///
+/// The Dijkstra kernel drives the ring directly (see `search.rs`); the
+/// [`MonotoneQueue`] impl is the same logic behind the generic interface.
+#[derive(Debug, Default)]
+pub(crate) struct BucketQueue {
+    /// The ring; only the first `mask + 1` buckets are in use.
+    pub buckets: Vec<Vec<Item>>,
+    /// Ring size − 1 (a power of two − 1).
+    pub mask: u64,
+    /// 1 / bucket width.
+    pub inv_width: f64,
+    cur: u64,
+    /// Entries held (the specialised kernel keeps this up to date on exit).
+    pub len: usize,
+}
+
+/// Largest ring the bucket queues are used with; wider cost ranges use the radix heap.
 pub(crate) const MAX_BUCKETS: usize = 1 << 16;
 
-impl BucketQueue {
-    /// Number of buckets needed for bucket width `width` and largest edge
-    /// cost `max_edge`, or `None` if that exceeds [`MAX_BUCKETS`].
-    pub fn buckets_needed(width: f64, max_edge: f64) -> Option<usize> {
-        let span = max_edge / width * (1.0 + 1e-9);
-        if !(span.is_finite() && span >= 0.0) || span > (MAX_BUCKETS - 3) as f64 {
-            return None;
-        }
-        Some((span.ceil() as usize + 2).next_power_of_two())
+/// Number of buckets needed for bucket width `width` and a pending-key span
+/// of `span` on a grid of `cells` cells, or `None` when that exceeds
+/// [`MAX_BUCKETS`] or keys could leave the exact range of [`bucket_index`].
+pub(crate) fn buckets_needed(width: f64, span: f64, cells: usize) -> Option<usize> {
+    let n = span / width * (1.0 + 1e-9);
+    if !(n.is_finite() && n >= 0.0) || n > (MAX_BUCKETS - 3) as f64 {
+        return None;
     }
+    // Every key is a path cost: at most `cells` edges, each below `span`,
+    // so `key / width < cells · n`; keep that far below 2^52.
+    if (cells as f64 + 1.0) * (n + 1.0) >= ROUND_MAGIC / 4.0 {
+        return None;
+    }
+    Some((n.ceil() as usize + 2).next_power_of_two())
+}
 
+/// Prepares an empty ring of `n` (a power of two) buckets of width `width`.
+fn configure_ring(buckets: &mut Vec<Vec<Item>>, mask: &mut u64, inv_width: &mut f64, width: f64, n: usize) {
+    debug_assert!(n.is_power_of_two());
+    if buckets.len() < n {
+        buckets.resize_with(n, Vec::new);
+    }
+    // Spare buckets keep their allocations; only the first `n` are indexed.
+    *mask = n as u64 - 1;
+    *inv_width = 1.0 / width;
+}
+
+impl BucketQueue {
     /// Prepares an empty ring of `n` (a power of two) buckets of width `width`.
     pub fn configure(&mut self, width: f64, n: usize) {
-        debug_assert!(n.is_power_of_two());
-        self.clear();
-        if self.buckets.len() < n {
-            self.buckets.resize_with(n, Vec::new);
-        }
-        // Keep spare buckets' allocations, but only index the first `n`.
-        self.mask = n as u64 - 1;
-        self.inv_width = 1.0 / width;
-    }
-
-    #[inline]
-    fn bucket_of(&self, key: f64) -> u64 {
-        // Saturating float-to-int; `key * inv_width` is monotone in `key`,
-        // so a pushed key never maps below the bucket of the key just popped.
-        (key * self.inv_width) as u64
-    }
-
-    #[cold]
-    fn grow(&mut self, need: u64) {
-        let n = ((need + 1).next_power_of_two() as usize).max(2 * (self.mask as usize + 1));
-        let old = (self.mask + 1) as usize;
-        let mut items = Vec::with_capacity(self.len);
-        for b in &mut self.buckets[..old] {
-            items.append(b);
-        }
-        if self.buckets.len() < n {
-            self.buckets.resize_with(n, Vec::new);
-        }
-        self.mask = n as u64 - 1;
-        for it in items {
-            let b = self.bucket_of(it.key);
-            self.buckets[(b & self.mask) as usize].push(it);
-        }
+        self.clear(0.0);
+        configure_ring(&mut self.buckets, &mut self.mask, &mut self.inv_width, width, n);
     }
 }
 
 impl MonotoneQueue for BucketQueue {
-    fn clear(&mut self) {
+    fn clear(&mut self, origin: f64) {
         if self.len > 0 {
-            for b in &mut self.buckets {
-                b.clear();
-            }
+            self.buckets.iter_mut().for_each(Vec::clear);
         }
         self.len = 0;
-        self.cur = 0;
+        self.cur = bucket_index(origin, self.inv_width);
     }
 
     #[inline]
     fn push(&mut self, key: f64, node: u32) {
-        let b = self.bucket_of(key);
+        let b = bucket_index(key, self.inv_width);
         debug_assert!(b >= self.cur, "bucket queue used non-monotonically");
-        let off = b.saturating_sub(self.cur);
-        if off > self.mask {
-            self.grow(off);
+        if b.saturating_sub(self.cur) > self.mask {
+            self.mask = grow_ring(&mut self.buckets, self.mask, self.inv_width, self.cur, b);
         }
         self.buckets[(b & self.mask) as usize].push(Item { key, node });
         self.len += 1;
@@ -133,6 +154,74 @@ impl MonotoneQueue for BucketQueue {
             }
             self.cur += 1;
         }
+    }
+}
+
+/// A bucket ring whose current bucket is an exact binary heap: exact key
+/// order for any monotone keys, at O(1) for entries pushed beyond the
+/// current bucket and O(log k) within it (k = entries of one bucket width).
+/// A* uses it: its keys `g + h` can rise by less than any fixed width.
+/// A key that undershoots the current bucket (rounding) joins the heap.
+#[derive(Debug, Default)]
+pub(crate) struct BucketHeap {
+    buckets: Vec<Vec<Item>>,
+    mask: u64,
+    inv_width: f64,
+    cur: u64,
+    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    /// Entries in the ring (not counting the heap).
+    in_ring: usize,
+}
+
+impl BucketHeap {
+    /// Prepares an empty ring of `n` (a power of two) buckets of width `width`.
+    pub fn configure(&mut self, width: f64, n: usize) {
+        self.clear(0.0);
+        configure_ring(&mut self.buckets, &mut self.mask, &mut self.inv_width, width, n);
+    }
+}
+
+impl MonotoneQueue for BucketHeap {
+    fn clear(&mut self, origin: f64) {
+        if self.in_ring > 0 {
+            self.buckets.iter_mut().for_each(Vec::clear);
+        }
+        self.in_ring = 0;
+        self.heap.clear();
+        self.cur = bucket_index(origin, self.inv_width);
+    }
+
+    #[inline]
+    fn push(&mut self, key: f64, node: u32) {
+        let b = bucket_index(key, self.inv_width);
+        if b <= self.cur {
+            self.heap.push(Reverse((key.to_bits(), node)));
+            return;
+        }
+        if b - self.cur > self.mask {
+            self.mask = grow_ring(&mut self.buckets, self.mask, self.inv_width, self.cur, b);
+        }
+        self.buckets[(b & self.mask) as usize].push(Item { key, node });
+        self.in_ring += 1;
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<Item> {
+        if self.heap.is_empty() {
+            if self.in_ring == 0 {
+                return None;
+            }
+            loop {
+                self.cur += 1;
+                let b = &mut self.buckets[(self.cur & self.mask) as usize];
+                if !b.is_empty() {
+                    self.in_ring -= b.len();
+                    self.heap.extend(b.drain(..).map(|it| Reverse((it.key.to_bits(), it.node))));
+                    break;
+                }
+            }
+        }
+        self.heap.pop().map(|Reverse((k, node))| Item { key: f64::from_bits(k), node })
     }
 }
 
@@ -173,12 +262,12 @@ impl RadixHeap {
 }
 
 impl MonotoneQueue for RadixHeap {
-    fn clear(&mut self) {
+    fn clear(&mut self, origin: f64) {
         for b in &mut self.buckets {
             b.clear();
         }
         self.nonempty = 0;
-        self.last = 0;
+        self.last = origin.to_bits();
         self.len = 0;
     }
 
@@ -223,7 +312,7 @@ pub(crate) struct BinaryQueue {
 }
 
 impl MonotoneQueue for BinaryQueue {
-    fn clear(&mut self) {
+    fn clear(&mut self, _origin: f64) {
         self.heap.clear();
     }
     #[inline]
@@ -247,7 +336,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut last = 0.0f64;
         let mut out = Vec::new();
-        q.clear();
+        q.clear(0.0);
         q.push(0.0, 0);
         let mut pending = 1usize;
         let mut node = 1u32;
@@ -270,10 +359,14 @@ mod tests {
     }
 
     #[test]
-    fn radix_and_binary_pop_in_key_order() {
+    fn radix_binary_and_bucket_heap_pop_in_key_order() {
         let a = drain_sorted(&mut RadixHeap::default(), 1);
         let b = drain_sorted(&mut BinaryQueue::default(), 1);
+        let mut bh = BucketHeap::default();
+        bh.configure(4.0, 4); // too small a ring on purpose: it must grow
+        let c = drain_sorted(&mut bh, 1);
         assert_eq!(a, b);
+        assert_eq!(a, c);
         assert!(a.len() > 100);
     }
 
@@ -289,7 +382,7 @@ mod tests {
         let mut pushed = 0;
         while let Some(it) = q.pop() {
             pending -= 1;
-            let b = it.key as u64;
+            let b = bucket_index(it.key, 1.0);
             assert!(b >= last, "bucket {b} after {last}");
             last = b;
             if pushed < 2000 {
@@ -301,9 +394,10 @@ mod tests {
             }
         }
         assert_eq!(pending, 0);
-        assert!(BucketQueue::buckets_needed(1.0, 141.5).is_some_and(|n| n >= 143 && n.is_power_of_two()));
-        assert!(BucketQueue::buckets_needed(1e-9, 1.0).is_none());
-        assert!(BucketQueue::buckets_needed(1.0, f64::NAN).is_none());
+        assert!(buckets_needed(1.0, 141.5, 1 << 20).is_some_and(|n| n >= 143 && n.is_power_of_two()));
+        assert!(buckets_needed(1e-9, 1.0, 100).is_none());
+        assert!(buckets_needed(1.0, f64::NAN, 100).is_none());
+        assert!(buckets_needed(1.0, 1000.0, 1 << 50).is_none(), "keys would leave the exact range");
     }
 
     #[test]

@@ -9,7 +9,9 @@
 //! to [`CostGrid::edge_cost`] (halving is exact), so a path's
 //! [`CostGrid::path_cost`] equals the distance the search reports.
 
-use super::queue::{BinaryQueue, BucketQueue, MonotoneQueue, RadixHeap};
+use super::queue::{
+    BinaryQueue, BucketHeap, BucketQueue, Item, MonotoneQueue, RadixHeap, bucket_index, buckets_needed, grow_ring,
+};
 use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
 use alfd_framework::planner::{DistanceField, NEIGHBOURS, NO_PRED};
 use serde::{Deserialize, Serialize};
@@ -19,10 +21,10 @@ use std::sync::Mutex;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum QueueKind {
-    /// Circular bucket queue of width `min_cost` (Dial); the fastest on
-    /// grids whose cost range needs at most 65 536 buckets
+    /// Circular bucket queue of width `min_cost` (Dial) for Dijkstra; for A*
+    /// the same ring with an exact binary heap for the current bucket. The
+    /// fastest on grids whose cost range needs at most 65 536 buckets
     /// (`√2 · max_cost / min_cost` below that), otherwise the radix heap.
-    /// Dijkstra only; A* falls back to the radix heap.
     #[default]
     Bucket,
     /// Monotone radix heap on the `f64` key bits.
@@ -120,6 +122,7 @@ pub(crate) struct Workspace {
     dirty: Dirty,
     marks: Vec<u64>,
     bucket: BucketQueue,
+    bucket_heap: BucketHeap,
     radix: RadixHeap,
     binary: BinaryQueue,
 }
@@ -135,6 +138,7 @@ impl Workspace {
             dirty: Dirty::Clean,
             marks: vec![0; n.div_ceil(64)],
             bucket: BucketQueue::default(),
+            bucket_heap: BucketHeap::default(),
             radix: RadixHeap::default(),
             binary: BinaryQueue::default(),
         }
@@ -256,7 +260,7 @@ fn dijkstra_kernel<Q: MonotoneQueue, S: Stop, const TRACK: bool>(
 ) -> Option<usize> {
     let Buffers { h, width, dist, pred, touched } = b;
     let off = offsets(width);
-    q.clear();
+    q.clear(0.0);
     dist[start] = 0.0;
     pred[start] = NO_PRED;
     if TRACK {
@@ -290,6 +294,87 @@ fn dijkstra_kernel<Q: MonotoneQueue, S: Stop, const TRACK: bool>(
     None
 }
 
+/// Dijkstra with the bucket queue, specialised: queue state in locals and
+/// the 8 neighbours unrolled. Same contract and invariants as
+/// [`dijkstra_kernel`]; see [`BucketQueue`] for why bucket order is exact.
+///
+/// Bucket `b` holds keys `x = key / min_cost` with `round(x) = b`, a closed
+/// interval of width 1 at most, so an edge (cost `>= min_cost`) out of the
+/// current bucket cannot strictly improve a key in that same bucket.
+#[inline(never)]
+fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
+    b: Buffers<'_>,
+    q: &mut BucketQueue,
+    start: usize,
+    stop: &mut S,
+) -> Option<usize> {
+    let Buffers { h, width: w, dist, pred, touched } = b;
+    q.clear(0.0);
+    let inv = q.inv_width;
+    let mut mask = q.mask;
+    let buckets = &mut q.buckets;
+    dist[start] = 0.0;
+    pred[start] = NO_PRED;
+    if TRACK {
+        touched.push(start as u32);
+    }
+    let mut cur = bucket_index(0.0, inv);
+    buckets[(cur & mask) as usize].push(Item { key: 0.0, node: start as u32 });
+    let mut pending = 1usize;
+    loop {
+        let slot = (cur & mask) as usize;
+        while let Some(it) = buckets[slot].pop() {
+            pending -= 1;
+            let u = it.node as usize;
+            let du = dist[u];
+            if it.key > du {
+                continue;
+            }
+            if stop.settled(u) {
+                q.mask = mask;
+                q.len = pending;
+                return Some(u);
+            }
+            let hu = h[u];
+            macro_rules! relax {
+                ($k:expr, $v:expr, $step:expr) => {{
+                    let v = $v;
+                    let nd = du + (hu + h[v]) * $step;
+                    let dv = dist[v];
+                    if nd < dv {
+                        if TRACK && dv == f64::INFINITY {
+                            touched.push(v as u32);
+                        }
+                        dist[v] = nd;
+                        pred[v] = $k;
+                        let bk = bucket_index(nd, inv);
+                        if bk - cur > mask {
+                            mask = grow_ring(buckets, mask, inv, cur, bk);
+                        }
+                        buckets[(bk & mask) as usize].push(Item { key: nd, node: v as u32 });
+                        pending += 1;
+                    }
+                }};
+            }
+            // Interior cells have index >= w + 1, so none of these underflow.
+            relax!(0, u - w - 1, SQRT2);
+            relax!(1, u - w, 1.0);
+            relax!(2, u - w + 1, SQRT2);
+            relax!(3, u - 1, 1.0);
+            relax!(4, u + 1, 1.0);
+            relax!(5, u + w - 1, SQRT2);
+            relax!(6, u + w, 1.0);
+            relax!(7, u + w + 1, SQRT2);
+        }
+        if pending == 0 {
+            q.mask = mask;
+            q.len = 0;
+            return None;
+        }
+        cur += 1;
+    }
+}
+
 /// A* from `start` to `goal` (padded indices); returns the goal's cost.
 ///
 /// Keys are `g + h`. A node is closed when first popped by storing `-g`
@@ -308,11 +393,12 @@ fn astar_kernel<Q: MonotoneQueue>(
 ) -> Option<f64> {
     let Buffers { h, width, dist, pred, touched } = b;
     let off = offsets(width);
-    q.clear();
+    let h_start = heur.at(start / width, start % width);
+    q.clear(h_start);
     dist[start] = 0.0;
     pred[start] = NO_PRED;
     touched.push(start as u32);
-    q.push(heur.at(start / width, start % width), start as u32);
+    q.push(h_start, start as u32);
     while let Some(it) = q.pop() {
         let u = it.node as usize;
         let g = dist[u];
@@ -355,7 +441,7 @@ fn choose(ws: &mut Workspace, cost: &CostGrid, kind: QueueKind) -> Chosen {
     match kind {
         QueueKind::Bucket => {
             let width = cost.min_cost();
-            match BucketQueue::buckets_needed(width, SQRT2 * cost.max_cost()) {
+            match buckets_needed(width, SQRT2 * cost.max_cost(), cost.shape().len()) {
                 Some(n) => {
                     ws.bucket.configure(width, n);
                     Chosen::Bucket
@@ -379,7 +465,7 @@ fn run_dijkstra<S: Stop, const TRACK: bool>(
     let Workspace { dist, pred, touched, bucket, radix, binary, .. } = ws;
     let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
     match which {
-        Chosen::Bucket => dijkstra_kernel::<_, S, TRACK>(b, bucket, start, stop),
+        Chosen::Bucket => dijkstra_bucket_kernel::<S, TRACK>(b, bucket, start, stop),
         Chosen::Radix => dijkstra_kernel::<_, S, TRACK>(b, radix, start, stop),
         Chosen::Binary => dijkstra_kernel::<_, S, TRACK>(b, binary, start, stop),
     }
@@ -427,11 +513,22 @@ pub(crate) fn astar_pair(pool: &WorkspacePool, cost: &CostGrid, kind: QueueKind,
     pool.with(cost.shape(), |ws| {
         ws.reset();
         ws.dirty = Dirty::Touched;
-        let Workspace { dist, pred, touched, radix, binary, .. } = &mut *ws;
+        // Pending A* keys span at most max_edge + the heuristic's largest step.
+        let (width, span) = (cost.min_cost(), SQRT2 * (cost.max_cost() + cost.min_cost()));
+        let kind = match (kind, buckets_needed(width, span, cost.shape().len())) {
+            (QueueKind::Bucket, Some(n)) => {
+                ws.bucket_heap.configure(width, n);
+                QueueKind::Bucket
+            }
+            (QueueKind::Bucket, None) => QueueKind::Radix,
+            (k, _) => k,
+        };
+        let Workspace { dist, pred, touched, bucket_heap, radix, binary, .. } = &mut *ws;
         let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
         let found = match kind {
+            QueueKind::Bucket => astar_kernel(b, bucket_heap, start, goal, heur),
+            QueueKind::Radix => astar_kernel(b, radix, start, goal, heur),
             QueueKind::Binary => astar_kernel(b, binary, start, goal, heur),
-            QueueKind::Bucket | QueueKind::Radix => astar_kernel(b, radix, start, goal, heur),
         };
         let c = found.expect("every cell of a cost grid is reachable");
         (trace(ws, p, start, goal), c)
