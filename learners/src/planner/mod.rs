@@ -18,11 +18,13 @@
 //! are exactly Dijkstra's while push and pop are O(1). It needs
 //! `√2 · max_cost / min_cost` buckets and falls back to a radix heap on the
 //! `f64` key bits (exact: non-negative `f64` order is their `u64` bit order)
-//! when that exceeds 65 536. A* keys (`g + h`) can rise by less than any
-//! fixed width (zero reduced edge cost), so A* uses the same ring with an
-//! exact binary heap for the current bucket only. The radix and binary heaps
-//! are kept for comparison (`queue = "radix" | "binary"`). See
-//! `docs/perf/planner.md` for measurements.
+//! when that exceeds 65 536. A* uses the same ring on keys `g + h`; as those
+//! can rise by less than a bucket width (zero reduced edge cost), A* there
+//! re-expands a node whose distance improves and stops only once the bucket
+//! holding the goal's distance is exhausted, which keeps it exact. The radix
+//! and binary heaps are kept for comparison (`queue = "radix" | "binary"`;
+//! with them A* closes nodes in exact key order). See `docs/perf/planner.md`
+//! for measurements.
 //!
 //! **Workspaces.** Searches run on the grid's cached padded half-cost layout
 //! ([`CostGrid::padded_half`]) with padded distance / predecessor buffers

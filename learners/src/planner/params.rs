@@ -37,8 +37,8 @@ impl Params for DijkstraParams {
 #[serde(default, deny_unknown_fields)]
 pub struct AStarParams {
     /// Priority queue of the pair search: `bucket` (default: bucket ring with
-    /// an exact heap per bucket; radix when the cost range is too wide),
-    /// `radix` or `binary`. Searches that share a start in `plan_many` and
+    /// re-expansion; radix when the cost range is too wide), `radix` or
+    /// `binary`. Searches that share a start in `plan_many` and
     /// `distances` run Dijkstra with the bucket queue.
     pub queue: QueueKind,
 }
@@ -52,9 +52,9 @@ impl Default for AStarParams {
 impl Params for AStarParams {
     const DOCS: &'static [(&'static str, &'static str)] = &[(
         "queue",
-        "priority queue of the A* pair search, all exact: \"bucket\" (buckets of width min_cost, each popped \
-         through a binary heap; radix when sqrt(2) (max_cost + min_cost) / min_cost > 65533), \"radix\" (radix \
-         heap on the f64 key bits) or \"binary\" (binary heap, for comparison)",
+        "priority queue of the A* pair search, all exact: \"bucket\" (buckets of width min_cost on g + h, \
+         re-expanding improved cells; radix when sqrt(2) (max_cost + min_cost) / min_cost > 65533), \"radix\" \
+         (radix heap on the f64 key bits) or \"binary\" (binary heap, for comparison)",
     )];
 
     fn validate(&self) -> Result<(), ParamError> {

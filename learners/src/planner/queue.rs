@@ -54,7 +54,8 @@ pub(crate) fn grow_ring(buckets: &mut Vec<Vec<Item>>, mask: u64, inv: f64, cur: 
     }
     let mask = n as u64 - 1;
     for it in items {
-        buckets[(bucket_index(it.key, inv) & mask) as usize].push(it);
+        // `max(cur)`: an A* key may undershoot the current bucket by rounding.
+        buckets[(bucket_index(it.key, inv).max(cur) & mask) as usize].push(it);
     }
     mask
 }
@@ -154,74 +155,6 @@ impl MonotoneQueue for BucketQueue {
             }
             self.cur += 1;
         }
-    }
-}
-
-/// A bucket ring whose current bucket is an exact binary heap: exact key
-/// order for any monotone keys, at O(1) for entries pushed beyond the
-/// current bucket and O(log k) within it (k = entries of one bucket width).
-/// A* uses it: its keys `g + h` can rise by less than any fixed width.
-/// A key that undershoots the current bucket (rounding) joins the heap.
-#[derive(Debug, Default)]
-pub(crate) struct BucketHeap {
-    buckets: Vec<Vec<Item>>,
-    mask: u64,
-    inv_width: f64,
-    cur: u64,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
-    /// Entries in the ring (not counting the heap).
-    in_ring: usize,
-}
-
-impl BucketHeap {
-    /// Prepares an empty ring of `n` (a power of two) buckets of width `width`.
-    pub fn configure(&mut self, width: f64, n: usize) {
-        self.clear(0.0);
-        configure_ring(&mut self.buckets, &mut self.mask, &mut self.inv_width, width, n);
-    }
-}
-
-impl MonotoneQueue for BucketHeap {
-    fn clear(&mut self, origin: f64) {
-        if self.in_ring > 0 {
-            self.buckets.iter_mut().for_each(Vec::clear);
-        }
-        self.in_ring = 0;
-        self.heap.clear();
-        self.cur = bucket_index(origin, self.inv_width);
-    }
-
-    #[inline]
-    fn push(&mut self, key: f64, node: u32) {
-        let b = bucket_index(key, self.inv_width);
-        if b <= self.cur {
-            self.heap.push(Reverse((key.to_bits(), node)));
-            return;
-        }
-        if b - self.cur > self.mask {
-            self.mask = grow_ring(&mut self.buckets, self.mask, self.inv_width, self.cur, b);
-        }
-        self.buckets[(b & self.mask) as usize].push(Item { key, node });
-        self.in_ring += 1;
-    }
-
-    #[inline]
-    fn pop(&mut self) -> Option<Item> {
-        if self.heap.is_empty() {
-            if self.in_ring == 0 {
-                return None;
-            }
-            loop {
-                self.cur += 1;
-                let b = &mut self.buckets[(self.cur & self.mask) as usize];
-                if !b.is_empty() {
-                    self.in_ring -= b.len();
-                    self.heap.extend(b.drain(..).map(|it| Reverse((it.key.to_bits(), it.node))));
-                    break;
-                }
-            }
-        }
-        self.heap.pop().map(|Reverse((k, node))| Item { key: f64::from_bits(k), node })
     }
 }
 
@@ -359,14 +292,10 @@ mod tests {
     }
 
     #[test]
-    fn radix_binary_and_bucket_heap_pop_in_key_order() {
+    fn radix_and_binary_pop_in_key_order() {
         let a = drain_sorted(&mut RadixHeap::default(), 1);
         let b = drain_sorted(&mut BinaryQueue::default(), 1);
-        let mut bh = BucketHeap::default();
-        bh.configure(4.0, 4); // too small a ring on purpose: it must grow
-        let c = drain_sorted(&mut bh, 1);
         assert_eq!(a, b);
-        assert_eq!(a, c);
         assert!(a.len() > 100);
     }
 

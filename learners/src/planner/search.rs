@@ -9,9 +9,7 @@
 //! to [`CostGrid::edge_cost`] (halving is exact), so a path's
 //! [`CostGrid::path_cost`] equals the distance the search reports.
 
-use super::queue::{
-    BinaryQueue, BucketHeap, BucketQueue, Item, MonotoneQueue, RadixHeap, bucket_index, buckets_needed, grow_ring,
-};
+use super::queue::{BinaryQueue, BucketQueue, Item, MonotoneQueue, RadixHeap, bucket_index, buckets_needed, grow_ring};
 use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
 use alfd_framework::planner::{DistanceField, NEIGHBOURS, NO_PRED};
 use serde::{Deserialize, Serialize};
@@ -21,10 +19,10 @@ use std::sync::Mutex;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum QueueKind {
-    /// Circular bucket queue of width `min_cost` (Dial) for Dijkstra; for A*
-    /// the same ring with an exact binary heap for the current bucket. The
-    /// fastest on grids whose cost range needs at most 65 536 buckets
-    /// (`√2 · max_cost / min_cost` below that), otherwise the radix heap.
+    /// Circular bucket queue of width `min_cost` (Dial); A* uses it with
+    /// re-expansion and a bucket-exact stop rule. The fastest on grids whose
+    /// cost range needs at most 65 536 buckets (`√2 · max_cost / min_cost`
+    /// below that), otherwise the radix heap.
     #[default]
     Bucket,
     /// Monotone radix heap on the `f64` key bits.
@@ -122,7 +120,6 @@ pub(crate) struct Workspace {
     dirty: Dirty,
     marks: Vec<u64>,
     bucket: BucketQueue,
-    bucket_heap: BucketHeap,
     radix: RadixHeap,
     binary: BinaryQueue,
 }
@@ -138,7 +135,6 @@ impl Workspace {
             dirty: Dirty::Clean,
             marks: vec![0; n.div_ceil(64)],
             bucket: BucketQueue::default(),
-            bucket_heap: BucketHeap::default(),
             radix: RadixHeap::default(),
             binary: BinaryQueue::default(),
         }
@@ -375,6 +371,84 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
     }
 }
 
+/// A* with the bucket queue (keys `f = g + h`), specialised like
+/// [`dijkstra_bucket_kernel`]; returns the goal's cost.
+///
+/// A* keys can rise by less than a bucket width (an edge's reduced cost
+/// `w - h(u) + h(v)` may be 0), so a node settled early in a bucket can still
+/// be improved from the same bucket. Nodes are therefore never closed: an
+/// entry is live iff its key equals the node's current `dist + h` (computed
+/// the same way at push and pop), and an improved node is pushed and expanded
+/// again (label-correcting). Exactness comes from the stop rule: once the
+/// bucket holding `dist[goal]` is exhausted, every pending key is larger
+/// than `dist[goal]`, and with an admissible `h` no pending entry can lead to
+/// a cheaper path. Keys that undershoot the current bucket by rounding join it.
+#[inline(never)]
+fn astar_bucket_kernel(b: Buffers<'_>, q: &mut BucketQueue, start: usize, goal: usize, heur: Heuristic) -> Option<f64> {
+    let Buffers { h, width: w, dist, pred, touched } = b;
+    q.clear(0.0);
+    let inv = q.inv_width;
+    let mut mask = q.mask;
+    let buckets = &mut q.buckets;
+    dist[start] = 0.0;
+    pred[start] = NO_PRED;
+    touched.push(start as u32);
+    let h_start = heur.at(start / w, start % w);
+    let mut cur = bucket_index(h_start, inv);
+    buckets[(cur & mask) as usize].push(Item { key: h_start, node: start as u32 });
+    let mut pending = 1usize;
+    loop {
+        let slot = (cur & mask) as usize;
+        while let Some(it) = buckets[slot].pop() {
+            pending -= 1;
+            let u = it.node as usize;
+            let g = dist[u];
+            let (ur, uc) = (u / w, u % w);
+            if it.key > g + heur.at(ur, uc) || u == goal {
+                continue;
+            }
+            let hu = h[u];
+            macro_rules! relax {
+                ($k:expr, $v:expr, $step:expr, $r:expr, $c:expr) => {{
+                    let v = $v;
+                    let nd = g + (hu + h[v]) * $step;
+                    let dv = dist[v];
+                    if nd < dv {
+                        if dv == f64::INFINITY {
+                            touched.push(v as u32);
+                        }
+                        dist[v] = nd;
+                        pred[v] = $k;
+                        let key = nd + heur.at($r, $c);
+                        let bk = bucket_index(key, inv).max(cur);
+                        if bk - cur > mask {
+                            mask = grow_ring(buckets, mask, inv, cur, bk);
+                        }
+                        buckets[(bk & mask) as usize].push(Item { key, node: v as u32 });
+                        pending += 1;
+                    }
+                }};
+            }
+            relax!(0, u - w - 1, SQRT2, ur - 1, uc - 1);
+            relax!(1, u - w, 1.0, ur - 1, uc);
+            relax!(2, u - w + 1, SQRT2, ur - 1, uc + 1);
+            relax!(3, u - 1, 1.0, ur, uc - 1);
+            relax!(4, u + 1, 1.0, ur, uc + 1);
+            relax!(5, u + w - 1, SQRT2, ur + 1, uc - 1);
+            relax!(6, u + w, 1.0, ur + 1, uc);
+            relax!(7, u + w + 1, SQRT2, ur + 1, uc + 1);
+        }
+        // Bucket `cur` is exhausted: everything pending has a larger key.
+        if pending == 0 || bucket_index(dist[goal], inv) <= cur {
+            q.mask = mask;
+            q.len = pending;
+            let d = dist[goal];
+            return d.is_finite().then_some(d);
+        }
+        cur += 1;
+    }
+}
+
 /// A* from `start` to `goal` (padded indices); returns the goal's cost.
 ///
 /// Keys are `g + h`. A node is closed when first popped by storing `-g`
@@ -517,16 +591,16 @@ pub(crate) fn astar_pair(pool: &WorkspacePool, cost: &CostGrid, kind: QueueKind,
         let (width, span) = (cost.min_cost(), SQRT2 * (cost.max_cost() + cost.min_cost()));
         let kind = match (kind, buckets_needed(width, span, cost.shape().len())) {
             (QueueKind::Bucket, Some(n)) => {
-                ws.bucket_heap.configure(width, n);
+                ws.bucket.configure(width, n);
                 QueueKind::Bucket
             }
             (QueueKind::Bucket, None) => QueueKind::Radix,
             (k, _) => k,
         };
-        let Workspace { dist, pred, touched, bucket_heap, radix, binary, .. } = &mut *ws;
+        let Workspace { dist, pred, touched, bucket, radix, binary, .. } = &mut *ws;
         let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
         let found = match kind {
-            QueueKind::Bucket => astar_kernel(b, bucket_heap, start, goal, heur),
+            QueueKind::Bucket => astar_bucket_kernel(b, bucket, start, goal, heur),
             QueueKind::Radix => astar_kernel(b, radix, start, goal, heur),
             QueueKind::Binary => astar_kernel(b, binary, start, goal, heur),
         };
@@ -617,4 +691,81 @@ pub(crate) fn dijkstra_all_into(
 /// A field of `shape` with nothing reached (all `+inf`, no predecessors).
 pub fn unreached_field(shape: Shape, start: Cell) -> DistanceField {
     DistanceField::from_parts(shape, start, vec![f64::INFINITY; shape.len()], vec![NO_PRED; shape.len()])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alfd_framework::planner::Planner;
+    use alfd_framework::test_utils::SimpleDijkstra;
+    use rand::{Rng, SeedableRng};
+
+    fn grid(rows: usize, cols: usize, seed: u64, costs: &[f64]) -> CostGrid {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let v = (0..rows * cols).map(|_| costs[rng.gen_range(0..costs.len())]).collect();
+        CostGrid::new(Shape::new(rows, cols), v).unwrap()
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+    }
+
+    #[test]
+    fn too_small_rings_grow_and_stay_exact() {
+        let g = grid(20, 25, 1, &[0.5, 3.0, 40.0, 90.0]);
+        let p = g.padded_half();
+        let s = Cell::new(3, 4);
+        let reference = SimpleDijkstra.distances(&g, s);
+        let mut ws = Workspace::new(g.shape());
+        // A ring of 2 buckets where ~2 * 90 / 0.5 are needed: both kernels must grow it.
+        ws.bucket.configure(g.min_cost(), 2);
+        run_dijkstra::<_, false>(&mut ws, p, Chosen::Bucket, p.index(s), &mut Never);
+        assert!(ws.bucket.mask > 1);
+        for i in 0..g.shape().len() {
+            let c = g.shape().cell(i);
+            assert!(close(ws.dist[p.index(c)], reference.cost_to(c)));
+        }
+        ws.dirty = Dirty::All;
+        ws.reset();
+        ws.bucket.configure(g.min_cost(), 2);
+        let goal = Cell::new(19, 0);
+        let heur =
+            Heuristic { goal_row: p.index(goal) / p.width, goal_col: p.index(goal) % p.width, scale: g.min_cost() };
+        let Workspace { dist, pred, touched, bucket, .. } = &mut ws;
+        let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
+        let c = astar_bucket_kernel(b, bucket, p.index(s), p.index(goal), heur).unwrap();
+        assert!(ws.bucket.mask > 1);
+        assert!(close(c, reference.cost_to(goal)));
+    }
+
+    #[test]
+    fn heuristic_is_octile_times_scale() {
+        let h = Heuristic { goal_row: 5, goal_col: 5, scale: 2.0 };
+        assert!((h.at(2, 1) - 2.0 * Cell::new(2, 1).octile(Cell::new(5, 5))).abs() < 1e-12);
+        assert_eq!(h.at(5, 5), 0.0);
+    }
+
+    #[test]
+    fn astar_is_exact_with_many_zero_reduced_costs() {
+        // Mostly minimum-cost cells: many edges with reduced cost 0 and many
+        // equal keys, the hard case for the bucket A* (re-expansions).
+        for (seed, costs) in [(2, &[1.0, 1.0, 1.0, 2.0][..]), (3, &[0.1, 0.1, 5.0][..]), (4, &[1.0][..])] {
+            let g = grid(40, 40, seed, costs);
+            let pool = WorkspacePool::default();
+            let s = Cell::new(39, 3);
+            let reference = SimpleDijkstra.distances(&g, s);
+            for i in (0..1600).step_by(7) {
+                let goal = g.shape().cell(i);
+                for kind in [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary] {
+                    let (path, c) = astar_pair(&pool, &g, kind, s, goal);
+                    assert!(
+                        close(c, reference.cost_to(goal)),
+                        "{kind:?} to {goal:?}: {c} vs {}",
+                        reference.cost_to(goal)
+                    );
+                    assert!(close(g.path_cost(&path), c));
+                }
+            }
+        }
+    }
 }
