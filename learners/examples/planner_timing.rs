@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release -p alfd-learners --example planner_timing -- GRID.f64 N RUNS [what...]`
 //! with `what` among `all-bucket`, `all-radix`, `all-binary`, `pair-corner`,
-//! `pair-center`, `astar-corner`, `astar-center` (default: all of them).
+//! `pair-center`, `astar-corner`, `astar-center`, `costgrid-new` (a fresh
+//! `CostGrid` with its padded layout) (default: all but `costgrid-new`).
 
 use alfd_framework::grid::{Cell, CostGrid, Shape};
 use alfd_framework::planner::Planner;
@@ -57,6 +58,11 @@ fn run() -> Result<(), String> {
                 "pair-center" => bucket.plan(&grid, start, center).map_or(f64::NAN, |p| p.cost),
                 "astar-corner" => astar.plan(&grid, start, corner).map_or(f64::NAN, |p| p.cost),
                 "astar-center" => astar.plan(&grid, start, center).map_or(f64::NAN, |p| p.cost),
+                "costgrid-new" => {
+                    // What a learner pays per fresh cost grid: validation + padded layout.
+                    let g = CostGrid::new(grid.shape(), grid.as_slice().to_vec()).map_err(|e| e.to_string())?;
+                    g.padded_half().half.len() as f64
+                }
                 other => return Err(format!("unknown variant {other}")),
             };
             times[i].push(((thread_cpu_ns() - c0) as f64 * 1e-6, t0.elapsed().as_secs_f64() * 1e3));
