@@ -1,10 +1,11 @@
 //! Monotone priority queues for the grid searches.
 //!
-//! All three are *exact*: they return entries in non-decreasing key order
-//! (the bucket queue in non-decreasing order of `⌊key / width⌋`, which is
-//! all Dijkstra needs when the width is at most the smallest edge cost; see
-//! [`BucketQueue`]). Ties are broken by a fixed rule (insertion order or
-//! node index), never by threads or timing, so searches are deterministic.
+//! The radix and binary heaps return entries in exact non-decreasing key
+//! order. The bucket ring orders them by `round(key / width)` only, which is
+//! all Dijkstra needs when the width is at most the smallest edge cost (see
+//! [`BucketQueue`]); the kernels in `search.rs` drive it directly. Ties are
+//! broken by a fixed rule (insertion order or node index), never by threads
+//! or timing, so searches are deterministic.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -70,8 +71,7 @@ pub(crate) fn grow_ring(buckets: &mut Vec<Vec<Item>>, mask: u64, inv: f64, cur: 
 /// span at most the largest edge cost, so `⌈max_edge / w⌉ + 2` buckets
 /// suffice; the ring grows if an entry ever lands beyond it.
 ///
-/// The Dijkstra kernel drives the ring directly (see `search.rs`); the
-/// [`MonotoneQueue`] impl is the same logic behind the generic interface.
+/// The Dijkstra and A* kernels in `search.rs` drive the ring directly.
 #[derive(Debug, Default)]
 pub(crate) struct BucketQueue {
     /// The ring; only the first `mask + 1` buckets are in use.
@@ -80,8 +80,7 @@ pub(crate) struct BucketQueue {
     pub mask: u64,
     /// 1 / bucket width.
     pub inv_width: f64,
-    cur: u64,
-    /// Entries held (the specialised kernel keeps this up to date on exit).
+    /// Entries left in the ring (the kernels set it on exit).
     pub len: usize,
 }
 
@@ -116,45 +115,18 @@ fn configure_ring(buckets: &mut Vec<Vec<Item>>, mask: &mut u64, inv_width: &mut 
 }
 
 impl BucketQueue {
-    /// Prepares an empty ring of `n` (a power of two) buckets of width `width`.
-    pub fn configure(&mut self, width: f64, n: usize) {
-        self.clear(0.0);
-        configure_ring(&mut self.buckets, &mut self.mask, &mut self.inv_width, width, n);
-    }
-}
-
-impl MonotoneQueue for BucketQueue {
-    fn clear(&mut self, origin: f64) {
+    /// Empties every bucket (cheap when the last search left none behind).
+    pub fn clear(&mut self) {
         if self.len > 0 {
             self.buckets.iter_mut().for_each(Vec::clear);
         }
         self.len = 0;
-        self.cur = bucket_index(origin, self.inv_width);
     }
 
-    #[inline]
-    fn push(&mut self, key: f64, node: u32) {
-        let b = bucket_index(key, self.inv_width);
-        debug_assert!(b >= self.cur, "bucket queue used non-monotonically");
-        if b.saturating_sub(self.cur) > self.mask {
-            self.mask = grow_ring(&mut self.buckets, self.mask, self.inv_width, self.cur, b);
-        }
-        self.buckets[(b & self.mask) as usize].push(Item { key, node });
-        self.len += 1;
-    }
-
-    #[inline]
-    fn pop(&mut self) -> Option<Item> {
-        if self.len == 0 {
-            return None;
-        }
-        loop {
-            if let Some(it) = self.buckets[(self.cur & self.mask) as usize].pop() {
-                self.len -= 1;
-                return Some(it);
-            }
-            self.cur += 1;
-        }
+    /// Prepares an empty ring of `n` (a power of two) buckets of width `width`.
+    pub fn configure(&mut self, width: f64, n: usize) {
+        self.clear();
+        configure_ring(&mut self.buckets, &mut self.mask, &mut self.inv_width, width, n);
     }
 }
 
@@ -300,33 +272,17 @@ mod tests {
     }
 
     #[test]
-    fn bucket_queue_pops_in_bucket_order_and_grows() {
-        let mut q = BucketQueue::default();
-        // Width 1 and a ring far too small for keys 50 apart: the ring must grow.
-        q.configure(1.0, 2);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
-        let mut last = 0u64;
-        q.push(0.0, 0);
-        let mut pending = 1;
-        let mut pushed = 0;
-        while let Some(it) = q.pop() {
-            pending -= 1;
-            let b = bucket_index(it.key, 1.0);
-            assert!(b >= last, "bucket {b} after {last}");
-            last = b;
-            if pushed < 2000 {
-                for _ in 0..3 {
-                    q.push(it.key + rng.gen_range(1.0..50.0), 1);
-                    pushed += 1;
-                    pending += 1;
-                }
-            }
-        }
-        assert_eq!(pending, 0);
+    fn ring_sizes_and_bucket_index() {
         assert!(buckets_needed(1.0, 141.5, 1 << 20).is_some_and(|n| n >= 143 && n.is_power_of_two()));
         assert!(buckets_needed(1e-9, 1.0, 100).is_none());
         assert!(buckets_needed(1.0, f64::NAN, 100).is_none());
         assert!(buckets_needed(1.0, 1000.0, 1 << 50).is_none(), "keys would leave the exact range");
+        assert_eq!(bucket_index(0.0, 1.0), 0);
+        assert_eq!(bucket_index(2.4, 1.0), 2);
+        assert_eq!(bucket_index(2.6, 1.0), 3);
+        assert_eq!(bucket_index(1e12, 2.0), 2_000_000_000_000);
+        let keys = [0.0, 0.3, 0.5, 0.7, 1.49, 1.5, 1.51, 7.0, 1e6, 1e6 + 0.2];
+        assert!(keys.windows(2).all(|w| bucket_index(w[0], 3.0) <= bucket_index(w[1], 3.0)), "monotone");
     }
 
     #[test]

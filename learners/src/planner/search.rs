@@ -305,7 +305,7 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
     stop: &mut S,
 ) -> Option<usize> {
     let Buffers { h, width: w, dist, pred, touched } = b;
-    q.clear(0.0);
+    q.clear();
     let inv = q.inv_width;
     let mut mask = q.mask;
     let buckets = &mut q.buckets;
@@ -386,7 +386,7 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
 #[inline(never)]
 fn astar_bucket_kernel(b: Buffers<'_>, q: &mut BucketQueue, start: usize, goal: usize, heur: Heuristic) -> Option<f64> {
     let Buffers { h, width: w, dist, pred, touched } = b;
-    q.clear(0.0);
+    q.clear();
     let inv = q.inv_width;
     let mut mask = q.mask;
     let buckets = &mut q.buckets;
