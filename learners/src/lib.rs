@@ -15,9 +15,11 @@ use alfd_framework::registry::Registry;
 
 pub mod dba;
 pub mod dtw;
+pub mod planner;
 
 /// Adds every learner and planner of this crate to `registry`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     dba::register(registry)?;
+    planner::register(registry)?;
     Ok(())
 }
