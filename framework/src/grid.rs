@@ -163,6 +163,14 @@ pub enum CostGridError {
         /// values given.
         got: usize,
     },
+    /// A cell index outside the grid (in [`CostGrid::set_costs`]).
+    #[error("cell index {index} is outside a grid of {len} cells")]
+    Index {
+        /// The row-major index given.
+        index: usize,
+        /// Number of cells of the grid.
+        len: usize,
+    },
 }
 
 /// Per-cell traversal costs: finite and strictly positive.
@@ -252,9 +260,43 @@ impl CostGrid {
     pub fn as_grid(&self) -> &Grid<f64> {
         &self.grid
     }
-    /// Smallest cost (for admissible A* heuristics).
+    /// A lower bound on every cost, for admissible A* heuristics: the
+    /// smallest cost of a grid made by [`CostGrid::new`]; after
+    /// [`CostGrid::set_costs`] it is lowered by smaller new costs but never
+    /// raised, so it may then lie below the smallest cost.
     pub fn min_cost(&self) -> f64 {
         self.min
+    }
+
+    /// Overwrites the costs of some cells in place, given as
+    /// `(row-major index, new cost)`; later entries win on repeated indices.
+    ///
+    /// The cached padded layout, if built, is updated too, so a planner can
+    /// search a grid that differs from another in a few cells without an
+    /// O(cells) rebuild (LEARCH raises the cells near a demonstration for its
+    /// loss-augmented search on a per-worker copy, then restores them). Every
+    /// change is checked first: on error the grid is left unchanged.
+    pub fn set_costs(&mut self, changes: &[(usize, f64)]) -> Result<(), CostGridError> {
+        let s = self.shape();
+        for &(i, v) in changes {
+            if i >= s.len() {
+                return Err(CostGridError::Index { index: i, len: s.len() });
+            }
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(CostGridError::NotPositive { row: i / s.cols, col: i % s.cols, value: v });
+            }
+        }
+        let data = self.grid.as_mut_slice();
+        for &(i, v) in changes {
+            data[i] = v;
+            self.min = self.min.min(v);
+        }
+        if let Some(p) = self.padded.get_mut() {
+            for &(i, v) in changes {
+                p.half[(i / s.cols + 1) * p.width + i % s.cols + 1] = 0.5 * v;
+            }
+        }
+        Ok(())
     }
 
     /// The padded half-cost layout planners search on (built once, then cached).
@@ -456,6 +498,28 @@ mod tests {
             assert_eq!(p.half[p.index(c)], 0.5 * g.get(c));
         }
         assert!(p.half[0].is_nan());
+    }
+
+    #[test]
+    fn set_costs_updates_values_and_padded_layout() {
+        let mut g = CostGrid::new(Shape::new(2, 3), vec![2.0, 3.0, 4.0, 5.0, 6.0, 7.0]).unwrap();
+        let _ = g.padded_half(); // built before the change: must be kept in step
+        g.set_costs(&[(1, 9.0), (5, 1.5)]).unwrap();
+        assert_eq!(g.as_slice(), &[2.0, 9.0, 4.0, 5.0, 6.0, 1.5]);
+        assert_eq!(g.min_cost(), 1.5);
+        let fresh = CostGrid::new(g.shape(), g.as_slice().to_vec()).unwrap();
+        let (a, b) = (g.padded_half(), fresh.padded_half());
+        assert!(a.half.iter().zip(&b.half).all(|(x, y)| x == y || (x.is_nan() && y.is_nan())));
+        // raising the minimum keeps the old one as a lower bound
+        g.set_costs(&[(5, 8.0)]).unwrap();
+        assert_eq!(g.min_cost(), 1.5);
+        // a bad entry changes nothing
+        assert!(matches!(g.set_costs(&[(0, 1.0), (6, 1.0)]), Err(CostGridError::Index { index: 6, len: 6 })));
+        assert!(matches!(
+            g.set_costs(&[(0, 1.0), (2, f64::NAN)]),
+            Err(CostGridError::NotPositive { row: 0, col: 2, .. })
+        ));
+        assert_eq!(g.get(Cell::new(0, 0)), 2.0);
     }
 
     #[test]
