@@ -3,6 +3,7 @@
 //! Learners and the planners they plan with:
 //!
 //! * [`planner`] — exact 8-connected grid planners (`dijkstra`, `a-star`);
+//! * [`learch`] — LEARCH costmap learning (`learch`);
 //!
 //! Each plugin is one module with its params, implementation and unit
 //! tests; [`register`] adds them all to a registry.
@@ -10,8 +11,10 @@
 use alfd_framework::error::RegistryError;
 use alfd_framework::registry::Registry;
 
+pub mod learch;
+
 /// Adds every learner and planner of this crate to `registry`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    let _ = registry;
+    learch::register(registry)?;
     Ok(())
 }

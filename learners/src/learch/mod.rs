@@ -1,0 +1,137 @@
+//! `learch`: LEARCH costmap learning (Ratliff, Silver & Bagnell, "Learning to
+//! search: Functional gradient techniques for imitation learning",
+//! Autonomous Robots 27(1), 2009, §4–5: the exponentiated functional gradient
+//! of the maximum margin planning objective; Silver, Bagnell & Stentz use it
+//! to learn costmaps from overhead data).
+//!
+//! The costmap is log-linear, `cost(x) = exp(f(F(x)))` with `f = f₀ + Σ_t η_t h_t`
+//! and `f₀ = ln(initial_cost)` (the constant initial hypothesis). The
+//! features F are standardised over the map (mean and standard deviation per
+//! band). The objective is the loss-augmented margin
+//!
+//! ```text
+//! R(cost) = Σ_e [ cost(P_e) − min_P cost_aug,e(P) ],   cost(P) = Σ_x N_P(x) cost(x)
+//! ```
+//!
+//! where `N_P(x)` are the visit weights of path P (each 8-connected step of
+//! length s gives s/2 to both of its cells, so that `Σ_x N_P(x) cost(x)` is
+//! exactly the planner's path cost). Each iteration:
+//!
+//! 1. for every demonstration P_e, plan P*_e under the loss-augmented cost
+//!    with `view.planner` (demonstrations in parallel, reduced in order);
+//! 2. form the functional gradient `∂R/∂cost(x) = Σ_e N_e(x) − (1 − λ m_e(x)) N*_e(x)`,
+//!    per cell; the regression targets are −sign(gradient): +1 (raise the
+//!    cost) at cells of P*, −1 (lower it) at cells of P_e, with weight
+//!    |gradient| (visit counts; cells on both paths net out);
+//! 3. balance: the raise and lower weights are scaled to sum to ½ each, so a
+//!    hypothesis cannot lower the objective by shifting the whole (scale-free
+//!    for planning) cost up or down;
+//! 4. fit `h_t`: weighted ridge regression on the standardised features and a
+//!    bias (normal equations, faer Cholesky), or a small weighted regression
+//!    tree (`regressor = "tree"`);
+//! 5. `f ← clamp(f + η_t h_t, f₀ ± max_log_cost)` with `η_t = step / t^step_decay`.
+//!
+//! ## The loss, and why it is a fraction of the cost
+//! The loss grows with the distance d from the demonstrated path:
+//! `m_e(x) = min(1, d(x, P_e) / loss_radius)`, exactly (Euclidean distance
+//! to the nearest path cell). Instead of subtracting an absolute loss
+//! `cost − l`, which can go negative and needs a floor, we subtract a
+//! fraction of the cell's cost: `cost_aug(x) = cost(x) · (1 − λ m(x))` with
+//! `λ = loss_scale ∈ [0, 0.99]`. Then
+//! * every planning cost is positive (at least `(1 − λ) · cost`) without a
+//!   clamp; a floor would flatten the clamped cells, making the planned path
+//!   — and so the gradient — blind to their cost differences there;
+//! * it is an additive loss in log space, `ln cost_aug = f + ln(1 − λ m)`,
+//!   the natural margin for a log-linear costmap whose scale drifts during
+//!   learning: an absolute loss would be swamped where costs grew and would
+//!   dominate where they shrank;
+//! * the objective stays exactly differentiable where the plan is unique, and
+//!   the gradient above (with its `(1 − λ m)` factor on P*) is its exact
+//!   derivative, checked against finite differences in the tests;
+//! * it is cheap: dividing by the constant `1 − λ` changes no optimal path,
+//!   so the search plans on the learned cost with only the cells nearer
+//!   than `loss_radius` raised by `(1 − λ m)/(1 − λ)`. A worker patches and
+//!   restores those few cells in place ([`CostGrid::set_costs`](alfd_framework::grid::CostGrid::set_costs))
+//!   instead of building a new grid per demonstration.
+//!
+//! ## Other choices beyond the paper
+//! * Distinct demonstrations are planned once per iteration and weighted by
+//!   their multiplicity (bootstrap resamples repeat demonstrations).
+//! * If after balancing only one side has weight (every gradient cell asks
+//!   to lower, say), the iteration takes no step: a uniform shift changes no
+//!   plan.
+//! * `NavModel::encountered` lists, for every iteration and every training
+//!   demonstration in order, the cells of P_e and then of P* (with repeats):
+//!   every cell whose features the regressor was shown.
+//! * Diagnostics: `training_cost_ratio_first` / `_last` (mean of cost(P_e) ÷
+//!   optimal cost under the initial and the learned cost),
+//!   `training_objective_first` / `_last` (the objective normalised by
+//!   Σ cost(P_e), at the first and last iteration) and `iterations`.
+//! * LEARCH draws no random numbers; results are bit-identical whatever the
+//!   number of threads (fixed chunking, ordered reductions, stable sorts).
+//!
+//! ```
+//! use alfd_framework::prelude::*;
+//! use alfd_framework::test_utils::{PlanningOracle, two_terrain_cost, two_terrain_scene};
+//! use alfd_learners::learch::{LearchCostmap, LearchParams};
+//! let scene = two_terrain_scene(Shape::new(16, 16));
+//! let oracle = PlanningOracle::new(two_terrain_cost(&scene));
+//! let mut data = NavDataset::default();
+//! let q = PathQuery::new(Cell::new(15, 0), Cell::new(15, 15));
+//! data.push(q, oracle.answer(&q, &mut stream(0, "o", 0)).unwrap());
+//! let learner = LearchCostmap::new(LearchParams { iterations: 10, ..Default::default() }).unwrap();
+//! let model = learner.fit(&scene.view, &data, &mut stream(0, "fit", 0)).unwrap();
+//! // the road (column 5) became cheaper than the grass next to it
+//! assert!(model.cost.get(Cell::new(10, 5)) < model.cost.get(Cell::new(10, 12)));
+//! ```
+
+#[expect(clippy::module_inception, reason = "the plugin's implementation file is named after the plugin")]
+mod learch;
+mod params;
+pub mod regress;
+pub mod synth;
+
+pub use learch::{IterationReport, KIND, LearchCostmap, LearchError, LearchState, mean_cost_ratio};
+pub use params::{LearchParams, MAX_LOG_COST, MAX_LOSS_RADIUS, MAX_LOSS_SCALE, REGRESSORS};
+
+use alfd_framework::error::{ConfigError, RegistryError};
+use alfd_framework::registry::Registry;
+
+/// Registers the `learch` learner.
+pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
+    registry.navigation.learners.add(
+        KIND,
+        "LEARCH: log-linear costmap by loss-augmented functional gradient descent (ridge or tree regressor)",
+        |p: LearchParams, ctx| {
+            let learner = LearchCostmap::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?;
+            Ok(Box::new(learner))
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alfd_framework::config::PluginSpec;
+
+    #[test]
+    fn registers_learch_with_defaults() {
+        let mut r = Registry::new();
+        register(&mut r).unwrap();
+        let entry = r.navigation.learners.get("learch").unwrap();
+        assert_eq!(entry.defaults().get("iterations").and_then(|v| v.as_integer()), Some(30));
+        let spec = PluginSpec::from_table(toml::from_str("kind = 'learch'\nregressor = 'tree'").unwrap());
+        let l = r.navigation.learners.build(&spec, &r, "learner").unwrap();
+        assert_eq!(l.name(), "learch");
+        let bad = PluginSpec::from_table(toml::from_str("kind = 'learch'\nridge = -1.0").unwrap());
+        assert!(matches!(r.navigation.learners.build(&bad, &r, "learner"), Err(ConfigError::InvalidValue { .. })));
+        assert!(matches!(register(&mut r), Err(RegistryError::Duplicate { .. })));
+    }
+
+    #[test]
+    fn learner_is_send_sync() {
+        fn check<T: Send + Sync>() {}
+        check::<LearchCostmap>();
+        check::<LearchParams>();
+    }
+}

@@ -1,0 +1,219 @@
+//! Parameters of [`super::LearchCostmap`].
+
+use alfd_framework::error::ParamError;
+use alfd_framework::params::{Params, check};
+use serde::{Deserialize, Serialize};
+
+/// The regressor fitted to the functional gradient each iteration.
+pub const REGRESSORS: &[&str] = &["linear", "tree"];
+
+/// Largest allowed `loss_radius`, in cells (the loss band is built cell by
+/// cell around each demonstration, O(path length × radius²) once per fit).
+pub const MAX_LOSS_RADIUS: f64 = 32.0;
+
+/// Largest allowed `loss_scale`: the loss-augmented search raises the cells
+/// near a demonstration by up to 1 / (1 − loss_scale), here at most 100×.
+pub const MAX_LOSS_SCALE: f64 = 0.99;
+
+/// Largest allowed `max_log_cost`: with `initial_cost` at most 1e6, every
+/// cell cost stays below e^64 ≈ 6e27, far from overflow even summed over a grid.
+pub const MAX_LOG_COST: f64 = 50.0;
+
+/// Parameters of LEARCH (see the module docs for the algorithm).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LearchParams {
+    /// Functional gradient iterations.
+    pub iterations: usize,
+    /// Step size η₁ of the first iteration, in log-cost units per unit of the
+    /// fitted hypothesis (targets are ±1).
+    pub step: f64,
+    /// Step decay exponent: η_t = step / t^step_decay.
+    pub step_decay: f64,
+    /// The constant cost of the initial hypothesis (and of the prior model),
+    /// in [1e-6, 1e6].
+    pub initial_cost: f64,
+    /// Fraction of a cell's cost removed by the loss at full loss, in [0, 0.99]:
+    /// the loss-augmented cost is cost · (1 − loss_scale · min(1, d / loss_radius)).
+    pub loss_scale: f64,
+    /// Distance from the demonstrated path (cells, Euclidean to the nearest
+    /// path cell) at which the loss reaches its full value.
+    pub loss_radius: f64,
+    /// `linear` (ridge regression on the standardised features) or `tree`
+    /// (a small weighted regression tree).
+    pub regressor: String,
+    /// Ridge penalty of the linear regressor, relative to the total target
+    /// weight (which is normalised to 1); the bias is not penalised.
+    pub ridge: f64,
+    /// Depth of the tree regressor.
+    pub tree_depth: usize,
+    /// Smallest share of the total target weight a tree leaf may hold.
+    pub tree_min_leaf: f64,
+    /// The log-cost f is kept within ln(initial_cost) ± max_log_cost.
+    pub max_log_cost: f64,
+    /// Balance the targets: raise and lower weights each sum to one half.
+    pub balance: bool,
+    /// Plan every demonstration once more under the final cost to report
+    /// `training_cost_ratio_last` (one extra planning pass per fit).
+    pub diagnostics: bool,
+}
+
+impl Default for LearchParams {
+    fn default() -> Self {
+        Self {
+            iterations: 30,
+            step: 0.5,
+            step_decay: 0.5,
+            initial_cost: 1.0,
+            loss_scale: 0.5,
+            loss_radius: 3.0,
+            regressor: "linear".into(),
+            ridge: 1e-3,
+            tree_depth: 3,
+            tree_min_leaf: 0.01,
+            max_log_cost: 8.0,
+            balance: true,
+            diagnostics: true,
+        }
+    }
+}
+
+impl Params for LearchParams {
+    const DOCS: &'static [(&'static str, &'static str)] = &[
+        ("iterations", "functional gradient iterations (at least 1)"),
+        ("step", "step size of the first iteration, log-cost per unit of the fitted hypothesis (> 0)"),
+        ("step_decay", "step decay exponent: step_t = step / t^step_decay, in [0, 1]"),
+        ("initial_cost", "constant cost of the initial hypothesis, in [1e-6, 1e6]"),
+        ("loss_scale", "fraction of a cell's cost removed at full loss in the loss-augmented search, in [0, 0.99]"),
+        ("loss_radius", "distance from the demonstration (cells) at which the loss is full, in (0, 32]"),
+        ("regressor", "regressor fitted to the functional gradient: linear (ridge) or tree"),
+        ("ridge", "ridge penalty of the linear regressor, relative to the unit total target weight (> 0)"),
+        ("tree_depth", "depth of the tree regressor, 1 to 8"),
+        ("tree_min_leaf", "smallest share of the total target weight in a tree leaf, in (0, 0.5]"),
+        ("max_log_cost", "log-cost kept within ln(initial_cost) +- max_log_cost, in (0, 50]"),
+        ("balance", "balance the targets: raise and lower weights each sum to 1/2"),
+        ("diagnostics", "plan the demonstrations under the final cost to report training_cost_ratio_last"),
+    ];
+
+    fn validate(&self) -> Result<(), ParamError> {
+        check::at_least("iterations", self.iterations, 1)?;
+        check::positive("step", self.step)?;
+        check::in_range("step_decay", self.step_decay, 0.0, 1.0)?;
+        check::in_range("initial_cost", self.initial_cost, 1e-6, 1e6)?;
+        // below 1, or far-away cells would cost nothing
+        check::in_range("loss_scale", self.loss_scale, 0.0, MAX_LOSS_SCALE)?;
+        check::in_half_open("loss_radius", self.loss_radius, 0.0, MAX_LOSS_RADIUS)?;
+        check::one_of("regressor", &self.regressor, REGRESSORS)?;
+        check::positive("ridge", self.ridge)?;
+        check::count_in("tree_depth", self.tree_depth, 1, 8)?;
+        check::in_half_open("tree_min_leaf", self.tree_min_leaf, 0.0, 0.5)?;
+        check::in_half_open("max_log_cost", self.max_log_cost, 0.0, MAX_LOG_COST)?;
+        // the largest cost must stay finite
+        let top = self.initial_cost.ln() + self.max_log_cost;
+        if top >= 700.0 {
+            return Err(ParamError::new(
+                "initial_cost",
+                self.initial_cost,
+                "small enough that exp(ln(initial_cost) + max_log_cost) is finite",
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(p: LearchParams) -> String {
+        p.validate().expect_err("must be rejected").field
+    }
+
+    #[test]
+    fn defaults_are_valid() {
+        LearchParams::default().validate().unwrap();
+    }
+
+    #[test]
+    fn rejects_zero_iterations() {
+        assert_eq!(field_of(LearchParams { iterations: 0, ..Default::default() }), "iterations");
+    }
+
+    #[test]
+    fn rejects_bad_step() {
+        assert_eq!(field_of(LearchParams { step: 0.0, ..Default::default() }), "step");
+        assert_eq!(field_of(LearchParams { step: f64::NAN, ..Default::default() }), "step");
+    }
+
+    #[test]
+    fn rejects_bad_step_decay() {
+        assert_eq!(field_of(LearchParams { step_decay: -0.1, ..Default::default() }), "step_decay");
+        assert_eq!(field_of(LearchParams { step_decay: 1.5, ..Default::default() }), "step_decay");
+        assert_eq!(field_of(LearchParams { step_decay: f64::NAN, ..Default::default() }), "step_decay");
+    }
+
+    #[test]
+    fn rejects_bad_initial_cost() {
+        assert_eq!(field_of(LearchParams { initial_cost: 0.0, ..Default::default() }), "initial_cost");
+        assert_eq!(field_of(LearchParams { initial_cost: f64::INFINITY, ..Default::default() }), "initial_cost");
+        assert_eq!(field_of(LearchParams { initial_cost: 1e7, ..Default::default() }), "initial_cost");
+        assert_eq!(field_of(LearchParams { initial_cost: f64::NAN, ..Default::default() }), "initial_cost");
+    }
+
+    #[test]
+    fn rejects_bad_loss_scale() {
+        assert_eq!(field_of(LearchParams { loss_scale: 1.0, ..Default::default() }), "loss_scale");
+        assert_eq!(field_of(LearchParams { loss_scale: 0.995, ..Default::default() }), "loss_scale");
+        assert_eq!(field_of(LearchParams { loss_scale: -0.1, ..Default::default() }), "loss_scale");
+        assert_eq!(field_of(LearchParams { loss_scale: f64::NAN, ..Default::default() }), "loss_scale");
+        LearchParams { loss_scale: 0.0, ..Default::default() }.validate().unwrap();
+    }
+
+    #[test]
+    fn rejects_bad_loss_radius() {
+        assert_eq!(field_of(LearchParams { loss_radius: 0.0, ..Default::default() }), "loss_radius");
+        assert_eq!(field_of(LearchParams { loss_radius: 33.0, ..Default::default() }), "loss_radius");
+        assert_eq!(field_of(LearchParams { loss_radius: f64::NAN, ..Default::default() }), "loss_radius");
+    }
+
+    #[test]
+    fn rejects_unknown_regressor() {
+        assert_eq!(field_of(LearchParams { regressor: "forest".into(), ..Default::default() }), "regressor");
+        LearchParams { regressor: "tree".into(), ..Default::default() }.validate().unwrap();
+    }
+
+    #[test]
+    fn rejects_bad_ridge() {
+        assert_eq!(field_of(LearchParams { ridge: 0.0, ..Default::default() }), "ridge");
+        assert_eq!(field_of(LearchParams { ridge: f64::NAN, ..Default::default() }), "ridge");
+    }
+
+    #[test]
+    fn rejects_bad_tree_depth() {
+        assert_eq!(field_of(LearchParams { tree_depth: 0, ..Default::default() }), "tree_depth");
+        assert_eq!(field_of(LearchParams { tree_depth: 9, ..Default::default() }), "tree_depth");
+    }
+
+    #[test]
+    fn rejects_bad_tree_min_leaf() {
+        assert_eq!(field_of(LearchParams { tree_min_leaf: 0.0, ..Default::default() }), "tree_min_leaf");
+        assert_eq!(field_of(LearchParams { tree_min_leaf: 0.6, ..Default::default() }), "tree_min_leaf");
+        assert_eq!(field_of(LearchParams { tree_min_leaf: f64::NAN, ..Default::default() }), "tree_min_leaf");
+    }
+
+    #[test]
+    fn rejects_bad_max_log_cost() {
+        assert_eq!(field_of(LearchParams { max_log_cost: 0.0, ..Default::default() }), "max_log_cost");
+        assert_eq!(field_of(LearchParams { max_log_cost: 51.0, ..Default::default() }), "max_log_cost");
+        assert_eq!(field_of(LearchParams { max_log_cost: f64::NAN, ..Default::default() }), "max_log_cost");
+    }
+
+    #[test]
+    fn every_field_is_documented() {
+        let t = toml::Table::try_from(LearchParams::default()).unwrap();
+        for k in t.keys() {
+            assert!(LearchParams::DOCS.iter().any(|(f, _)| f == k), "{k} undocumented");
+        }
+        assert_eq!(t.len(), LearchParams::DOCS.len());
+    }
+}
