@@ -269,7 +269,10 @@ impl CostGrid {
     pub fn min_cost(&self) -> f64 {
         self.min
     }
-    /// Largest cost (bounds the key range a bucket queue must span).
+    /// An upper bound on every cost, bounding the key range a bucket queue
+    /// must span: the largest cost of a grid made by [`CostGrid::new`]; after
+    /// [`CostGrid::set_costs`] it is raised by larger new costs but never
+    /// lowered.
     pub fn max_cost(&self) -> f64 {
         self.max
     }
@@ -280,8 +283,10 @@ impl CostGrid {
     /// The cached padded layout, if built, is updated too, so a planner can
     /// search a grid that differs from another in a few cells without an
     /// O(cells) rebuild (LEARCH raises the cells near a demonstration for its
-    /// loss-augmented search on a per-worker copy, then restores them). Every
-    /// change is checked first: on error the grid is left unchanged.
+    /// loss-augmented search on a per-worker copy, then restores them).
+    /// [`CostGrid::min_cost`] and [`CostGrid::max_cost`] stay a lower and an
+    /// upper bound (widened by new values, never narrowed). Every change is
+    /// checked first: on error the grid is left unchanged.
     pub fn set_costs(&mut self, changes: &[(usize, f64)]) -> Result<(), CostGridError> {
         let s = self.shape();
         for &(i, v) in changes {
@@ -296,6 +301,7 @@ impl CostGrid {
         for &(i, v) in changes {
             data[i] = v;
             self.min = self.min.min(v);
+            self.max = self.max.max(v);
         }
         if let Some(p) = self.padded.get_mut() {
             for &(i, v) in changes {
@@ -517,9 +523,12 @@ mod tests {
         let fresh = CostGrid::new(g.shape(), g.as_slice().to_vec()).unwrap();
         let (a, b) = (g.padded_half(), fresh.padded_half());
         assert!(a.half.iter().zip(&b.half).all(|(x, y)| x == y || (x.is_nan() && y.is_nan())));
-        // raising the minimum keeps the old one as a lower bound
-        g.set_costs(&[(5, 8.0)]).unwrap();
+        assert_eq!(g.max_cost(), 9.0);
+        // raising the minimum keeps the old one as a lower bound; lowering
+        // the maximum keeps the old one as an upper bound
+        g.set_costs(&[(5, 8.0), (1, 3.0)]).unwrap();
         assert_eq!(g.min_cost(), 1.5);
+        assert_eq!(g.max_cost(), 9.0);
         // a bad entry changes nothing
         assert!(matches!(g.set_costs(&[(0, 1.0), (6, 1.0)]), Err(CostGridError::Index { index: 6, len: 6 })));
         assert!(matches!(
