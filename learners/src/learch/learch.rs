@@ -685,26 +685,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "debugging aid"]
-    fn trace_two_terrain() {
-        for regressor in ["linear", "tree"] {
-            let (scene, _, data) = two_terrain(6);
-            let learner =
-                LearchCostmap::new(LearchParams { regressor: regressor.into(), ..Default::default() }).unwrap();
-            let mut st = learner.start(&scene.view, &data).unwrap();
-            for _ in 0..30 {
-                let r = st.step().unwrap();
-                let (road, grass) = road_and_grass(&scene, st.cost());
-                let ratio = mean_cost_ratio(&SimpleDijkstra, st.cost(), &data.demos).unwrap();
-                eprintln!(
-                    "{regressor} {} obj {:.4} step {:.3} pts {} road {road:.3} grass {grass:.3} ratio {ratio:.4}",
-                    r.iteration, r.objective, r.step, r.points
-                );
-            }
-        }
-    }
-
-    #[test]
     fn validation_cost_ratio_improves() {
         let (scene, oracle, data) = two_terrain(6);
         let held_out = demos(&scene, &oracle, 20, 99);

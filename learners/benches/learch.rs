@@ -1,0 +1,85 @@
+//! One LEARCH iteration over 20 demonstrations on a 1024×1024 map with 30
+//! feature bands (`learch_iteration/1024x1024/20demos`).
+//!
+//! Inputs are built outside the timing: a raster of smooth random bands, a
+//! hidden log-linear cost over six of them, 20 demonstrations optimal under
+//! it, and a LEARCH state after `start` (feature statistics, loss bands).
+//! Each sample times `step()` on a fresh copy of that state, i.e. the first
+//! iteration: loss-augmented planning of every demonstration, gradient and
+//! ridge regression, and the new cost map. Before the timed runs the bench
+//! prints the per-phase breakdown of a few consecutive iterations.
+//!
+//! The planner is the registry's `LEARCH_BENCH_PLANNER` kind (default
+//! `dijkstra`), or the framework's reference `SimpleDijkstra` when that
+//! kind is not registered. `LEARCH_BENCH_SIZE` overrides the map side.
+
+#![allow(missing_docs, reason = "criterion_group! generates an undocumented function")]
+
+use alfd_framework::config::PluginSpec;
+use alfd_framework::nav::NavView;
+use alfd_framework::planner::Planner;
+use alfd_framework::prelude::Shape;
+use alfd_framework::registry::Registry;
+use alfd_framework::test_utils::SimpleDijkstra;
+use alfd_learners::learch::synth::{log_linear_cost, optimal_demos, smooth_raster};
+use alfd_learners::learch::{LearchCostmap, LearchParams};
+use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use std::sync::Arc;
+use std::time::Duration;
+
+fn planner() -> (String, Arc<dyn Planner>) {
+    let kind = std::env::var("LEARCH_BENCH_PLANNER").unwrap_or_else(|_| "dijkstra".into());
+    let mut registry = Registry::new();
+    alfd_learners::register(&mut registry).expect("built-in plugins register once");
+    match registry.planners.build(&PluginSpec::of_kind(&kind), &registry, "planner") {
+        Ok(p) => (kind, Arc::from(p)),
+        Err(_) => ("simple-dijkstra (reference)".into(), Arc::new(SimpleDijkstra)),
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let side: usize = std::env::var("LEARCH_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(1024);
+    let shape = Shape::new(side, side);
+    let (planner_name, planner) = planner();
+    let features = Arc::new(smooth_raster(shape, 30, 7));
+    let truth = log_linear_cost(&features, 0.0, &[0.8, -0.6, 0.5, 0.4, -0.3, 0.3]);
+    let data = optimal_demos(&*planner, &truth, 20, (side / 3) as u32, 11);
+    let view = NavView { features, planner, cell_size_m: 1.0, min_separation: 2 };
+    let learner = LearchCostmap::new(LearchParams::default()).expect("default params are valid");
+    let state = learner.start(&view, &data).expect("synthetic demonstrations are valid");
+
+    let cells: usize = data.demos.iter().map(|d| d.path.len()).sum();
+    eprintln!("learch bench: {side}x{side}, 30 bands, 20 demos ({cells} cells), planner {planner_name}");
+    let mut warm = state.clone();
+    for _ in 0..3 {
+        let r = warm.step().expect("iteration");
+        eprintln!(
+            "  iteration {}: planning {:.1} ms, regression {:.1} ms ({} points), cost map {:.1} ms, objective {:.4}",
+            r.iteration,
+            r.planning.as_secs_f64() * 1e3,
+            r.regression.as_secs_f64() * 1e3,
+            r.points,
+            r.cost_map.as_secs_f64() * 1e3,
+            r.objective
+        );
+    }
+
+    let mut group = c.benchmark_group("learch_iteration");
+    group.sample_size(10).measurement_time(Duration::from_secs(20));
+    group.bench_function(BenchmarkId::new(format!("{side}x{side}"), "20demos"), |b| {
+        b.iter_batched_ref(
+            || state.clone(),
+            |s| {
+                let r = s.step().expect("iteration");
+                assert!(r.objective > 0.0 && r.objective <= 1.0, "objective {}", r.objective);
+                assert!(r.points > 0);
+                r
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
