@@ -64,6 +64,10 @@ fn bench(c: &mut Criterion) {
         );
     }
 
+    if std::env::var("LEARCH_BENCH_CPU").is_ok() {
+        cpu_breakdown(&state, &warm, &data, &truth);
+    }
+
     let mut group = c.benchmark_group("learch_iteration");
     group.sample_size(10).measurement_time(Duration::from_secs(20));
     group.bench_function(BenchmarkId::new(format!("{side}x{side}"), "20demos"), |b| {
@@ -79,6 +83,62 @@ fn bench(c: &mut Criterion) {
         )
     });
     group.finish();
+}
+
+/// CPU time of the calling thread in nanoseconds (Linux schedstat), or
+/// `None` where unavailable. On a loaded machine wall-clock phases mostly
+/// measure waiting for a core; CPU time of a 1-thread run does not.
+fn cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat").ok()?.split_whitespace().next()?.parse().ok()
+}
+
+/// `LEARCH_BENCH_CPU=1`: CPU time per pair search of both planners on the
+/// initial, a learned (3 iterations) and the hidden cost, and the CPU time
+/// of two iterations on one thread with the wall-clock phase shares scaled
+/// to it.
+fn cpu_breakdown(
+    state: &alfd_learners::learch::LearchState<'_>,
+    warm: &alfd_learners::learch::LearchState<'_>,
+    data: &alfd_framework::nav::NavDataset,
+    truth: &alfd_framework::grid::CostGrid,
+) {
+    if cpu_ns().is_none() {
+        eprintln!("  (no /proc/thread-self/schedstat: CPU breakdown skipped)");
+        return;
+    }
+    let cpu = || cpu_ns().unwrap_or(0);
+    let mut registry = Registry::new();
+    alfd_learners::register(&mut registry).expect("built-in plugins register once");
+    let truth = Arc::new(truth.clone());
+    for kind in ["dijkstra", "a-star"] {
+        let Ok(planner) = registry.planners.build(&PluginSpec::of_kind(kind), &registry, "planner") else { continue };
+        for (name, grid) in [("initial", state.cost()), ("learned", warm.cost()), ("hidden", &truth)] {
+            let t = cpu();
+            for d in &data.demos {
+                let plan = planner.plan(grid, d.path[0], d.path[d.path.len() - 1]).expect("reachable");
+                assert!(plan.cost > 0.0);
+            }
+            let per = (cpu() - t) as f64 / data.demos.len() as f64 / 1e6;
+            eprintln!("  cpu: {kind} pair search on the {name} cost: {per:.1} ms");
+        }
+    }
+    let mut one = state.clone();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a 1-thread pool");
+    pool.install(|| {
+        for _ in 0..2 {
+            let (t, wall) = (cpu(), std::time::Instant::now());
+            let r = one.step().expect("iteration");
+            let total = (cpu() - t) as f64 / 1e6;
+            let k = total / (wall.elapsed().as_secs_f64() * 1e3);
+            eprintln!(
+                "  cpu, 1 thread, iteration {}: {total:.1} ms = planning {:.1} + regression {:.1} + cost map {:.1}",
+                r.iteration,
+                r.planning.as_secs_f64() * 1e3 * k,
+                r.regression.as_secs_f64() * 1e3 * k,
+                r.cost_map.as_secs_f64() * 1e3 * k
+            );
+        }
+    });
 }
 
 criterion_group!(benches, bench);

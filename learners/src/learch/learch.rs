@@ -13,7 +13,7 @@ use alfd_framework::params::Params;
 use alfd_framework::planner::Planner;
 use alfd_framework::rng::StreamRng;
 use rayon::prelude::*;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 /// Registry name of the learner.
@@ -138,6 +138,9 @@ pub struct LearchState<'a> {
     demos: Vec<Demo>,
     /// For each training demonstration, its index in `demos`.
     of_demo: Vec<usize>,
+    /// Indices into `demos`, longest start–goal distance first (the planning
+    /// order that balances the parallel searches best).
+    by_work: Vec<usize>,
     /// Current log-cost per cell.
     f: Vec<f64>,
     /// `exp(f)`, what is planned on.
@@ -225,6 +228,8 @@ impl LearchCostmap {
                 }
             })
             .collect();
+        let mut by_work: Vec<usize> = (0..demos.len()).collect();
+        by_work.sort_by(|&a, &b| demos[b].start.octile(demos[b].goal).total_cmp(&demos[a].start.octile(demos[a].goal)));
         let f0 = self.params.initial_cost.ln();
         let initial = Arc::new(CostGrid::constant(shape, self.params.initial_cost)?);
         // under a constant cost the optimal path is as long as the octile distance
@@ -244,6 +249,7 @@ impl LearchCostmap {
             stats: FeatureStats::of(&view.features),
             demos,
             of_demo,
+            by_work,
             f: vec![f0; shape.len()],
             cost: Arc::clone(&initial),
             initial,
@@ -417,58 +423,61 @@ impl LearchState<'_> {
     }
 
     /// Plans P* for every distinct demonstration under the loss-augmented
-    /// cost. The demonstrations are split into one contiguous group per
-    /// thread; each group copies the cost grid once and, per demonstration,
-    /// raises the cells of its loss band, plans, and restores them exactly,
-    /// so every plan sees the same grid whatever the grouping.
+    /// cost, in parallel, one task per demonstration, longest first.
+    ///
+    /// A task takes a copy of the cost grid from a small pool (cloning the
+    /// base only when the pool is empty, so at most one copy per concurrent
+    /// task), raises the cells of its loss band in place, plans, restores
+    /// those cells exactly and returns the copy. Every plan therefore sees
+    /// the same grid whatever the scheduling, and results are kept by
+    /// demonstration index.
     fn plan_all(&self) -> Result<Vec<Planned>, LearchError> {
         let lambda = self.params.loss_scale;
         let planner: &dyn Planner = &*self.view.planner;
         let base = &*self.cost;
         let costs = base.as_slice();
-        let groups = rayon::current_num_threads().max(1);
-        let per = self.demos.len().div_ceil(groups).max(1);
-        let results: Vec<Vec<Result<Planned, LearchError>>> = self
-            .demos
-            .par_chunks(per)
-            .map(|group| {
-                // with no loss the base grid is planned on unchanged
-                let mut grid = (lambda > 0.0).then(|| base.clone());
-                let mut patch: Vec<(usize, f64)> = Vec::new();
-                group
+        let pool: Mutex<Vec<CostGrid>> = Mutex::new(Vec::new());
+        // a poisoned pool only means another task panicked; its grids are
+        // still consistent (set_costs checks before it writes)
+        let take = || pool.lock().unwrap_or_else(PoisonError::into_inner).pop().unwrap_or_else(|| base.clone());
+        let give = |g: CostGrid| pool.lock().unwrap_or_else(PoisonError::into_inner).push(g);
+        let plan_one = |d: &Demo| -> Result<Planned, LearchError> {
+            let plan = if lambda > 0.0 && !d.band.is_empty() {
+                let mut g = take();
+                // (1 − λ m)/(1 − λ) ≥ 1: the augmented cost c·(1 − λ m) divided
+                // by (1 − λ), which changes no optimal path and leaves the
+                // cells beyond the band alone
+                let raised: Vec<(usize, f64)> = d
+                    .band
                     .iter()
-                    .map(|d| {
-                        let plan = match grid.as_mut() {
-                            Some(g) if !d.band.is_empty() => {
-                                // (1 − λ m)/(1 − λ) ≥ 1: the augmented cost
-                                // c·(1 − λ m) divided by (1 − λ), which changes no
-                                // optimal path and leaves cells beyond the band alone
-                                patch.clear();
-                                patch.extend(d.band.iter().map(|&(i, m)| {
-                                    (i as usize, costs[i as usize] * ((1.0 - lambda * m) / (1.0 - lambda)))
-                                }));
-                                g.set_costs(&patch)?;
-                                let plan = planner.plan(g, d.start, d.goal);
-                                patch.clear();
-                                patch.extend(d.band.iter().map(|&(i, _)| (i as usize, costs[i as usize])));
-                                g.set_costs(&patch)?;
-                                plan
-                            }
-                            _ => planner.plan(base, d.start, d.goal),
-                        };
-                        let plan = plan.ok_or(LearchError::NoPath { index: d.first })?;
-                        let path: Vec<u32> = plan.path.iter().map(|&c| base.shape().index(c) as u32).collect();
-                        let demo_cost = d.visits.iter().map(|&(i, w)| w * costs[i as usize]).sum();
-                        let aug_cost = visit_weights(base.shape(), &path)
-                            .iter()
-                            .map(|&(i, w)| w * costs[i as usize] * (1.0 - lambda * d.loss_of(i)))
-                            .sum();
-                        Ok(Planned { path, demo_cost, aug_cost })
-                    })
-                    .collect()
-            })
-            .collect();
-        results.into_iter().flatten().collect()
+                    .map(|&(i, m)| (i as usize, costs[i as usize] * ((1.0 - lambda * m) / (1.0 - lambda))))
+                    .collect();
+                g.set_costs(&raised)?;
+                let plan = planner.plan(&g, d.start, d.goal);
+                let restore: Vec<(usize, f64)> = d.band.iter().map(|&(i, _)| (i as usize, costs[i as usize])).collect();
+                g.set_costs(&restore)?;
+                give(g);
+                plan
+            } else {
+                // no loss: the base grid is planned on unchanged
+                planner.plan(base, d.start, d.goal)
+            };
+            let plan = plan.ok_or(LearchError::NoPath { index: d.first })?;
+            let path: Vec<u32> = plan.path.iter().map(|&c| base.shape().index(c) as u32).collect();
+            let demo_cost = d.visits.iter().map(|&(i, w)| w * costs[i as usize]).sum();
+            let aug_cost = visit_weights(base.shape(), &path)
+                .iter()
+                .map(|&(i, w)| w * costs[i as usize] * (1.0 - lambda * d.loss_of(i)))
+                .sum();
+            Ok(Planned { path, demo_cost, aug_cost })
+        };
+        let results: Vec<(usize, Result<Planned, LearchError>)> =
+            self.by_work.par_iter().with_max_len(1).map(|&u| (u, plan_one(&self.demos[u]))).collect();
+        let mut out: Vec<Option<Planned>> = (0..self.demos.len()).map(|_| None).collect();
+        for (u, r) in results {
+            out[u] = Some(r?);
+        }
+        Ok(out.into_iter().flatten().collect())
     }
 
     /// The fitted model, with diagnostics: `training_cost_ratio_first`
