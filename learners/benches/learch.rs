@@ -3,11 +3,13 @@
 //!
 //! Inputs are built outside the timing: a raster of smooth random bands, a
 //! hidden log-linear cost over six of them, 20 demonstrations optimal under
-//! it, and a LEARCH state after `start` (feature statistics, loss bands).
-//! Each sample times `step()` on a fresh copy of that state, i.e. the first
-//! iteration: loss-augmented planning of every demonstration, gradient and
-//! ridge regression, and the new cost map. Before the timed runs the bench
-//! prints the per-phase breakdown of a few consecutive iterations.
+//! it, and a LEARCH state after `start` (feature statistics, loss bands) and
+//! three iterations, so that the cost is a learned one rather than the
+//! constant initial hypothesis (whose searches are cheaper). Each sample
+//! times `step()` on a fresh copy of that state, i.e. iteration 4:
+//! loss-augmented planning of every demonstration, gradient and ridge
+//! regression, and the new cost map. Before the timed runs the bench prints
+//! the per-phase breakdown of the first three iterations.
 //!
 //! The planner is the registry's `LEARCH_BENCH_PLANNER` kind (default
 //! `dijkstra`), or the framework's reference `SimpleDijkstra` when that
@@ -72,7 +74,7 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10).measurement_time(Duration::from_secs(20));
     group.bench_function(BenchmarkId::new(format!("{side}x{side}"), "20demos"), |b| {
         b.iter_batched_ref(
-            || state.clone(),
+            || warm.clone(),
             |s| {
                 let r = s.step().expect("iteration");
                 assert!(r.objective > 0.0 && r.objective <= 1.0, "objective {}", r.objective);
@@ -94,8 +96,8 @@ fn cpu_ns() -> Option<u64> {
 
 /// `LEARCH_BENCH_CPU=1`: CPU time per pair search of both planners on the
 /// initial, a learned (3 iterations) and the hidden cost, and the CPU time
-/// of two iterations on one thread with the wall-clock phase shares scaled
-/// to it.
+/// of iterations 1 and 4 on one thread, with the wall-clock phase shares
+/// scaled to it.
 fn cpu_breakdown(
     state: &alfd_learners::learch::LearchState<'_>,
     warm: &alfd_learners::learch::LearchState<'_>,
@@ -119,13 +121,27 @@ fn cpu_breakdown(
                 assert!(plan.cost > 0.0);
             }
             let per = (cpu() - t) as f64 / data.demos.len() as f64 / 1e6;
-            eprintln!("  cpu: {kind} pair search on the {name} cost: {per:.1} ms");
+            // share of the map an exact early-stopped search must settle:
+            // every cell nearer the start than the goal is
+            let settled: f64 = data.demos[..4]
+                .iter()
+                .map(|d| {
+                    let field = planner.distances(grid, d.path[0]);
+                    let goal = field.cost_to(d.path[d.path.len() - 1]);
+                    field.costs().iter().filter(|&&c| c < goal).count() as f64 / field.costs().len() as f64
+                })
+                .sum::<f64>()
+                / 4.0;
+            eprintln!(
+                "  cpu: {kind} pair search on the {name} cost: {per:.1} ms (nearer than the goal: {:.0}% of the map)",
+                settled * 100.0
+            );
         }
     }
-    let mut one = state.clone();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a 1-thread pool");
     pool.install(|| {
-        for _ in 0..2 {
+        for from in [state, warm] {
+            let mut one = from.clone();
             let (t, wall) = (cpu(), std::time::Instant::now());
             let r = one.step().expect("iteration");
             let total = (cpu() - t) as f64 / 1e6;

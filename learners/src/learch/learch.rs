@@ -439,7 +439,10 @@ impl LearchState<'_> {
         let pool: Mutex<Vec<CostGrid>> = Mutex::new(Vec::new());
         // a poisoned pool only means another task panicked; its grids are
         // still consistent (set_costs checks before it writes)
-        let take = || pool.lock().unwrap_or_else(PoisonError::into_inner).pop().unwrap_or_else(|| base.clone());
+        let take = || {
+            let spare = pool.lock().unwrap_or_else(PoisonError::into_inner).pop();
+            spare.unwrap_or_else(|| base.clone()) // cloned outside the lock
+        };
         let give = |g: CostGrid| pool.lock().unwrap_or_else(PoisonError::into_inner).push(g);
         let plan_one = |d: &Demo| -> Result<Planned, LearchError> {
             let plan = if lambda > 0.0 && !d.band.is_empty() {
