@@ -13,7 +13,8 @@
 //!
 //! The planner is the registry's `LEARCH_BENCH_PLANNER` kind (default
 //! `dijkstra`), or the framework's reference `SimpleDijkstra` when that
-//! kind is not registered. `LEARCH_BENCH_SIZE` overrides the map side.
+//! kind is not registered. `LEARCH_BENCH_SIZE` overrides the map side
+//! (default 1024; 256 under `cargo test --benches`).
 
 #![allow(missing_docs, reason = "criterion_group! generates an undocumented function")]
 
@@ -40,7 +41,10 @@ fn planner() -> (String, Arc<dyn Planner>) {
 }
 
 fn bench(c: &mut Criterion) {
-    let side: usize = std::env::var("LEARCH_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(1024);
+    // `cargo bench` passes --bench; `cargo test --benches` (CI) does not and
+    // only needs the bench to run, so it gets a small map
+    let default_side = if std::env::args().any(|a| a == "--bench") { 1024 } else { 256 };
+    let side: usize = std::env::var("LEARCH_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(default_side);
     let shape = Shape::new(side, side);
     let (planner_name, planner) = planner();
     let features = Arc::new(smooth_raster(shape, 30, 7));
