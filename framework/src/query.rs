@@ -23,6 +23,9 @@ pub struct QueryContext<'a, D: Domain> {
     pub learner: &'a dyn Learner<D>,
     /// Round number, 0 for the seed set.
     pub round: usize,
+    /// Queries a design offers to pick from (the `augment` design's unused
+    /// expert pool, in random order); empty otherwise.
+    pub pool: &'a [D::Query],
 }
 
 /// Chooses the next queries. Only [`QueryStrategy::select`] is required.
@@ -53,6 +56,13 @@ pub trait QueryStrategy<D: Domain>: Send {
     /// Default: none.
     fn figures(&self) -> Vec<Figure> {
         Vec::new()
+    }
+    /// The smallest training set this strategy can work from (query by
+    /// bagging needs demonstrations to resample). The loop checks it against
+    /// the seed set before running, so the mistake is a config error.
+    /// Default: 0.
+    fn min_training_set(&self) -> usize {
+        0
     }
 }
 
