@@ -3,6 +3,7 @@
 //! Learners and the planners they plan with:
 //!
 //! * [`planner`] — exact 8-connected grid planners (`dijkstra`, `a-star`);
+//! * [`learch`] — LEARCH costmap learning (`learch`);
 //! * [`dba`] — the `dba` skill learner: DTW Barycenter Averaging, Gaussian
 //!   smoothing and splicing of corrections;
 //! * [`dtw`] — multivariate dynamic time warping (cost, alignment path, band);
@@ -15,11 +16,13 @@ use alfd_framework::registry::Registry;
 
 pub mod dba;
 pub mod dtw;
+pub mod learch;
 pub mod planner;
 
 /// Adds every learner and planner of this crate to `registry`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    dba::register(registry)?;
     planner::register(registry)?;
+    learch::register(registry)?;
+    dba::register(registry)?;
     Ok(())
 }

@@ -1,0 +1,165 @@
+//! One LEARCH iteration over 20 demonstrations on a 1024×1024 map with 30
+//! feature bands (`learch_iteration/1024x1024/20demos`).
+//!
+//! Inputs are built outside the timing: a raster of smooth random bands, a
+//! hidden log-linear cost over six of them, 20 demonstrations optimal under
+//! it, and a LEARCH state after `start` (feature statistics, loss bands) and
+//! three iterations, so that the cost is a learned one rather than the
+//! constant initial hypothesis (whose searches are cheaper). Each sample
+//! times `step()` on a fresh copy of that state, i.e. iteration 4:
+//! loss-augmented planning of every demonstration, gradient and ridge
+//! regression, and the new cost map. Before the timed runs the bench prints
+//! the per-phase breakdown of the first three iterations.
+//!
+//! The planner is the registry's `LEARCH_BENCH_PLANNER` kind (default
+//! `dijkstra`), or the framework's reference `SimpleDijkstra` when that
+//! kind is not registered. `LEARCH_BENCH_SIZE` overrides the map side
+//! (default 1024; 256 under `cargo test --benches`).
+
+#![allow(missing_docs, reason = "criterion_group! generates an undocumented function")]
+
+use alfd_framework::config::PluginSpec;
+use alfd_framework::nav::NavView;
+use alfd_framework::planner::Planner;
+use alfd_framework::prelude::Shape;
+use alfd_framework::registry::Registry;
+use alfd_framework::test_utils::SimpleDijkstra;
+use alfd_learners::learch::synth::{log_linear_cost, optimal_demos, smooth_raster};
+use alfd_learners::learch::{LearchCostmap, LearchParams};
+use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use std::sync::Arc;
+use std::time::Duration;
+
+fn planner() -> (String, Arc<dyn Planner>) {
+    let kind = std::env::var("LEARCH_BENCH_PLANNER").unwrap_or_else(|_| "dijkstra".into());
+    let mut registry = Registry::new();
+    alfd_learners::register(&mut registry).expect("built-in plugins register once");
+    match registry.planners.build(&PluginSpec::of_kind(&kind), &registry, "planner") {
+        Ok(p) => (kind, Arc::from(p)),
+        Err(_) => ("simple-dijkstra (reference)".into(), Arc::new(SimpleDijkstra)),
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    // `cargo bench` passes --bench; `cargo test --benches` (CI) does not and
+    // only needs the bench to run, so it gets a small map
+    let default_side = if std::env::args().any(|a| a == "--bench") { 1024 } else { 256 };
+    let side: usize = std::env::var("LEARCH_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(default_side);
+    let shape = Shape::new(side, side);
+    let (planner_name, planner) = planner();
+    let features = Arc::new(smooth_raster(shape, 30, 7));
+    let truth = log_linear_cost(&features, 0.0, &[0.8, -0.6, 0.5, 0.4, -0.3, 0.3]);
+    let data = optimal_demos(&*planner, &truth, 20, (side / 3) as u32, 11);
+    let view = NavView { features, planner, cell_size_m: 1.0, min_separation: 2 };
+    let learner = LearchCostmap::new(LearchParams::default()).expect("default params are valid");
+    let state = learner.start(&view, &data).expect("synthetic demonstrations are valid");
+
+    let cells: usize = data.demos.iter().map(|d| d.path.len()).sum();
+    eprintln!("learch bench: {side}x{side}, 30 bands, 20 demos ({cells} cells), planner {planner_name}");
+    let mut warm = state.clone();
+    for _ in 0..3 {
+        let r = warm.step().expect("iteration");
+        eprintln!(
+            "  iteration {}: planning {:.1} ms, regression {:.1} ms ({} points), cost map {:.1} ms, objective {:.4}",
+            r.iteration,
+            r.planning.as_secs_f64() * 1e3,
+            r.regression.as_secs_f64() * 1e3,
+            r.points,
+            r.cost_map.as_secs_f64() * 1e3,
+            r.objective
+        );
+    }
+
+    if std::env::var("LEARCH_BENCH_CPU").is_ok() {
+        cpu_breakdown(&state, &warm, &data, &truth);
+    }
+
+    let mut group = c.benchmark_group("learch_iteration");
+    group.sample_size(10).measurement_time(Duration::from_secs(20));
+    group.bench_function(BenchmarkId::new(format!("{side}x{side}"), "20demos"), |b| {
+        b.iter_batched_ref(
+            || warm.clone(),
+            |s| {
+                let r = s.step().expect("iteration");
+                assert!(r.objective > 0.0 && r.objective <= 1.0, "objective {}", r.objective);
+                assert!(r.points > 0);
+                r
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+/// CPU time of the calling thread in nanoseconds (Linux schedstat), or
+/// `None` where unavailable. On a loaded machine wall-clock phases mostly
+/// measure waiting for a core; CPU time of a 1-thread run does not.
+fn cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat").ok()?.split_whitespace().next()?.parse().ok()
+}
+
+/// `LEARCH_BENCH_CPU=1`: CPU time per pair search of both planners on the
+/// initial, a learned (3 iterations) and the hidden cost, and the CPU time
+/// of iterations 1 and 4 on one thread, with the wall-clock phase shares
+/// scaled to it.
+fn cpu_breakdown(
+    state: &alfd_learners::learch::LearchState<'_>,
+    warm: &alfd_learners::learch::LearchState<'_>,
+    data: &alfd_framework::nav::NavDataset,
+    truth: &alfd_framework::grid::CostGrid,
+) {
+    if cpu_ns().is_none() {
+        eprintln!("  (no /proc/thread-self/schedstat: CPU breakdown skipped)");
+        return;
+    }
+    let cpu = || cpu_ns().unwrap_or(0);
+    let mut registry = Registry::new();
+    alfd_learners::register(&mut registry).expect("built-in plugins register once");
+    let truth = Arc::new(truth.clone());
+    for kind in ["dijkstra", "a-star"] {
+        let Ok(planner) = registry.planners.build(&PluginSpec::of_kind(kind), &registry, "planner") else { continue };
+        for (name, grid) in [("initial", state.cost()), ("learned", warm.cost()), ("hidden", &truth)] {
+            let t = cpu();
+            for d in &data.demos {
+                let plan = planner.plan(grid, d.path[0], d.path[d.path.len() - 1]).expect("reachable");
+                assert!(plan.cost > 0.0);
+            }
+            let per = (cpu() - t) as f64 / data.demos.len() as f64 / 1e6;
+            // share of the map an exact early-stopped search must settle:
+            // every cell nearer the start than the goal is
+            let settled: f64 = data.demos[..4]
+                .iter()
+                .map(|d| {
+                    let field = planner.distances(grid, d.path[0]);
+                    let goal = field.cost_to(d.path[d.path.len() - 1]);
+                    field.costs().iter().filter(|&&c| c < goal).count() as f64 / field.costs().len() as f64
+                })
+                .sum::<f64>()
+                / 4.0;
+            eprintln!(
+                "  cpu: {kind} pair search on the {name} cost: {per:.1} ms (nearer than the goal: {:.0}% of the map)",
+                settled * 100.0
+            );
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a 1-thread pool");
+    pool.install(|| {
+        for from in [state, warm] {
+            let mut one = from.clone();
+            let (t, wall) = (cpu(), std::time::Instant::now());
+            let r = one.step().expect("iteration");
+            let total = (cpu() - t) as f64 / 1e6;
+            let k = total / (wall.elapsed().as_secs_f64() * 1e3);
+            eprintln!(
+                "  cpu, 1 thread, iteration {}: {total:.1} ms = planning {:.1} + regression {:.1} + cost map {:.1}",
+                r.iteration,
+                r.planning.as_secs_f64() * 1e3 * k,
+                r.regression.as_secs_f64() * 1e3 * k,
+                r.cost_map.as_secs_f64() * 1e3 * k
+            );
+        }
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
