@@ -1,0 +1,178 @@
+//! Density-model kernels (docs/perf/density.md has the numbers and the peer
+//! commands):
+//!
+//! * `density/pca_kmeans_fit/1000000x30` — `pca-kmeans` fit on the peers'
+//!   `pca_matrix` shape (rank-6 signal + 0.1 noise, 30-D): PCA 30→3, K = 40,
+//!   k-means++, exactly 100 Lloyd iterations (tolerance 0), no subsample;
+//! * `density/score/1000000x30` — novelty of all 1 M vectors with that model;
+//! * `density/lloyd/1000000x3` — Lloyd alone on the peers' `kmeans_points`
+//!   (40 overlapping blobs), init = the first 40 points, 100 iterations: the
+//!   protocol of scikit-learn's `kmeans_lloyd` line and of `kmeans_ref.c`.
+//!   Set `ALFD_KMEANS_PTS` to the `kmeans_pts.f64` written by the peers'
+//!   `dump_data.py` to run on their exact points; else the same shape is
+//!   generated here;
+//! * `density/kmeans_pp/1000000x3` — k-means++ seeding alone (K = 40);
+//! * `density/pca/1000000x30` — the PCA fit alone;
+//! * with `ALFD_BENCH_LINFA=1`: `density/linfa_kmeans/100000x3` and
+//!   `density/lloyd/100000x3` — linfa-clustering 0.8.1's KMeans and ours on
+//!   the first 100 000 of those points, same init and iteration count.
+
+#![expect(missing_docs, reason = "criterion_group! generates an undocumented function")]
+
+use alfd_framework::density::{DensityModel, Samples};
+use alfd_framework::rng::stream;
+use alfd_strategies::density::kmeans::{self, SoaPoints};
+use alfd_strategies::density::{Pca, PcaKMeansDensity, PcaKMeansParams};
+use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use std::hint::black_box;
+use std::time::Duration;
+
+const N: usize = 1_000_000;
+const ROWS_PER_STREAM: usize = 10_000;
+
+/// `n × d` f32: a rank-`rank` signal `z W` (z, W standard normal) plus 0.1
+/// isotropic noise — the shape of the peers' `pca_matrix` (own generator).
+fn pca_matrix(n: usize, d: usize, rank: usize) -> Vec<f32> {
+    let mut wr = stream(0, "bench/pca_matrix/w", 0);
+    let w: Vec<f64> = (0..rank * d).map(|_| StandardNormal.sample(&mut wr)).collect();
+    let mut out = vec![0.0f32; n * d];
+    out.par_chunks_mut(ROWS_PER_STREAM * d).enumerate().for_each(|(c, block)| {
+        let mut rng = stream(0, "bench/pca_matrix/rows", c as u64);
+        let mut z = vec![0.0f64; rank];
+        for row in block.chunks_exact_mut(d) {
+            z.iter_mut().for_each(|v| *v = StandardNormal.sample(&mut rng));
+            for (j, x) in row.iter_mut().enumerate() {
+                let s: f64 = (0..rank).map(|r| z[r] * w[r * d + j]).sum();
+                let e: f64 = StandardNormal.sample(&mut rng);
+                *x = (s + 0.1 * e) as f32;
+            }
+        }
+    });
+    out
+}
+
+/// The peers' `kmeans_points` shape: 40 blobs (sd 0.25) in [-1, 1]³, row-major f64.
+fn kmeans_points(n: usize, k: usize) -> Vec<f64> {
+    if let Ok(path) = std::env::var("ALFD_KMEANS_PTS") {
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("ALFD_KMEANS_PTS={path}: {e}"));
+        assert!(bytes.len() >= n * 3 * 8, "{path}: need {n} x 3 little-endian f64");
+        return bytes.chunks_exact(8).take(n * 3).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))).collect();
+    }
+    let mut rng = stream(0, "bench/kmeans_points", 0);
+    let centres: Vec<f64> = (0..k * 3).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let mut out = Vec::with_capacity(n * 3);
+    for _ in 0..n {
+        let q = rng.gen_range(0..k);
+        for e in 0..3 {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            out.push(centres[q * 3 + e] + 0.25 * z);
+        }
+    }
+    out
+}
+
+fn fit_params() -> PcaKMeansParams {
+    PcaKMeansParams { dims: 3, clusters: 40, max_iter: 100, tolerance: 0.0, fit_sample: 0, whiten: false }
+}
+
+fn bench(c: &mut Criterion) {
+    let d = 30;
+    let x = pca_matrix(N, d, 6);
+    let samples = Samples::new(&x, d);
+    let mut g = c.benchmark_group("density");
+    g.sample_size(10).sampling_mode(SamplingMode::Flat).warm_up_time(Duration::from_secs(1));
+    g.measurement_time(Duration::from_secs(15));
+
+    g.bench_function("pca_kmeans_fit/1000000x30", |b| {
+        b.iter(|| {
+            let mut m = PcaKMeansDensity::new(fit_params()).expect("valid params");
+            m.fit(samples, &mut stream(0, "bench/fit", 0)).expect("fit");
+            let r = m.report().expect("fitted");
+            assert!(r.lloyd.iterations == 100 || r.lloyd.converged);
+            assert_eq!(r.fit_rows, N);
+            black_box(m)
+        })
+    });
+
+    let mut model = PcaKMeansDensity::new(fit_params()).expect("valid params");
+    model.fit(samples, &mut stream(0, "bench/fit", 0)).expect("fit");
+    let r = model.report().expect("fitted");
+    eprintln!(
+        "pca_kmeans_fit: {} Lloyd iterations, inertia {:.3}, explained variance {:?}",
+        r.lloyd.iterations,
+        r.lloyd.final_inertia,
+        model.pca().expect("fitted").explained_variance()
+    );
+    let mut out = vec![0.0f64; N];
+    g.bench_function("score/1000000x30", |b| {
+        b.iter(|| {
+            model.score_many(samples, &mut out);
+            black_box(&out);
+        })
+    });
+    let mean = out.iter().sum::<f64>() / N as f64;
+    assert!(mean.is_finite() && mean > 0.0);
+    // Mean novelty of the fit data equals the mean squared distance to the nearest centre.
+    let rel = (mean * N as f64 - r.lloyd.final_inertia).abs() / r.lloyd.final_inertia;
+    assert!(rel < 1e-3, "score/fit inertia mismatch {rel}");
+
+    g.bench_function("pca/1000000x30", |b| {
+        b.iter(|| black_box(Pca::fit(samples, 3, false).expect("pca")));
+    });
+    drop(out);
+    drop(x);
+
+    let pts = kmeans_points(N, 40);
+    let soa = SoaPoints::from_rows_f64(&pts, 3);
+    let first: Vec<f64> = (0..40).flat_map(|i| soa.point(i)).map(f64::from).collect();
+    g.bench_function("lloyd/1000000x3", |b| {
+        b.iter(|| {
+            let mut c = first.clone();
+            let r = kmeans::lloyd(&soa, &mut c, 100, 0.0);
+            assert_eq!(r.iterations, 100);
+            black_box(r)
+        })
+    });
+    let mut c0 = first.clone();
+    let r = kmeans::lloyd(&soa, &mut c0, 100, 0.0);
+    eprintln!("lloyd/1000000x3: check (final inertia) {:.3}", r.final_inertia);
+
+    g.bench_function("kmeans_pp/1000000x3", |b| {
+        b.iter(|| black_box(kmeans::kmeans_plus_plus(&soa, 40, &mut stream(0, "bench/pp", 0))))
+    });
+
+    if std::env::var("ALFD_BENCH_LINFA").is_ok_and(|v| v == "1") {
+        use linfa::prelude::*;
+        use linfa_clustering::{KMeans, KMeansInit};
+        let m = 100_000;
+        let small = SoaPoints::from_rows_f64(&pts[..m * 3], 3);
+        let arr = ndarray::Array2::from_shape_vec((m, 3), pts[..m * 3].to_vec()).expect("shape");
+        let data = DatasetBase::from(arr.clone());
+        let init = arr.slice(ndarray::s![0..40, ..]).to_owned();
+        g.bench_function("linfa_kmeans/100000x3", |b| {
+            b.iter(|| {
+                let model = KMeans::params_with_rng(40, stream(0, "bench/linfa", 0))
+                    .init_method(KMeansInit::Precomputed(init.clone()))
+                    .n_runs(1)
+                    .max_n_iterations(100)
+                    .tolerance(1e-300)
+                    .fit(&data)
+                    .expect("linfa kmeans");
+                black_box(model)
+            })
+        });
+        g.bench_function("lloyd/100000x3", |b| {
+            b.iter(|| {
+                let mut c = first.clone();
+                black_box(kmeans::lloyd(&small, &mut c, 100, 0.0))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
