@@ -28,6 +28,7 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use std::hint::black_box;
+use std::sync::OnceLock;
 use std::time::Duration;
 
 const N: usize = 1_000_000;
@@ -78,16 +79,100 @@ fn fit_params() -> PcaKMeansParams {
     PcaKMeansParams { dims: 3, clusters: 40, max_iter: 100, tolerance: 0.0, fit_sample: 0, whiten: false }
 }
 
+/// The 30-D data, loaded or generated once when a bench that needs it runs:
+/// `ALFD_PCA_MATRIX` may name the peers' exact matrix as raw little-endian
+/// f64 (`density_sklearn.py --dump PATH` writes it).
+fn matrix() -> &'static [f32] {
+    static X: OnceLock<Vec<f32>> = OnceLock::new();
+    X.get_or_init(|| match std::env::var("ALFD_PCA_MATRIX") {
+        Ok(path) => {
+            let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("ALFD_PCA_MATRIX={path}: {e}"));
+            assert!(bytes.len() == N * 30 * 8, "{path}: need {N} x 30 little-endian f64");
+            bytes.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")) as f32).collect()
+        }
+        Err(_) => pca_matrix(N, 30, 6),
+    })
+}
+
+/// Process CPU time (user + system, all threads) in seconds, from
+/// `/proc/self/stat` (clock ticks of 1/100 s); `None` where unavailable.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // fields 14 and 15 of the file (utime, stime) are 12 and 13 after the name
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Times `routine` by wall clock, or by process CPU time when
+/// `ALFD_BENCH_CPU=1` (for measuring on a machine shared with other jobs:
+/// CPU seconds are far less sensitive to the other jobs than wall seconds).
+fn timed<R>(b: &mut criterion::Bencher<'_>, mut routine: impl FnMut() -> R) {
+    if std::env::var("ALFD_BENCH_CPU").is_ok_and(|v| v == "1") {
+        b.iter_custom(|iters| {
+            let t0 = cpu_seconds().expect("/proc/self/stat");
+            for _ in 0..iters {
+                black_box(routine());
+            }
+            Duration::from_secs_f64(cpu_seconds().expect("/proc/self/stat") - t0)
+        })
+    } else {
+        b.iter(routine)
+    }
+}
+
+/// The 3-D points, loaded or generated once.
+fn points() -> &'static (Vec<f64>, SoaPoints) {
+    static P: OnceLock<(Vec<f64>, SoaPoints)> = OnceLock::new();
+    P.get_or_init(|| {
+        let pts = kmeans_points(N, 40);
+        let soa = SoaPoints::from_rows_f64(&pts, 3);
+        (pts, soa)
+    })
+}
+
+/// The first 40 points: the init of the peers' Lloyd protocol.
+fn first_40(soa: &SoaPoints) -> Vec<f64> {
+    (0..40).flat_map(|i| soa.point(i)).map(f64::from).collect()
+}
+
+/// The benchmark's fitted model (fitted once), with its checks.
+fn fitted_model() -> &'static PcaKMeansDensity {
+    static M: OnceLock<PcaKMeansDensity> = OnceLock::new();
+    M.get_or_init(|| {
+        let samples = Samples::new(matrix(), 30);
+        let mut model = PcaKMeansDensity::new(fit_params()).expect("valid params");
+        model.fit(samples, &mut stream(0, "bench/fit", 0)).expect("fit");
+        let r = model.report().expect("fitted").clone();
+        eprintln!(
+            "pca_kmeans_fit: {} Lloyd iterations, check (final inertia) {:.3}, explained variance {:?}",
+            r.lloyd.iterations,
+            r.lloyd.final_inertia,
+            model.pca().expect("fitted").explained_variance()
+        );
+        let mut out = vec![0.0f64; N];
+        model.score_many(samples, &mut out);
+        // Mean novelty of the fit data = mean squared distance to the nearest centre.
+        let total: f64 = out.iter().sum();
+        let rel = (total - r.lloyd.final_inertia).abs() / r.lloyd.final_inertia;
+        assert!(rel < 1e-3, "score/fit inertia mismatch {rel}");
+        eprintln!("score/1000000x30: check (mean novelty) {:.6}", total / N as f64);
+        model
+    })
+}
+
 fn bench(c: &mut Criterion) {
     let d = 30;
-    let x = pca_matrix(N, d, 6);
-    let samples = Samples::new(&x, d);
     let mut g = c.benchmark_group("density");
     g.sample_size(10).sampling_mode(SamplingMode::Flat).warm_up_time(Duration::from_secs(1));
     g.measurement_time(Duration::from_secs(15));
 
+    // Setup sits inside each bench closure (untimed, before `iter`), so a
+    // filtered run builds only the data it needs.
     g.bench_function("pca_kmeans_fit/1000000x30", |b| {
-        b.iter(|| {
+        let samples = Samples::new(matrix(), d);
+        timed(b, || {
             let mut m = PcaKMeansDensity::new(fit_params()).expect("valid params");
             m.fit(samples, &mut stream(0, "bench/fit", 0)).expect("fit");
             let r = m.report().expect("fitted");
@@ -97,63 +182,52 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    let mut model = PcaKMeansDensity::new(fit_params()).expect("valid params");
-    model.fit(samples, &mut stream(0, "bench/fit", 0)).expect("fit");
-    let r = model.report().expect("fitted");
-    eprintln!(
-        "pca_kmeans_fit: {} Lloyd iterations, inertia {:.3}, explained variance {:?}",
-        r.lloyd.iterations,
-        r.lloyd.final_inertia,
-        model.pca().expect("fitted").explained_variance()
-    );
-    let mut out = vec![0.0f64; N];
     g.bench_function("score/1000000x30", |b| {
-        b.iter(|| {
+        let samples = Samples::new(matrix(), d);
+        let model = fitted_model();
+        let mut out = vec![0.0f64; N];
+        timed(b, || {
             model.score_many(samples, &mut out);
             black_box(&out);
         })
     });
-    let mean = out.iter().sum::<f64>() / N as f64;
-    assert!(mean.is_finite() && mean > 0.0);
-    // Mean novelty of the fit data equals the mean squared distance to the nearest centre.
-    let rel = (mean * N as f64 - r.lloyd.final_inertia).abs() / r.lloyd.final_inertia;
-    assert!(rel < 1e-3, "score/fit inertia mismatch {rel}");
 
     g.bench_function("pca/1000000x30", |b| {
-        b.iter(|| black_box(Pca::fit(samples, 3, false).expect("pca")));
+        let samples = Samples::new(matrix(), d);
+        timed(b, || black_box(Pca::fit(samples, 3, false).expect("pca")));
     });
-    drop(out);
-    drop(x);
 
-    let pts = kmeans_points(N, 40);
-    let soa = SoaPoints::from_rows_f64(&pts, 3);
-    let first: Vec<f64> = (0..40).flat_map(|i| soa.point(i)).map(f64::from).collect();
     g.bench_function("lloyd/1000000x3", |b| {
-        b.iter(|| {
+        let (_, soa) = points();
+        let first = first_40(soa);
+        static CHECK: std::sync::Once = std::sync::Once::new();
+        CHECK.call_once(|| {
+            let r = kmeans::lloyd(soa, &mut first.clone(), 100, 0.0);
+            eprintln!("lloyd/1000000x3: check (final inertia) {:.3}", r.final_inertia);
+        });
+        timed(b, || {
             let mut c = first.clone();
-            let r = kmeans::lloyd(&soa, &mut c, 100, 0.0);
+            let r = kmeans::lloyd(soa, &mut c, 100, 0.0);
             assert_eq!(r.iterations, 100);
-            black_box(r)
+            r
         })
     });
-    let mut c0 = first.clone();
-    let r = kmeans::lloyd(&soa, &mut c0, 100, 0.0);
-    eprintln!("lloyd/1000000x3: check (final inertia) {:.3}", r.final_inertia);
 
     g.bench_function("kmeans_pp/1000000x3", |b| {
-        b.iter(|| black_box(kmeans::kmeans_plus_plus(&soa, 40, &mut stream(0, "bench/pp", 0))))
+        let (_, soa) = points();
+        timed(b, || black_box(kmeans::kmeans_plus_plus(soa, 40, &mut stream(0, "bench/pp", 0))))
     });
 
     if std::env::var("ALFD_BENCH_LINFA").is_ok_and(|v| v == "1") {
         use linfa::prelude::*;
         use linfa_clustering::{KMeans, KMeansInit};
         let m = 100_000;
-        let small = SoaPoints::from_rows_f64(&pts[..m * 3], 3);
-        let arr = ndarray::Array2::from_shape_vec((m, 3), pts[..m * 3].to_vec()).expect("shape");
-        let data = DatasetBase::from(arr.clone());
-        let init = arr.slice(ndarray::s![0..40, ..]).to_owned();
         g.bench_function("linfa_kmeans/100000x3", |b| {
-            b.iter(|| {
+            let (pts, _) = points();
+            let arr = ndarray::Array2::from_shape_vec((m, 3), pts[..m * 3].to_vec()).expect("shape");
+            let data = DatasetBase::from(arr.clone());
+            let init = arr.slice(ndarray::s![0..40, ..]).to_owned();
+            timed(b, || {
                 let model = KMeans::params_with_rng(40, stream(0, "bench/linfa", 0))
                     .init_method(KMeansInit::Precomputed(init.clone()))
                     .n_runs(1)
@@ -165,7 +239,10 @@ fn bench(c: &mut Criterion) {
             })
         });
         g.bench_function("lloyd/100000x3", |b| {
-            b.iter(|| {
+            let (pts, soa) = points();
+            let small = SoaPoints::from_rows_f64(&pts[..m * 3], 3);
+            let first = first_40(soa);
+            timed(b, || {
                 let mut c = first.clone();
                 black_box(kmeans::lloyd(&small, &mut c, 100, 0.0))
             })

@@ -9,6 +9,7 @@
 # Usage (the peers' venv, see ../../../shared/bench/peers/run_all.sh):
 #   PEERS=/work/shared/bench/peers ~/.cache/alfd-peers/venv/bin/python \
 #       strategies/benches/density_sklearn.py --runs 5
+#   ... density_sklearn.py --dump /tmp/pca_matrix.f64   # then ALFD_PCA_MATRIX=/tmp/pca_matrix.f64 cargo bench
 # Prints one JSON line per measurement (peerlib.emit), like the peer scripts.
 
 import argparse
@@ -27,7 +28,12 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--warmup", type=int, default=1)
+    ap.add_argument("--dump", metavar="PATH",
+                    help="write the matrix as raw little-endian f64 (1000000 x 30) for ALFD_PCA_MATRIX and exit")
     args = ap.parse_args()
+    if args.dump:
+        peerlib.pca_matrix().astype("<f8").tofile(args.dump)
+        return
 
     from sklearn.cluster import KMeans
     from sklearn.decomposition import PCA
