@@ -222,8 +222,11 @@ impl<const D: usize> WithSimd for Nearest<'_, D> {
                 let qv = simd.splat_u32s(q as u32);
                 let l0 = simd.less_than_f32s(d0, b0);
                 let l1 = simd.less_than_f32s(d1, b1);
-                b0 = simd.select_f32s(l0, d0, b0);
-                b1 = simd.select_f32s(l1, d1, b1);
+                // min, not a select: one µop instead of two (blendv); the
+                // lanes where it matters (d < b) agree, d is never NaN for
+                // finite points, and a NaN point keeps label 0 either way.
+                b0 = simd.min_f32s(d0, b0);
+                b1 = simd.min_f32s(d1, b1);
                 i0 = simd.select_u32s(l0, qv, i0);
                 i1 = simd.select_u32s(l1, qv, i1);
             }
@@ -240,7 +243,7 @@ impl<const D: usize> WithSimd for Nearest<'_, D> {
                     d0 = simd.mul_add_f32s(x0[e], simd.splat_f32s(m[e]), d0);
                 }
                 let l0 = simd.less_than_f32s(d0, b0);
-                b0 = simd.select_f32s(l0, d0, b0);
+                b0 = simd.min_f32s(d0, b0);
                 i0 = simd.select_u32s(l0, simd.splat_u32s(q as u32), i0);
             }
             lv[b] = i0;

@@ -76,20 +76,23 @@ impl Pca {
                     let r = rows.len() / d;
                     let buf = &mut buf[..r * d];
                     let mut sum = vec![0.0f64; d];
-                    for (i, row) in rows.chunks_exact(d).enumerate() {
-                        for (j, (&v, s)) in row.iter().zip(&shift).enumerate() {
-                            let c = f64::from(v) - s;
-                            buf[j * r + i] = c;
-                            sum[j] += c;
+                    // Row-major r × d is column-major d × r: A = Xᵀ, and G = A Aᵀ
+                    // needs no transposed copy.
+                    for (dst, row) in buf.chunks_exact_mut(d).zip(rows.chunks_exact(d)) {
+                        for ((o, &v), s) in dst.iter_mut().zip(row).zip(&shift) {
+                            *o = f64::from(v) - s;
                         }
                     }
+                    for row in buf.chunks_exact(d) {
+                        sum.iter_mut().zip(row).for_each(|(s, &v)| *s += v);
+                    }
                     let mut g = vec![0.0f64; d * d];
-                    let x = MatRef::from_column_major_slice(&buf[..], r, d);
+                    let a = MatRef::from_column_major_slice(&buf[..], d, r);
                     faer::linalg::matmul::matmul(
                         MatMut::from_column_major_slice_mut(&mut g, d, d),
                         Accum::Replace,
-                        x.transpose(),
-                        x,
+                        a,
+                        a.transpose(),
                         1.0,
                         Par::Seq,
                     );
@@ -224,6 +227,15 @@ impl Pca {
     /// If `x.len() != dim()` or `out.len() != dims()`.
     pub fn project_into(&self, x: &[f32], out: &mut [f32]) {
         assert!(x.len() == self.dim && out.len() == self.dims, "Pca::project_into: wrong vector length");
+        // Fixed small dimensions keep the accumulators in registers; the
+        // arithmetic (and so the result) is the same as the general loop.
+        match self.dims {
+            1 => return self.project_fixed::<1>(x, out),
+            2 => return self.project_fixed::<2>(x, out),
+            3 => return self.project_fixed::<3>(x, out),
+            4 => return self.project_fixed::<4>(x, out),
+            _ => {}
+        }
         out.fill(0.0);
         for ((&v, &m), w) in x.iter().zip(&self.mean32).zip(self.proj_t.chunks_exact(self.dims)) {
             let c = v - m;
@@ -231,6 +243,17 @@ impl Pca {
                 *o += c * wc;
             }
         }
+    }
+
+    fn project_fixed<const D: usize>(&self, x: &[f32], out: &mut [f32]) {
+        let mut acc = [0.0f32; D];
+        for ((&v, &m), w) in x.iter().zip(&self.mean32).zip(self.proj_t.chunks_exact(D)) {
+            let c = v - m;
+            for (o, &wc) in acc.iter_mut().zip(w) {
+                *o += c * wc;
+            }
+        }
+        out.copy_from_slice(&acc);
     }
 
     /// The projection of `x` (see [`project_into`](Self::project_into)).
