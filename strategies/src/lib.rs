@@ -8,6 +8,7 @@
 //! * [`plan_divergence`] — where plans under lower and upper cost bounds differ;
 //! * [`from_pool`] — the next queries of a design's pool (augment: more expert paths);
 //! * [`expert_choice`] — a person's choice: routes between familiar landmarks, repeated;
+//! * [`density`] — density models for novelty: `pca-kmeans`, `gmm`;
 //!
 //! Each plugin is one module with its params, implementation and unit
 //! tests; [`register`] adds them all to a registry.
@@ -17,6 +18,7 @@ use alfd_framework::registry::Registry;
 
 pub mod candidates;
 pub mod committee;
+pub mod density;
 pub mod expert_choice;
 pub mod from_pool;
 pub mod maps;
@@ -33,5 +35,6 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     plan_divergence::register(registry)?;
     random::register(registry)?;
     from_pool::register(registry)?;
+    density::register(registry)?;
     Ok(())
 }
