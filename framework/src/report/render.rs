@@ -108,10 +108,22 @@ fn render_map(m: &MapFigure) -> Result<Vec<u8>, Error> {
     let scale = (512 / rows.max(cols).max(1)).max(1);
     let (mw, mh) = (cols * scale, rows * scale);
     let top = 36usize;
-    let legend_h = if m.legend.is_empty() { 8 } else { 28 };
     let bar_w = if matches!(m.layer, MapLayer::Scalar { .. }) { 110 } else { 10 };
     let (x0, y0) = (10usize, top);
     let w = x0 + mw + bar_w;
+    // Legend entries flow left to right and wrap onto further rows.
+    let entry_w = |text: &str| 30 + 8 * text.chars().count();
+    let mut legend_pos = Vec::with_capacity(m.legend.len());
+    let (mut lx, mut lrow) = (x0, 0usize);
+    for (_, text) in &m.legend {
+        if lx > x0 && lx + entry_w(text) > w {
+            lx = x0;
+            lrow += 1;
+        }
+        legend_pos.push((lx, lrow));
+        lx += entry_w(text);
+    }
+    let legend_h = if m.legend.is_empty() { 8 } else { 28 + 20 * lrow };
     let h = y0 + mh + legend_h;
     let mut buf = vec![255u8; w * h * 3];
 
@@ -194,14 +206,12 @@ fn render_map(m: &MapFigure) -> Result<Vec<u8>, Error> {
             }
             root.draw(&Text::new(label, (bx - 2, y0 as i32 + 2), font)).map_err(|x| render_err(&m.name, x))?;
         }
-        let mut lx = x0 as i32;
-        let ly = (y0 + mh + 8) as i32;
-        for (c, text) in &m.legend {
+        for ((c, text), &(lx, lrow)) in m.legend.iter().zip(&legend_pos) {
+            let (lx, ly) = (lx as i32, (y0 + mh + 8 + 20 * lrow) as i32);
             root.draw(&Rectangle::new([(lx, ly + 2), (lx + 14, ly + 14)], rgb(*c).filled()))
                 .map_err(|x| render_err(&m.name, x))?;
             root.draw(&Text::new(text.clone(), (lx + 18, ly), ("sans-serif", 14).into_font().color(&BLACK)))
                 .map_err(|x| render_err(&m.name, x))?;
-            lx += 30 + 8 * text.chars().count() as i32;
         }
         root.present().map_err(|x| render_err(&m.name, x))?;
     }
@@ -425,6 +435,25 @@ mod tests {
         assert_eq!(format_tick(250.0), "250");
         assert_eq!(format_tick(0.5), "0.5");
         assert_eq!(format_tick(123456.0), "1.23e5");
+    }
+
+    #[test]
+    fn long_legends_wrap_onto_more_rows() {
+        let map = |n: usize| {
+            Figure::Map(MapFigure {
+                name: "m".into(),
+                title: "t".into(),
+                layer: MapLayer::Rgb(Grid::filled(Shape::new(64, 64), [0, 0, 0])),
+                paths: Vec::new(),
+                legend: (0..n).map(|i| ([255, 0, 0], format!("terrain class {i}"))).collect(),
+            })
+        };
+        let height = |n: usize| {
+            let png = render(&map(n)).unwrap().remove(0).1;
+            image::load_from_memory(&png).unwrap().height()
+        };
+        assert_eq!(height(1), height(2));
+        assert!(height(12) >= height(1) + 3 * 20, "{} vs {}", height(12), height(1));
     }
 
     #[test]
