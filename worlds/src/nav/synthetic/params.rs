@@ -1,0 +1,139 @@
+//! Parameters of [`super::SyntheticTerrain`].
+
+use alfd_framework::error::ParamError;
+use alfd_framework::grid::Shape;
+use alfd_framework::params::{Params, check};
+use serde::{Deserialize, Serialize};
+
+/// Largest side accepted, in cells.
+pub const MAX_SIDE: usize = 8192;
+/// Largest number of cells accepted (4096²; the feature raster then takes 2 GB).
+pub const MAX_CELLS: usize = 4096 * 4096;
+
+/// Parameters of the `synthetic-terrain` world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SyntheticTerrainParams {
+    /// Side of the square grid, in cells (used for rows and columns unless they are given).
+    pub size: usize,
+    /// Number of rows; 0 uses `size`.
+    pub rows: usize,
+    /// Number of columns; 0 uses `size`.
+    pub cols: usize,
+    /// Ground size of a cell, in metres.
+    pub cell_size_m: f64,
+    /// Minimum start–goal separation of random queries, in cells (Chebyshev); 0 = max(rows, cols) / 8.
+    pub min_separation: u32,
+    /// Approximate elevation range of the rolling hills, in metres.
+    pub relief_m: f64,
+    /// Share of the map covered by forest before burns, buildings and water, in [0, 0.7].
+    pub forest_cover: f64,
+    /// Multiplier of all within-class variation and sensor noise in the imagery (0 = clean class signatures).
+    pub noise: f64,
+}
+
+impl Default for SyntheticTerrainParams {
+    fn default() -> Self {
+        Self {
+            size: 512,
+            rows: 0,
+            cols: 0,
+            cell_size_m: 3.0,
+            min_separation: 0,
+            relief_m: 40.0,
+            forest_cover: 0.24,
+            noise: 1.0,
+        }
+    }
+}
+
+impl SyntheticTerrainParams {
+    /// The grid shape these params describe.
+    pub fn shape(&self) -> Shape {
+        let rows = if self.rows == 0 { self.size } else { self.rows };
+        let cols = if self.cols == 0 { self.size } else { self.cols };
+        Shape::new(rows, cols)
+    }
+
+    /// The minimum separation of random queries, with 0 resolved.
+    pub fn resolved_min_separation(&self) -> u32 {
+        if self.min_separation > 0 {
+            self.min_separation
+        } else {
+            let s = self.shape();
+            (s.rows.max(s.cols) / 8).max(1) as u32
+        }
+    }
+}
+
+impl Params for SyntheticTerrainParams {
+    const DOCS: &'static [(&'static str, &'static str)] = &[
+        ("size", "side of the square grid in cells, 32..=8192 (rows and cols override it)"),
+        ("rows", "number of rows; 0 = size"),
+        ("cols", "number of columns; 0 = size"),
+        ("cell_size_m", "ground size of a cell in metres (> 0); object sizes are set in metres"),
+        ("min_separation", "minimum start-goal distance of random queries in cells; 0 = max(rows, cols) / 8"),
+        ("relief_m", "approximate elevation range of the rolling hills in metres, 0..=1000"),
+        ("forest_cover", "share of the map that is forest before burns, buildings and water, 0..=0.7"),
+        ("noise", "multiplier of within-class variation and sensor noise, 0..=10 (0 = clean signatures)"),
+    ];
+
+    fn validate(&self) -> Result<(), ParamError> {
+        check::count_in("size", self.size, 32, MAX_SIDE)?;
+        if self.rows != 0 {
+            check::count_in("rows", self.rows, 32, MAX_SIDE)?;
+        }
+        if self.cols != 0 {
+            check::count_in("cols", self.cols, 32, MAX_SIDE)?;
+        }
+        let s = self.shape();
+        if s.len() > MAX_CELLS {
+            return Err(ParamError::new(
+                "size",
+                format!("{}x{}", s.rows, s.cols),
+                format!("at most {MAX_CELLS} cells (rows * cols)"),
+            ));
+        }
+        check::positive("cell_size_m", self.cell_size_m)?;
+        check::in_range("cell_size_m", self.cell_size_m, 0.05, 1000.0)?;
+        check::in_range("relief_m", self.relief_m, 0.0, 1000.0)?;
+        check::in_range("forest_cover", self.forest_cover, 0.0, 0.7)?;
+        check::in_range("noise", self.noise, 0.0, 10.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        SyntheticTerrainParams::default().validate().unwrap();
+        assert_eq!(SyntheticTerrainParams::default().shape(), Shape::new(512, 512));
+        assert_eq!(SyntheticTerrainParams::default().resolved_min_separation(), 64);
+    }
+
+    #[test]
+    fn rows_and_cols_override_size() {
+        let p = SyntheticTerrainParams { rows: 100, cols: 200, ..Default::default() };
+        assert_eq!(p.shape(), Shape::new(100, 200));
+        assert_eq!(p.resolved_min_separation(), 25);
+    }
+
+    #[test]
+    fn rejects_bad_values() {
+        let bad = |p: SyntheticTerrainParams, field: &str| assert_eq!(p.validate().unwrap_err().field, field);
+        let d = SyntheticTerrainParams::default;
+        bad(SyntheticTerrainParams { size: 0, ..d() }, "size");
+        bad(SyntheticTerrainParams { size: 16, ..d() }, "size");
+        bad(SyntheticTerrainParams { rows: 10, ..d() }, "rows");
+        bad(SyntheticTerrainParams { cols: 9000, ..d() }, "cols");
+        bad(SyntheticTerrainParams { rows: 8192, cols: 8192, ..d() }, "size");
+        bad(SyntheticTerrainParams { cell_size_m: 0.0, ..d() }, "cell_size_m");
+        bad(SyntheticTerrainParams { cell_size_m: f64::NAN, ..d() }, "cell_size_m");
+        bad(SyntheticTerrainParams { relief_m: -1.0, ..d() }, "relief_m");
+        bad(SyntheticTerrainParams { forest_cover: f64::NAN, ..d() }, "forest_cover");
+        bad(SyntheticTerrainParams { forest_cover: 0.9, ..d() }, "forest_cover");
+        bad(SyntheticTerrainParams { noise: -0.1, ..d() }, "noise");
+    }
+}
