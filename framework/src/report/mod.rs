@@ -162,11 +162,12 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
     s
 }
 
-/// Values of `metric` for `arm` at `round`, by repetition.
-fn by_rep(rows: &[Measurement], arm: &str, round: usize, metric: &str) -> BTreeMap<usize, (f64, usize)> {
+/// Values of `metric` for `arm` at `examples` training examples, by
+/// repetition (the last round wins if an arm stayed at that size).
+fn by_rep(rows: &[Measurement], arm: &str, examples: usize, metric: &str) -> BTreeMap<usize, f64> {
     rows.iter()
-        .filter(|r| r.arm == arm && r.round == round && r.metric == metric)
-        .map(|r| (r.repetition, (r.value, r.examples)))
+        .filter(|r| r.arm == arm && r.examples == examples && r.metric == metric)
+        .map(|r| (r.repetition, r.value))
         .collect()
 }
 
@@ -176,7 +177,7 @@ fn list(v: &[usize]) -> String {
 }
 
 /// Paired comparisons of every pair of arms on the primary metric, at each
-/// round (or subset size), over repetitions present for both arms: paired
+/// training-set size (examples), over repetitions present for both arms: paired
 /// t-test and Wilcoxon signed-rank p-values, and the Pitman–Morgan test of
 /// equal paired variances; then one sentence per comparison.
 pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) -> String {
@@ -184,9 +185,9 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
     if meta.arms.len() < 2 {
         return s;
     }
-    let mut rounds: Vec<usize> = rows.iter().filter(|r| r.metric == metric.name).map(|r| r.round).collect();
-    rounds.sort_unstable();
-    rounds.dedup();
+    let mut sizes: Vec<usize> = rows.iter().filter(|r| r.metric == metric.name).map(|r| r.examples).collect();
+    sizes.sort_unstable();
+    sizes.dedup();
     let _ = writeln!(s, "\n## Paired comparisons of {}\n", metric.name);
     let _ = writeln!(
         s,
@@ -202,24 +203,30 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
             let _ = writeln!(s, "| examples | {a} | {b} | pairs | t-test p | Wilcoxon p | variance p |");
             let _ = writeln!(s, "|---|---|---|---|---|---|---|");
             let (mut a_better, mut b_better, mut same) = (Vec::new(), Vec::new(), Vec::new());
-            let (mut strong, mut a_less_var, mut b_less_var) = (Vec::new(), Vec::new(), Vec::new());
-            for &r in &rounds {
-                let va = by_rep(rows, a, r, &metric.name);
-                let vb = by_rep(rows, b, r, &metric.name);
+            let (mut a_strong, mut b_strong) = (Vec::new(), Vec::new());
+            let (mut a_less_var, mut b_less_var) = (Vec::new(), Vec::new());
+            for &examples in &sizes {
+                let va = by_rep(rows, a, examples, &metric.name);
+                let vb = by_rep(rows, b, examples, &metric.name);
                 let common: Vec<usize> = va.keys().filter(|k| vb.contains_key(k)).copied().collect();
                 if common.is_empty() {
                     continue;
                 }
-                let xa: Vec<f64> = common.iter().map(|k| va[k].0).collect();
-                let xb: Vec<f64> = common.iter().map(|k| vb[k].0).collect();
-                let examples = va[&common[0]].1;
+                let xa: Vec<f64> = common.iter().map(|k| va[k]).collect();
+                let xb: Vec<f64> = common.iter().map(|k| vb[k]).collect();
                 let t = crate::stats::paired_t_test(&xa, &xb);
                 let w = crate::stats::wilcoxon_signed_rank(&xa, &xb);
                 let v = crate::stats::pitman_morgan(&xa, &xb);
                 let (ma, sa) = mean_std(&xa);
                 let (mb, sb) = mean_std(&xb);
                 let p = |t: &crate::stats::TestResult| {
-                    if t.p_value.is_nan() { "–".to_string() } else { format!("{:.3}{}", t.p_value, t.stars()) }
+                    if t.p_value.is_nan() {
+                        "–".to_string()
+                    } else if t.p_value < 0.001 {
+                        format!("< 0.001{}", t.stars())
+                    } else {
+                        format!("{:.3}{}", t.p_value, t.stars())
+                    }
                 };
                 let _ = writeln!(
                     s,
@@ -233,11 +240,9 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
                 );
                 let a_wins = if metric.higher_is_better { ma > mb } else { ma < mb };
                 if t.p_value < 0.05 {
-                    if a_wins {
-                        a_better.push(examples)
-                    } else {
-                        b_better.push(examples)
-                    }
+                    let (better, strong) =
+                        if a_wins { (&mut a_better, &mut a_strong) } else { (&mut b_better, &mut b_strong) };
+                    better.push(examples);
                     if t.p_value < 0.01 {
                         strong.push(examples);
                     }
@@ -249,15 +254,10 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
                 }
             }
             let _ = writeln!(s);
-            sentences.push(format!(
-                "- **{a} vs {b}**: {a} is better at {} examples, {b} at {}{}; no significant difference at {} \
-                 (paired t-test, p < 0.05). Lower variance (Pitman–Morgan, p < 0.05): {a} at {}, {b} at {}.",
-                list(&a_better),
-                list(&b_better),
-                if strong.is_empty() { String::new() } else { format!(" (p < 0.01 at {})", list(&strong)) },
-                list(&same),
-                list(&a_less_var),
-                list(&b_less_var),
+            sentences.push(comparison_sentence(
+                (a, &a_better, &a_strong, &a_less_var),
+                (b, &b_better, &b_strong, &b_less_var),
+                &same,
             ));
         }
     }
@@ -266,6 +266,40 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
         let _ = writeln!(s, "{line}");
     }
     s
+}
+
+/// One arm's side of a comparison: name, sizes where it is significantly
+/// better (p < 0.05), the subset of those at p < 0.01, and sizes where its
+/// variance is significantly lower.
+type Side<'a> = (&'a str, &'a [usize], &'a [usize], &'a [usize]);
+
+/// "a is better at 10, 20 examples (p < 0.01 at 20); no significant
+/// difference at 2, 5 (paired t-test). Lower variance (Pitman–Morgan,
+/// p < 0.05): a at 20."
+fn comparison_sentence(a: Side<'_>, b: Side<'_>, same: &[usize]) -> String {
+    let mut parts = Vec::new();
+    for (name, better, strong, _) in [a, b] {
+        if !better.is_empty() {
+            let strong = if strong.is_empty() { String::new() } else { format!(" (p < 0.01 at {})", list(strong)) };
+            parts.push(format!("{name} is better at {} examples{strong}", list(better)));
+        }
+    }
+    if parts.is_empty() {
+        parts.push(format!("no significant difference at any size ({} examples)", list(same)));
+    } else if !same.is_empty() {
+        parts.push(format!("no significant difference at {}", list(same)));
+    }
+    let var: Vec<String> = [a, b]
+        .iter()
+        .filter(|side| !side.3.is_empty())
+        .map(|(name, _, _, less)| format!("{name} at {}", list(less)))
+        .collect();
+    let var = if var.is_empty() {
+        "Variances do not differ significantly (Pitman–Morgan, p < 0.05).".to_string()
+    } else {
+        format!("Lower variance (Pitman–Morgan, p < 0.05): {}.", var.join("; "))
+    };
+    format!("- **{} vs {}** (paired t-test, p < 0.05): {}. {var}", a.0, b.0, parts.join("; "))
 }
 
 fn dedup_reps(rows: &[&&Measurement], f: impl Fn(&Measurement) -> f64) -> Vec<f64> {
@@ -427,8 +461,41 @@ mod tests {
     fn comparisons_name_the_better_arm() {
         let s = summary_markdown(&meta(), &rows());
         // a is lower than b by exactly 1 in every repetition: significant everywhere
-        assert!(s.contains("**a vs b**: a is better at 0, 5, 10 examples, b at none (p < 0.01 at 0, 5, 10)"), "{s}");
+        assert!(
+            s.contains(
+                "**a vs b** (paired t-test, p < 0.05): a is better at 0, 5, 10 examples (p < 0.01 at 0, 5, 10)."
+            ),
+            "{s}"
+        );
         assert!(s.contains("| 5 | 1.800 ± 0.071 | 2.800 ± 0.071 | 2 |"), "{s}");
+    }
+
+    #[test]
+    fn comparisons_pair_equal_training_set_sizes_not_rounds() {
+        // b starts from 5 examples (seeded from another arm): its round r has 5 (r + 1) examples
+        let mut v = rows();
+        for m in v.iter_mut().filter(|m| m.arm == "b") {
+            m.examples += 5;
+        }
+        let s = summary_markdown(&meta(), &v);
+        // only sizes 5 and 10 are shared; at 5, a is its round 1 (1.80) and b its round 0 (3.05)
+        assert!(s.contains("| 5 | 1.800 ± 0.071 | 3.050 ± 0.071 | 2 |"), "{s}");
+        let table = &s[s.find("### a vs b").expect("comparison table")..];
+        assert!(!table.contains("| 0 |"), "{s}");
+        assert!(!table.contains("| 15 |"), "{s}");
+    }
+
+    #[test]
+    fn comparison_sentence_lists_only_what_happened() {
+        let s = comparison_sentence(("a", &[10], &[], &[]), ("b", &[], &[], &[10]), &[2, 5]);
+        assert_eq!(
+            s,
+            "- **a vs b** (paired t-test, p < 0.05): a is better at 10 examples; no significant difference at 2, 5. \
+             Lower variance (Pitman–Morgan, p < 0.05): b at 10."
+        );
+        let s = comparison_sentence(("a", &[], &[], &[]), ("b", &[], &[], &[]), &[2, 5]);
+        assert!(s.contains("no significant difference at any size (2, 5 examples)"), "{s}");
+        assert!(s.contains("Variances do not differ significantly"), "{s}");
     }
 
     #[test]
