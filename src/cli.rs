@@ -34,6 +34,9 @@ pub enum Command {
         /// Override the master seed.
         #[arg(long)]
         seed: Option<u64>,
+        /// Apply the config's `[scales.NAME]` overrides (e.g. small, paper).
+        #[arg(long, value_name = "NAME")]
+        scale: Option<String>,
         /// Override a config key (repeatable).
         #[arg(
             long = "set",
@@ -52,6 +55,9 @@ pub enum Command {
     Validate {
         /// The experiment config (TOML).
         config: PathBuf,
+        /// Apply the config's `[scales.NAME]` overrides (as for `run`).
+        #[arg(long, value_name = "NAME")]
+        scale: Option<String>,
         /// Override a config key (as for `run`).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -99,9 +105,12 @@ where
 
 fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
     match command {
-        Command::Run { config, out, seed, mut set, force, quiet } => {
+        Command::Run { config, out, seed, scale, mut set, force, quiet } => {
             if let Some(s) = seed {
                 set.push(format!("seed={s}"));
+            }
+            if let Some(s) = scale {
+                set.insert(0, format!("scale=\"{s}\""));
             }
             let cfg = ExperimentConfig::load(&config, &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
@@ -114,7 +123,10 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Validate { config, set } => {
+        Command::Validate { config, scale, mut set } => {
+            if let Some(s) = scale {
+                set.insert(0, format!("scale=\"{s}\""));
+            }
             let cfg = ExperimentConfig::load(&config, &set)?;
             let resolved = experiment::validate(&cfg, registry)?;
             let text = toml::to_string(&resolved.config)

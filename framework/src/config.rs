@@ -23,6 +23,7 @@
 
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// A plugin table: `kind` plus the plugin's own params.
@@ -245,6 +246,13 @@ pub struct ExperimentConfig {
     pub arms: Vec<ArmConfig>,
     /// Figures and maps.
     pub output: OutputConfig,
+    /// Named sets of overrides (`[scales.small]` with `"world.size" = 128`,
+    /// `"arms[0].rounds" = 2`, … in `--set` key syntax), e.g. a CI-sized and
+    /// a paper-sized version of one experiment in one file.
+    pub scales: BTreeMap<String, toml::Table>,
+    /// The scale applied (a key of `scales`; "" = none). `--scale NAME` on the
+    /// command line sets it; explicit `--set` overrides still win.
+    pub scale: String,
 }
 
 impl Default for ExperimentConfig {
@@ -264,6 +272,8 @@ impl Default for ExperimentConfig {
             seed_set: SeedSetConfig::default(),
             arms: Vec::new(),
             output: OutputConfig::default(),
+            scales: BTreeMap::new(),
+            scale: String::new(),
         }
     }
 }
@@ -282,19 +292,31 @@ impl ExperimentConfig {
         Ok(cfg)
     }
 
-    /// Parses TOML text (`file` names it in messages) with overrides.
+    /// Parses TOML text (`file` names it in messages) with overrides: the
+    /// `--set` assignments, then the chosen `scale`'s entries, then the
+    /// assignments again (so that they win over the scale).
     pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Self, ConfigError> {
         let syntax = |message: String| ConfigError::Syntax { file: file.into(), message };
-        let cfg: Self = if overrides.is_empty() {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| syntax(e.to_string()))?;
+        let has_scale = |t: &toml::Table| t.get("scale").and_then(toml::Value::as_str).is_some_and(|s| !s.is_empty());
+        if overrides.is_empty() && !has_scale(&table) {
             // Parsing the text itself keeps line and column in messages.
-            toml::from_str(text).map_err(|e| syntax(e.to_string()))?
-        } else {
-            let mut table: toml::Table = toml::from_str(text).map_err(|e| syntax(e.to_string()))?;
+            let cfg: Self = toml::from_str(text).map_err(|e| syntax(e.to_string()))?;
+            cfg.check()?;
+            return Ok(cfg);
+        }
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        if has_scale(&table) {
+            apply_scale(&mut table)?;
             for o in overrides {
                 apply_override(&mut table, o)?;
             }
-            table.try_into().map_err(|e: toml::de::Error| syntax(format!("after --set: {}", e.message().trim())))?
-        };
+        }
+        let cfg: Self = table
+            .try_into()
+            .map_err(|e: toml::de::Error| syntax(format!("after overrides: {}", e.message().trim())))?;
         cfg.check()?;
         Ok(cfg)
     }
@@ -404,17 +426,54 @@ impl ExperimentConfig {
             }
             DesignConfig::Sequential {} => {}
         }
-        if let MapRounds::Named(s) = &self.output.maps {
-            if !["none", "final", "all"].contains(&s.as_str()) {
-                return Err(invalid(
-                    "output.maps".into(),
-                    format!("\"{s}\""),
-                    "\"none\", \"final\", \"all\" or a list of rounds",
-                ));
-            }
+        if let MapRounds::Named(s) = &self.output.maps
+            && !["none", "final", "all"].contains(&s.as_str())
+        {
+            return Err(invalid(
+                "output.maps".into(),
+                format!("\"{s}\""),
+                "\"none\", \"final\", \"all\" or a list of rounds",
+            ));
         }
         Ok(())
     }
+}
+
+/// Applies the entries of `scales.<scale>` to `table` (see
+/// [`ExperimentConfig::scales`]).
+fn apply_scale(table: &mut toml::Table) -> Result<(), ConfigError> {
+    let name = table.get("scale").and_then(toml::Value::as_str).unwrap_or_default().to_string();
+    let scales = table.get("scales").and_then(toml::Value::as_table).cloned().unwrap_or_default();
+    let Some(entries) = scales.get(&name).and_then(toml::Value::as_table) else {
+        let defined: Vec<&str> = scales.keys().map(String::as_str).collect();
+        return Err(ConfigError::InvalidValue {
+            key: "scale".into(),
+            value: format!("\"{name}\""),
+            allowed: if defined.is_empty() {
+                "a scale defined in a [scales.<name>] table (this config defines none)".into()
+            } else {
+                format!("one of the scales this config defines: {}", defined.join(", "))
+            },
+        });
+    };
+    for (key, value) in entries {
+        let parts = key_parts(key);
+        if parts.is_empty() || parts[0] == "scale" || parts[0] == "scales" {
+            return Err(ConfigError::InvalidValue {
+                key: format!("scales.{name}.\"{key}\""),
+                value: value.to_string(),
+                allowed: "a config key other than scale / scales".into(),
+            });
+        }
+        apply_rest(table, &parts, value.clone())
+            .map_err(|m| ConfigError::Usage(format!("scales.{name}: {key}: {m}")))?;
+    }
+    Ok(())
+}
+
+/// "arms[1].rounds" -> ["arms", "1", "rounds"]
+fn key_parts(key: &str) -> Vec<String> {
+    key.trim().replace('[', ".").replace(']', "").split('.').filter(|s| !s.is_empty()).map(String::from).collect()
 }
 
 /// Applies one `key=value` override to a parsed TOML table. Keys are dotted
@@ -428,9 +487,7 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), C
         Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.trim().into())),
         Err(_) => toml::Value::String(raw.trim().into()),
     };
-    // "arms[1].rounds" -> ["arms", "1", "rounds"]
-    let parts: Vec<String> =
-        key.replace('[', ".").replace(']', "").split('.').filter(|s| !s.is_empty()).map(String::from).collect();
+    let parts = key_parts(key);
     if parts.is_empty() {
         return Err(usage("empty key".into()));
     }
@@ -479,6 +536,44 @@ kind = "random"
 name = "b"
 rounds = 2
 "#;
+
+    const SCALED: &str = r#"
+[scales.small]
+"world.size" = 32
+"arms[1].rounds" = 1
+[scales.tiny]
+repetitions = 1
+"#;
+
+    #[test]
+    fn scale_applies_its_overrides_and_set_still_wins() {
+        let text = format!("scale = \"small\"\n{BASE}{SCALED}");
+        let c = ExperimentConfig::parse(&text, "t.toml", &[]).unwrap();
+        assert_eq!(c.world.table()["size"].as_integer(), Some(32));
+        assert_eq!(c.arms[1].rounds, 1);
+        assert_eq!(c.scale, "small");
+        let c = ExperimentConfig::parse(&text, "t.toml", &["arms[1].rounds=5".into()]).unwrap();
+        assert_eq!(c.arms[1].rounds, 5);
+        // chosen on the command line instead
+        let text = format!("{BASE}{SCALED}");
+        let c = ExperimentConfig::parse(&text, "t.toml", &["scale=small".into()]).unwrap();
+        assert_eq!(c.world.table()["size"].as_integer(), Some(32));
+        let c = ExperimentConfig::parse(&text, "t.toml", &[]).unwrap();
+        assert_eq!(c.world.table()["size"].as_integer(), Some(64));
+    }
+
+    #[test]
+    fn unknown_scale_lists_the_defined_ones() {
+        let text = format!("{BASE}{SCALED}");
+        match ExperimentConfig::parse(&text, "t.toml", &["scale=paper".into()]) {
+            Err(ConfigError::InvalidValue { key, value, allowed }) => {
+                assert_eq!(key, "scale");
+                assert_eq!(value, "\"paper\"");
+                assert!(allowed.contains("small, tiny"), "{allowed}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
 
     #[test]
     fn parses_with_defaults() {

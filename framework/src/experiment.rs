@@ -689,10 +689,15 @@ fn evaluate_subsets<D: Domain>(
     let mut jobs = Vec::new();
     for (a, result) in arms.iter().enumerate() {
         for (k, &n) in design.sizes.iter().enumerate() {
-            if n <= result.training.queries() {
-                for r in 0..design.subsets {
-                    jobs.push((a, k, n, r));
-                }
+            // Every subset of the full size is the full set: train it once
+            // (repeating it would fake replication in the paired tests).
+            let draws = match n.cmp(&result.training.queries()) {
+                std::cmp::Ordering::Less => design.subsets,
+                std::cmp::Ordering::Equal => 1,
+                std::cmp::Ordering::Greater => 0,
+            };
+            for r in 0..draws {
+                jobs.push((a, k, n, r));
             }
         }
     }
@@ -719,7 +724,8 @@ fn evaluate_subsets<D: Domain>(
             push_rows(&mut out, (&arm.name, repetition, k, n), &values, &subset.effort, n);
             let mut d = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             d.insert((a, k, r));
-            if (0..design.subsets).all(|rr| d.contains(&(a, k, rr))) {
+            let draws = if n == pairs.len() { 1 } else { design.subsets };
+            if (0..draws).all(|rr| d.contains(&(a, k, rr))) {
                 bar.inc(1);
             }
             Ok(out)

@@ -79,7 +79,8 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
     }
     let _ = writeln!(
         s,
-        "Domain: {}; {} repetition{}. Values are mean ± sample std over repetitions.\n",
+        "Domain: {}; {} repetition{}. Values are mean ± sample std over repetitions (a value without ± is a single \
+         measurement).\n",
         meta.domain,
         meta.repetitions,
         if meta.repetitions == 1 { "" } else { "s" }
@@ -107,8 +108,7 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
         let _ = write!(s, "| {arm} | {last} | {} |", fmt_count(em));
         for n in &names {
             let v: Vec<f64> = at_last.iter().filter(|r| &r.metric == n).map(|r| r.value).collect();
-            let (m, sd) = mean_std(&v);
-            let _ = write!(s, " {} |", format_mean_std(m, sd));
+            let _ = write!(s, " {} |", format_values(&v));
         }
         let _ = writeln!(s);
     }
@@ -134,9 +134,8 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
             for arm in &meta.arms {
                 match c.get(arm).and_then(|m| m.get(&r)) {
                     Some(p) => {
-                        let (m, sd) = mean_std(&p.values);
                         let (e, _) = mean_std(&p.examples);
-                        let _ = write!(s, " {} ({}) |", format_mean_std(m, sd), fmt_count(e));
+                        let _ = write!(s, " {} ({}) |", format_values(&p.values), fmt_count(e));
                     }
                     None => {
                         let _ = write!(s, " – |");
@@ -160,6 +159,17 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
         );
     }
     s
+}
+
+/// "mean ± std" of several values; a single value alone (it has no spread:
+/// e.g. the one subset of a training set's full size); "–" for none.
+pub fn format_values(v: &[f64]) -> String {
+    let (m, sd) = mean_std(v);
+    match v.len() {
+        0 => "–".into(),
+        1 => format_mean_std(m, sd).split(" ± ").next().unwrap_or_default().to_string(),
+        _ => format_mean_std(m, sd),
+    }
 }
 
 /// Values of `metric` for `arm` at `examples` training examples, by
@@ -231,8 +241,8 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
                 let _ = writeln!(
                     s,
                     "| {examples} | {} | {} | {} | {} | {} | {} |",
-                    format_mean_std(ma, sa),
-                    format_mean_std(mb, sb),
+                    format_values(&xa),
+                    format_values(&xb),
                     common.len(),
                     p(&t),
                     p(&w),
@@ -316,7 +326,7 @@ fn fmt_count(v: f64) -> String {
 
 /// Learning-curve figures: the primary metric alone, and every evaluator metric in panels.
 pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
-    let panel = |m: &MetricInfo| {
+    let panel_from = |m: &MetricInfo, min_examples: f64| {
         let c = curve(rows, &m.name);
         let series = meta
             .arms
@@ -329,11 +339,13 @@ pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
                 for p in pts.values() {
                     let (ym, ys) = mean_std(&p.values);
                     let (xm, _) = mean_std(&p.examples);
-                    x.push(xm);
-                    y.push(ym);
-                    err.push(ys);
+                    if xm >= min_examples {
+                        x.push(xm);
+                        y.push(ym);
+                        err.push(ys);
+                    }
                 }
-                Some(Series::line(arm.clone(), x, y).with_err(err))
+                (!x.is_empty()).then(|| Series::line(arm.clone(), x, y).with_err(err))
             })
             .collect();
         Panel {
@@ -344,12 +356,27 @@ pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
             ..Panel::default()
         }
     };
+    let panel = |m: &MetricInfo| panel_from(m, f64::NEG_INFINITY);
     let mut figs = Vec::new();
     if let Some(primary) = meta.metrics.first() {
         figs.push(Figure::Chart(ChartFigure {
             name: "learning_curve".into(),
             title: format!("{}: {} (mean ± std over {} repetitions)", meta.name, primary.name, meta.repetitions),
             panels: vec![panel(primary)],
+            columns: 1,
+        }));
+    }
+    // The large sizes on their own scale (Silver et al. Fig. 6c): the upper
+    // half of the training-set sizes, when there are enough of them.
+    let mut sizes: Vec<usize> = rows.iter().map(|r| r.examples).collect();
+    sizes.sort_unstable();
+    sizes.dedup();
+    if let (Some(primary), true) = (meta.metrics.first(), sizes.len() >= 6) {
+        let from = sizes[sizes.len() / 2];
+        figs.push(Figure::Chart(ChartFigure {
+            name: "learning_curve_zoom".into(),
+            title: format!("{}: {} from {from} examples on (mean ± std)", meta.name, primary.name),
+            panels: vec![panel_from(primary, from as f64)],
             columns: 1,
         }));
     }
@@ -496,6 +523,30 @@ mod tests {
         let s = comparison_sentence(("a", &[], &[], &[]), ("b", &[], &[], &[]), &[2, 5]);
         assert!(s.contains("no significant difference at any size (2, 5 examples)"), "{s}");
         assert!(s.contains("Variances do not differ significantly"), "{s}");
+    }
+
+    #[test]
+    fn zoom_plot_keeps_the_upper_half_of_the_sizes() {
+        let mut v = Vec::new();
+        for n in [5, 10, 15, 20, 25, 30] {
+            for arm in ["a", "b"] {
+                v.push(Measurement {
+                    arm: arm.into(),
+                    repetition: 0,
+                    round: n / 5,
+                    examples: n,
+                    metric: "cost_ratio_mean".into(),
+                    value: 1.0 + 1.0 / n as f64,
+                });
+            }
+        }
+        let figs = learning_curves(&meta(), &v);
+        let zoom = figs.iter().find(|f| f.name() == "learning_curve_zoom").expect("a zoom plot");
+        let Figure::Chart(c) = zoom else { panic!() };
+        assert_eq!(c.panels[0].series[0].x, vec![20.0, 25.0, 30.0]);
+        // three sizes: no zoom
+        v.retain(|m| m.examples <= 15);
+        assert!(learning_curves(&meta(), &v).iter().all(|f| f.name() != "learning_curve_zoom"));
     }
 
     #[test]
