@@ -41,7 +41,86 @@ fn every_shipped_config_validates() {
     for c in configs {
         let (code, _, err) = outcome(&alfd(&["validate", &c]));
         assert_eq!(code, 0, "{c}: {err}");
+        // and at every scale it defines
+        let table: toml::Table = toml::from_str(&std::fs::read_to_string(root().join(&c)).unwrap()).unwrap();
+        for scale in table
+            .get("scales")
+            .and_then(|s| s.as_table())
+            .map(|t| t.keys().cloned().collect::<Vec<_>>())
+            .unwrap_or_default()
+        {
+            let (code, _, err) = outcome(&alfd(&["validate", &c, "--scale", &scale]));
+            assert_eq!(code, 0, "{c} --scale {scale}: {err}");
+        }
     }
+}
+
+/// Rows of `metrics.csv` as (arm, repetition, round, examples, metric, value).
+fn metric_rows(dir: &Path) -> Vec<(String, usize, usize, usize, String, f64)> {
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    csv.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[0].into(),
+                f[1].parse().unwrap(),
+                f[2].parse().unwrap(),
+                f[3].parse().unwrap(),
+                f[4].into(),
+                f[5].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn small_fig6_runs_end_to_end_with_paired_subsets() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("fig6");
+    let cfg = "configs/paper/fig6_training_sets.toml";
+    let (code, _, err) = outcome(&alfd(&["run", cfg, "--scale", "small", "-q", "--out", out.to_str().unwrap()]));
+    assert_eq!(code, 0, "{err}");
+    let rows = metric_rows(&out);
+    // sizes 2 and 4: 4 subset draws per arm; size 6 (each arm's whole set): trained once
+    for arm in ["expert", "novelty", "qbb"] {
+        for (n, draws) in [(2, 4), (4, 4), (6, 1)] {
+            let k = rows.iter().filter(|r| r.0 == arm && r.3 == n && r.4 == "cost_ratio_mean").count();
+            assert_eq!(k, draws, "{arm} at {n}");
+        }
+        assert!(out.join(format!("training_sets/{arm}/rep0.json")).is_file());
+    }
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    for pair in ["expert vs novelty", "expert vs qbb", "novelty vs qbb"] {
+        assert!(summary.contains(&format!("### {pair}")), "{summary}");
+        assert!(summary.contains(&format!("**{pair}** (paired t-test")), "{summary}");
+    }
+}
+
+#[test]
+fn subset_draws_are_shared_by_arms() {
+    // Arm b starts from arm a's set and asks nothing more: with the same draws
+    // of positions, every subset it trains on is a's, so every value matches.
+    let d = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{}\n[design]\nkind = \"subsets\"\nsizes = [2, 3]\nsubsets = 3\n",
+        TINY_NAV.replace(
+            "rounds = 2\nbatch = 2\n[arms.strategy]\nkind = \"expert-choice\"",
+            "rounds = 0\nbatch = 2\nseed_from = { arm = \"random\" }\n[arms.strategy]\nkind = \"expert-choice\""
+        )
+    );
+    assert!(text.contains("seed_from"), "{text}");
+    let cfg = write_config(d.path(), "pairs.toml", &text);
+    let out = d.path().join("pairs");
+    let (code, _, err) = outcome(&alfd(&["run", &cfg, "-q", "--out", out.to_str().unwrap()]));
+    assert_eq!(code, 0, "{err}");
+    let rows = metric_rows(&out);
+    let of = |arm: &str| -> Vec<(usize, usize, String, f64)> {
+        rows.iter().filter(|r| r.0 == arm).map(|r| (r.1, r.3, r.4.clone(), r.5)).collect()
+    };
+    let (a, b) = (of("random"), of("expert"));
+    assert_eq!(a.iter().filter(|r| r.2 == "cost_ratio_mean").count(), 2 * (3 + 3), "{a:?}");
+    assert_eq!(a, b);
 }
 
 #[test]

@@ -38,8 +38,12 @@ fn check_table<T: ?Sized + 'static>(
         }
         let mut table = e.defaults().clone();
         table.insert("kind".into(), toml::Value::String(kind.into()));
+        // A plugin whose defaults cannot build (a raster world needs its
+        // files) must say which key to set; it is built by a shipped config.
         if let Err(err) = t.build(&PluginSpec::from_table(table), registry, "test") {
-            problems.push(format!("{} {kind}: build(defaults) fails: {err}", t.role()));
+            if !err.to_string().starts_with("test.") {
+                problems.push(format!("{} {kind}: build(defaults) fails without naming a key: {err}", t.role()));
+            }
         }
         let used = configs.contains(&format!("kind = \"{kind}\"")) || configs.contains(&format!("kind = '{kind}'"));
         if !used {
