@@ -90,16 +90,34 @@ impl NavView {
     /// when `min_separation` is 0. The separation is capped at what the grid allows.
     pub fn random_query(&self, min_separation: u32, rng: &mut StreamRng) -> PathQuery {
         let s = self.shape();
-        let want = if min_separation == 0 { self.min_separation } else { min_separation };
-        let cap = (s.rows.max(s.cols) as u32).saturating_sub(1) / 2;
-        let sep = want.min(cap);
-        let cell = |rng: &mut StreamRng| Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
         loop {
-            let (a, b) = (cell(rng), cell(rng));
-            if a.chebyshev(b) >= sep && a != b {
-                return PathQuery::new(a, b);
+            let a = Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
+            if let Some(q) = self.random_goal_once(a, min_separation, rng) {
+                return q;
             }
         }
+    }
+
+    /// A query from `start` to a uniformly random goal at least
+    /// `min_separation` cells away (Chebyshev; 0 = the world's
+    /// `min_separation`, capped at half the grid's longer side so that every
+    /// start has such goals).
+    pub fn random_goal(&self, start: Cell, min_separation: u32, rng: &mut StreamRng) -> PathQuery {
+        loop {
+            if let Some(q) = self.random_goal_once(start, min_separation, rng) {
+                return q;
+            }
+        }
+    }
+
+    /// One draw of a goal for `start`; `None` when it is too close.
+    fn random_goal_once(&self, start: Cell, min_separation: u32, rng: &mut StreamRng) -> Option<PathQuery> {
+        let s = self.shape();
+        let want = if min_separation == 0 { self.min_separation } else { min_separation };
+        let cap = (s.rows.max(s.cols) as u32).saturating_sub(1) / 2;
+        let sep = want.min(cap).max(1);
+        let b = Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
+        (start.chebyshev(b) >= sep).then(|| PathQuery::new(start, b))
     }
 
     /// An RGB composite of the imagery for figures: bands named

@@ -18,6 +18,19 @@ pub trait Oracle<D: Domain>: Send + Sync {
     fn name(&self) -> &'static str;
     /// The answer to `query`; `rng` models the teacher's variability.
     fn answer(&self, query: &D::Query, rng: &mut StreamRng) -> Result<D::Answer, PluginError>;
+    /// Answers `queries[i]` with `rngs[i]`, for a batch such as a validation
+    /// set. The default answers them one by one in parallel; an oracle may
+    /// override it to share work (the noise-free `optimal-expert` plans pairs
+    /// with a common start with one one-to-all search), as long as every
+    /// answer is one [`Oracle::answer`] could give.
+    fn answer_many(&self, queries: &[D::Query], rngs: &mut [StreamRng]) -> Result<Vec<D::Answer>, PluginError>
+    where
+        D::Query: Sync,
+        D::Answer: Send,
+    {
+        use rayon::prelude::*;
+        queries.par_iter().zip(rngs.par_iter_mut()).map(|(q, rng)| self.answer(q, rng)).collect()
+    }
     /// What a simulated teacher knows that the evaluation may use (the true
     /// cost). `None` for a real teacher; metrics that need it are then omitted.
     fn reference(&self) -> Option<&D::Reference> {

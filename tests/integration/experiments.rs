@@ -8,6 +8,9 @@ fn tiny_overrides(config: &str) -> Vec<&'static str> {
     let text = std::fs::read_to_string(root().join(config)).unwrap();
     if text.contains("synthetic-terrain") {
         let mut v = vec!["world.size=64", "evaluation.validation_pairs=6", "repetitions=1", "learner.iterations=4"];
+        if text.contains("validation_starts") {
+            v.push("evaluation.validation_starts=2");
+        }
         if text.contains("[output]") || text.contains("output.") {
             v.push("output.map_repetitions=1");
         }

@@ -261,6 +261,35 @@ impl Oracle<Navigation> for OptimalExpert {
         Ok(Demonstration { query: *q, path: plan.path })
     }
 
+    fn answer_many(&self, queries: &[PathQuery], rngs: &mut [StreamRng]) -> Result<Vec<Demonstration>, PluginError> {
+        if self.noise > 0.0 {
+            return queries.par_iter().zip(rngs.par_iter_mut()).map(|(q, rng)| self.answer(q, rng)).collect();
+        }
+        // Noise-free: every answer is an optimal path under the true cost,
+        // and the planner shares one search between pairs with one start.
+        let shape = self.cost.shape();
+        if let Some(q) = queries.iter().find(|q| !shape.contains(q.start) || !shape.contains(q.goal)) {
+            return Err(PluginError::failed(
+                "optimal-expert",
+                format!("query {q:?} lies outside the {}x{} grid", shape.rows, shape.cols),
+            ));
+        }
+        self.planner
+            .plan_many(&self.cost, queries)
+            .into_iter()
+            .zip(queries)
+            .map(|(plan, q)| {
+                let plan = plan.ok_or_else(|| {
+                    PluginError::failed(
+                        "optimal-expert",
+                        format!("planner {} found no path for {q:?}", self.planner.name()),
+                    )
+                })?;
+                Ok(Demonstration { query: *q, path: plan.path })
+            })
+            .collect()
+    }
+
     fn reference(&self) -> Option<&CostGrid> {
         Some(&self.cost)
     }
@@ -405,5 +434,34 @@ mod tests {
         let mut p = d();
         p.class_costs.insert("road".into(), 0.0);
         assert_eq!(bad(p), "class_costs.road");
+    }
+
+    #[test]
+    fn answer_many_gives_answers_answer_could_give() {
+        let scene = terrain(64, 4);
+        let view = &scene.view;
+        let mut rng = stream(9, "q", 0);
+        let start = view.random_query(20, &mut rng).start;
+        let mut queries: Vec<PathQuery> = (0..6).map(|_| view.random_goal(start, 20, &mut rng)).collect();
+        queries.push(view.random_query(20, &mut rng));
+        for noise in [0.0, 0.4] {
+            let expert = OptimalExpert::new(&scene, &OptimalExpertParams { noise, ..Default::default() }).unwrap();
+            let mut rngs: Vec<StreamRng> = (0..queries.len()).map(|i| stream(3, "v", i as u64)).collect();
+            let many = expert.answer_many(&queries, &mut rngs).unwrap();
+            for (i, (q, d)) in queries.iter().zip(&many).enumerate() {
+                let one = expert.answer(q, &mut stream(3, "v", i as u64)).unwrap();
+                assert!(is_valid_path(&d.path, q, view.shape()));
+                if noise == 0.0 {
+                    // both optimal under the true cost (ties may pick different paths)
+                    let (a, b) = (expert.cost.path_cost(&d.path), expert.cost.path_cost(&one.path));
+                    assert!((a - b).abs() <= 1e-9 * b, "{a} vs {b}");
+                } else {
+                    assert_eq!(d, &one, "a noisy expert answers each pair on its own");
+                }
+            }
+        }
+        let outside = [PathQuery::new(Cell::new(0, 0), Cell::new(64, 0))];
+        let expert = OptimalExpert::new(&scene, &OptimalExpertParams::default()).unwrap();
+        assert!(expert.answer_many(&outside, &mut [stream(1, "v", 0)]).is_err());
     }
 }

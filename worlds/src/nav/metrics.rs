@@ -54,11 +54,23 @@ pub struct NavigationMetricsParams {
     pub agreement_radius: u32,
     /// Also draw the validation paths on the learned-cost maps.
     pub draw_validation: bool,
+    /// Distinct start cells of the validation pairs; 0 = every pair draws its
+    /// own start. With `k > 0`, pair `i` starts at start `i mod k` and draws
+    /// its own goal: the planner's `plan_many` then plans the pairs of one
+    /// start with one one-to-all search (exact, and ~`pairs / k / 1.6` times
+    /// fewer settled cells), at the price of correlated pairs.
+    pub validation_starts: usize,
 }
 
 impl Default for NavigationMetricsParams {
     fn default() -> Self {
-        Self { validation_pairs: 50, min_separation: 0, agreement_radius: 2, draw_validation: false }
+        Self {
+            validation_pairs: 50,
+            min_separation: 0,
+            agreement_radius: 2,
+            draw_validation: false,
+            validation_starts: 0,
+        }
     }
 }
 
@@ -68,11 +80,16 @@ impl Params for NavigationMetricsParams {
         ("min_separation", "minimum start-goal distance of validation pairs in cells; 0 = the world's"),
         ("agreement_radius", "planned cells within this many cells (Chebyshev) of the expert path agree, 0..=100"),
         ("draw_validation", "also draw the validation expert paths on learned-cost maps"),
+        (
+            "validation_starts",
+            "distinct start cells shared by the validation pairs (one one-to-all search each, exact); 0 = one per pair",
+        ),
     ];
 
     fn validate(&self) -> Result<(), ParamError> {
         check::count_in("validation_pairs", self.validation_pairs, 1, 100_000)?;
-        check::count_in("agreement_radius", self.agreement_radius as usize, 0, 100)
+        check::count_in("agreement_radius", self.agreement_radius as usize, 0, 100)?;
+        check::count_in("validation_starts", self.validation_starts, 0, self.validation_pairs)
     }
 }
 
@@ -123,15 +140,19 @@ impl NavigationMetrics {
         rng: &mut StreamRng,
     ) -> Result<Self, Error> {
         let view = Arc::clone(&scene.view);
-        let queries: Vec<PathQuery> =
-            (0..params.validation_pairs).map(|_| view.random_query(params.min_separation, rng)).collect();
+        let queries: Vec<PathQuery> = if params.validation_starts == 0 {
+            (0..params.validation_pairs).map(|_| view.random_query(params.min_separation, rng)).collect()
+        } else {
+            let starts: Vec<Cell> =
+                (0..params.validation_starts).map(|_| view.random_query(params.min_separation, rng).start).collect();
+            (0..params.validation_pairs)
+                .map(|i| view.random_goal(starts[i % starts.len()], params.min_separation, rng))
+                .collect()
+        };
         // Each answer gets its own stream, so answering in parallel is deterministic.
         let base: u64 = rng.r#gen();
-        let demos = queries
-            .par_iter()
-            .enumerate()
-            .map(|(i, q)| oracle.answer(q, &mut stream(base, "validation", i as u64)))
-            .collect::<Result<Vec<_>, _>>()?;
+        let mut rngs: Vec<StreamRng> = (0..queries.len()).map(|i| stream(base, "validation", i as u64)).collect();
+        let demos = oracle.answer_many(&queries, &mut rngs)?;
         let shape = view.shape();
         for (q, d) in queries.iter().zip(&demos) {
             let valid = d.path.first() == Some(&q.start)

@@ -190,3 +190,40 @@ fn rejects_bad_params_and_mismatched_models() {
     let wrong = model_of(CostGrid::constant(Shape::new(8, 8), 1.0).unwrap());
     assert!(eval.evaluate(&wrong, &NavDataset::default()).is_err());
 }
+
+#[test]
+fn shared_starts_structure_the_validation_set_and_stay_exact() {
+    let scene = terrain_scene(72, 2);
+    let expert = OptimalExpert::new(&scene, &OptimalExpertParams::default()).unwrap();
+    let p = NavigationMetricsParams { validation_starts: 3, min_separation: 20, ..params(10) };
+    let eval = NavigationMetrics::new(&scene, &expert, &p, &mut stream(6, "eval", 0)).unwrap();
+    let q = eval.queries();
+    let mut starts: Vec<Cell> = q.iter().map(|q| q.start).collect();
+    starts.sort_unstable();
+    starts.dedup();
+    assert_eq!(starts.len(), 3);
+    for (i, x) in q.iter().enumerate() {
+        assert_eq!(x.start, q[i % 3].start);
+        assert!(x.start.chebyshev(x.goal) >= 20);
+    }
+    // the grouped one-to-all planning gives each pair's own optimum: the cost
+    // ratio of a learned cost equals the one computed pair by pair
+    let cost = CostGrid::new(
+        scene.view.shape(),
+        (0..scene.view.shape().len()).map(|i| 1.0 + ((i * 7919) % 13) as f64).collect(),
+    )
+    .unwrap();
+    let v = eval.evaluate(&model_of(cost.clone()), &NavDataset::default()).unwrap();
+    let by_pair: Vec<f64> = q
+        .iter()
+        .zip(eval.demonstrations())
+        .map(|(x, d)| {
+            let best = SimpleDijkstra.plan(&cost, x.start, x.goal).unwrap().cost;
+            (cost.path_cost(&d.path) / best).max(1.0)
+        })
+        .collect();
+    let mean = by_pair.iter().sum::<f64>() / by_pair.len() as f64;
+    assert!((value(&v, "cost_ratio_mean") - mean).abs() < 1e-9, "{} vs {mean}", value(&v, "cost_ratio_mean"));
+    let bad = NavigationMetricsParams { validation_starts: 11, ..params(10) };
+    assert!(bad.validate().is_err());
+}
