@@ -105,7 +105,10 @@ fn sizes() -> Vec<usize> {
 }
 
 fn planners() -> Vec<(&'static str, Box<dyn Planner>)> {
-    let d = |q| Box::new(DijkstraPlanner::new(DijkstraParams { queue: q }).expect("valid params")) as Box<dyn Planner>;
+    let d = |q| {
+        Box::new(DijkstraPlanner::new(DijkstraParams { queue: q, ..DijkstraParams::default() }).expect("valid params"))
+            as Box<dyn Planner>
+    };
     let a = |q| Box::new(AStarPlanner::new(AStarParams { queue: q }).expect("valid params")) as Box<dyn Planner>;
     vec![
         ("dijkstra", d(QueueKind::Bucket)),

@@ -2,14 +2,32 @@
 //! time and wall time, min and median), for comparing variants on a noisy
 //! machine where criterion's wall-clock means wander.
 //!
-//! `cargo run --release -p alfd-learners --example planner_timing -- GRID.f64 N RUNS [what...]`
-//! with `what` among `all-bucket`, `all-radix`, `all-binary`, `pair-corner`,
-//! `pair-center`, `astar-corner`, `astar-center`, `costgrid-new` (a fresh
-//! `CostGrid` with its padded layout) (default: all but `costgrid-new`).
+//! `cargo run --release -p alfd-learners --example planner_timing -- GRID N RUNS [what...]`
+//!
+//! `GRID` is a raw little-endian `f64` file of `N × N` costs (the peers'
+//! `grid_<n>.f64`), or `learned:SEED`: a learned-like LEARCH costmap,
+//! `exp` of a log-linear mix of six bands of smooth noise
+//! ([`alfd_learners::learch::synth`]) rescaled to span exactly `e^±8`.
+//!
+//! `what` among (default: every one but `costgrid-new`):
+//! * `all-bucket`, `all-radix`, `all-binary` — one-to-all Dijkstra from (0, 0);
+//! * `pair-corner`, `pair-center` — default pair search (bidirectional,
+//!   bucket queue) from (0, 0) to (N−1, N−1) / (N/2, N/2);
+//! * `fwd-corner`, `fwd-center` — the forward pair search with early stop;
+//! * `astar-corner`, `astar-center` — A* (bucket queue);
+//! * `pairs-bidir`, `pairs-fwd`, `pairs-bidir-radix`, `pairs-fwd-radix` —
+//!   20 random pairs at least N/3 apart (Chebyshev), as LEARCH's
+//!   demonstrations are in its bench, planned one after another;
+//! * `costgrid-new` — a fresh `CostGrid` with its padded layout.
+//!
+//! The check column is the cost found (summed over the pairs for `pairs-*`),
+//! so variants that must agree can be compared at a glance.
 
 use alfd_framework::grid::{Cell, CostGrid, Shape};
 use alfd_framework::planner::Planner;
-use alfd_learners::planner::{AStarParams, AStarPlanner, DijkstraParams, DijkstraPlanner, QueueKind};
+use alfd_learners::learch::synth::{log_linear_cost, smooth_raster};
+use alfd_learners::planner::{AStarParams, AStarPlanner, DijkstraParams, DijkstraPlanner, PairSearch, QueueKind};
+use rand::{Rng, SeedableRng};
 use std::time::Instant;
 
 fn thread_cpu_ns() -> u64 {
@@ -26,24 +44,69 @@ fn main() {
     }
 }
 
+/// A learned-like costmap: `exp` of a smooth log-cost rescaled to `[-8, 8]`.
+fn learned(n: usize, seed: u64) -> Result<CostGrid, String> {
+    let shape = Shape::new(n, n);
+    let features = smooth_raster(shape, 6, seed);
+    let raw = log_linear_cost(&features, 0.0, &[0.8, -0.6, 0.5, 0.4, -0.3, 0.3]);
+    let logs: Vec<f64> = raw.as_slice().iter().map(|c| c.ln()).collect();
+    let (lo, hi) = logs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let costs = logs.iter().map(|l| (-8.0 + 16.0 * (l - lo) / (hi - lo)).exp()).collect();
+    CostGrid::new(shape, costs).map_err(|e| e.to_string())
+}
+
 fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [path, n, runs, rest @ ..] = &args[..] else {
-        return Err("usage: planner_timing GRID.f64 N RUNS [what...]".into());
+        return Err("usage: planner_timing GRID N RUNS [what...]".into());
     };
     let n: usize = n.parse().map_err(|e| format!("N: {e}"))?;
     let runs: usize = runs.parse().map_err(|e| format!("RUNS: {e}"))?;
-    let bytes = std::fs::read(path).map_err(|e| format!("{path}: {e}"))?;
-    let costs = bytes.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().unwrap_or([0; 8]))).collect();
-    let grid = CostGrid::new(Shape::new(n, n), costs).map_err(|e| e.to_string())?;
+    let grid = if let Some(seed) = path.strip_prefix("learned:") {
+        learned(n, seed.parse().map_err(|e| format!("seed: {e}"))?)?
+    } else {
+        let bytes = std::fs::read(path).map_err(|e| format!("{path}: {e}"))?;
+        let costs = bytes.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().unwrap_or([0; 8]))).collect();
+        CostGrid::new(Shape::new(n, n), costs).map_err(|e| e.to_string())?
+    };
     grid.padded_half();
-    let all = ["all-bucket", "all-radix", "all-binary", "pair-corner", "pair-center", "astar-corner", "astar-center"];
+    eprintln!("grid {n}x{n}: costs in [{:.3e}, {:.3e}]", grid.min_cost(), grid.max_cost());
+    let all = [
+        "all-bucket",
+        "all-radix",
+        "all-binary",
+        "pair-corner",
+        "pair-center",
+        "fwd-corner",
+        "fwd-center",
+        "astar-corner",
+        "astar-center",
+        "pairs-bidir",
+        "pairs-fwd",
+        "pairs-bidir-radix",
+        "pairs-fwd-radix",
+    ];
     let what: Vec<&str> = if rest.is_empty() { all.to_vec() } else { rest.iter().map(String::as_str).collect() };
-    let d = |q| DijkstraPlanner::new(DijkstraParams { queue: q }).expect("valid");
-    let (bucket, radix, binary) = (d(QueueKind::Bucket), d(QueueKind::Radix), d(QueueKind::Binary));
+    let d = |queue, pair| DijkstraPlanner::new(DijkstraParams { queue, pair }).expect("valid");
+    let (bucket, radix, binary) = (
+        d(QueueKind::Bucket, PairSearch::Bidirectional),
+        d(QueueKind::Radix, PairSearch::Bidirectional),
+        d(QueueKind::Binary, PairSearch::Bidirectional),
+    );
+    let (fwd, fwd_radix) = (d(QueueKind::Bucket, PairSearch::Forward), d(QueueKind::Radix, PairSearch::Forward));
     let astar = AStarPlanner::new(AStarParams::default()).expect("valid");
     let (start, corner, center) =
         (Cell::new(0, 0), Cell::new(n as u32 - 1, n as u32 - 1), Cell::new(n as u32 / 2, n as u32 / 2));
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut pairs = Vec::new();
+    while pairs.len() < 20 {
+        let a = Cell::new(rng.gen_range(0..n as u32), rng.gen_range(0..n as u32));
+        let b = Cell::new(rng.gen_range(0..n as u32), rng.gen_range(0..n as u32));
+        if a.chebyshev(b) >= n as u32 / 3 {
+            pairs.push((a, b));
+        }
+    }
+    let sum = |p: &DijkstraPlanner| pairs.iter().map(|&(a, b)| p.plan(&grid, a, b).map_or(f64::NAN, |x| x.cost)).sum();
     let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::new(); what.len()];
     let mut check = vec![0.0; what.len()];
     // Interleave the variants run by run so that load changes hit all alike.
@@ -56,8 +119,14 @@ fn run() -> Result<(), String> {
                 "all-binary" => binary.distances(&grid, start).cost_to(corner),
                 "pair-corner" => bucket.plan(&grid, start, corner).map_or(f64::NAN, |p| p.cost),
                 "pair-center" => bucket.plan(&grid, start, center).map_or(f64::NAN, |p| p.cost),
+                "fwd-corner" => fwd.plan(&grid, start, corner).map_or(f64::NAN, |p| p.cost),
+                "fwd-center" => fwd.plan(&grid, start, center).map_or(f64::NAN, |p| p.cost),
                 "astar-corner" => astar.plan(&grid, start, corner).map_or(f64::NAN, |p| p.cost),
                 "astar-center" => astar.plan(&grid, start, center).map_or(f64::NAN, |p| p.cost),
+                "pairs-bidir" => sum(&bucket),
+                "pairs-fwd" => sum(&fwd),
+                "pairs-bidir-radix" => sum(&radix),
+                "pairs-fwd-radix" => sum(&fwd_radix),
                 "costgrid-new" => {
                     // What a learner pays per fresh cost grid: validation + padded layout.
                     let g = CostGrid::new(grid.shape(), grid.as_slice().to_vec()).map_err(|e| e.to_string())?;
@@ -75,7 +144,7 @@ fn run() -> Result<(), String> {
         cpu.sort_by(f64::total_cmp);
         wall.sort_by(f64::total_cmp);
         eprintln!(
-            "{w:>13}: cpu min {:8.2} med {:8.2} ms | wall min {:8.2} med {:8.2} ms | cost {:.6}",
+            "{w:>17}: cpu min {:8.2} med {:8.2} ms | wall min {:8.2} med {:8.2} ms | cost {:.6}",
             cpu[0],
             cpu[cpu.len() / 2],
             wall[0],

@@ -1,6 +1,7 @@
 //! [`DijkstraPlanner`]: exact Dijkstra on the padded grid layout.
 
-use super::params::DijkstraParams;
+use super::bidir::{self, BiPool};
+use super::params::{DijkstraParams, PairSearch};
 use super::search::{self, QueueKind, WorkspacePool};
 use super::{PlannerError, plan_grouped};
 use alfd_framework::error::ParamError;
@@ -9,8 +10,9 @@ use alfd_framework::nav::PathQuery;
 use alfd_framework::params::Params;
 use alfd_framework::planner::{DistanceField, Plan, Planner};
 
-/// Exact 8-connected Dijkstra: single pair with early stop at the goal,
-/// one-to-all distance fields, and grouped batches.
+/// Exact 8-connected Dijkstra: single pair by bidirectional search (or a
+/// forward search with early stop at the goal), one-to-all distance fields,
+/// and grouped batches.
 ///
 /// Thread-safe: concurrent queries each take a reusable workspace from an
 /// internal pool, so no query allocates grid-sized buffers beyond what it
@@ -28,20 +30,27 @@ use alfd_framework::planner::{DistanceField, Plan, Planner};
 #[derive(Debug, Default)]
 pub struct DijkstraPlanner {
     queue: QueueKind,
+    pair: PairSearch,
     pool: WorkspacePool,
+    bi_pool: BiPool,
 }
 
 impl DijkstraPlanner {
     /// A planner with validated `params`.
     pub fn new(params: DijkstraParams) -> Result<Self, ParamError> {
         params.validate()?;
-        Ok(Self { queue: params.queue, pool: WorkspacePool::default() })
+        Ok(Self { queue: params.queue, pair: params.pair, pool: WorkspacePool::default(), bi_pool: BiPool::default() })
     }
 
     /// The queue this planner asked for (the bucket queue may still fall
     /// back to the radix heap on a grid with a very wide cost range).
     pub fn queue(&self) -> QueueKind {
         self.queue
+    }
+
+    /// How single pairs are searched.
+    pub fn pair_search(&self) -> PairSearch {
+        self.pair
     }
 
     /// Fills a caller-owned `field` with the optimal costs from `start` to
@@ -66,7 +75,10 @@ impl Planner for DijkstraPlanner {
         if !shape.contains(start) || !shape.contains(goal) {
             return None;
         }
-        let (path, cost) = search::dijkstra_pair(&self.pool, cost, self.queue, start, goal);
+        let (path, cost) = match self.pair {
+            PairSearch::Bidirectional => bidir::bidirectional_pair(&self.bi_pool, cost, self.queue, start, goal)?,
+            PairSearch::Forward => search::dijkstra_pair(&self.pool, cost, self.queue, start, goal),
+        };
         Some(Plan { path, cost })
     }
 

@@ -45,6 +45,7 @@
 //! whichever the queue settles first.
 
 mod astar;
+mod bidir;
 mod dijkstra;
 mod params;
 mod queue;
@@ -55,7 +56,7 @@ mod proptests;
 
 pub use astar::AStarPlanner;
 pub use dijkstra::DijkstraPlanner;
-pub use params::{AStarParams, DijkstraParams};
+pub use params::{AStarParams, DijkstraParams, PairSearch};
 pub use search::{QueueKind, unreached_field};
 
 use alfd_framework::error::{ConfigError, RegistryError};
@@ -147,7 +148,9 @@ fn plan_grouped(
 fn planners() -> Vec<(&'static str, Box<dyn Planner>)> {
     let mut v: Vec<(&'static str, Box<dyn Planner>)> = Vec::new();
     for q in [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary] {
-        v.push(("dijkstra", Box::new(DijkstraPlanner::new(DijkstraParams { queue: q }).unwrap())));
+        for pair in [PairSearch::Bidirectional, PairSearch::Forward] {
+            v.push(("dijkstra", Box::new(DijkstraPlanner::new(DijkstraParams { queue: q, pair }).unwrap())));
+        }
     }
     for q in [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary] {
         v.push(("a-star", Box::new(AStarPlanner::new(AStarParams { queue: q }).unwrap())));

@@ -5,30 +5,67 @@ use alfd_framework::error::ParamError;
 use alfd_framework::params::{Params, check};
 use serde::{Deserialize, Serialize};
 
+/// How [`DijkstraPlanner`](super::DijkstraPlanner) answers a single pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PairSearch {
+    /// Forward search from the start and backward search from the goal,
+    /// stopped once the two queue minima sum to at least the best meeting
+    /// cost (exact; settles about two half-radius regions instead of one
+    /// full-radius region).
+    #[default]
+    Bidirectional,
+    /// One forward search from the start, stopped when the goal is settled.
+    Forward,
+}
+
+impl PairSearch {
+    /// The TOML spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Bidirectional => "bidirectional",
+            Self::Forward => "forward",
+        }
+    }
+}
+
 /// Parameters of [`DijkstraPlanner`](super::DijkstraPlanner).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DijkstraParams {
-    /// Priority queue: `bucket` (default; falls back to `radix` when the cost
-    /// range is too wide), `radix` or `binary`.
+    /// Priority queue: `bucket` (default; a coarse ring with an exact heap
+    /// per bucket when the cost range is too wide for Dial buckets), `radix`
+    /// or `binary`.
     pub queue: QueueKind,
+    /// Single-pair search: `bidirectional` (default) or `forward`. Batches
+    /// sharing a start and one-to-all fields always search forward.
+    pub pair: PairSearch,
 }
 
 impl Default for DijkstraParams {
     fn default() -> Self {
-        Self { queue: QueueKind::Bucket }
+        Self { queue: QueueKind::Bucket, pair: PairSearch::Bidirectional }
     }
 }
 
 impl Params for DijkstraParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[(
-        "queue",
-        "priority queue, all exact: \"bucket\" (Dial buckets of width min_cost; radix when sqrt(2) max_cost / \
-         min_cost > 65533), \"radix\" (radix heap on the f64 key bits) or \"binary\" (binary heap, for comparison)",
-    )];
+    const DOCS: &'static [(&'static str, &'static str)] = &[
+        (
+            "queue",
+            "priority queue, all exact: \"bucket\" (Dial buckets of width min_cost; when sqrt(2) max_cost / \
+             min_cost > 65533, 4096 wider buckets each drained through a binary heap), \"radix\" (radix heap on \
+             the f64 key bits) or \"binary\" (binary heap, for comparison)",
+        ),
+        (
+            "pair",
+            "single-pair search, both exact: \"bidirectional\" (from both ends, stopped when the queue minima sum \
+             to the best meeting cost) or \"forward\" (from the start until the goal is settled)",
+        ),
+    ];
 
     fn validate(&self) -> Result<(), ParamError> {
-        check::one_of("queue", self.queue.as_str(), &["bucket", "radix", "binary"])
+        check::one_of("queue", self.queue.as_str(), &["bucket", "radix", "binary"])?;
+        check::one_of("pair", self.pair.as_str(), &["bidirectional", "forward"])
     }
 }
 
@@ -76,7 +113,9 @@ mod tests {
     fn every_queue_is_valid_for_both() {
         for queue in [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary] {
             assert!(AStarParams { queue }.validate().is_ok());
-            assert!(DijkstraParams { queue }.validate().is_ok());
+            for pair in [PairSearch::Bidirectional, PairSearch::Forward] {
+                assert!(DijkstraParams { queue, pair }.validate().is_ok());
+            }
         }
     }
 
@@ -87,5 +126,8 @@ mod tests {
         assert!(toml::from_str::<DijkstraParams>("queue = \"fibonacci\"").is_err());
         assert!(toml::from_str::<DijkstraParams>("heap = \"radix\"").is_err());
         assert_eq!(toml::from_str::<DijkstraParams>("").unwrap(), DijkstraParams::default());
+        let p: DijkstraParams = toml::from_str("pair = \"forward\"").unwrap();
+        assert_eq!((p.queue, p.pair), (QueueKind::Bucket, PairSearch::Forward));
+        assert!(toml::from_str::<DijkstraParams>("pair = \"both\"").is_err());
     }
 }

@@ -2,9 +2,10 @@
 //! random grids, agreement between all planners and with their own
 //! distance fields, and validity of the returned paths.
 
-use super::planners;
+use super::{DijkstraParams, DijkstraPlanner, PairSearch, QueueKind, planners};
 use alfd_framework::grid::{Cell, CostGrid, Shape};
 use alfd_framework::planner::NEIGHBOURS;
+use alfd_framework::planner::Planner;
 use proptest::prelude::*;
 
 /// Bellman–Ford over every directed 8-neighbour edge until nothing improves.
@@ -55,8 +56,36 @@ fn grid_and_start() -> impl Strategy<Value = (CostGrid, Cell)> {
         })
 }
 
+/// A random grid of 1..=16 × 1..=16 cells with log-uniform costs spanning
+/// `e^±8` (as learned log-linear costmaps do, too wide for Dial buckets),
+/// a start and a goal.
+fn wide_grid_and_pair() -> impl Strategy<Value = (CostGrid, Cell, Cell)> {
+    (1usize..=16, 1usize..=16)
+        .prop_flat_map(|(r, c)| (Just(r), Just(c), prop::collection::vec(-8.0f64..=8.0, r * c), 0..r, 0..c, 0..r, 0..c))
+        .prop_map(|(r, c, logs, sr, sc, gr, gc)| {
+            let costs = logs.into_iter().map(f64::exp).collect();
+            let g = CostGrid::new(Shape::new(r, c), costs).expect("costs in [e^-8, e^8]");
+            (g, Cell::new(sr as u32, sc as u32), Cell::new(gr as u32, gc as u32))
+        })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn pair_searches_match_bellman_ford_on_wide_cost_ranges((g, start, goal) in wide_grid_and_pair()) {
+        let s = g.shape();
+        let want = bellman_ford(&g, start)[s.index(goal)];
+        for queue in [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary] {
+            for pair in [PairSearch::Bidirectional, PairSearch::Forward] {
+                let p = DijkstraPlanner::new(DijkstraParams { queue, pair }).expect("valid params");
+                let plan = p.plan(&g, start, goal).expect("inside the grid");
+                prop_assert!(close(plan.cost, want), "{queue:?}/{pair:?} {start:?}->{goal:?}: {} vs {want}", plan.cost);
+                prop_assert!(valid_path(&plan.path, start, goal, s), "{queue:?}/{pair:?}: invalid path {:?}", plan.path);
+                prop_assert_eq!(g.path_cost(&plan.path), plan.cost);
+            }
+        }
+    }
 
     #[test]
     fn planners_match_bellman_ford((g, start) in grid_and_start()) {

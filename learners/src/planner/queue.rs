@@ -80,11 +80,15 @@ pub(crate) struct BucketQueue {
     pub mask: u64,
     /// 1 / bucket width.
     pub inv_width: f64,
-    /// Entries left in the ring (the kernels set it on exit).
+    /// Entries left in the ring and the heap (the kernels set it on exit).
     pub len: usize,
+    /// Exact-order heap for the current bucket when the ring is *coarse*
+    /// (width above the smallest edge cost); ties by node index.
+    pub heap: BinaryHeap<Reverse<(u64, u32)>>,
 }
 
-/// Largest ring the bucket queues are used with; wider cost ranges use the radix heap.
+/// Largest ring the bucket queues are used with; wider cost ranges use a
+/// coarse ring (see [`ring_for`]) or the radix heap.
 pub(crate) const MAX_BUCKETS: usize = 1 << 16;
 
 /// Number of buckets needed for bucket width `width` and a pending-key span
@@ -103,6 +107,36 @@ pub(crate) fn buckets_needed(width: f64, span: f64, cells: usize) -> Option<usiz
     Some((n.ceil() as usize + 2).next_power_of_two())
 }
 
+/// Layout of a bucket ring for one Dijkstra search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Ring {
+    /// Bucket width.
+    pub width: f64,
+    /// Number of buckets (a power of two).
+    pub buckets: usize,
+    /// True when `width` exceeds the smallest edge cost: the current bucket
+    /// is then drained through an exact heap.
+    pub coarse: bool,
+}
+
+/// Pending keys of a coarse ring span at most this many buckets.
+pub(crate) const COARSE_BUCKETS: usize = 1 << 12;
+
+/// The ring for a Dijkstra search whose edges cost at least `min_edge` and
+/// whose pending keys span at most `span`, on `cells` cells: Dial buckets of
+/// width `min_edge` when at most [`MAX_BUCKETS`] are needed, otherwise
+/// [`COARSE_BUCKETS`] buckets of width `span / (COARSE_BUCKETS - 4)` with
+/// an exact heap for the current bucket. `None` when neither fits (a span
+/// that is not finite, or keys beyond the exact range of [`bucket_index`]).
+pub(crate) fn ring_for(min_edge: f64, span: f64, cells: usize) -> Option<Ring> {
+    if let Some(n) = buckets_needed(min_edge, span, cells) {
+        return Some(Ring { width: min_edge, buckets: n, coarse: false });
+    }
+    let width = span / (COARSE_BUCKETS - 4) as f64;
+    let n = buckets_needed(width, span, cells)?;
+    Some(Ring { width, buckets: n, coarse: true })
+}
+
 /// Prepares an empty ring of `n` (a power of two) buckets of width `width`.
 fn configure_ring(buckets: &mut Vec<Vec<Item>>, mask: &mut u64, inv_width: &mut f64, width: f64, n: usize) {
     debug_assert!(n.is_power_of_two());
@@ -119,6 +153,7 @@ impl BucketQueue {
     pub fn clear(&mut self) {
         if self.len > 0 {
             self.buckets.iter_mut().for_each(Vec::clear);
+            self.heap.clear();
         }
         self.len = 0;
     }

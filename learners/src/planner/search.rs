@@ -9,10 +9,13 @@
 //! to [`CostGrid::edge_cost`] (halving is exact), so a path's
 //! [`CostGrid::path_cost`] equals the distance the search reports.
 
-use super::queue::{BinaryQueue, BucketQueue, Item, MonotoneQueue, RadixHeap, bucket_index, buckets_needed, grow_ring};
+use super::queue::{
+    BinaryQueue, BucketQueue, Item, MonotoneQueue, RadixHeap, Ring, bucket_index, buckets_needed, grow_ring, ring_for,
+};
 use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
 use alfd_framework::planner::{DistanceField, NEIGHBOURS, NO_PRED};
 use serde::{Deserialize, Serialize};
+use std::cmp::Reverse;
 use std::sync::Mutex;
 
 /// Which priority queue a search uses. All are exact.
@@ -42,13 +45,13 @@ impl QueueKind {
     }
 }
 
-const SQRT2: f64 = std::f64::consts::SQRT_2;
+pub(crate) const SQRT2: f64 = std::f64::consts::SQRT_2;
 /// Step lengths in [`NEIGHBOURS`] order.
-const STEP: [f64; 8] = [SQRT2, 1.0, SQRT2, 1.0, 1.0, SQRT2, 1.0, SQRT2];
+pub(crate) const STEP: [f64; 8] = [SQRT2, 1.0, SQRT2, 1.0, 1.0, SQRT2, 1.0, SQRT2];
 
 /// Padded-index offsets of the 8 neighbours, in [`NEIGHBOURS`] order.
 #[inline]
-fn offsets(width: usize) -> [isize; 8] {
+pub(crate) fn offsets(width: usize) -> [isize; 8] {
     let w = width as isize;
     NEIGHBOURS.map(|(dr, dc)| dr as isize * w + dc as isize)
 }
@@ -171,21 +174,52 @@ impl Workspace {
     }
 }
 
-/// A pool of workspaces shared by the threads using one planner.
-#[derive(Debug, Default)]
-pub(crate) struct WorkspacePool {
-    free: Mutex<Vec<Workspace>>,
+/// A reusable per-thread search workspace for one grid shape.
+pub(crate) trait Reusable {
+    /// A fresh workspace for `shape`.
+    fn fresh(shape: Shape) -> Self;
+    /// The shape it is sized for.
+    fn shape(&self) -> Shape;
+    /// Resizes it for `shape` (a no-op when it already has that shape).
+    fn reshape(&mut self, shape: Shape);
 }
 
-impl WorkspacePool {
+impl Reusable for Workspace {
+    fn fresh(shape: Shape) -> Self {
+        Self::new(shape)
+    }
+    fn shape(&self) -> Shape {
+        self.shape
+    }
+    fn reshape(&mut self, shape: Shape) {
+        Workspace::reshape(self, shape);
+    }
+}
+
+/// A pool of workspaces shared by the threads using one planner.
+#[derive(Debug)]
+pub(crate) struct Pool<W> {
+    free: Mutex<Vec<W>>,
+}
+
+impl<W> Default for Pool<W> {
+    fn default() -> Self {
+        Self { free: Mutex::new(Vec::new()) }
+    }
+}
+
+/// The pool of forward-search workspaces.
+pub(crate) type WorkspacePool = Pool<Workspace>;
+
+impl<W: Reusable> Pool<W> {
     /// Runs `f` with a workspace for `shape`, taken from the pool (one of the
     /// same shape when there is one) and returned afterwards.
-    pub fn with<R>(&self, shape: Shape, f: impl FnOnce(&mut Workspace) -> R) -> R {
+    pub fn with<R>(&self, shape: Shape, f: impl FnOnce(&mut W) -> R) -> R {
         let taken = {
             // A poisoned lock only means another query panicked; the pool's
             // buffers are reset before every use, so they are still valid.
             let mut free = self.free.lock().unwrap_or_else(|e| e.into_inner());
-            match free.iter().rposition(|w| w.shape == shape) {
+            match free.iter().rposition(|w| w.shape() == shape) {
                 Some(i) => Some(free.swap_remove(i)),
                 None => free.pop(),
             }
@@ -195,7 +229,7 @@ impl WorkspacePool {
                 w.reshape(shape);
                 w
             }
-            None => Workspace::new(shape),
+            None => W::fresh(shape),
         };
         let r = f(&mut ws);
         let mut free = self.free.lock().unwrap_or_else(|e| e.into_inner());
@@ -294,11 +328,16 @@ fn dijkstra_kernel<Q: MonotoneQueue, S: Stop, const TRACK: bool>(
 /// the 8 neighbours unrolled. Same contract and invariants as
 /// [`dijkstra_kernel`]; see [`BucketQueue`] for why bucket order is exact.
 ///
-/// Bucket `b` holds keys `x = key / min_cost` with `round(x) = b`, a closed
-/// interval of width 1 at most, so an edge (cost `>= min_cost`) out of the
-/// current bucket cannot strictly improve a key in that same bucket.
+/// Bucket `b` holds keys `x = key / width` with `round(x) = b`, a closed
+/// interval of width 1 at most. With `COARSE = false` the width is at most
+/// the smallest edge cost, so an edge out of the current bucket cannot
+/// strictly improve a key in that same bucket and the bucket's entries may
+/// be settled in any order (Dial). With `COARSE = true` the width is larger
+/// (wide cost ranges, [`ring_for`]): the current bucket is drained through
+/// an exact heap, and entries pushed into it join the heap, so nodes are
+/// settled in exact key order.
 #[inline(never)]
-fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
+fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool, const COARSE: bool>(
     b: Buffers<'_>,
     q: &mut BucketQueue,
     start: usize,
@@ -309,6 +348,7 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
     let inv = q.inv_width;
     let mut mask = q.mask;
     let buckets = &mut q.buckets;
+    let heap = &mut q.heap;
     dist[start] = 0.0;
     pred[start] = NO_PRED;
     if TRACK {
@@ -319,7 +359,21 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
     let mut pending = 1usize;
     loop {
         let slot = (cur & mask) as usize;
-        while let Some(it) = buckets[slot].pop() {
+        if COARSE {
+            heap.extend(buckets[slot].drain(..).map(|it| Reverse((it.key.to_bits(), it.node))));
+        }
+        loop {
+            let it = if COARSE {
+                match heap.pop() {
+                    Some(Reverse((k, node))) => Item { key: f64::from_bits(k), node },
+                    None => break,
+                }
+            } else {
+                match buckets[slot].pop() {
+                    Some(it) => it,
+                    None => break,
+                }
+            };
             pending -= 1;
             let u = it.node as usize;
             let du = dist[u];
@@ -344,10 +398,14 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
                         dist[v] = nd;
                         pred[v] = $k;
                         let bk = bucket_index(nd, inv);
-                        if bk - cur > mask {
-                            mask = grow_ring(buckets, mask, inv, cur, bk);
+                        if COARSE && bk == cur {
+                            heap.push(Reverse((nd.to_bits(), v as u32)));
+                        } else {
+                            if bk - cur > mask {
+                                mask = grow_ring(buckets, mask, inv, cur, bk);
+                            }
+                            buckets[(bk & mask) as usize].push(Item { key: nd, node: v as u32 });
                         }
-                        buckets[(bk & mask) as usize].push(Item { key: nd, node: v as u32 });
                         pending += 1;
                     }
                 }};
@@ -505,27 +563,45 @@ fn astar_kernel<Q: MonotoneQueue>(
 }
 
 /// The queue to use on `cost` for `kind`, with the bucket queue configured.
-enum Chosen {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Chosen {
+    /// Dial buckets of width `min_cost`.
     Bucket,
+    /// A coarse ring with an exact heap for the current bucket.
+    CoarseBucket,
+    /// The radix heap.
     Radix,
+    /// The binary heap.
     Binary,
 }
 
-fn choose(ws: &mut Workspace, cost: &CostGrid, kind: QueueKind) -> Chosen {
+/// The bucket ring a Dijkstra search on `cost` uses (`None`: radix heap).
+pub(crate) fn dijkstra_ring(cost: &CostGrid) -> Option<Ring> {
+    ring_for(cost.min_cost(), SQRT2 * cost.max_cost(), cost.shape().len())
+}
+
+/// Which kernel a Dijkstra search on `cost` with `kind` runs, and the ring
+/// to configure for the bucket kernels.
+pub(crate) fn chosen(cost: &CostGrid, kind: QueueKind) -> (Chosen, Option<Ring>) {
     match kind {
-        QueueKind::Bucket => {
-            let width = cost.min_cost();
-            match buckets_needed(width, SQRT2 * cost.max_cost(), cost.shape().len()) {
-                Some(n) => {
-                    ws.bucket.configure(width, n);
-                    Chosen::Bucket
-                }
-                None => Chosen::Radix,
-            }
-        }
-        QueueKind::Radix => Chosen::Radix,
-        QueueKind::Binary => Chosen::Binary,
+        QueueKind::Bucket => match dijkstra_ring(cost) {
+            Some(ring) if ring.coarse => (Chosen::CoarseBucket, Some(ring)),
+            Some(ring) => (Chosen::Bucket, Some(ring)),
+            None => (Chosen::Radix, None),
+        },
+        QueueKind::Radix => (Chosen::Radix, None),
+        QueueKind::Binary => (Chosen::Binary, None),
     }
+}
+
+/// Configures the workspace's bucket queue for a Dijkstra search on `cost`
+/// and says which kernel to run.
+fn choose(ws: &mut Workspace, cost: &CostGrid, kind: QueueKind) -> Chosen {
+    let (which, ring) = chosen(cost, kind);
+    if let Some(ring) = ring {
+        ws.bucket.configure(ring.width, ring.buckets);
+    }
+    which
 }
 
 /// Runs a Dijkstra search in `ws` with the chosen queue.
@@ -539,7 +615,8 @@ fn run_dijkstra<S: Stop, const TRACK: bool>(
     let Workspace { dist, pred, touched, bucket, radix, binary, .. } = ws;
     let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
     match which {
-        Chosen::Bucket => dijkstra_bucket_kernel::<S, TRACK>(b, bucket, start, stop),
+        Chosen::Bucket => dijkstra_bucket_kernel::<S, TRACK, false>(b, bucket, start, stop),
+        Chosen::CoarseBucket => dijkstra_bucket_kernel::<S, TRACK, true>(b, bucket, start, stop),
         Chosen::Radix => dijkstra_kernel::<_, S, TRACK>(b, radix, start, stop),
         Chosen::Binary => dijkstra_kernel::<_, S, TRACK>(b, binary, start, stop),
     }

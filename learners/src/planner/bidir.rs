@@ -1,0 +1,540 @@
+//! Exact bidirectional Dijkstra for single pairs.
+//!
+//! A forward search from the start and a backward search from the goal run
+//! on the same grid (its edges are symmetric: `(h[u] + h[v]) · step` is the
+//! same both ways, bit for bit). Each keeps its own label `d[v][side]` and
+//! queue. Whenever a side scans an edge `u → v`, `d[u][side] + w(u, v) +
+//! d[v][other]` is the cost of a start–goal path through that edge (`+inf`
+//! while `v` has no label from the other side); `μ` is the smallest such
+//! cost seen, with its meeting edge.
+//!
+//! **Stop rule.** The search stops once `lb_f + lb_b >= μ`, where `lb_s` is
+//! a lower bound on every key pending on side `s` (`+inf` when its queue is
+//! empty). Then `μ` is optimal: take an optimal path `P` of cost `L < μ`
+//! and its last cell `x` with true forward distance `< lb_f`; `x` is settled
+//! forward (every cell nearer than all pending keys is), and the next cell
+//! `y` has a true backward distance `≤ L − lb_f < lb_b`, so it is settled
+//! backward. Whichever of the two was scanned second saw the other's final
+//! label across the edge `x → y`, so `μ ≤ L`, a contradiction. (If all of
+//! `P` is nearer than `lb_f`, the goal itself was labelled forward through
+//! its predecessor on `P` while carrying its backward label 0.) Bucket
+//! queues give `lb` = the exhausted bucket's lower edge, rounded down by
+//! half a bucket; heaps give the last popped key.
+//!
+//! **Balance.** The side with fewer pending queue entries advances (Pohl's
+//! cardinality rule), one bucket (bucket queues) or one entry (heaps) at a
+//! time: a search from a corner then grows further than one from the middle
+//! of the map, which settles fewer cells than equal radii would.
+//!
+//! **Path.** Forward predecessors from the meeting edge's forward end back
+//! to the start, the edge, then backward predecessors to the goal. A label
+//! that improved after `μ` was recorded only makes the traced path cheaper,
+//! and no start–goal path is cheaper than `μ`, so the path is optimal; its
+//! reported cost is its [`CostGrid::path_cost`].
+
+use super::QueueKind;
+use super::queue::{BinaryQueue, BucketQueue, Item, MonotoneQueue, RadixHeap, bucket_index, grow_ring};
+use super::search::{Chosen, Pool, Reusable, SQRT2, STEP, chosen, offsets};
+use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
+use alfd_framework::planner::NO_PRED;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+const INF: f64 = f64::INFINITY;
+/// Side index of the forward search (from the start).
+const FWD: usize = 0;
+/// Side index of the backward search (from the goal).
+const BWD: usize = 1;
+
+/// Reusable buffers of a bidirectional search: both sides' labels and
+/// predecessor codes interleaved per padded cell (one cache line serves the
+/// meeting test), the touched cells, and a queue pair of each kind.
+#[derive(Debug)]
+pub(crate) struct BiWorkspace {
+    shape: Shape,
+    /// `[forward, backward]` labels per padded cell; `+inf` when unlabelled.
+    d: Vec<[f64; 2]>,
+    /// `[forward, backward]` predecessor codes (valid where the label is finite).
+    p: Vec<[u8; 2]>,
+    /// Padded cells labelled by either side in this query.
+    touched: Vec<u32>,
+    bucket: [BucketQueue; 2],
+    radix: [RadixHeap; 2],
+    binary: [BinaryQueue; 2],
+}
+
+impl Reusable for BiWorkspace {
+    fn fresh(shape: Shape) -> Self {
+        let n = (shape.rows + 2) * (shape.cols + 2);
+        Self {
+            shape,
+            d: vec![[INF; 2]; n],
+            p: vec![[NO_PRED; 2]; n],
+            touched: Vec::new(),
+            bucket: Default::default(),
+            radix: Default::default(),
+            binary: Default::default(),
+        }
+    }
+    fn shape(&self) -> Shape {
+        self.shape
+    }
+    fn reshape(&mut self, shape: Shape) {
+        if self.shape != shape {
+            let n = (shape.rows + 2) * (shape.cols + 2);
+            self.shape = shape;
+            self.d.clear();
+            self.d.resize(n, [INF; 2]);
+            self.p.clear();
+            self.p.resize(n, [NO_PRED; 2]);
+            self.touched.clear();
+        }
+    }
+}
+
+impl BiWorkspace {
+    /// Makes every label `+inf` again (only the touched cells were written).
+    fn reset(&mut self) {
+        for &i in &self.touched {
+            self.d[i as usize] = [INF; 2];
+        }
+        self.touched.clear();
+    }
+}
+
+/// The pool of bidirectional workspaces.
+pub(crate) type BiPool = Pool<BiWorkspace>;
+
+/// The best start–goal path seen: its cost `mu` through the edge `a → b`,
+/// `a` labelled forward and `b` backward.
+#[derive(Debug, Clone, Copy)]
+struct Meet {
+    mu: f64,
+    a: usize,
+    b: usize,
+}
+
+/// What both sides search on.
+struct Shared<'a> {
+    h: &'a [f64],
+    w: usize,
+    d: &'a mut [[f64; 2]],
+    p: &'a mut [[u8; 2]],
+    touched: &'a mut Vec<u32>,
+    meet: Meet,
+}
+
+/// One side's bucket ring, with its state kept out of the queue struct.
+struct BucketSide<'a> {
+    buckets: &'a mut Vec<Vec<Item>>,
+    heap: &'a mut BinaryHeap<Reverse<(u64, u32)>>,
+    mask: u64,
+    cur: u64,
+    pending: usize,
+    /// Lower bound on every pending key (`+inf` when none is pending).
+    lb: f64,
+}
+
+impl<'a> BucketSide<'a> {
+    fn new(q: &'a mut BucketQueue, start: usize) -> Self {
+        q.clear();
+        let cur = bucket_index(0.0, q.inv_width);
+        let mask = q.mask;
+        q.buckets[(cur & mask) as usize].push(Item { key: 0.0, node: start as u32 });
+        Self { buckets: &mut q.buckets, heap: &mut q.heap, mask, cur, pending: 1, lb: 0.0 }
+    }
+}
+
+/// Settles the current bucket of side `S` and moves to the next one; see
+/// `dijkstra_bucket_kernel` in `search.rs` for the bucket invariants
+/// (`COARSE` drains the bucket through an exact heap).
+#[inline(always)]
+fn scan_bucket<const S: usize, const COARSE: bool>(
+    sh: &mut Shared<'_>,
+    side: &mut BucketSide<'_>,
+    inv: f64,
+    width: f64,
+) {
+    let (h, w) = (sh.h, sh.w);
+    let Shared { d, p, touched, meet, .. } = sh;
+    let cur = side.cur;
+    let mut mask = side.mask;
+    let mut pending = side.pending;
+    let mut mu = meet.mu;
+    let slot = (cur & mask) as usize;
+    let buckets = &mut *side.buckets;
+    let heap = &mut *side.heap;
+    if COARSE {
+        heap.extend(buckets[slot].drain(..).map(|it| Reverse((it.key.to_bits(), it.node))));
+    }
+    loop {
+        let it = if COARSE {
+            match heap.pop() {
+                Some(Reverse((k, node))) => Item { key: f64::from_bits(k), node },
+                None => break,
+            }
+        } else {
+            match buckets[slot].pop() {
+                Some(it) => it,
+                None => break,
+            }
+        };
+        pending -= 1;
+        let u = it.node as usize;
+        let du = d[u][S];
+        if it.key > du {
+            continue;
+        }
+        let hu = h[u];
+        macro_rules! relax {
+            ($k:expr, $v:expr, $step:expr) => {{
+                let v = $v;
+                let nd = du + (hu + h[v]) * $step;
+                let dv = d[v];
+                // The border's NaN edge cost fails both comparisons.
+                let through = nd + dv[1 - S];
+                if through < mu {
+                    mu = through;
+                    if S == FWD {
+                        (meet.a, meet.b) = (u, v);
+                    } else {
+                        (meet.a, meet.b) = (v, u);
+                    }
+                }
+                if nd < dv[S] {
+                    if dv[S] == INF && dv[1 - S] == INF {
+                        touched.push(v as u32);
+                    }
+                    d[v][S] = nd;
+                    p[v][S] = $k;
+                    let bk = bucket_index(nd, inv);
+                    if COARSE && bk == cur {
+                        heap.push(Reverse((nd.to_bits(), v as u32)));
+                    } else {
+                        if bk - cur > mask {
+                            mask = grow_ring(buckets, mask, inv, cur, bk);
+                        }
+                        buckets[(bk & mask) as usize].push(Item { key: nd, node: v as u32 });
+                    }
+                    pending += 1;
+                }
+            }};
+        }
+        // Interior cells have index >= w + 1, so none of these underflow.
+        relax!(0, u - w - 1, SQRT2);
+        relax!(1, u - w, 1.0);
+        relax!(2, u - w + 1, SQRT2);
+        relax!(3, u - 1, 1.0);
+        relax!(4, u + 1, 1.0);
+        relax!(5, u + w - 1, SQRT2);
+        relax!(6, u + w, 1.0);
+        relax!(7, u + w + 1, SQRT2);
+    }
+    meet.mu = mu;
+    side.mask = mask;
+    side.pending = pending;
+    // Pending keys now lie in buckets > cur, i.e. at or above
+    // (cur + 1/2) · width up to rounding; cur · width is safely below.
+    side.lb = if pending == 0 { INF } else { cur as f64 * width };
+    side.cur = cur + 1;
+}
+
+/// Bidirectional Dijkstra with a bucket ring per side.
+#[inline(never)]
+fn bucket_kernel<const COARSE: bool>(mut sh: Shared<'_>, qs: &mut [BucketQueue; 2], s: usize, t: usize) -> Meet {
+    let [qf, qb] = qs;
+    let (inv, width) = (qf.inv_width, 1.0 / qf.inv_width);
+    let mut f = BucketSide::new(qf, s);
+    let mut b = BucketSide::new(qb, t);
+    loop {
+        if f.lb + b.lb >= sh.meet.mu {
+            break;
+        }
+        if f.pending > 0 && (b.pending == 0 || f.pending <= b.pending) {
+            scan_bucket::<FWD, COARSE>(&mut sh, &mut f, inv, width);
+        } else if b.pending > 0 {
+            scan_bucket::<BWD, COARSE>(&mut sh, &mut b, inv, width);
+        } else {
+            break;
+        }
+    }
+    let (fm, fp, bm, bp) = (f.mask, f.pending, b.mask, b.pending);
+    (qf.mask, qf.len, qb.mask, qb.len) = (fm, fp, bm, bp);
+    sh.meet
+}
+
+/// Pops one entry of side `S` from `q` and scans it; returns the popped key
+/// (a lower bound on every key still pending, the queue being monotone) and
+/// the number of entries pushed.
+#[inline(always)]
+fn scan_one<const S: usize, Q: MonotoneQueue>(
+    sh: &mut Shared<'_>,
+    q: &mut Q,
+    off: &[isize; 8],
+) -> Option<(f64, usize)> {
+    let it = q.pop()?;
+    let u = it.node as usize;
+    let du = sh.d[u][S];
+    if it.key > du {
+        return Some((it.key, 0));
+    }
+    let hu = sh.h[u];
+    let mut pushed = 0;
+    for k in 0..8 {
+        let v = u.wrapping_add_signed(off[k]);
+        let nd = du + (hu + sh.h[v]) * STEP[k];
+        let dv = sh.d[v];
+        let through = nd + dv[1 - S];
+        if through < sh.meet.mu {
+            sh.meet = if S == FWD { Meet { mu: through, a: u, b: v } } else { Meet { mu: through, a: v, b: u } };
+        }
+        if nd < dv[S] {
+            if dv[S] == INF && dv[1 - S] == INF {
+                sh.touched.push(v as u32);
+            }
+            sh.d[v][S] = nd;
+            sh.p[v][S] = k as u8;
+            q.push(nd, v as u32);
+            pushed += 1;
+        }
+    }
+    Some((it.key, pushed))
+}
+
+/// Bidirectional Dijkstra with a monotone heap per side (radix or binary).
+#[inline(never)]
+fn heap_kernel<Q: MonotoneQueue>(mut sh: Shared<'_>, qf: &mut Q, qb: &mut Q, s: usize, t: usize) -> Meet {
+    let off = offsets(sh.w);
+    qf.clear(0.0);
+    qb.clear(0.0);
+    qf.push(0.0, s as u32);
+    qb.push(0.0, t as u32);
+    // Pending entries per side (stale ones included) and key lower bounds.
+    let (mut nf, mut nb) = (1usize, 1usize);
+    let (mut lbf, mut lbb) = (0.0f64, 0.0f64);
+    while lbf + lbb < sh.meet.mu {
+        if nf > 0 && (nb == 0 || nf <= nb) {
+            let Some((key, pushed)) = scan_one::<FWD, _>(&mut sh, qf, &off) else { break };
+            nf = nf - 1 + pushed;
+            lbf = if nf == 0 { INF } else { key };
+        } else if nb > 0 {
+            let Some((key, pushed)) = scan_one::<BWD, _>(&mut sh, qb, &off) else { break };
+            nb = nb - 1 + pushed;
+            lbb = if nb == 0 { INF } else { key };
+        } else {
+            break;
+        }
+    }
+    sh.meet
+}
+
+/// Optimal single-pair plan by bidirectional Dijkstra; cells must be inside.
+/// `None` only if the goal is unreachable (never on a cost grid).
+pub(crate) fn bidirectional_pair(
+    pool: &BiPool,
+    cost: &CostGrid,
+    kind: QueueKind,
+    start: Cell,
+    goal: Cell,
+) -> Option<(Vec<Cell>, f64)> {
+    if start == goal {
+        return Some((vec![start], 0.0));
+    }
+    let pad = cost.padded_half();
+    let (s, t) = (pad.index(start), pad.index(goal));
+    pool.with(cost.shape(), |ws| {
+        ws.reset();
+        let (which, ring) = chosen(cost, kind);
+        if let Some(ring) = ring {
+            ws.bucket.iter_mut().for_each(|q| q.configure(ring.width, ring.buckets));
+        }
+        for (x, side) in [(s, FWD), (t, BWD)] {
+            ws.d[x][side] = 0.0;
+            ws.p[x][side] = NO_PRED;
+            ws.touched.push(x as u32);
+        }
+        let BiWorkspace { d, p, touched, bucket, radix, binary, .. } = ws;
+        let sh = Shared { h: &pad.half, w: pad.width, d, p, touched, meet: Meet { mu: INF, a: s, b: t } };
+        let meet = match which {
+            Chosen::Bucket => bucket_kernel::<false>(sh, bucket, s, t),
+            Chosen::CoarseBucket => bucket_kernel::<true>(sh, bucket, s, t),
+            Chosen::Radix => {
+                let [qf, qb] = radix;
+                heap_kernel(sh, qf, qb, s, t)
+            }
+            Chosen::Binary => {
+                let [qf, qb] = binary;
+                heap_kernel(sh, qf, qb, s, t)
+            }
+        };
+        if !meet.mu.is_finite() {
+            return None;
+        }
+        let path = trace(ws, pad, s, t, meet);
+        let c = cost.path_cost(&path);
+        Some((path, c))
+    })
+}
+
+/// Start → `meet.a` along forward predecessors, then `meet.b` → goal along
+/// backward ones.
+fn trace(ws: &BiWorkspace, pad: &PaddedHalfCost, s: usize, t: usize, meet: Meet) -> Vec<Cell> {
+    let off = offsets(pad.width);
+    let mut path = Vec::new();
+    let mut v = meet.a;
+    path.push(pad.cell(v));
+    while v != s {
+        v = v.wrapping_add_signed(-off[ws.p[v][FWD] as usize]);
+        path.push(pad.cell(v));
+    }
+    path.reverse();
+    let mut v = meet.b;
+    path.push(pad.cell(v));
+    while v != t {
+        v = v.wrapping_add_signed(-off[ws.p[v][BWD] as usize]);
+        path.push(pad.cell(v));
+    }
+    path
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::search::{WorkspacePool, dijkstra_pair, dijkstra_ring};
+    use alfd_framework::planner::Planner;
+    use alfd_framework::test_utils::SimpleDijkstra;
+    use rand::{Rng, SeedableRng};
+
+    const KINDS: [QueueKind; 3] = [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary];
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
+    }
+
+    /// Costs `exp(x)` for smooth-ish random `x` in about `[-spread, spread]`.
+    fn log_grid(rows: usize, cols: usize, seed: u64, spread: f64) -> CostGrid {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let coarse: Vec<f64> = (0..(rows / 4 + 2) * (cols / 4 + 2)).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let v = (0..rows * cols)
+            .map(|i| {
+                let (r, c) = (i / cols, i % cols);
+                let x = 0.7 * coarse[(r / 4) * (cols / 4 + 2) + c / 4] + 0.3 * rng.gen_range(-1.0..1.0);
+                (spread * x).exp()
+            })
+            .collect();
+        CostGrid::new(Shape::new(rows, cols), v).unwrap()
+    }
+
+    /// Cells labelled by the last query run in `pool` (either side).
+    fn labelled(pool: &BiPool, shape: Shape) -> usize {
+        pool.with(shape, |ws| ws.d.iter().filter(|l| l[0] < INF || l[1] < INF).count())
+    }
+
+    #[test]
+    fn exact_on_wide_and_narrow_cost_ranges_with_every_queue() {
+        for (seed, spread) in [(1, 8.0), (2, 0.5), (3, 3.0)] {
+            let g = log_grid(48, 61, seed, spread);
+            let wide = spread == 8.0;
+            assert_eq!(dijkstra_ring(&g).is_some_and(|r| r.coarse), wide, "the e^±8 grid needs the coarse ring");
+            let pool = BiPool::default();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            for _ in 0..6 {
+                let s = Cell::new(rng.gen_range(0..48), rng.gen_range(0..61));
+                let reference = SimpleDijkstra.distances(&g, s);
+                for _ in 0..5 {
+                    let t = Cell::new(rng.gen_range(0..48), rng.gen_range(0..61));
+                    for kind in KINDS {
+                        let (path, c) = bidirectional_pair(&pool, &g, kind, s, t).unwrap();
+                        assert!(
+                            close(c, reference.cost_to(t)),
+                            "{kind:?} {s:?}->{t:?}: {c} vs {}",
+                            reference.cost_to(t)
+                        );
+                        assert_eq!(path.first(), Some(&s));
+                        assert_eq!(path.last(), Some(&t));
+                        assert!(path.windows(2).all(|w| w[0].chebyshev(w[1]) == 1));
+                        assert_eq!(g.path_cost(&path), c);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn exact_with_many_ties() {
+        // Constant and two-valued costs: many equal keys and equal-cost paths.
+        for (seed, costs) in [(4, &[1.0][..]), (5, &[1.0, 1.0, 3.0][..]), (6, &[0.5, 8.0][..])] {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let v = (0..30 * 30).map(|_| costs[rng.gen_range(0..costs.len())]).collect();
+            let g = CostGrid::new(Shape::new(30, 30), v).unwrap();
+            let pool = BiPool::default();
+            let s = Cell::new(7, 3);
+            let reference = SimpleDijkstra.distances(&g, s);
+            for i in 0..900 {
+                let t = g.shape().cell(i);
+                for kind in KINDS {
+                    let (path, c) = bidirectional_pair(&pool, &g, kind, s, t).unwrap();
+                    assert!(close(c, reference.cost_to(t)), "{kind:?} to {t:?}");
+                    assert!(close(g.path_cost(&path), c));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn corridors_neighbours_and_equal_ends() {
+        let pool = BiPool::default();
+        let row = CostGrid::new(Shape::new(1, 9), (1..=9).map(f64::from).collect()).unwrap();
+        let col = CostGrid::new(Shape::new(7, 1), vec![2.0; 7]).unwrap();
+        for kind in KINDS {
+            let (path, c) = bidirectional_pair(&pool, &row, kind, Cell::new(0, 8), Cell::new(0, 0)).unwrap();
+            assert_eq!(path.len(), 9);
+            assert_eq!(c, row.path_cost(&path));
+            assert!(close(c, 40.0), "sum of (i + i+1)/2 for i in 1..9");
+            let (path, c) = bidirectional_pair(&pool, &col, kind, Cell::new(0, 0), Cell::new(6, 0)).unwrap();
+            assert_eq!((path.len(), c), (7, 12.0));
+            let (path, c) = bidirectional_pair(&pool, &row, kind, Cell::new(0, 3), Cell::new(0, 4)).unwrap();
+            assert_eq!((path, c), (vec![Cell::new(0, 3), Cell::new(0, 4)], 4.5));
+            let (path, c) = bidirectional_pair(&pool, &col, kind, Cell::new(2, 0), Cell::new(2, 0)).unwrap();
+            assert_eq!((path, c), (vec![Cell::new(2, 0)], 0.0));
+        }
+    }
+
+    #[test]
+    fn settles_less_than_the_forward_search() {
+        // Uniform 201 x 201 grid, pair across the middle: the forward search
+        // labels an octagon of radius ~80, the bidirectional one two of ~40
+        // (half the area), none of them clipped by the border.
+        let g = CostGrid::constant(Shape::new(201, 201), 1.0).unwrap();
+        let (s, t) = (Cell::new(100, 60), Cell::new(100, 140));
+        for kind in KINDS {
+            let bi = BiPool::default();
+            let (_, c) = bidirectional_pair(&bi, &g, kind, s, t).unwrap();
+            assert_eq!(c, 80.0);
+            let fwd = WorkspacePool::default();
+            let (_, cf) = dijkstra_pair(&fwd, &g, kind, s, t);
+            assert_eq!(cf, 80.0);
+            let forward = fwd.with(g.shape(), |ws| ws.dist.iter().filter(|d| d.is_finite()).count());
+            let both = labelled(&bi, g.shape());
+            assert!((both as f64) < 0.6 * forward as f64, "{kind:?}: {both} labelled vs {forward} forward");
+        }
+    }
+
+    #[test]
+    fn workspace_reuse_across_shapes_is_clean() {
+        let pool = BiPool::default();
+        let a = log_grid(40, 40, 7, 8.0);
+        let b = log_grid(25, 33, 8, 1.0);
+        let (s, t) = (Cell::new(0, 0), Cell::new(39, 21));
+        for kind in KINDS {
+            let first = bidirectional_pair(&pool, &a, kind, s, t).unwrap();
+            bidirectional_pair(&pool, &b, kind, Cell::new(3, 3), Cell::new(20, 30)).unwrap();
+            bidirectional_pair(&pool, &a, kind, Cell::new(20, 20), Cell::new(21, 19)).unwrap();
+            assert_eq!(bidirectional_pair(&pool, &a, kind, s, t).unwrap(), first, "{kind:?}");
+        }
+        assert!(pool.with(a.shape(), |ws| {
+            ws.reset();
+            ws.d.iter().all(|l| l[0] == INF && l[1] == INF)
+        }));
+    }
+}
