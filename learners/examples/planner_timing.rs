@@ -5,9 +5,10 @@
 //! `cargo run --release -p alfd-learners --example planner_timing -- GRID N RUNS [what...]`
 //!
 //! `GRID` is a raw little-endian `f64` file of `N × N` costs (the peers'
-//! `grid_<n>.f64`), or `learned:SEED`: a learned-like LEARCH costmap,
-//! `exp` of a log-linear mix of six bands of smooth noise
-//! ([`alfd_learners::learch::synth`]) rescaled to span exactly `e^±8`.
+//! `grid_<n>.f64`), or `learned:SEED[:SPREAD]`: a learned-like LEARCH
+//! costmap, `exp` of a log-linear mix of six bands of smooth noise
+//! ([`alfd_learners::learch::synth`]) rescaled to span exactly
+//! `e^±SPREAD` (default 8).
 //!
 //! `what` among (default: every one but `costgrid-new`):
 //! * `all-bucket`, `all-radix`, `all-binary` — one-to-all Dijkstra from (0, 0);
@@ -44,14 +45,14 @@ fn main() {
     }
 }
 
-/// A learned-like costmap: `exp` of a smooth log-cost rescaled to `[-8, 8]`.
-fn learned(n: usize, seed: u64) -> Result<CostGrid, String> {
+/// A learned-like costmap: `exp` of a smooth log-cost rescaled to `[-spread, spread]`.
+fn learned(n: usize, seed: u64, spread: f64) -> Result<CostGrid, String> {
     let shape = Shape::new(n, n);
     let features = smooth_raster(shape, 6, seed);
     let raw = log_linear_cost(&features, 0.0, &[0.8, -0.6, 0.5, 0.4, -0.3, 0.3]);
     let logs: Vec<f64> = raw.as_slice().iter().map(|c| c.ln()).collect();
     let (lo, hi) = logs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    let costs = logs.iter().map(|l| (-8.0 + 16.0 * (l - lo) / (hi - lo)).exp()).collect();
+    let costs = logs.iter().map(|l| (spread * (2.0 * (l - lo) / (hi - lo) - 1.0)).exp()).collect();
     CostGrid::new(shape, costs).map_err(|e| e.to_string())
 }
 
@@ -62,8 +63,13 @@ fn run() -> Result<(), String> {
     };
     let n: usize = n.parse().map_err(|e| format!("N: {e}"))?;
     let runs: usize = runs.parse().map_err(|e| format!("RUNS: {e}"))?;
-    let grid = if let Some(seed) = path.strip_prefix("learned:") {
-        learned(n, seed.parse().map_err(|e| format!("seed: {e}"))?)?
+    let grid = if let Some(spec) = path.strip_prefix("learned:") {
+        let (seed, spread) = spec.split_once(':').unwrap_or((spec, "8"));
+        learned(
+            n,
+            seed.parse().map_err(|e| format!("seed: {e}"))?,
+            spread.parse().map_err(|e| format!("spread: {e}"))?,
+        )?
     } else {
         let bytes = std::fs::read(path).map_err(|e| format!("{path}: {e}"))?;
         let costs = bytes.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().unwrap_or([0; 8]))).collect();

@@ -18,8 +18,8 @@
 //! label across the edge `x → y`, so `μ ≤ L`, a contradiction. (If all of
 //! `P` is nearer than `lb_f`, the goal itself was labelled forward through
 //! its predecessor on `P` while carrying its backward label 0.) Bucket
-//! queues give `lb` = the exhausted bucket's lower edge, rounded down by
-//! half a bucket; heaps give the last popped key.
+//! queues give `lb` = half a bucket below the lower edge of the next bucket
+//! that may hold an entry; heaps give the last popped key.
 //!
 //! **Balance.** The side with fewer pending queue entries advances (Pohl's
 //! cardinality rule), one bucket (bucket queues) or one entry (heaps) at a
@@ -33,12 +33,10 @@
 //! reported cost is its [`CostGrid::path_cost`].
 
 use super::QueueKind;
-use super::queue::{BinaryQueue, BucketQueue, Item, MonotoneQueue, RadixHeap, bucket_index, grow_ring};
+use super::queue::{BinaryQueue, BucketQueue, Buckets, Dial, MonotoneQueue, RadixHeap, TwoLevel};
 use super::search::{Chosen, Pool, Reusable, SQRT2, STEP, chosen, offsets};
 use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
 use alfd_framework::planner::NO_PRED;
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 const INF: f64 = f64::INFINITY;
 /// Side index of the forward search (from the start).
@@ -124,62 +122,15 @@ struct Shared<'a> {
     meet: Meet,
 }
 
-/// One side's bucket ring, with its state kept out of the queue struct.
-struct BucketSide<'a> {
-    buckets: &'a mut Vec<Vec<Item>>,
-    heap: &'a mut BinaryHeap<Reverse<(u64, u32)>>,
-    mask: u64,
-    cur: u64,
-    pending: usize,
-    /// Lower bound on every pending key (`+inf` when none is pending).
-    lb: f64,
-}
-
-impl<'a> BucketSide<'a> {
-    fn new(q: &'a mut BucketQueue, start: usize) -> Self {
-        q.clear();
-        let cur = bucket_index(0.0, q.inv_width);
-        let mask = q.mask;
-        q.buckets[(cur & mask) as usize].push(Item { key: 0.0, node: start as u32 });
-        Self { buckets: &mut q.buckets, heap: &mut q.heap, mask, cur, pending: 1, lb: 0.0 }
-    }
-}
-
-/// Settles the current bucket of side `S` and moves to the next one; see
-/// `dijkstra_bucket_kernel` in `search.rs` for the bucket invariants
-/// (`COARSE` drains the bucket through an exact heap).
+/// Settles the current bucket of side `S` (see `dijkstra_bucket_kernel` in
+/// `search.rs` for the bucket invariants), moves to the next one and returns
+/// the side's new lower bound on pending keys (`+inf` when none is left).
 #[inline(always)]
-fn scan_bucket<const S: usize, const COARSE: bool>(
-    sh: &mut Shared<'_>,
-    side: &mut BucketSide<'_>,
-    inv: f64,
-    width: f64,
-) {
+fn scan_bucket<'q, const S: usize, B: Buckets<'q>>(sh: &mut Shared<'_>, q: &mut B) -> f64 {
     let (h, w) = (sh.h, sh.w);
     let Shared { d, p, touched, meet, .. } = sh;
-    let cur = side.cur;
-    let mut mask = side.mask;
-    let mut pending = side.pending;
     let mut mu = meet.mu;
-    let slot = (cur & mask) as usize;
-    let buckets = &mut *side.buckets;
-    let heap = &mut *side.heap;
-    if COARSE {
-        heap.extend(buckets[slot].drain(..).map(|it| Reverse((it.key.to_bits(), it.node))));
-    }
-    loop {
-        let it = if COARSE {
-            match heap.pop() {
-                Some(Reverse((k, node))) => Item { key: f64::from_bits(k), node },
-                None => break,
-            }
-        } else {
-            match buckets[slot].pop() {
-                Some(it) => it,
-                None => break,
-            }
-        };
-        pending -= 1;
+    while let Some(it) = q.pop_current() {
         let u = it.node as usize;
         let du = d[u][S];
         if it.key > du {
@@ -207,16 +158,7 @@ fn scan_bucket<const S: usize, const COARSE: bool>(
                     }
                     d[v][S] = nd;
                     p[v][S] = $k;
-                    let bk = bucket_index(nd, inv);
-                    if COARSE && bk == cur {
-                        heap.push(Reverse((nd.to_bits(), v as u32)));
-                    } else {
-                        if bk - cur > mask {
-                            mask = grow_ring(buckets, mask, inv, cur, bk);
-                        }
-                        buckets[(bk & mask) as usize].push(Item { key: nd, node: v as u32 });
-                    }
-                    pending += 1;
+                    q.push(nd, v as u32);
                 }
             }};
         }
@@ -231,35 +173,29 @@ fn scan_bucket<const S: usize, const COARSE: bool>(
         relax!(7, u + w + 1, SQRT2);
     }
     meet.mu = mu;
-    side.mask = mask;
-    side.pending = pending;
-    // Pending keys now lie in buckets > cur, i.e. at or above
-    // (cur + 1/2) · width up to rounding; cur · width is safely below.
-    side.lb = if pending == 0 { INF } else { cur as f64 * width };
-    side.cur = cur + 1;
+    if q.advance() { q.floor() } else { INF }
 }
 
-/// Bidirectional Dijkstra with a bucket ring per side.
+/// Bidirectional Dijkstra with a bucket queue per side.
 #[inline(never)]
-fn bucket_kernel<const COARSE: bool>(mut sh: Shared<'_>, qs: &mut [BucketQueue; 2], s: usize, t: usize) -> Meet {
+fn bucket_kernel<'q, B: Buckets<'q>>(mut sh: Shared<'_>, qs: &'q mut [BucketQueue; 2], s: usize, t: usize) -> Meet {
     let [qf, qb] = qs;
-    let (inv, width) = (qf.inv_width, 1.0 / qf.inv_width);
-    let mut f = BucketSide::new(qf, s);
-    let mut b = BucketSide::new(qb, t);
-    loop {
-        if f.lb + b.lb >= sh.meet.mu {
-            break;
-        }
-        if f.pending > 0 && (b.pending == 0 || f.pending <= b.pending) {
-            scan_bucket::<FWD, COARSE>(&mut sh, &mut f, inv, width);
-        } else if b.pending > 0 {
-            scan_bucket::<BWD, COARSE>(&mut sh, &mut b, inv, width);
+    let (mut f, mut b) = (B::open(qf), B::open(qb));
+    f.push(0.0, s as u32);
+    b.push(0.0, t as u32);
+    let (mut lbf, mut lbb) = (0.0f64, 0.0f64);
+    while lbf + lbb < sh.meet.mu {
+        let (nf, nb) = (f.pending(), b.pending());
+        if nf > 0 && (nb == 0 || nf <= nb) {
+            lbf = scan_bucket::<FWD, _>(&mut sh, &mut f);
+        } else if nb > 0 {
+            lbb = scan_bucket::<BWD, _>(&mut sh, &mut b);
         } else {
             break;
         }
     }
-    let (fm, fp, bm, bp) = (f.mask, f.pending, b.mask, b.pending);
-    (qf.mask, qf.len, qb.mask, qb.len) = (fm, fp, bm, bp);
+    f.finish();
+    b.finish();
     sh.meet
 }
 
@@ -346,7 +282,7 @@ pub(crate) fn bidirectional_pair(
         ws.reset();
         let (which, ring) = chosen(cost, kind);
         if let Some(ring) = ring {
-            ws.bucket.iter_mut().for_each(|q| q.configure(ring.width, ring.buckets));
+            ws.bucket.iter_mut().for_each(|q| q.configure_ring(ring));
         }
         for (x, side) in [(s, FWD), (t, BWD)] {
             ws.d[x][side] = 0.0;
@@ -356,8 +292,8 @@ pub(crate) fn bidirectional_pair(
         let BiWorkspace { d, p, touched, bucket, radix, binary, .. } = ws;
         let sh = Shared { h: &pad.half, w: pad.width, d, p, touched, meet: Meet { mu: INF, a: s, b: t } };
         let meet = match which {
-            Chosen::Bucket => bucket_kernel::<false>(sh, bucket, s, t),
-            Chosen::CoarseBucket => bucket_kernel::<true>(sh, bucket, s, t),
+            Chosen::Bucket => bucket_kernel::<Dial<'_>>(sh, bucket, s, t),
+            Chosen::TwoLevel => bucket_kernel::<TwoLevel<'_>>(sh, bucket, s, t),
             Chosen::Radix => {
                 let [qf, qb] = radix;
                 heap_kernel(sh, qf, qb, s, t)
@@ -435,7 +371,7 @@ mod tests {
         for (seed, spread) in [(1, 8.0), (2, 0.5), (3, 3.0)] {
             let g = log_grid(48, 61, seed, spread);
             let wide = spread == 8.0;
-            assert_eq!(dijkstra_ring(&g).is_some_and(|r| r.coarse), wide, "the e^±8 grid needs the coarse ring");
+            assert_eq!(dijkstra_ring(&g).is_some_and(|r| r.shift > 0), wide, "the e^±8 grid needs two levels");
             let pool = BiPool::default();
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             for _ in 0..6 {

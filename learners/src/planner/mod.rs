@@ -5,20 +5,35 @@
 //! (Silver, Bagnell & Stentz plan on such 8-connected costmaps; Dijkstra 1959,
 //! Hart, Nilsson & Raphael 1968 for A*).
 //!
-//! * [`DijkstraPlanner`] — single pair with early stop at the goal, one-to-all
+//! * [`DijkstraPlanner`] — single pair by exact bidirectional search (by
+//!   default; `pair = "forward"` for a forward search with early stop at the
+//!   goal), one-to-all
 //!   [`DistanceField`](alfd_framework::planner::DistanceField)s
 //!   ([`Planner::distances`](alfd_framework::planner::Planner::distances), or
 //!   [`DijkstraPlanner::distances_into`] to fill a caller-owned field).
 //! * [`AStarPlanner`] — single pair by A* with the admissible octile
 //!   heuristic × [`CostGrid::min_cost`]; one-to-all by Dijkstra.
 //!
+//! **Bidirectional pairs.** A forward search from the start and a backward
+//! one from the goal (the edge costs are symmetric) record the cheapest
+//! start–goal path through every edge either scans; they stop once the two
+//! queues' lower bounds sum to at least that cost, which is then optimal
+//! (proof in `bidir.rs`). The side with fewer pending entries advances. On
+//! a pair across open ground this settles two regions of half the radius,
+//! about half the cells of a forward search.
+//!
 //! **Queues.** Dijkstra's default is a circular bucket queue of width
 //! `min_cost` (Dial's algorithm): because every edge costs at least
 //! `min_cost`, all entries of the lowest bucket are final, so the distances
 //! are exactly Dijkstra's while push and pop are O(1). It needs
-//! `√2 · max_cost / min_cost` buckets and falls back to a radix heap on the
-//! `f64` key bits (exact: non-negative `f64` order is their `u64` bit order)
-//! when that exceeds 65 536. A* uses the same ring on keys `g + h`; as those
+//! `√2 · max_cost / min_cost` buckets; beyond 65 536 (learned log-linear
+//! costs span e^±8 and more) it nests two rings of about the square root of
+//! that many buckets each — fine Dial buckets of the same width for the
+//! current coarse bucket, coarse buckets for the rest, each entry moved at
+//! most once — still exact. Only a range beyond about 4·10⁹ (or keys beyond
+//! the bucket index's exact range) falls back to a radix heap on the `f64`
+//! key bits (exact: non-negative `f64` order is their `u64` bit order).
+//! A* uses a single ring on keys `g + h`; as those
 //! can rise by less than a bucket width (zero reduced edge cost), A* there
 //! re-expands a node whose distance improves and stops only once the bucket
 //! holding the goal's distance is exhausted, which keeps it exact. The radix
@@ -33,13 +48,15 @@
 //! early-stopped query resets only the cells it touched.
 //!
 //! **Batches.** [`Planner::plan_many`](alfd_framework::planner::Planner::plan_many) groups queries by start: a start with
-//! several queries gets one Dijkstra search that stops once all of its goals
-//! are settled; lone queries run as pair searches; groups run in parallel
-//! and results come back in query order.
+//! several queries gets one forward Dijkstra search that stops once all of
+//! its goals are settled; lone queries run as pair searches (bidirectional
+//! for `dijkstra`); groups run in parallel and results come back in query
+//! order.
 //!
 //! **Determinism.** Every search is sequential with fixed tie-breaking
 //! (queue insertion order), so the same input gives the same path whatever
-//! the threads. Dijkstra and A* may return *different* paths of equal cost.
+//! the threads. Dijkstra (forward or bidirectional) and A* may return
+//! *different* paths of equal cost.
 //!
 //! Deviations: none in the costs; paths between equal-cost alternatives are
 //! whichever the queue settles first.
@@ -88,7 +105,7 @@ pub enum PlannerError {
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     registry.planners.add(
         "dijkstra",
-        "exact 8-connected Dijkstra (bucket queue): pair with early stop, one-to-all fields",
+        "exact 8-connected Dijkstra (bucket queue): bidirectional or early-stopped pairs, one-to-all fields",
         |p: DijkstraParams, ctx| {
             let planner = DijkstraPlanner::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?;
             Ok(Box::new(planner))

@@ -33,9 +33,8 @@ impl PairSearch {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DijkstraParams {
-    /// Priority queue: `bucket` (default; a coarse ring with an exact heap
-    /// per bucket when the cost range is too wide for Dial buckets), `radix`
-    /// or `binary`.
+    /// Priority queue: `bucket` (default; Dial buckets, in two nested rings
+    /// when the cost range is too wide for one), `radix` or `binary`.
     pub queue: QueueKind,
     /// Single-pair search: `bidirectional` (default) or `forward`. Batches
     /// sharing a start and one-to-all fields always search forward.
@@ -53,8 +52,8 @@ impl Params for DijkstraParams {
         (
             "queue",
             "priority queue, all exact: \"bucket\" (Dial buckets of width min_cost; when sqrt(2) max_cost / \
-             min_cost > 65533, 4096 wider buckets each drained through a binary heap), \"radix\" (radix heap on \
-             the f64 key bits) or \"binary\" (binary heap, for comparison)",
+             min_cost > 65533, two nested rings of them), \"radix\" (radix heap on the f64 key bits) or \
+             \"binary\" (binary heap, for comparison)",
         ),
         (
             "pair",

@@ -41,10 +41,11 @@ pub(crate) fn bucket_index(key: f64, inv_width: f64) -> u64 {
     (key * inv_width + ROUND_MAGIC).to_bits() - ROUND_MAGIC.to_bits()
 }
 
-/// Widens the ring so that bucket `need` fits ahead of `cur`; returns the new mask.
+/// Widens the ring so that bucket `need` fits ahead of `cur`; returns the new
+/// mask. Ring buckets are `bucket_index(key) >> shift` (0 for a plain ring).
 #[cold]
 #[inline(never)]
-pub(crate) fn grow_ring(buckets: &mut Vec<Vec<Item>>, mask: u64, inv: f64, cur: u64, need: u64) -> u64 {
+pub(crate) fn grow_ring(buckets: &mut Vec<Vec<Item>>, mask: u64, inv: f64, cur: u64, need: u64, shift: u32) -> u64 {
     let n = ((need - cur + 1).next_power_of_two() as usize).max(2 * (mask as usize + 1));
     let mut items = Vec::new();
     for b in &mut buckets[..=mask as usize] {
@@ -56,12 +57,13 @@ pub(crate) fn grow_ring(buckets: &mut Vec<Vec<Item>>, mask: u64, inv: f64, cur: 
     let mask = n as u64 - 1;
     for it in items {
         // `max(cur)`: an A* key may undershoot the current bucket by rounding.
-        buckets[(bucket_index(it.key, inv).max(cur) & mask) as usize].push(it);
+        buckets[((bucket_index(it.key, inv) >> shift).max(cur) & mask) as usize].push(it);
     }
     mask
 }
 
-/// Circular bucket queue (Dial's algorithm with bucket width `w`).
+/// Circular bucket queue (Dial's algorithm with bucket width `w`), used as
+/// one ring ([`Dial`]) or as two nested rings ([`TwoLevel`]).
 ///
 /// Bucket `b` holds the keys with `round(key / w) = b`. When `w` is at most
 /// the smallest edge cost, relaxing a node of the current bucket cannot
@@ -71,24 +73,26 @@ pub(crate) fn grow_ring(buckets: &mut Vec<Vec<Item>>, mask: u64, inv: f64, cur: 
 /// span at most the largest edge cost, so `⌈max_edge / w⌉ + 2` buckets
 /// suffice; the ring grows if an entry ever lands beyond it.
 ///
-/// The Dijkstra and A* kernels in `search.rs` drive the ring directly.
+/// The kernels in `search.rs` and `bidir.rs` drive it through [`Buckets`]
+/// (Dijkstra) or directly (A*).
 #[derive(Debug, Default)]
 pub(crate) struct BucketQueue {
-    /// The ring; only the first `mask + 1` buckets are in use.
+    /// The ring (the coarse ring of a two-level queue); only the first
+    /// `mask + 1` buckets are in use.
     pub buckets: Vec<Vec<Item>>,
     /// Ring size − 1 (a power of two − 1).
     pub mask: u64,
-    /// 1 / bucket width.
+    /// 1 / bucket width (the fine width of a two-level queue).
     pub inv_width: f64,
-    /// Entries left in the ring and the heap (the kernels set it on exit).
+    /// Entries left in the rings (the kernels set it on exit).
     pub len: usize,
-    /// Exact-order heap for the current bucket when the ring is *coarse*
-    /// (width above the smallest edge cost); ties by node index.
-    pub heap: BinaryHeap<Reverse<(u64, u32)>>,
+    /// The fine ring of a two-level queue: `2^shift` buckets.
+    fine: Vec<Vec<Item>>,
+    /// log2 of the fine buckets per coarse bucket; 0 for a single ring.
+    shift: u32,
 }
 
-/// Largest ring the bucket queues are used with; wider cost ranges use a
-/// coarse ring (see [`ring_for`]) or the radix heap.
+/// Largest ring used; wider cost ranges use two levels or the radix heap.
 pub(crate) const MAX_BUCKETS: usize = 1 << 16;
 
 /// Number of buckets needed for bucket width `width` and a pending-key span
@@ -107,45 +111,38 @@ pub(crate) fn buckets_needed(width: f64, span: f64, cells: usize) -> Option<usiz
     Some((n.ceil() as usize + 2).next_power_of_two())
 }
 
-/// Layout of a bucket ring for one Dijkstra search.
+/// Layout of the bucket queue for one Dijkstra search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Ring {
-    /// Bucket width.
+    /// Bucket width (of the fine buckets, for two levels): at most the
+    /// smallest edge cost.
     pub width: f64,
-    /// Number of buckets (a power of two).
+    /// Number of (coarse) ring buckets, a power of two.
     pub buckets: usize,
-    /// True when `width` exceeds the smallest edge cost: the current bucket
-    /// is then drained through an exact heap.
-    pub coarse: bool,
+    /// 0 for one ring; else each coarse bucket spans `2^shift` fine ones.
+    pub shift: u32,
 }
 
-/// Pending keys of a coarse ring span at most this many buckets.
-pub(crate) const COARSE_BUCKETS: usize = 1 << 12;
+/// Largest single ring before two levels are used.
+pub(crate) const DIAL_MAX: usize = 1 << 16;
 
-/// The ring for a Dijkstra search whose edges cost at least `min_edge` and
-/// whose pending keys span at most `span`, on `cells` cells: Dial buckets of
-/// width `min_edge` when at most [`MAX_BUCKETS`] are needed, otherwise
-/// [`COARSE_BUCKETS`] buckets of width `span / (COARSE_BUCKETS - 4)` with
-/// an exact heap for the current bucket. `None` when neither fits (a span
-/// that is not finite, or keys beyond the exact range of [`bucket_index`]).
+/// The queue for a Dijkstra search whose edges cost at least `min_edge` and
+/// whose pending keys span at most `span`, on `cells` cells: one ring of
+/// Dial buckets of width `min_edge` when at most [`DIAL_MAX`] are needed,
+/// else two levels of about `√(span / min_edge)` buckets each. `None` when
+/// even that exceeds [`MAX_BUCKETS`] per level, or keys would leave the
+/// exact range of [`bucket_index`] (then the radix heap is used).
 pub(crate) fn ring_for(min_edge: f64, span: f64, cells: usize) -> Option<Ring> {
-    if let Some(n) = buckets_needed(min_edge, span, cells) {
-        return Some(Ring { width: min_edge, buckets: n, coarse: false });
+    let n = span / min_edge * (1.0 + 1e-9);
+    if !(n.is_finite() && n >= 0.0) || (cells as f64 + 1.0) * (n + 1.0) >= ROUND_MAGIC / 4.0 {
+        return None;
     }
-    let width = span / (COARSE_BUCKETS - 4) as f64;
-    let n = buckets_needed(width, span, cells)?;
-    Some(Ring { width, buckets: n, coarse: true })
-}
-
-/// Prepares an empty ring of `n` (a power of two) buckets of width `width`.
-fn configure_ring(buckets: &mut Vec<Vec<Item>>, mask: &mut u64, inv_width: &mut f64, width: f64, n: usize) {
-    debug_assert!(n.is_power_of_two());
-    if buckets.len() < n {
-        buckets.resize_with(n, Vec::new);
+    if n <= (DIAL_MAX - 3) as f64 {
+        return Some(Ring { width: min_edge, buckets: (n.ceil() as usize + 2).next_power_of_two(), shift: 0 });
     }
-    // Spare buckets keep their allocations; only the first `n` are indexed.
-    *mask = n as u64 - 1;
-    *inv_width = 1.0 / width;
+    let shift = (n.sqrt().log2().ceil() as u32).clamp(1, MAX_BUCKETS.trailing_zeros());
+    let coarse = (n / f64::from(1u32 << shift)).ceil() as usize + 3;
+    (coarse <= MAX_BUCKETS).then(|| Ring { width: min_edge, buckets: coarse.next_power_of_two(), shift })
 }
 
 impl BucketQueue {
@@ -153,15 +150,235 @@ impl BucketQueue {
     pub fn clear(&mut self) {
         if self.len > 0 {
             self.buckets.iter_mut().for_each(Vec::clear);
-            self.heap.clear();
+            self.fine.iter_mut().for_each(Vec::clear);
         }
         self.len = 0;
     }
 
-    /// Prepares an empty ring of `n` (a power of two) buckets of width `width`.
+    /// Prepares an empty single ring of `n` (a power of two) buckets of width `width`.
     pub fn configure(&mut self, width: f64, n: usize) {
+        self.configure_ring(Ring { width, buckets: n, shift: 0 });
+    }
+
+    /// Prepares an empty queue laid out as `ring`.
+    pub fn configure_ring(&mut self, ring: Ring) {
+        debug_assert!(ring.buckets.is_power_of_two());
         self.clear();
-        configure_ring(&mut self.buckets, &mut self.mask, &mut self.inv_width, width, n);
+        // Spare buckets keep their allocations; only the first `n` are indexed.
+        if self.buckets.len() < ring.buckets {
+            self.buckets.resize_with(ring.buckets, Vec::new);
+        }
+        if ring.shift > 0 && self.fine.len() < 1 << ring.shift {
+            self.fine.resize_with(1 << ring.shift, Vec::new);
+        }
+        self.mask = ring.buckets as u64 - 1;
+        self.inv_width = 1.0 / ring.width;
+        self.shift = ring.shift;
+    }
+}
+
+/// A bucket queue as the Dijkstra kernels drive it: entries are pushed at
+/// or after the current bucket, popped from the current bucket only, and
+/// the current bucket moves forward when it is exhausted.
+///
+/// Kernels open the queue themselves ([`Buckets::open`]) so that its state
+/// is a local they can keep in registers.
+pub(crate) trait Buckets<'a>: Sized {
+    /// An empty queue on `q` (configured for this kind), at key 0.
+    fn open(q: &'a mut BucketQueue) -> Self;
+    /// Adds an entry (its bucket is at or after the current one).
+    fn push(&mut self, key: f64, node: u32);
+    /// Removes an entry of the current bucket, if any is left.
+    fn pop_current(&mut self) -> Option<Item>;
+    /// Moves to a later bucket that may hold entries (every bucket skipped
+    /// is empty); false when no entry is pending at all.
+    fn advance(&mut self) -> bool;
+    /// Entries pending (stale ones included).
+    fn pending(&self) -> usize;
+    /// A lower bound on every pending key once the current bucket is the
+    /// lowest that may hold one: half a bucket below its lower edge.
+    fn floor(&self) -> f64;
+    /// Writes the state back into the [`BucketQueue`] it came from.
+    fn finish(self);
+}
+
+/// [`BucketQueue`] as one ring of Dial buckets.
+pub(crate) struct Dial<'a> {
+    buckets: &'a mut Vec<Vec<Item>>,
+    mask: u64,
+    inv: f64,
+    cur: u64,
+    pending: usize,
+    mask_out: &'a mut u64,
+    len_out: &'a mut usize,
+}
+
+impl<'a> Buckets<'a> for Dial<'a> {
+    #[inline(always)]
+    fn open(q: &'a mut BucketQueue) -> Self {
+        q.clear();
+        debug_assert_eq!(q.shift, 0);
+        let BucketQueue { buckets, mask, inv_width, len, .. } = q;
+        Self {
+            buckets,
+            mask: *mask,
+            inv: *inv_width,
+            cur: bucket_index(0.0, *inv_width),
+            pending: 0,
+            mask_out: mask,
+            len_out: len,
+        }
+    }
+    #[inline(always)]
+    fn push(&mut self, key: f64, node: u32) {
+        let b = bucket_index(key, self.inv);
+        if b - self.cur > self.mask {
+            self.mask = grow_ring(self.buckets, self.mask, self.inv, self.cur, b, 0);
+        }
+        self.buckets[(b & self.mask) as usize].push(Item { key, node });
+        self.pending += 1;
+    }
+    #[inline(always)]
+    fn pop_current(&mut self) -> Option<Item> {
+        let it = self.buckets[(self.cur & self.mask) as usize].pop()?;
+        self.pending -= 1;
+        Some(it)
+    }
+    #[inline(always)]
+    fn advance(&mut self) -> bool {
+        if self.pending == 0 {
+            return false;
+        }
+        self.cur += 1;
+        true
+    }
+    #[inline(always)]
+    fn pending(&self) -> usize {
+        self.pending
+    }
+    #[inline(always)]
+    fn floor(&self) -> f64 {
+        (self.cur as f64 - 1.0) / self.inv
+    }
+    #[inline(always)]
+    fn finish(self) {
+        *self.mask_out = self.mask;
+        *self.len_out = self.pending;
+    }
+}
+
+/// [`BucketQueue`] as two nested rings, for cost ranges too wide for one:
+/// fine Dial buckets (the same exact rule as [`Dial`]) for the current
+/// coarse bucket only, and a coarse ring of `2^shift`-fine-bucket-wide
+/// buckets for the rest. An entry is filed by its fine index `b`: into the
+/// fine ring when `b >> shift` is the current coarse bucket, else into the
+/// coarse ring; a coarse bucket is spread over the fine ring when it becomes
+/// current. Every entry moves at most once, and runs of empty fine buckets
+/// are skipped whole once the fine ring is empty.
+pub(crate) struct TwoLevel<'a> {
+    coarse: &'a mut Vec<Vec<Item>>,
+    fine: &'a mut [Vec<Item>],
+    cmask: u64,
+    fmask: u64,
+    shift: u32,
+    inv: f64,
+    /// Current fine bucket (absolute index).
+    cur: u64,
+    pending: usize,
+    /// Entries in the fine ring.
+    fine_pending: usize,
+    mask_out: &'a mut u64,
+    len_out: &'a mut usize,
+}
+
+impl<'a> Buckets<'a> for TwoLevel<'a> {
+    #[inline(always)]
+    fn open(q: &'a mut BucketQueue) -> Self {
+        q.clear();
+        debug_assert!(q.shift > 0);
+        let BucketQueue { buckets, mask, inv_width, len, fine, shift } = q;
+        let fmask = (1u64 << *shift) - 1;
+        Self {
+            coarse: buckets,
+            fine: &mut fine[..=fmask as usize],
+            cmask: *mask,
+            fmask,
+            shift: *shift,
+            inv: *inv_width,
+            cur: bucket_index(0.0, *inv_width),
+            pending: 0,
+            fine_pending: 0,
+            mask_out: mask,
+            len_out: len,
+        }
+    }
+    #[inline(always)]
+    fn push(&mut self, key: f64, node: u32) {
+        let b = bucket_index(key, self.inv);
+        let (bc, cc) = (b >> self.shift, self.cur >> self.shift);
+        if bc == cc {
+            self.fine[(b & self.fmask) as usize].push(Item { key, node });
+            self.fine_pending += 1;
+        } else {
+            if bc - cc > self.cmask {
+                self.cmask = grow_ring(self.coarse, self.cmask, self.inv, cc, bc, self.shift);
+            }
+            self.coarse[(bc & self.cmask) as usize].push(Item { key, node });
+        }
+        self.pending += 1;
+    }
+    #[inline(always)]
+    fn pop_current(&mut self) -> Option<Item> {
+        let it = self.fine[(self.cur & self.fmask) as usize].pop()?;
+        self.pending -= 1;
+        self.fine_pending -= 1;
+        Some(it)
+    }
+    #[inline(always)]
+    fn advance(&mut self) -> bool {
+        if self.pending == 0 {
+            return false;
+        }
+        if self.fine_pending > 0 {
+            // The fine entries left are in later buckets of this coarse bucket.
+            self.cur += 1;
+            return true;
+        }
+        self.next_coarse();
+        true
+    }
+    #[inline(always)]
+    fn pending(&self) -> usize {
+        self.pending
+    }
+    #[inline(always)]
+    fn floor(&self) -> f64 {
+        (self.cur as f64 - 1.0) / self.inv
+    }
+    #[inline(always)]
+    fn finish(self) {
+        *self.mask_out = self.cmask;
+        *self.len_out = self.pending;
+    }
+}
+
+impl TwoLevel<'_> {
+    /// Makes the next non-empty coarse bucket current and spreads it over
+    /// the (empty) fine ring. Needs an entry pending in the coarse ring.
+    #[inline(never)]
+    fn next_coarse(&mut self) {
+        let mut bc = (self.cur >> self.shift) + 1;
+        while self.coarse[(bc & self.cmask) as usize].is_empty() {
+            bc += 1;
+        }
+        self.cur = bc << self.shift;
+        let slot = (bc & self.cmask) as usize;
+        let mut items = std::mem::take(&mut self.coarse[slot]);
+        self.fine_pending = items.len();
+        for it in items.drain(..) {
+            self.fine[(bucket_index(it.key, self.inv) & self.fmask) as usize].push(it);
+        }
+        self.coarse[slot] = items;
     }
 }
 

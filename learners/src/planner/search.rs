@@ -10,22 +10,22 @@
 //! [`CostGrid::path_cost`] equals the distance the search reports.
 
 use super::queue::{
-    BinaryQueue, BucketQueue, Item, MonotoneQueue, RadixHeap, Ring, bucket_index, buckets_needed, grow_ring, ring_for,
+    BinaryQueue, BucketQueue, Buckets, Dial, Item, MonotoneQueue, RadixHeap, Ring, TwoLevel, bucket_index,
+    buckets_needed, grow_ring, ring_for,
 };
 use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
 use alfd_framework::planner::{DistanceField, NEIGHBOURS, NO_PRED};
 use serde::{Deserialize, Serialize};
-use std::cmp::Reverse;
 use std::sync::Mutex;
 
 /// Which priority queue a search uses. All are exact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum QueueKind {
-    /// Circular bucket queue of width `min_cost` (Dial); A* uses it with
-    /// re-expansion and a bucket-exact stop rule. The fastest on grids whose
+    /// Circular bucket queue of width `min_cost` (Dial): one ring when the
     /// cost range needs at most 65 536 buckets (`√2 · max_cost / min_cost`
-    /// below that), otherwise the radix heap.
+    /// below that), else two nested rings, else the radix heap. A* uses one
+    /// ring with re-expansion and a bucket-exact stop rule (radix beyond it).
     #[default]
     Bucket,
     /// Monotone radix heap on the `f64` key bits.
@@ -324,66 +324,38 @@ fn dijkstra_kernel<Q: MonotoneQueue, S: Stop, const TRACK: bool>(
     None
 }
 
-/// Dijkstra with the bucket queue, specialised: queue state in locals and
-/// the 8 neighbours unrolled. Same contract and invariants as
-/// [`dijkstra_kernel`]; see [`BucketQueue`] for why bucket order is exact.
+/// Dijkstra with a bucket queue ([`Dial`] or [`TwoLevel`]), specialised:
+/// queue state in locals and the 8 neighbours unrolled. Same contract and
+/// invariants as [`dijkstra_kernel`]; see [`BucketQueue`] for why bucket
+/// order is exact.
 ///
-/// Bucket `b` holds keys `x = key / width` with `round(x) = b`, a closed
-/// interval of width 1 at most. With `COARSE = false` the width is at most
-/// the smallest edge cost, so an edge out of the current bucket cannot
-/// strictly improve a key in that same bucket and the bucket's entries may
-/// be settled in any order (Dial). With `COARSE = true` the width is larger
-/// (wide cost ranges, [`ring_for`]): the current bucket is drained through
-/// an exact heap, and entries pushed into it join the heap, so nodes are
-/// settled in exact key order.
+/// Bucket `b` holds keys `x = key / min_cost` with `round(x) = b`, a closed
+/// interval of width 1 at most, so an edge (cost `>= min_cost`) out of the
+/// current bucket cannot strictly improve a key in that same bucket.
 #[inline(never)]
-fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool, const COARSE: bool>(
+fn dijkstra_bucket_kernel<'q, B: Buckets<'q>, S: Stop, const TRACK: bool>(
     b: Buffers<'_>,
-    q: &mut BucketQueue,
+    q: &'q mut BucketQueue,
     start: usize,
     stop: &mut S,
 ) -> Option<usize> {
     let Buffers { h, width: w, dist, pred, touched } = b;
-    q.clear();
-    let inv = q.inv_width;
-    let mut mask = q.mask;
-    let buckets = &mut q.buckets;
-    let heap = &mut q.heap;
+    let mut q = B::open(q);
     dist[start] = 0.0;
     pred[start] = NO_PRED;
     if TRACK {
         touched.push(start as u32);
     }
-    let mut cur = bucket_index(0.0, inv);
-    buckets[(cur & mask) as usize].push(Item { key: 0.0, node: start as u32 });
-    let mut pending = 1usize;
-    loop {
-        let slot = (cur & mask) as usize;
-        if COARSE {
-            heap.extend(buckets[slot].drain(..).map(|it| Reverse((it.key.to_bits(), it.node))));
-        }
-        loop {
-            let it = if COARSE {
-                match heap.pop() {
-                    Some(Reverse((k, node))) => Item { key: f64::from_bits(k), node },
-                    None => break,
-                }
-            } else {
-                match buckets[slot].pop() {
-                    Some(it) => it,
-                    None => break,
-                }
-            };
-            pending -= 1;
+    q.push(0.0, start as u32);
+    let hit = 'search: loop {
+        while let Some(it) = q.pop_current() {
             let u = it.node as usize;
             let du = dist[u];
             if it.key > du {
                 continue;
             }
             if stop.settled(u) {
-                q.mask = mask;
-                q.len = pending;
-                return Some(u);
+                break 'search Some(u);
             }
             let hu = h[u];
             macro_rules! relax {
@@ -397,16 +369,7 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool, const COARSE: bool>(
                         }
                         dist[v] = nd;
                         pred[v] = $k;
-                        let bk = bucket_index(nd, inv);
-                        if COARSE && bk == cur {
-                            heap.push(Reverse((nd.to_bits(), v as u32)));
-                        } else {
-                            if bk - cur > mask {
-                                mask = grow_ring(buckets, mask, inv, cur, bk);
-                            }
-                            buckets[(bk & mask) as usize].push(Item { key: nd, node: v as u32 });
-                        }
-                        pending += 1;
+                        q.push(nd, v as u32);
                     }
                 }};
             }
@@ -420,13 +383,12 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool, const COARSE: bool>(
             relax!(6, u + w, 1.0);
             relax!(7, u + w + 1, SQRT2);
         }
-        if pending == 0 {
-            q.mask = mask;
-            q.len = 0;
-            return None;
+        if !q.advance() {
+            break None;
         }
-        cur += 1;
-    }
+    };
+    q.finish();
+    hit
 }
 
 /// A* with the bucket queue (keys `f = g + h`), specialised like
@@ -480,7 +442,7 @@ fn astar_bucket_kernel(b: Buffers<'_>, q: &mut BucketQueue, start: usize, goal: 
                         let key = nd + heur.at($r, $c);
                         let bk = bucket_index(key, inv).max(cur);
                         if bk - cur > mask {
-                            mask = grow_ring(buckets, mask, inv, cur, bk);
+                            mask = grow_ring(buckets, mask, inv, cur, bk, 0);
                         }
                         buckets[(bk & mask) as usize].push(Item { key, node: v as u32 });
                         pending += 1;
@@ -567,8 +529,8 @@ fn astar_kernel<Q: MonotoneQueue>(
 pub(crate) enum Chosen {
     /// Dial buckets of width `min_cost`.
     Bucket,
-    /// A coarse ring with an exact heap for the current bucket.
-    CoarseBucket,
+    /// Two nested rings of Dial buckets.
+    TwoLevel,
     /// The radix heap.
     Radix,
     /// The binary heap.
@@ -585,7 +547,7 @@ pub(crate) fn dijkstra_ring(cost: &CostGrid) -> Option<Ring> {
 pub(crate) fn chosen(cost: &CostGrid, kind: QueueKind) -> (Chosen, Option<Ring>) {
     match kind {
         QueueKind::Bucket => match dijkstra_ring(cost) {
-            Some(ring) if ring.coarse => (Chosen::CoarseBucket, Some(ring)),
+            Some(ring) if ring.shift > 0 => (Chosen::TwoLevel, Some(ring)),
             Some(ring) => (Chosen::Bucket, Some(ring)),
             None => (Chosen::Radix, None),
         },
@@ -599,7 +561,7 @@ pub(crate) fn chosen(cost: &CostGrid, kind: QueueKind) -> (Chosen, Option<Ring>)
 fn choose(ws: &mut Workspace, cost: &CostGrid, kind: QueueKind) -> Chosen {
     let (which, ring) = chosen(cost, kind);
     if let Some(ring) = ring {
-        ws.bucket.configure(ring.width, ring.buckets);
+        ws.bucket.configure_ring(ring);
     }
     which
 }
@@ -615,8 +577,8 @@ fn run_dijkstra<S: Stop, const TRACK: bool>(
     let Workspace { dist, pred, touched, bucket, radix, binary, .. } = ws;
     let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
     match which {
-        Chosen::Bucket => dijkstra_bucket_kernel::<S, TRACK, false>(b, bucket, start, stop),
-        Chosen::CoarseBucket => dijkstra_bucket_kernel::<S, TRACK, true>(b, bucket, start, stop),
+        Chosen::Bucket => dijkstra_bucket_kernel::<Dial<'_>, S, TRACK>(b, bucket, start, stop),
+        Chosen::TwoLevel => dijkstra_bucket_kernel::<TwoLevel<'_>, S, TRACK>(b, bucket, start, stop),
         Chosen::Radix => dijkstra_kernel::<_, S, TRACK>(b, radix, start, stop),
         Chosen::Binary => dijkstra_kernel::<_, S, TRACK>(b, binary, start, stop),
     }
@@ -813,6 +775,27 @@ mod tests {
         let c = astar_bucket_kernel(b, bucket, p.index(s), p.index(goal), heur).unwrap();
         assert!(ws.bucket.mask > 1);
         assert!(close(c, reference.cost_to(goal)));
+    }
+
+    #[test]
+    fn two_level_queue_is_exact_and_its_coarse_ring_grows() {
+        let g = grid(30, 41, 9, &[3e-4, 0.01, 1.0, 50.0, 2900.0]);
+        let p = g.padded_half();
+        assert!(dijkstra_ring(&g).is_some_and(|r| r.shift > 0), "a 1e7 cost range needs two levels");
+        let s = Cell::new(17, 5);
+        let reference = SimpleDijkstra.distances(&g, s);
+        let mut ws = Workspace::new(g.shape());
+        for ring in [dijkstra_ring(&g).unwrap(), Ring { width: g.min_cost(), buckets: 2, shift: 3 }] {
+            ws.dirty = Dirty::All;
+            ws.reset();
+            ws.bucket.configure_ring(ring);
+            run_dijkstra::<_, false>(&mut ws, p, Chosen::TwoLevel, p.index(s), &mut Never);
+            for i in 0..g.shape().len() {
+                let c = g.shape().cell(i);
+                assert!(close(ws.dist[p.index(c)], reference.cost_to(c)), "{ring:?} at {c:?}");
+            }
+        }
+        assert!(ws.bucket.mask > 1, "the 2-bucket coarse ring must have grown");
     }
 
     #[test]
