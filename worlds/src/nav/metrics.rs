@@ -3,7 +3,15 @@
 //! At construction the evaluator draws `validation_pairs` random start/goal
 //! pairs (`NavView::random_query` with `min_separation`) and asks the oracle
 //! to demonstrate them; these validation demonstrations are not teacher
-//! effort, and every arm of a repetition is measured on the same set. Then,
+//! effort, and every arm of a repetition is measured on the same set.
+//! With `validation_starts = K > 0` the pairs share `K` uniformly random
+//! start cells instead (pair `i` starts at start `i mod K`; each goal is
+//! uniform among the cells at least `min_separation` from its start), so
+//! that `plan_many` answers all pairs of a start with one search that stops
+//! once all their goals are settled: about `K` searches per model instead
+//! of one per pair. Every pair is still scored with its exact optimal path;
+//! what changes is the validation set's distribution (pairs cluster at `K`
+//! starts, so they are less independent), which is why it is opt-in. Then,
 //! for a learned cost `C` and each validation pair with expert path `E`:
 //!
 //! * `cost_ratio` (Silver, Bagnell & Stentz, §IV, Fig. 1/4–7) =
@@ -54,11 +62,21 @@ pub struct NavigationMetricsParams {
     pub agreement_radius: u32,
     /// Also draw the validation paths on the learned-cost maps.
     pub draw_validation: bool,
+    /// Number of distinct start cells the validation pairs share (round
+    /// robin), so one early-stopped search per start serves all its goals;
+    /// 0 = every pair drawn independently. At most `validation_pairs`.
+    pub validation_starts: usize,
 }
 
 impl Default for NavigationMetricsParams {
     fn default() -> Self {
-        Self { validation_pairs: 50, min_separation: 0, agreement_radius: 2, draw_validation: false }
+        Self {
+            validation_pairs: 50,
+            min_separation: 0,
+            agreement_radius: 2,
+            draw_validation: false,
+            validation_starts: 0,
+        }
     }
 }
 
@@ -68,11 +86,18 @@ impl Params for NavigationMetricsParams {
         ("min_separation", "minimum start-goal distance of validation pairs in cells; 0 = the world's"),
         ("agreement_radius", "planned cells within this many cells (Chebyshev) of the expert path agree, 0..=100"),
         ("draw_validation", "also draw the validation expert paths on learned-cost maps"),
+        (
+            "validation_starts",
+            "validation pairs share this many random start cells (round robin), so each model needs one \
+             early-stopped search per start instead of one per pair (exact scores; the pairs cluster at the \
+             starts); 0 = every pair independent; at most validation_pairs",
+        ),
     ];
 
     fn validate(&self) -> Result<(), ParamError> {
         check::count_in("validation_pairs", self.validation_pairs, 1, 100_000)?;
-        check::count_in("agreement_radius", self.agreement_radius as usize, 0, 100)
+        check::count_in("agreement_radius", self.agreement_radius as usize, 0, 100)?;
+        check::count_in("validation_starts", self.validation_starts, 0, self.validation_pairs)
     }
 }
 
@@ -123,8 +148,7 @@ impl NavigationMetrics {
         rng: &mut StreamRng,
     ) -> Result<Self, Error> {
         let view = Arc::clone(&scene.view);
-        let queries: Vec<PathQuery> =
-            (0..params.validation_pairs).map(|_| view.random_query(params.min_separation, rng)).collect();
+        let queries = validation_queries(&view, params, rng);
         // Each answer gets its own stream, so answering in parallel is deterministic.
         let base: u64 = rng.r#gen();
         let demos = queries
@@ -178,6 +202,36 @@ impl NavigationMetrics {
     pub fn demonstrations(&self) -> &[Demonstration] {
         &self.demos
     }
+}
+
+/// The validation pairs: independent random queries, or with
+/// `validation_starts = K > 0`, `K` random starts shared round robin, each
+/// goal uniform among the cells far enough from its start.
+fn validation_queries(view: &NavView, params: &NavigationMetricsParams, rng: &mut StreamRng) -> Vec<PathQuery> {
+    let n = params.validation_pairs;
+    let k = params.validation_starts.min(n);
+    if k == 0 {
+        return (0..n).map(|_| view.random_query(params.min_separation, rng)).collect();
+    }
+    let s = view.shape();
+    let cell = |rng: &mut StreamRng| Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
+    let starts: Vec<Cell> = (0..k).map(|_| cell(rng)).collect();
+    // The separation rule of `NavView::random_query`: 0 means the world's,
+    // capped at what the grid allows, which any start can reach (the far
+    // end of the longer side is at least that far).
+    let want = if params.min_separation == 0 { view.min_separation } else { params.min_separation };
+    let sep = want.min((s.rows.max(s.cols) as u32).saturating_sub(1) / 2);
+    (0..n)
+        .map(|i| {
+            let start = starts[i % k];
+            loop {
+                let goal = cell(rng);
+                if goal.chebyshev(start) >= sep && goal != start {
+                    return PathQuery::new(start, goal);
+                }
+            }
+        })
+        .collect()
 }
 
 /// Share of the cells of `planned` within Chebyshev distance `radius` of a cell of `expert`.

@@ -184,9 +184,50 @@ fn rejects_bad_params_and_mismatched_models() {
     let bad = |p: NavigationMetricsParams| p.validate().unwrap_err().field;
     assert_eq!(bad(params(0)), "validation_pairs");
     assert_eq!(bad(NavigationMetricsParams { agreement_radius: 101, ..params(5) }), "agreement_radius");
+    assert_eq!(bad(NavigationMetricsParams { validation_starts: 6, ..params(5) }), "validation_starts");
+    assert!(NavigationMetricsParams { validation_starts: 5, ..params(5) }.validate().is_ok());
     let scene = two_terrain_scene(Shape::new(16, 16));
     let oracle = PlanningOracle::new(two_terrain_cost(&scene));
     let eval = NavigationMetrics::new(&scene, &oracle, &params(3), &mut stream(0, "e", 0)).unwrap();
     let wrong = model_of(CostGrid::constant(Shape::new(8, 8), 1.0).unwrap());
     assert!(eval.evaluate(&wrong, &NavDataset::default()).is_err());
+}
+
+#[test]
+fn shared_validation_starts_keep_every_score_exact() {
+    // The real planner, whose plan_many runs one multi-goal search per shared start.
+    let scene = SyntheticTerrain::new(SyntheticTerrainParams { size: 72, ..Default::default() })
+        .scene(Arc::new(alfd_learners::planner::DijkstraPlanner::default()), 4)
+        .unwrap();
+    let expert = OptimalExpert::new(&scene, &OptimalExpertParams::default()).unwrap();
+    let p = NavigationMetricsParams { validation_starts: 3, min_separation: 15, ..params(14) };
+    let eval = NavigationMetrics::new(&scene, &expert, &p, &mut stream(6, "eval", 0)).unwrap();
+    let again = NavigationMetrics::new(&scene, &expert, &p, &mut stream(6, "eval", 0)).unwrap();
+    assert_eq!(eval.queries(), again.queries());
+    let q = eval.queries();
+    assert_eq!(q.len(), 14);
+    let starts: HashSet<Cell> = q.iter().map(|q| q.start).collect();
+    assert_eq!(starts.len(), 3);
+    for (i, x) in q.iter().enumerate() {
+        assert_eq!(x.start, q[i % 3].start, "round robin");
+        assert!(x.start.chebyshev(x.goal) >= 15);
+    }
+    assert!(q.iter().map(|x| x.goal).collect::<HashSet<_>>().len() > 10, "goals are drawn, not shared");
+    // A learned-like cost (a monotone transform of the truth, so optimal paths
+    // differ from the expert's); every score must match per-pair planning.
+    let truth = expert.reference().unwrap().clone();
+    let learned = CostGrid::new(truth.shape(), truth.as_slice().iter().map(|c| c.sqrt() + 0.1).collect()).unwrap();
+    let model = model_of(learned.clone());
+    let v = eval.evaluate(&model, &NavDataset::default()).unwrap();
+    let (mut ratios, mut regrets) = (Vec::new(), Vec::new());
+    for d in eval.demonstrations() {
+        let plan = SimpleDijkstra.plan(&learned, d.query.start, d.query.goal).unwrap();
+        ratios.push((learned.path_cost(&d.path) / plan.cost).max(1.0));
+        let best = SimpleDijkstra.plan(&truth, d.query.start, d.query.goal).unwrap();
+        regrets.push((truth.path_cost(&plan.path) / truth.path_cost(&best.path)).max(1.0));
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    assert!((value(&v, "cost_ratio_mean") - mean(&ratios)).abs() < 1e-9);
+    assert!(value(&v, "cost_ratio_mean") > 1.0 + 1e-6, "the transformed cost is not the truth");
+    assert!((value(&v, "regret_mean") - mean(&regrets)).abs() < 1e-9);
 }
