@@ -19,12 +19,17 @@
 //! * `pairs-bidir`, `pairs-fwd`, `pairs-bidir-radix`, `pairs-fwd-radix` —
 //!   20 random pairs at least N/3 apart (Chebyshev), as LEARCH's
 //!   demonstrations are in its bench, planned one after another;
+//! * `val-indep`, `val-starts-K` — a validation set as `navigation-metrics`
+//!   plans it: 250 pairs at least N/8 apart through one `plan_many` call,
+//!   drawn independently or sharing `K` starts (`validation_starts = K`);
+//!   timed as process CPU time (all threads, 10 ms ticks) as well;
 //! * `costgrid-new` — a fresh `CostGrid` with its padded layout.
 //!
-//! The check column is the cost found (summed over the pairs for `pairs-*`),
-//! so variants that must agree can be compared at a glance.
+//! The check column is the cost found (summed over the pairs for `pairs-*`
+//! and `val-*`), so variants that must agree can be compared at a glance.
 
 use alfd_framework::grid::{Cell, CostGrid, Shape};
+use alfd_framework::nav::PathQuery;
 use alfd_framework::planner::Planner;
 use alfd_learners::learch::synth::{log_linear_cost, smooth_raster};
 use alfd_learners::planner::{AStarParams, AStarPlanner, DijkstraParams, DijkstraPlanner, PairSearch, QueueKind};
@@ -36,6 +41,33 @@ fn thread_cpu_ns() -> u64 {
         .ok()
         .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
         .unwrap_or(0)
+}
+
+/// CPU time of the whole process (user + system, all threads) in ms, from
+/// `/proc/self/stat` (clock ticks, assumed 100 per second).
+fn process_cpu_ms() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = s.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<u64> = rest.split_whitespace().skip(11).take(2).filter_map(|x| x.parse().ok()).collect();
+    f.iter().sum::<u64>() as f64 * 10.0
+}
+
+/// 250 validation queries at least `n / 8` apart: independent, or sharing `k` starts round robin.
+fn validation(n: usize, k: usize) -> Vec<PathQuery> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(250 + k as u64);
+    let mut cell = || Cell::new(rng.gen_range(0..n as u32), rng.gen_range(0..n as u32));
+    let starts: Vec<Cell> = (0..k).map(|_| cell()).collect();
+    (0..250)
+        .map(|i| {
+            loop {
+                let (a, b) = (if k == 0 { cell() } else { starts[i % k] }, cell());
+                if a.chebyshev(b) >= n as u32 / 8 && a != b {
+                    break PathQuery::new(a, b);
+                }
+            }
+        })
+        .collect()
 }
 
 fn main() {
@@ -113,13 +145,24 @@ fn run() -> Result<(), String> {
         }
     }
     let sum = |p: &DijkstraPlanner| pairs.iter().map(|&(a, b)| p.plan(&grid, a, b).map_or(f64::NAN, |x| x.cost)).sum();
+    let sets: Vec<Vec<PathQuery>> = what
+        .iter()
+        .map(|w| match *w {
+            "val-indep" => validation(n, 0),
+            w => w.strip_prefix("val-starts-").and_then(|k| k.parse().ok()).map_or(Vec::new(), |k| validation(n, k)),
+        })
+        .collect();
+    let mut proc_ms: Vec<Vec<f64>> = vec![Vec::new(); what.len()];
     let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::new(); what.len()];
     let mut check = vec![0.0; what.len()];
     // Interleave the variants run by run so that load changes hit all alike.
     for _ in 0..runs {
         for (i, w) in what.iter().enumerate() {
-            let (c0, t0) = (thread_cpu_ns(), Instant::now());
+            let (c0, t0, p0) = (thread_cpu_ns(), Instant::now(), process_cpu_ms());
             let c = match *w {
+                w if w.starts_with("val-") => {
+                    bucket.plan_many(&grid, &sets[i]).iter().map(|p| p.as_ref().map_or(f64::NAN, |p| p.cost)).sum()
+                }
                 "all-bucket" => bucket.distances(&grid, start).cost_to(corner),
                 "all-radix" => radix.distances(&grid, start).cost_to(corner),
                 "all-binary" => binary.distances(&grid, start).cost_to(corner),
@@ -141,6 +184,7 @@ fn run() -> Result<(), String> {
                 other => return Err(format!("unknown variant {other}")),
             };
             times[i].push(((thread_cpu_ns() - c0) as f64 * 1e-6, t0.elapsed().as_secs_f64() * 1e3));
+            proc_ms[i].push(process_cpu_ms() - p0);
             check[i] = c;
         }
     }
@@ -149,12 +193,15 @@ fn run() -> Result<(), String> {
         let mut wall: Vec<f64> = times[i].iter().map(|t| t.1).collect();
         cpu.sort_by(f64::total_cmp);
         wall.sort_by(f64::total_cmp);
+        let mut all = proc_ms[i].clone();
+        all.sort_by(f64::total_cmp);
         eprintln!(
-            "{w:>17}: cpu min {:8.2} med {:8.2} ms | wall min {:8.2} med {:8.2} ms | cost {:.6}",
+            "{w:>17}: cpu min {:8.2} med {:8.2} ms | wall min {:8.2} med {:8.2} ms | process cpu med {:8.0} ms | cost {:.6}",
             cpu[0],
             cpu[cpu.len() / 2],
             wall[0],
             wall[wall.len() / 2],
+            all[all.len() / 2],
             check[i]
         );
     }
