@@ -40,10 +40,10 @@ fn check_table<T: ?Sized + 'static>(
         table.insert("kind".into(), toml::Value::String(kind.into()));
         // A plugin whose defaults cannot build (a raster world needs its
         // files) must say which key to set; it is built by a shipped config.
-        if let Err(err) = t.build(&PluginSpec::from_table(table), registry, "test") {
-            if !err.to_string().starts_with("test.") {
-                problems.push(format!("{} {kind}: build(defaults) fails without naming a key: {err}", t.role()));
-            }
+        if let Err(err) = t.build(&PluginSpec::from_table(table), registry, "test")
+            && !err.to_string().starts_with("test.")
+        {
+            problems.push(format!("{} {kind}: build(defaults) fails without naming a key: {err}", t.role()));
         }
         let used = configs.contains(&format!("kind = \"{kind}\"")) || configs.contains(&format!("kind = '{kind}'"));
         if !used {

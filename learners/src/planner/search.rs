@@ -9,7 +9,10 @@
 //! to [`CostGrid::edge_cost`] (halving is exact), so a path's
 //! [`CostGrid::path_cost`] equals the distance the search reports.
 
-use super::queue::{BinaryQueue, BucketQueue, Item, MonotoneQueue, RadixHeap, bucket_index, buckets_needed, grow_ring};
+use super::queue::{
+    BinaryQueue, BucketQueue, Buckets, Dial, Item, MonotoneQueue, RadixHeap, Ring, TwoLevel, bucket_index,
+    buckets_needed, grow_ring, ring_for,
+};
 use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
 use alfd_framework::planner::{DistanceField, NEIGHBOURS, NO_PRED};
 use serde::{Deserialize, Serialize};
@@ -19,10 +22,10 @@ use std::sync::Mutex;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum QueueKind {
-    /// Circular bucket queue of width `min_cost` (Dial); A* uses it with
-    /// re-expansion and a bucket-exact stop rule. The fastest on grids whose
+    /// Circular bucket queue of width `min_cost` (Dial): one ring when the
     /// cost range needs at most 65 536 buckets (`√2 · max_cost / min_cost`
-    /// below that), otherwise the radix heap.
+    /// below that), else two nested rings, else the radix heap. A* uses one
+    /// ring with re-expansion and a bucket-exact stop rule (radix beyond it).
     #[default]
     Bucket,
     /// Monotone radix heap on the `f64` key bits.
@@ -42,13 +45,13 @@ impl QueueKind {
     }
 }
 
-const SQRT2: f64 = std::f64::consts::SQRT_2;
+pub(crate) const SQRT2: f64 = std::f64::consts::SQRT_2;
 /// Step lengths in [`NEIGHBOURS`] order.
-const STEP: [f64; 8] = [SQRT2, 1.0, SQRT2, 1.0, 1.0, SQRT2, 1.0, SQRT2];
+pub(crate) const STEP: [f64; 8] = [SQRT2, 1.0, SQRT2, 1.0, 1.0, SQRT2, 1.0, SQRT2];
 
 /// Padded-index offsets of the 8 neighbours, in [`NEIGHBOURS`] order.
 #[inline]
-fn offsets(width: usize) -> [isize; 8] {
+pub(crate) fn offsets(width: usize) -> [isize; 8] {
     let w = width as isize;
     NEIGHBOURS.map(|(dr, dc)| dr as isize * w + dc as isize)
 }
@@ -171,21 +174,52 @@ impl Workspace {
     }
 }
 
-/// A pool of workspaces shared by the threads using one planner.
-#[derive(Debug, Default)]
-pub(crate) struct WorkspacePool {
-    free: Mutex<Vec<Workspace>>,
+/// A reusable per-thread search workspace for one grid shape.
+pub(crate) trait Reusable {
+    /// A fresh workspace for `shape`.
+    fn fresh(shape: Shape) -> Self;
+    /// The shape it is sized for.
+    fn shape(&self) -> Shape;
+    /// Resizes it for `shape` (a no-op when it already has that shape).
+    fn reshape(&mut self, shape: Shape);
 }
 
-impl WorkspacePool {
+impl Reusable for Workspace {
+    fn fresh(shape: Shape) -> Self {
+        Self::new(shape)
+    }
+    fn shape(&self) -> Shape {
+        self.shape
+    }
+    fn reshape(&mut self, shape: Shape) {
+        Workspace::reshape(self, shape);
+    }
+}
+
+/// A pool of workspaces shared by the threads using one planner.
+#[derive(Debug)]
+pub(crate) struct Pool<W> {
+    free: Mutex<Vec<W>>,
+}
+
+impl<W> Default for Pool<W> {
+    fn default() -> Self {
+        Self { free: Mutex::new(Vec::new()) }
+    }
+}
+
+/// The pool of forward-search workspaces.
+pub(crate) type WorkspacePool = Pool<Workspace>;
+
+impl<W: Reusable> Pool<W> {
     /// Runs `f` with a workspace for `shape`, taken from the pool (one of the
     /// same shape when there is one) and returned afterwards.
-    pub fn with<R>(&self, shape: Shape, f: impl FnOnce(&mut Workspace) -> R) -> R {
+    pub fn with<R>(&self, shape: Shape, f: impl FnOnce(&mut W) -> R) -> R {
         let taken = {
             // A poisoned lock only means another query panicked; the pool's
             // buffers are reset before every use, so they are still valid.
             let mut free = self.free.lock().unwrap_or_else(|e| e.into_inner());
-            match free.iter().rposition(|w| w.shape == shape) {
+            match free.iter().rposition(|w| w.shape() == shape) {
                 Some(i) => Some(free.swap_remove(i)),
                 None => free.pop(),
             }
@@ -195,7 +229,7 @@ impl WorkspacePool {
                 w.reshape(shape);
                 w
             }
-            None => Workspace::new(shape),
+            None => W::fresh(shape),
         };
         let r = f(&mut ws);
         let mut free = self.free.lock().unwrap_or_else(|e| e.into_inner());
@@ -290,46 +324,38 @@ fn dijkstra_kernel<Q: MonotoneQueue, S: Stop, const TRACK: bool>(
     None
 }
 
-/// Dijkstra with the bucket queue, specialised: queue state in locals and
-/// the 8 neighbours unrolled. Same contract and invariants as
-/// [`dijkstra_kernel`]; see [`BucketQueue`] for why bucket order is exact.
+/// Dijkstra with a bucket queue ([`Dial`] or [`TwoLevel`]), specialised:
+/// queue state in locals and the 8 neighbours unrolled. Same contract and
+/// invariants as [`dijkstra_kernel`]; see [`BucketQueue`] for why bucket
+/// order is exact.
 ///
 /// Bucket `b` holds keys `x = key / min_cost` with `round(x) = b`, a closed
 /// interval of width 1 at most, so an edge (cost `>= min_cost`) out of the
 /// current bucket cannot strictly improve a key in that same bucket.
 #[inline(never)]
-fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
+fn dijkstra_bucket_kernel<'q, B: Buckets<'q>, S: Stop, const TRACK: bool>(
     b: Buffers<'_>,
-    q: &mut BucketQueue,
+    q: &'q mut BucketQueue,
     start: usize,
     stop: &mut S,
 ) -> Option<usize> {
     let Buffers { h, width: w, dist, pred, touched } = b;
-    q.clear();
-    let inv = q.inv_width;
-    let mut mask = q.mask;
-    let buckets = &mut q.buckets;
+    let mut q = B::open(q);
     dist[start] = 0.0;
     pred[start] = NO_PRED;
     if TRACK {
         touched.push(start as u32);
     }
-    let mut cur = bucket_index(0.0, inv);
-    buckets[(cur & mask) as usize].push(Item { key: 0.0, node: start as u32 });
-    let mut pending = 1usize;
-    loop {
-        let slot = (cur & mask) as usize;
-        while let Some(it) = buckets[slot].pop() {
-            pending -= 1;
+    q.push(0.0, start as u32);
+    let hit = 'search: loop {
+        while let Some(it) = q.pop_current() {
             let u = it.node as usize;
             let du = dist[u];
             if it.key > du {
                 continue;
             }
             if stop.settled(u) {
-                q.mask = mask;
-                q.len = pending;
-                return Some(u);
+                break 'search Some(u);
             }
             let hu = h[u];
             macro_rules! relax {
@@ -343,12 +369,7 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
                         }
                         dist[v] = nd;
                         pred[v] = $k;
-                        let bk = bucket_index(nd, inv);
-                        if bk - cur > mask {
-                            mask = grow_ring(buckets, mask, inv, cur, bk);
-                        }
-                        buckets[(bk & mask) as usize].push(Item { key: nd, node: v as u32 });
-                        pending += 1;
+                        q.push(nd, v as u32);
                     }
                 }};
             }
@@ -362,13 +383,12 @@ fn dijkstra_bucket_kernel<S: Stop, const TRACK: bool>(
             relax!(6, u + w, 1.0);
             relax!(7, u + w + 1, SQRT2);
         }
-        if pending == 0 {
-            q.mask = mask;
-            q.len = 0;
-            return None;
+        if !q.advance() {
+            break None;
         }
-        cur += 1;
-    }
+    };
+    q.finish();
+    hit
 }
 
 /// A* with the bucket queue (keys `f = g + h`), specialised like
@@ -422,7 +442,7 @@ fn astar_bucket_kernel(b: Buffers<'_>, q: &mut BucketQueue, start: usize, goal: 
                         let key = nd + heur.at($r, $c);
                         let bk = bucket_index(key, inv).max(cur);
                         if bk - cur > mask {
-                            mask = grow_ring(buckets, mask, inv, cur, bk);
+                            mask = grow_ring(buckets, mask, inv, cur, bk, 0);
                         }
                         buckets[(bk & mask) as usize].push(Item { key, node: v as u32 });
                         pending += 1;
@@ -505,27 +525,45 @@ fn astar_kernel<Q: MonotoneQueue>(
 }
 
 /// The queue to use on `cost` for `kind`, with the bucket queue configured.
-enum Chosen {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Chosen {
+    /// Dial buckets of width `min_cost`.
     Bucket,
+    /// Two nested rings of Dial buckets.
+    TwoLevel,
+    /// The radix heap.
     Radix,
+    /// The binary heap.
     Binary,
 }
 
-fn choose(ws: &mut Workspace, cost: &CostGrid, kind: QueueKind) -> Chosen {
+/// The bucket ring a Dijkstra search on `cost` uses (`None`: radix heap).
+pub(crate) fn dijkstra_ring(cost: &CostGrid) -> Option<Ring> {
+    ring_for(cost.min_cost(), SQRT2 * cost.max_cost(), cost.shape().len())
+}
+
+/// Which kernel a Dijkstra search on `cost` with `kind` runs, and the ring
+/// to configure for the bucket kernels.
+pub(crate) fn chosen(cost: &CostGrid, kind: QueueKind) -> (Chosen, Option<Ring>) {
     match kind {
-        QueueKind::Bucket => {
-            let width = cost.min_cost();
-            match buckets_needed(width, SQRT2 * cost.max_cost(), cost.shape().len()) {
-                Some(n) => {
-                    ws.bucket.configure(width, n);
-                    Chosen::Bucket
-                }
-                None => Chosen::Radix,
-            }
-        }
-        QueueKind::Radix => Chosen::Radix,
-        QueueKind::Binary => Chosen::Binary,
+        QueueKind::Bucket => match dijkstra_ring(cost) {
+            Some(ring) if ring.shift > 0 => (Chosen::TwoLevel, Some(ring)),
+            Some(ring) => (Chosen::Bucket, Some(ring)),
+            None => (Chosen::Radix, None),
+        },
+        QueueKind::Radix => (Chosen::Radix, None),
+        QueueKind::Binary => (Chosen::Binary, None),
     }
+}
+
+/// Configures the workspace's bucket queue for a Dijkstra search on `cost`
+/// and says which kernel to run.
+fn choose(ws: &mut Workspace, cost: &CostGrid, kind: QueueKind) -> Chosen {
+    let (which, ring) = chosen(cost, kind);
+    if let Some(ring) = ring {
+        ws.bucket.configure_ring(ring);
+    }
+    which
 }
 
 /// Runs a Dijkstra search in `ws` with the chosen queue.
@@ -539,7 +577,8 @@ fn run_dijkstra<S: Stop, const TRACK: bool>(
     let Workspace { dist, pred, touched, bucket, radix, binary, .. } = ws;
     let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
     match which {
-        Chosen::Bucket => dijkstra_bucket_kernel::<S, TRACK>(b, bucket, start, stop),
+        Chosen::Bucket => dijkstra_bucket_kernel::<Dial<'_>, S, TRACK>(b, bucket, start, stop),
+        Chosen::TwoLevel => dijkstra_bucket_kernel::<TwoLevel<'_>, S, TRACK>(b, bucket, start, stop),
         Chosen::Radix => dijkstra_kernel::<_, S, TRACK>(b, radix, start, stop),
         Chosen::Binary => dijkstra_kernel::<_, S, TRACK>(b, binary, start, stop),
     }
@@ -736,6 +775,27 @@ mod tests {
         let c = astar_bucket_kernel(b, bucket, p.index(s), p.index(goal), heur).unwrap();
         assert!(ws.bucket.mask > 1);
         assert!(close(c, reference.cost_to(goal)));
+    }
+
+    #[test]
+    fn two_level_queue_is_exact_and_its_coarse_ring_grows() {
+        let g = grid(30, 41, 9, &[3e-4, 0.01, 1.0, 50.0, 2900.0]);
+        let p = g.padded_half();
+        assert!(dijkstra_ring(&g).is_some_and(|r| r.shift > 0), "a 1e7 cost range needs two levels");
+        let s = Cell::new(17, 5);
+        let reference = SimpleDijkstra.distances(&g, s);
+        let mut ws = Workspace::new(g.shape());
+        for ring in [dijkstra_ring(&g).unwrap(), Ring { width: g.min_cost(), buckets: 2, shift: 3 }] {
+            ws.dirty = Dirty::All;
+            ws.reset();
+            ws.bucket.configure_ring(ring);
+            run_dijkstra::<_, false>(&mut ws, p, Chosen::TwoLevel, p.index(s), &mut Never);
+            for i in 0..g.shape().len() {
+                let c = g.shape().cell(i);
+                assert!(close(ws.dist[p.index(c)], reference.cost_to(c)), "{ring:?} at {c:?}");
+            }
+        }
+        assert!(ws.bucket.mask > 1, "the 2-bucket coarse ring must have grown");
     }
 
     #[test]

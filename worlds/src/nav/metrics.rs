@@ -3,7 +3,15 @@
 //! At construction the evaluator draws `validation_pairs` random start/goal
 //! pairs (`NavView::random_query` with `min_separation`) and asks the oracle
 //! to demonstrate them; these validation demonstrations are not teacher
-//! effort, and every arm of a repetition is measured on the same set. Then,
+//! effort, and every arm of a repetition is measured on the same set.
+//! With `validation_starts = K > 0` the pairs share `K` uniformly random
+//! start cells instead (pair `i` starts at start `i mod K`; each goal is
+//! uniform among the cells at least `min_separation` from its start), so
+//! that `plan_many` answers all pairs of a start with one search that stops
+//! once all their goals are settled: about `K` searches per model instead
+//! of one per pair. Every pair is still scored with its exact optimal path;
+//! what changes is the validation set's distribution (pairs cluster at `K`
+//! starts, so they are less independent), which is why it is opt-in. Then,
 //! for a learned cost `C` and each validation pair with expert path `E`:
 //!
 //! * `cost_ratio` (Silver, Bagnell & Stentz, §IV, Fig. 1/4–7) =
@@ -54,11 +62,9 @@ pub struct NavigationMetricsParams {
     pub agreement_radius: u32,
     /// Also draw the validation paths on the learned-cost maps.
     pub draw_validation: bool,
-    /// Distinct start cells of the validation pairs; 0 = every pair draws its
-    /// own start. With `k > 0`, pair `i` starts at start `i mod k` and draws
-    /// its own goal: the planner's `plan_many` then plans the pairs of one
-    /// start with one one-to-all search (exact, and ~`pairs / k / 1.6` times
-    /// fewer settled cells), at the price of correlated pairs.
+    /// Number of distinct start cells the validation pairs share (round
+    /// robin), so one early-stopped search per start serves all its goals;
+    /// 0 = every pair drawn independently. At most `validation_pairs`.
     pub validation_starts: usize,
 }
 
@@ -82,7 +88,9 @@ impl Params for NavigationMetricsParams {
         ("draw_validation", "also draw the validation expert paths on learned-cost maps"),
         (
             "validation_starts",
-            "distinct start cells shared by the validation pairs (one one-to-all search each, exact); 0 = one per pair",
+            "validation pairs share this many random start cells (round robin), so each model needs one \
+             early-stopped search per start instead of one per pair (exact scores; the pairs cluster at the \
+             starts); 0 = every pair independent; at most validation_pairs",
         ),
     ];
 
@@ -140,15 +148,7 @@ impl NavigationMetrics {
         rng: &mut StreamRng,
     ) -> Result<Self, Error> {
         let view = Arc::clone(&scene.view);
-        let queries: Vec<PathQuery> = if params.validation_starts == 0 {
-            (0..params.validation_pairs).map(|_| view.random_query(params.min_separation, rng)).collect()
-        } else {
-            let starts: Vec<Cell> =
-                (0..params.validation_starts).map(|_| view.random_query(params.min_separation, rng).start).collect();
-            (0..params.validation_pairs)
-                .map(|i| view.random_goal(starts[i % starts.len()], params.min_separation, rng))
-                .collect()
-        };
+        let queries = validation_queries(&view, params, rng);
         // Each answer gets its own stream, so answering in parallel is deterministic.
         let base: u64 = rng.r#gen();
         let mut rngs: Vec<StreamRng> = (0..queries.len()).map(|i| stream(base, "validation", i as u64)).collect();
@@ -199,6 +199,22 @@ impl NavigationMetrics {
     pub fn demonstrations(&self) -> &[Demonstration] {
         &self.demos
     }
+}
+
+/// The validation pairs: independent random queries, or with
+/// `validation_starts = K > 0`, `K` random starts shared round robin, each
+/// goal uniform among the cells far enough from its start.
+fn validation_queries(view: &NavView, params: &NavigationMetricsParams, rng: &mut StreamRng) -> Vec<PathQuery> {
+    let n = params.validation_pairs;
+    let k = params.validation_starts.min(n);
+    if k == 0 {
+        return (0..n).map(|_| view.random_query(params.min_separation, rng)).collect();
+    }
+    let s = view.shape();
+    let starts: Vec<Cell> =
+        (0..k).map(|_| Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32))).collect();
+    // `random_goal` applies `random_query`'s separation rule, which any start can meet.
+    (0..n).map(|i| view.random_goal(starts[i % k], params.min_separation, rng)).collect()
 }
 
 /// Share of the cells of `planned` within Chebyshev distance `radius` of a cell of `expert`.
