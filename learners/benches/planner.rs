@@ -10,8 +10,9 @@
 //!
 //! Ids: `one_to_all/<planner>/<n>x<n>`, `pair/<planner>/<n>x<n>/{corner,center}`
 //! with start (0, 0), corner goal (n-1, n-1), centre goal (n/2, n/2).
-//! `<planner>` is `dijkstra` (bucket queue), `dijkstra-radix`,
-//! `dijkstra-binary`, `a-star` (bucket ring + heap), `a-star-radix` or
+//! `<planner>` is `dijkstra` (bucket queue, bidirectional pairs),
+//! `dijkstra-forward` (forward pairs with early stop), `dijkstra-radix`,
+//! `dijkstra-binary`, `a-star` (bucket ring), `a-star-radix` or
 //! `a-star-binary`; `one_to_all_into`
 //! fills a reused field instead of returning a new one. Every result is checked:
 //! against the peers' recorded goal costs with their data, else against the
@@ -26,7 +27,9 @@
 use alfd_framework::grid::{Cell, CostGrid, Shape};
 use alfd_framework::planner::Planner;
 use alfd_framework::test_utils::SimpleDijkstra;
-use alfd_learners::planner::{AStarParams, AStarPlanner, DijkstraParams, DijkstraPlanner, QueueKind, unreached_field};
+use alfd_learners::planner::{
+    AStarParams, AStarPlanner, DijkstraParams, DijkstraPlanner, PairSearch, QueueKind, unreached_field,
+};
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{BenchmarkId, Criterion, Throughput};
 use rand::{Rng, SeedableRng};
@@ -109,9 +112,11 @@ fn planners() -> Vec<(&'static str, Box<dyn Planner>)> {
         Box::new(DijkstraPlanner::new(DijkstraParams { queue: q, ..DijkstraParams::default() }).expect("valid params"))
             as Box<dyn Planner>
     };
+    let forward = DijkstraParams { pair: PairSearch::Forward, ..DijkstraParams::default() };
     let a = |q| Box::new(AStarPlanner::new(AStarParams { queue: q }).expect("valid params")) as Box<dyn Planner>;
     vec![
         ("dijkstra", d(QueueKind::Bucket)),
+        ("dijkstra-forward", Box::new(DijkstraPlanner::new(forward).expect("valid params"))),
         ("dijkstra-radix", d(QueueKind::Radix)),
         ("dijkstra-binary", d(QueueKind::Binary)),
         ("a-star", a(QueueKind::Bucket)),
@@ -203,7 +208,8 @@ fn bench_planner<M: Measurement>(c: &mut Criterion<M>) {
 
         let mut group = c.benchmark_group("one_to_all");
         group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(4));
-        for (name, p) in planners.iter().filter(|(name, _)| name.starts_with("dijkstra")) {
+        for (name, p) in planners.iter().filter(|(name, _)| name.starts_with("dijkstra") && *name != "dijkstra-forward")
+        {
             let f = p.distances(g, start);
             assert_cost(name, f.cost_to(corner), case.corner);
             assert_cost(name, f.cost_to(center), case.center);
