@@ -384,6 +384,18 @@ impl DensityModel for GmmDensity {
         self.try_fit(samples, rng).map_err(|e| e.into_plugin(KIND))
     }
 
+    /// The PCA scores of `x` (whitened when `whiten` is set): the space the
+    /// component means live in. `None` if unfitted or `x` has the wrong length.
+    fn project(&self, x: &[f32]) -> Option<Vec<f64>> {
+        let pca = self.pca().filter(|p| p.dim() == x.len())?;
+        Some(pca.project(x).into_iter().map(f64::from).collect())
+    }
+
+    /// The component means in the reduced space (empty before fitting).
+    fn centres(&self) -> Vec<Vec<f64>> {
+        self.means().chunks_exact(self.params.dims).map(<[f64]>::to_vec).collect()
+    }
+
     /// Novelty of `x`; NaN if unfitted, wrong length or non-finite input.
     fn score(&self, x: &[f32]) -> f64 {
         match (self.log_density(x), self.baseline()) {
@@ -446,6 +458,23 @@ mod tests {
         };
         let (s, u) = (mean(&seen), mean(&unseen));
         assert!(u > 20.0 * s, "unseen {u} vs seen {s}");
+    }
+
+    #[test]
+    fn trait_projection_and_centres_are_the_pca_scores_and_means() {
+        let d = 5;
+        let x = blob_samples(&[shifted(d, 0, -3.0), shifted(d, 1, 3.0)], 400, 1.0, 7);
+        let mut m = model(GmmParams { components: 4, ..Default::default() });
+        assert!(DensityModel::project(&m, &x[..d]).is_none());
+        assert!(DensityModel::centres(&m).is_empty());
+        m.fit(Samples::new(&x, d), &mut stream(2, "fit", 0)).unwrap();
+        let c = DensityModel::centres(&m);
+        assert_eq!(c.len(), 4);
+        assert_eq!(c.concat(), m.means());
+        let y = DensityModel::project(&m, &x[..d]).unwrap();
+        let direct: Vec<f64> = m.pca().unwrap().project(&x[..d]).into_iter().map(f64::from).collect();
+        assert_eq!(y, direct);
+        assert!(DensityModel::project(&m, &x[..d - 1]).is_none());
     }
 
     #[test]

@@ -188,6 +188,17 @@ impl DensityModel for PcaKMeansDensity {
         self.try_fit(samples, rng).map_err(|e| e.into_plugin(KIND))
     }
 
+    /// The PCA scores of `x` (whitened when `whiten` is set): the space the
+    /// centres live in. `None` if unfitted or `x` has the wrong length.
+    fn project(&self, x: &[f32]) -> Option<Vec<f64>> {
+        PcaKMeansDensity::project(self, x).map(|y| y.into_iter().map(f64::from).collect())
+    }
+
+    /// The K-means centres in the reduced space (empty before fitting).
+    fn centres(&self) -> Vec<Vec<f64>> {
+        PcaKMeansDensity::centres(self).chunks_exact(self.params.dims).map(<[f64]>::to_vec).collect()
+    }
+
     /// Novelty of `x`; NaN if the model is unfitted, `x` has the wrong
     /// length, or `x` holds NaN.
     fn score(&self, x: &[f32]) -> f64 {
@@ -275,6 +286,32 @@ mod tests {
             let (k, dist) = m.nearest(row).unwrap();
             let direct: f64 = y.iter().zip(m.centre(k)).map(|(&a, &b)| (f64::from(a) - b).powi(2)).sum();
             assert_eq!(direct, dist);
+        }
+    }
+
+    #[test]
+    fn trait_projection_and_centres_give_the_novelty() {
+        // Through the trait object (as the novelty scatter sees it): the
+        // squared distance from the projection to the nearest centre is the score.
+        let d = 6;
+        let x = blob_samples(&[shifted(d, 1, 0.0), shifted(d, 2, 4.0)], 500, 1.0, 9);
+        for whiten in [false, true] {
+            let mut m: Box<dyn DensityModel> =
+                Box::new(model(PcaKMeansParams { clusters: 7, whiten, ..Default::default() }));
+            assert!(m.project(&x[..d]).is_none() && m.centres().is_empty());
+            m.fit(Samples::new(&x, d), &mut stream(3, "fit", 0)).unwrap();
+            let centres = m.centres();
+            assert_eq!(centres.len(), 7);
+            for row in x.chunks_exact(d).take(50) {
+                let y = m.project(row).unwrap();
+                assert_eq!(y.len(), 3);
+                let best = centres
+                    .iter()
+                    .map(|c| c.iter().zip(&y).map(|(a, b)| (a - b).powi(2)).sum::<f64>())
+                    .fold(f64::INFINITY, f64::min);
+                assert!((best - m.score(row)).abs() <= 1e-9 * best.max(1.0), "{best} vs {}", m.score(row));
+            }
+            assert!(m.project(&x[..d - 1]).is_none());
         }
     }
 
