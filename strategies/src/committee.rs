@@ -53,7 +53,9 @@ impl Committee {
         Ok(Self { costs })
     }
 
-    /// Per-cell mean, variance, min and max, of the costs or (`log`) of their logarithms.
+    /// Per-cell mean, variance, min and max, of the costs or (`log`) of their
+    /// logarithms. A cell where every bag has the same value gets exactly
+    /// that mean and a variance of exactly 0.
     pub fn stats(&self, log: bool) -> CellStats {
         let n = self.costs.first().map_or(0, |c| c.shape().len());
         let b = self.costs.len() as f64;
@@ -61,7 +63,10 @@ impl Committee {
             .into_par_iter()
             .map(|i| {
                 let v = |c: &Arc<CostGrid>| if log { c.as_slice()[i].ln() } else { c.as_slice()[i] };
-                let mean = self.costs.iter().map(v).sum::<f64>() / b;
+                // Shifted by the first bag's value, so that a unanimous
+                // committee has exactly its value as mean and exactly 0 variance.
+                let first = self.costs.first().map_or(0.0, v);
+                let mean = first + self.costs.iter().map(|c| v(c) - first).sum::<f64>() / b;
                 let var = self.costs.iter().map(|c| (v(c) - mean).powi(2)).sum::<f64>() / b;
                 let (lo, hi) =
                     self.costs.iter().map(v).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)));

@@ -16,13 +16,23 @@
 //!    random order, `repeats` variations each before moving on, and the whole
 //!    list is cycled again. A variation moves both endpoints by up to
 //!    `jitter` cells to a familiar cell nearby.
+//! 4. *Avoided terrain* (optional, `avoid`): terrain the expert steers clear
+//!    of, described by what it looks like in the imagery — a box of band
+//!    values, e.g. "dark in the near infrared but not water" for the burns of
+//!    the paper's Fig. 4, whose initial paths avoided them. Avoided cells are
+//!    never landmarks or endpoints, and a route is kept only when the
+//!    corridor of `clearance + jitter` cells around its straight line holds
+//!    no avoided cell (then every variation's `clearance` corridor is clear
+//!    too). The expert's drawn path may still leave that corridor; a wide
+//!    clearance makes that rare. If no route is clear, the routes with the
+//!    fewest avoided cells are used.
 //!
 //! Deviation from the paper: the paper's expert was a person; this one is a
 //! reproducible model of the behaviour the paper describes.
 
 mod params;
 
-pub use params::ExpertChoiceParams;
+pub use params::{BandRule, ExpertChoiceParams};
 
 use alfd_framework::density::{DensityModel, Samples};
 use alfd_framework::prelude::*;
@@ -44,6 +54,62 @@ struct RoutePlan {
     routes: Vec<(usize, usize)>,
     /// Row-major novelty threshold: cells at or below it are familiar.
     threshold: f64,
+    /// Row-major mask of avoided cells (`avoid` rules); empty when there are none.
+    avoided: Vec<bool>,
+}
+
+/// The row-major mask of cells meeting every rule of `rules` (empty for no rules).
+pub fn avoided_cells(features: &FeatureRaster, rules: &[BandRule]) -> Result<Vec<bool>, PluginError> {
+    if rules.is_empty() {
+        return Ok(Vec::new());
+    }
+    let bands = rules
+        .iter()
+        .map(|r| {
+            features.band_index(&r.band).ok_or_else(|| {
+                PluginError::precondition(
+                    "expert-choice",
+                    format!(
+                        "avoid: the world has no feature band \"{}\" (bands: {})",
+                        r.band,
+                        features.names().join(", ")
+                    ),
+                )
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((0..features.shape().len())
+        .map(|i| {
+            let x = features.at(i);
+            rules.iter().zip(&bands).all(|(r, &b)| r.holds(x[b]))
+        })
+        .collect())
+}
+
+/// Number of cells of `mask` within `radius` cells (Chebyshev) of the
+/// straight line from `a` to `b` (sampled once per cell step).
+pub fn corridor_hits(mask: &[bool], shape: Shape, a: Cell, b: Cell, radius: u32) -> usize {
+    if mask.is_empty() {
+        return 0;
+    }
+    let n = i64::from(a.chebyshev(b).max(1));
+    let r = i64::from(radius);
+    let (rows, cols) = (shape.rows as i64, shape.cols as i64);
+    let mut seen = std::collections::HashSet::new();
+    for t in 0..=n {
+        // rounded linear interpolation, exact at both ends
+        let lerp = |p: u32, q: u32| i64::from(p) + ((i64::from(q) - i64::from(p)) * 2 * t + n).div_euclid(2 * n);
+        let (cr, cc) = (lerp(a.row, b.row), lerp(a.col, b.col));
+        for rr in (cr - r).max(0)..=(cr + r).min(rows - 1) {
+            for c in (cc - r).max(0)..=(cc + r).min(cols - 1) {
+                let i = (rr * cols + c) as usize;
+                if mask[i] {
+                    seen.insert(i);
+                }
+            }
+        }
+    }
+    seen.len()
 }
 
 impl ExpertChoice {
@@ -71,6 +137,15 @@ impl ExpertChoice {
         self.density.fit(Samples::new(&fit, f.bands()), rng)?;
         let cand_n = p.candidates.min(s.len()).max(p.landmarks);
         let cand: Vec<usize> = (0..cand_n).map(|_| rng.gen_range(0..s.len())).collect();
+        let avoided = avoided_cells(f, &p.avoid)?;
+        let is_avoided = |i: usize| avoided.get(i).copied().unwrap_or(false);
+        let cand: Vec<usize> = cand.into_iter().filter(|&i| !is_avoided(i)).collect();
+        if cand.is_empty() {
+            return Err(PluginError::precondition(
+                "expert-choice",
+                "every candidate cell is avoided by the avoid rules",
+            ));
+        }
         let scores: Vec<f64> = cand.iter().map(|&i| self.density.score(f.at(i))).collect();
         let mut sorted = scores.clone();
         sorted.sort_by(f64::total_cmp);
@@ -108,7 +183,14 @@ impl ExpertChoice {
             }
         }
         routes.shuffle(rng);
-        Ok(RoutePlan { landmarks, routes, threshold })
+        if !avoided.is_empty() {
+            let radius = p.clearance.saturating_add(p.jitter);
+            let hits: Vec<usize> =
+                routes.iter().map(|&(a, b)| corridor_hits(&avoided, s, landmarks[a], landmarks[b], radius)).collect();
+            let fewest = hits.iter().copied().min().unwrap_or(0);
+            routes = routes.into_iter().zip(&hits).filter(|(_, h)| **h == fewest).map(|(r, _)| r).collect();
+        }
+        Ok(RoutePlan { landmarks, routes, threshold, avoided })
     }
 
     /// A familiar cell within `jitter` cells of `c` (or `c` itself).
@@ -122,7 +204,10 @@ impl ExpertChoice {
             let r = (i64::from(c.row) + rng.gen_range(-j..=j)).clamp(0, s.rows as i64 - 1) as u32;
             let col = (i64::from(c.col) + rng.gen_range(-j..=j)).clamp(0, s.cols as i64 - 1) as u32;
             let cand = Cell::new(r, col);
-            if self.density.score(view.features.at(s.index(cand))) <= plan.threshold {
+            let i = s.index(cand);
+            if !plan.avoided.get(i).copied().unwrap_or(false)
+                && self.density.score(view.features.at(i)) <= plan.threshold
+            {
                 return cand;
             }
         }
@@ -235,6 +320,50 @@ mod tests {
         let (_, lm) = run(ExpertChoiceParams { familiar_fraction: 0.5, jitter: 0, ..Default::default() }, 4, 2);
         let classes = &scene.truth.classes.as_ref().unwrap().classes;
         assert!(lm.iter().all(|&c| *classes.get(c) == 1), "landmarks {lm:?} should all be on grass");
+    }
+
+    #[test]
+    fn corridor_counts_cells_near_the_line() {
+        let s = Shape::new(20, 20);
+        let all = vec![true; s.len()];
+        // a horizontal line with radius 2: a 5 x 14 rectangle
+        assert_eq!(corridor_hits(&all, s, Cell::new(5, 5), Cell::new(5, 14), 2), 70);
+        assert_eq!(corridor_hits(&all, s, Cell::new(0, 0), Cell::new(9, 9), 0), 10);
+        // clipped at the border
+        assert_eq!(corridor_hits(&all, s, Cell::new(0, 0), Cell::new(0, 4), 1), 2 * 6);
+        let mut one = vec![false; s.len()];
+        one[s.index(Cell::new(10, 10))] = true;
+        assert_eq!(corridor_hits(&one, s, Cell::new(0, 0), Cell::new(19, 19), 0), 1);
+        assert_eq!(corridor_hits(&one, s, Cell::new(0, 5), Cell::new(19, 5), 4), 0);
+        assert_eq!(corridor_hits(&one, s, Cell::new(0, 5), Cell::new(19, 5), 5), 1);
+        assert_eq!(corridor_hits(&[], s, Cell::new(0, 5), Cell::new(19, 5), 5), 0);
+    }
+
+    #[test]
+    fn avoided_terrain_is_kept_off_routes() {
+        // Avoid the road: every route's straight line stays on grass, on one
+        // side of the road column, and no endpoint is on road.
+        let scene = two_terrain_scene(Shape::new(40, 40));
+        let rule = BandRule { band: "road".into(), below: None, above: Some(0.5) };
+        let p = ExpertChoiceParams { avoid: vec![rule.clone()], clearance: 0, jitter: 0, ..Default::default() };
+        let (q, lm) = run(p, 12, 3);
+        let mask = avoided_cells(&scene.view.features, &[rule]).unwrap();
+        assert_eq!(mask.iter().filter(|&&m| m).count(), 40 * 5 + 2 * 35);
+        for x in &q {
+            assert!(!mask[40 * x.start.row as usize + x.start.col as usize]);
+            assert_eq!(corridor_hits(&mask, Shape::new(40, 40), x.start, x.goal, 0), 0, "{x:?} crosses the road");
+        }
+        assert!(lm.len() >= 2);
+        // without the rule, the same expert crosses the road
+        let (q, _) = run(ExpertChoiceParams { jitter: 0, ..Default::default() }, 12, 3);
+        assert!(q.iter().any(|x| corridor_hits(&mask, Shape::new(40, 40), x.start, x.goal, 0) > 0));
+    }
+
+    #[test]
+    fn unknown_avoid_band_is_a_precondition_error() {
+        let scene = two_terrain_scene(Shape::new(20, 20));
+        let rule = BandRule { band: "ms_nir".into(), below: Some(0.1), above: None };
+        assert!(matches!(avoided_cells(&scene.view.features, &[rule]), Err(PluginError::Precondition { .. })));
     }
 
     #[test]

@@ -105,3 +105,84 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
         |p: QbbParams, ctx| Ok(Box::new(QueryByBagging::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?)),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alfd_framework::test_utils::SimpleDijkstra;
+    use alfd_learners::learch::{LearchCostmap, LearchParams};
+    use std::sync::Arc;
+
+    /// A 24 × 24 map of open ground with a block of rough terrain (rows and
+    /// columns 8–15); features: one-hot terrain plus a constant band. True
+    /// cost: 1 on open ground, 10 on the block.
+    fn block_world() -> (Scene<Navigation>, CostGrid) {
+        let shape = Shape::new(24, 24);
+        let rough = |c: Cell| (8..16).contains(&c.row) && (8..16).contains(&c.col);
+        let mut data = Vec::with_capacity(shape.len() * 3);
+        for i in 0..shape.len() {
+            let r = rough(shape.cell(i));
+            data.extend([f32::from(u8::from(!r)), f32::from(u8::from(r)), 1.0]);
+        }
+        let names = ["open", "rough", "one"].map(String::from).to_vec();
+        let features = Arc::new(FeatureRaster::new(shape, names, data).unwrap());
+        let view = NavView { features, planner: Arc::new(SimpleDijkstra), cell_size_m: 1.0, min_separation: 2 };
+        let cost =
+            CostGrid::new(shape, (0..shape.len()).map(|i| if rough(shape.cell(i)) { 10.0 } else { 1.0 }).collect())
+                .unwrap();
+        (Scene { view: Arc::new(view), truth: Arc::new(NavTruth::default()) }, cost)
+    }
+
+    fn demos(cost: &CostGrid, queries: &[PathQuery]) -> NavDataset {
+        let mut data = NavDataset::default();
+        for q in queries {
+            let p = SimpleDijkstra.plan(cost, q.start, q.goal).unwrap();
+            data.push(*q, Demonstration { query: *q, path: p.path });
+        }
+        data
+    }
+
+    fn variance(scene: &Scene<Navigation>, data: &NavDataset, bags: usize) -> Vec<f64> {
+        let learner = LearchCostmap::new(LearchParams { iterations: 10, ..Default::default() }).unwrap();
+        let model = learner.fit(&scene.view, data, &mut stream(0, "f", 0)).unwrap();
+        let ctx = QueryContext { view: &*scene.view, data, model: &model, learner: &learner, round: 1, pool: &[] };
+        let s = QueryByBagging::new(QbbParams { bags, ..Default::default() }).unwrap();
+        s.uncertainty(&ctx, &mut stream(1, "qbb", 0)).unwrap()
+    }
+
+    #[test]
+    fn variance_is_zero_when_every_bag_gets_the_same_data() {
+        // One demonstration, or the same one three times: every bootstrap
+        // resample is the same training set, so the LEARCH bags are equal.
+        let (scene, cost) = block_world();
+        let q = PathQuery::new(Cell::new(12, 0), Cell::new(12, 23));
+        for data in [demos(&cost, &[q]), demos(&cost, &[q, q, q])] {
+            let var = variance(&scene, &data, 5);
+            assert!(var.iter().all(|&v| v == 0.0), "max variance {}", var.iter().fold(0.0f64, |a, &b| a.max(b)));
+        }
+    }
+
+    #[test]
+    fn variance_is_higher_where_bags_disagree() {
+        // Three demonstrations on open ground far from the block, and one
+        // that detours around it (the only evidence that the block is
+        // costly). About a third of the bags lack the detour and keep the
+        // block cheap; the others raise it: the committee disagrees on the
+        // block and agrees on the open ground.
+        let (scene, cost) = block_world();
+        let row = |r| PathQuery::new(Cell::new(r, 0), Cell::new(r, 23));
+        let data = demos(&cost, &[row(0), row(2), row(22), row(12)]);
+        assert!(data.demos[3].path.iter().all(|c| !(8..16).contains(&c.row) || !(8..16).contains(&c.col)));
+        let var = variance(&scene, &data, 10);
+        let shape = scene.view.shape();
+        let mean_where = |rough: bool| {
+            let v: Vec<f64> = (0..shape.len())
+                .filter(|&i| scene.view.features.at(i)[1] == f32::from(u8::from(rough)))
+                .map(|i| var[i])
+                .collect();
+            v.iter().sum::<f64>() / v.len() as f64
+        };
+        let (open, rough) = (mean_where(false), mean_where(true));
+        assert!(rough > 10.0 * open, "variance on the block {rough} vs on open ground {open}");
+    }
+}
