@@ -9,9 +9,55 @@
 //! * [`from_pool`] — the next queries of a design's pool (augment: more expert paths);
 //! * [`expert_choice`] — a person's choice: routes between familiar landmarks, repeated;
 //! * [`density`] — density models for novelty: `pca-kmeans`, `gmm`;
+//! * [`candidates`], [`committee`], [`maps`], [`scaling`] — what the pool-based strategies share.
 //!
 //! Each plugin is one module with its params, implementation and unit
 //! tests; [`register`] adds them all to a registry.
+//!
+//! # What a strategy can see
+//!
+//! Strategies must only use what a real learner would have: the features,
+//! the demonstrations, the models it fits. The types enforce it. A strategy
+//! is handed nothing but a [`QueryContext`](alfd_framework::query::QueryContext)
+//! (and its own rng): the learner's [`NavView`](alfd_framework::nav::NavView)
+//! (feature raster, planner, cell size, minimum separation), the training
+//! set, the fitted [`NavModel`](alfd_framework::nav::NavModel) (learned and
+//! initial cost, encountered cells, diagnostics), the learner (to fit
+//! committees from that same view and data), the round and a pool of
+//! queries. None of them holds the world's
+//! [`NavTruth`](alfd_framework::nav::NavTruth) (terrain classes, true slope,
+//! true cost) or the oracle: the experiment loop keeps the
+//! [`Scene`](alfd_framework::world::Scene)'s truth and the oracle to itself
+//! and builds the context from `scene.view` only. So code that tries to read
+//! the truth from a context does not compile:
+//!
+//! ```compile_fail,E0609
+//! use alfd_framework::prelude::*;
+//! fn burned_cells(ctx: &QueryContext<'_, Navigation>) -> usize {
+//!     // error[E0609]: no field `truth` on type `&NavView`
+//!     let classes = &ctx.view.truth.classes;
+//!     classes.as_ref().map_or(0, |c| c.classes.as_slice().iter().filter(|&&k| k == 9).count())
+//! }
+//! ```
+//!
+//! ```compile_fail,E0609
+//! use alfd_framework::prelude::*;
+//! fn true_cost(ctx: &QueryContext<'_, Navigation>) -> f64 {
+//!     // error[E0609]: no field `truth` (nor `oracle`) on `QueryContext`
+//!     ctx.truth.true_cost.as_ref().map_or(0.0, |c| c.as_slice()[0])
+//! }
+//! ```
+//!
+//! while the same function over what the context does hold compiles:
+//!
+//! ```
+//! use alfd_framework::prelude::*;
+//! fn darkest_cell(ctx: &QueryContext<'_, Navigation>) -> Option<usize> {
+//!     let f = &ctx.view.features;
+//!     let nir = f.band_index("ms_nir")?;
+//!     (0..f.shape().len()).min_by(|&a, &b| f.at(a)[nir].total_cmp(&f.at(b)[nir]))
+//! }
+//! ```
 
 use alfd_framework::error::RegistryError;
 use alfd_framework::registry::Registry;
@@ -26,6 +72,7 @@ pub mod novelty;
 pub mod plan_divergence;
 pub mod qbb;
 pub mod random;
+pub mod scaling;
 
 /// Adds every strategy and density model of this crate to `registry`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {

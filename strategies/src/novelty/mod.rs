@@ -17,8 +17,11 @@
 //!    (`greedy`).
 //!
 //! Our choices beyond the paper: candidates share start cells (one
-//! one-to-all search per start), and the fit set is capped at
-//! `max_fit_vectors` by a seeded random subsample.
+//! one-to-all search per start); the fit set is capped at
+//! `max_fit_vectors` by a seeded random subsample; and with `standardize`
+//! (default) every band is standardised with the map's mean and standard
+//! deviation before the density sees it ([`crate::scaling`]): the bands come
+//! in unlike units, and a PCA of raw values would be dominated by elevation.
 
 mod params;
 
@@ -27,15 +30,19 @@ pub(crate) use params::check_candidates;
 
 use crate::candidates::{self, Scored};
 use crate::maps;
+use crate::scaling::BandScaling;
 use alfd_framework::density::{DensityModel, Samples};
 use alfd_framework::figure::{ChartFigure, ColorMap, Figure, Panel, Series};
 use alfd_framework::prelude::*;
 use rand::Rng;
+use std::sync::Arc;
 
 /// The novelty strategy.
 pub struct Novelty {
     params: NoveltyParams,
     density: Box<dyn DensityModel>,
+    /// The scaling of the raster it was computed for (the view is the same every round).
+    scaling: Option<(Arc<FeatureRaster>, Arc<BandScaling>)>,
     last: Option<LastRound>,
 }
 
@@ -52,17 +59,36 @@ impl Novelty {
     /// A novelty strategy with its (unfitted) density model.
     pub fn new(params: NoveltyParams, density: Box<dyn DensityModel>) -> Result<Self, ParamError> {
         params.validate()?;
-        Ok(Self { params, density, last: None })
+        Ok(Self { params, density, scaling: None, last: None })
+    }
+
+    /// The band scaling applied before the density: the map's own statistics
+    /// with `standardize`, else the identity. Computed once per raster.
+    pub fn scaling(&mut self, view: &NavView) -> Arc<BandScaling> {
+        if let Some((f, s)) = &self.scaling
+            && Arc::ptr_eq(f, &view.features)
+        {
+            return Arc::clone(s);
+        }
+        let s = Arc::new(if self.params.standardize {
+            BandScaling::of_map(&view.features)
+        } else {
+            BandScaling::identity(view.features.bands())
+        });
+        self.scaling = Some((Arc::clone(&view.features), Arc::clone(&s)));
+        s
     }
 
     /// Fits the density on what the learner met (or a random map subset) and
-    /// returns the row-major novelty of every cell, and the fit vectors used.
+    /// returns the row-major novelty of every cell, and the (scaled) fit
+    /// vectors used.
     pub fn novelty_map(
         &mut self,
         view: &NavView,
         model: &NavModel,
         rng: &mut StreamRng,
     ) -> Result<(Vec<f64>, Vec<f32>), PluginError> {
+        let scaling = self.scaling(view);
         let f = &view.features;
         let s = f.shape();
         let cells: Vec<usize> = if model.encountered.is_empty() {
@@ -74,17 +100,21 @@ impl Novelty {
         } else {
             model.encountered.iter().map(|&i| i as usize).collect()
         };
-        let mut fit = Vec::with_capacity(cells.len() * f.bands());
-        for &c in &cells {
-            fit.extend_from_slice(f.at(c));
-        }
+        let fit = scaling.gather(f, cells);
         self.density.fit(Samples::new(&fit, f.bands()), rng)?;
         let mut novelty = vec![0.0; s.len()];
-        self.density.score_many(Samples::new(f.as_slice(), f.bands()), &mut novelty);
+        scaling.score_map(self.density.as_ref(), f, &mut novelty);
         Ok((novelty, fit))
     }
 
-    fn scatter(&self, view: &NavView, fit: &[f32], chosen: &[Vec<Cell>], rng: &mut StreamRng) -> Option<Figure> {
+    fn scatter(
+        &self,
+        view: &NavView,
+        scaling: &BandScaling,
+        fit: &[f32],
+        chosen: &[Vec<Cell>],
+        rng: &mut StreamRng,
+    ) -> Option<Figure> {
         let f = &view.features;
         let bands = f.bands();
         let n_fit = fit.len() / bands;
@@ -98,7 +128,7 @@ impl Novelty {
             .iter()
             .flatten()
             .step_by(2)
-            .filter_map(|&c| self.density.project(f.at(f.shape().index(c))))
+            .filter_map(|&c| self.density.project(&scaling.cell(f, f.shape().index(c))))
             .collect();
         let centres = self.density.centres();
         let dims = old.first().map_or(0, Vec::len);
@@ -148,7 +178,8 @@ impl QueryStrategy<Navigation> for Novelty {
         let chosen = alfd_framework::query::choose(self.params.selection, &scores, budget, rng);
         let chosen_paths: Vec<Vec<Cell>> =
             chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect();
-        let scatter = self.scatter(ctx.view, &fit, &chosen_paths, rng);
+        let scaling = self.scaling(ctx.view);
+        let scatter = self.scatter(ctx.view, &scaling, &fit, &chosen_paths, rng);
         let imagery = maps::paths_over_imagery(
             "novelty_queries",
             "Queries chosen by novelty (predicted paths)",

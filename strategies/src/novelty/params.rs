@@ -29,6 +29,8 @@ pub struct NoveltyParams {
     pub seed_cells: usize,
     /// At most this many encountered feature vectors are passed to the density (random subsample).
     pub max_fit_vectors: usize,
+    /// Standardise every band with the map's mean and standard deviation before the density sees it.
+    pub standardize: bool,
 }
 
 impl Default for NoveltyParams {
@@ -43,6 +45,7 @@ impl Default for NoveltyParams {
             selection: SelectionRule::Proportional,
             seed_cells: 20_000,
             max_fit_vectors: 200_000,
+            standardize: true,
         }
     }
 }
@@ -81,6 +84,7 @@ impl Params for NoveltyParams {
         ("selection", "\"proportional\" (random, probability proportional to score) or \"greedy\" (top scores)"),
         ("seed_cells", "random map cells the density is fitted on when the training set is empty"),
         ("max_fit_vectors", "cap on encountered feature vectors passed to the density (random subsample)"),
+        ("standardize", "standardise each band with the map's mean and std before the density (bands in unlike units)"),
     ];
 
     fn validate(&self) -> Result<(), ParamError> {
