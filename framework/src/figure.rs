@@ -72,8 +72,10 @@ pub enum SeriesStyle {
     Line,
     /// A dashed line.
     Dashed,
-    /// Unconnected dots.
+    /// Unconnected dots (small and translucent when there are many: scatter clouds).
     Points,
+    /// Large outlined dots drawn over everything else (cluster centres, highlights).
+    Markers,
 }
 
 /// One series of a chart.
@@ -101,6 +103,10 @@ impl Series {
     /// A point series.
     pub fn points(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
         Self { style: SeriesStyle::Points, ..Self::line(label, x, y) }
+    }
+    /// A series of large outlined markers.
+    pub fn markers(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
+        Self { style: SeriesStyle::Markers, ..Self::line(label, x, y) }
     }
     /// With error bars.
     pub fn with_err(mut self, err: Vec<f64>) -> Self {

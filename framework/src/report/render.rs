@@ -380,8 +380,22 @@ where
             SeriesStyle::Dashed => {
                 chart.draw_series(DashedLineSeries::new(pts.clone(), 8, 5, color.stroke_width(2))).map_err(e)?
             }
+            SeriesStyle::Points if pts.len() > 500 => {
+                // a scatter cloud: small translucent dots keep its density visible
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 2, color.mix(0.45).filled()))).map_err(e)?
+            }
             SeriesStyle::Points => {
                 chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled()))).map_err(e)?
+            }
+            SeriesStyle::Markers => {
+                let outline = if color.0 as u32 + color.1 as u32 + color.2 as u32 > 384 { BLACK } else { WHITE };
+                chart
+                    .draw_series(pts.iter().map(|&p| {
+                        EmptyElement::at(p)
+                            + Circle::new((0, 0), 6, color.filled())
+                            + Circle::new((0, 0), 6, outline.stroke_width(2))
+                    }))
+                    .map_err(e)?
             }
         };
         if !s.label.is_empty() {
@@ -454,6 +468,30 @@ mod tests {
         };
         assert_eq!(height(1), height(2));
         assert!(height(12) >= height(1) + 3 * 20, "{} vs {}", height(12), height(1));
+    }
+
+    #[test]
+    fn scatter_clouds_and_markers_render() {
+        let n = 800;
+        let x: Vec<f64> = (0..n).map(|i| f64::from(i) * 0.01).collect();
+        let y: Vec<f64> = x.iter().map(|v| (v * 3.0).sin()).collect();
+        let c = Figure::Chart(ChartFigure {
+            name: "s".into(),
+            title: "scatter".into(),
+            panels: vec![Panel {
+                series: vec![
+                    Series::points("cloud", x, y),
+                    Series::markers("centres", vec![1.0, 4.0], vec![0.0, 0.5]).with_color([20, 20, 20]),
+                ],
+                ..Panel::default()
+            }],
+            columns: 1,
+        });
+        let out = render(&c).unwrap();
+        assert_eq!(out, render(&c).unwrap());
+        let svg = String::from_utf8(out[1].1.clone()).unwrap();
+        // 800 cloud dots + 2 markers of two circles each (+ the legend's swatches are rectangles)
+        assert!(svg.matches("<circle").count() >= n as usize + 4, "{}", svg.matches("<circle").count());
     }
 
     #[test]
