@@ -118,7 +118,7 @@ impl Novelty {
         let f = &view.features;
         let bands = f.bands();
         let n_fit = fit.len() / bands;
-        let take = 3000.min(n_fit);
+        let take = 2000.min(n_fit);
         let mut old = Vec::with_capacity(take);
         for _ in 0..take {
             let i = rng.gen_range(0..n_fit);
@@ -144,16 +144,17 @@ impl Novelty {
                 x_label: format!("PC{}", a + 1),
                 y_label: format!("PC{}", b + 1),
                 series: vec![
-                    Series::points("training examples", col(&old, a), col(&old, b)).with_color([150, 150, 150]),
-                    Series::points("queried paths", col(&new, a), col(&new, b)).with_color([255, 127, 14]),
-                    Series::points("K-means centres", col(&centres, a), col(&centres, b)).with_color([20, 20, 20]),
+                    Series::points("seen in training", col(&old, a), col(&old, b)).with_color([31, 119, 180]),
+                    Series::points("on the chosen queries' paths", col(&new, a), col(&new, b))
+                        .with_color([214, 39, 40]),
+                    Series::markers("cluster centres", col(&centres, a), col(&centres, b)).with_color([20, 20, 20]),
                 ],
                 ..Panel::default()
             })
             .collect();
         Some(Figure::Chart(ChartFigure {
             name: "novelty_feature_space".into(),
-            title: "Feature space (PCA) of training examples and new queries".into(),
+            title: "Feature space (PCA of the training data): seen vectors, the new queries' and the centres".into(),
             panels,
             columns: 2,
         }))
