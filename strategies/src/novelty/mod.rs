@@ -51,6 +51,7 @@ struct LastRound {
     shape: Shape,
     novelty: Vec<f64>,
     chosen_paths: Vec<Vec<Cell>>,
+    training: NavDataset,
     imagery: Figure,
     scatter: Option<Figure>,
 }
@@ -183,12 +184,13 @@ impl QueryStrategy<Navigation> for Novelty {
         let scatter = self.scatter(ctx.view, &scaling, &fit, &chosen_paths, rng);
         let imagery = maps::paths_over_imagery(
             "novelty_queries",
-            "Queries chosen by novelty (predicted paths)",
+            "Queries chosen by novelty over the imagery",
             ctx.view,
+            ctx.data,
             chosen_paths.clone(),
-            "predicted path",
         );
-        self.last = Some(LastRound { shape: ctx.view.shape(), novelty, chosen_paths, imagery, scatter });
+        let training = ctx.data.clone();
+        self.last = Some(LastRound { shape: ctx.view.shape(), novelty, chosen_paths, training, imagery, scatter });
         Ok(chosen.into_iter().map(|i| queries[i]).collect())
     }
 
@@ -196,14 +198,14 @@ impl QueryStrategy<Navigation> for Novelty {
         let Some(l) = &self.last else { return Vec::new() };
         let map = maps::scalar(
             "novelty_map",
-            "Novelty of every cell",
+            "Novelty of every cell (density of the training features)",
             l.shape,
             l.novelty.clone(),
             ColorMap::Viridis,
             false,
             "novelty",
         );
-        let mut figs = vec![maps::with_paths(map, &l.chosen_paths, [255, 255, 255]), l.imagery.clone()];
+        let mut figs = vec![maps::training_and_chosen(map, &l.training, &l.chosen_paths), l.imagery.clone()];
         figs.extend(l.scatter.clone());
         figs
     }

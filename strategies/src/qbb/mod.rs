@@ -29,6 +29,7 @@ struct LastRound {
     shape: Shape,
     variance: Vec<f64>,
     chosen_paths: Vec<Vec<Cell>>,
+    training: NavDataset,
     imagery: Figure,
 }
 
@@ -68,12 +69,13 @@ impl QueryStrategy<Navigation> for QueryByBagging {
         let paths: Vec<Vec<Cell>> = chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect();
         let imagery = maps::paths_over_imagery(
             "qbb_queries",
-            "Queries chosen by query by bagging (predicted paths)",
+            "Queries chosen by query by bagging over the imagery",
             ctx.view,
+            ctx.data,
             paths.clone(),
-            "predicted path",
         );
-        self.last = Some(LastRound { shape: ctx.view.shape(), variance: var, chosen_paths: paths, imagery });
+        let training = ctx.data.clone();
+        self.last = Some(LastRound { shape: ctx.view.shape(), variance: var, chosen_paths: paths, training, imagery });
         Ok(chosen.into_iter().map(|i| queries[i]).collect())
     }
 
@@ -89,7 +91,7 @@ impl QueryStrategy<Navigation> for QueryByBagging {
             false,
             label,
         );
-        vec![maps::with_paths(map, &l.chosen_paths, [80, 200, 255]), l.imagery.clone()]
+        vec![maps::training_and_chosen(map, &l.training, &l.chosen_paths), l.imagery.clone()]
     }
 
     fn min_training_set(&self) -> usize {
