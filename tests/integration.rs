@@ -17,3 +17,6 @@ mod registry;
 // Plugins from a user's own crate: the custom-strategy example end to end.
 #[path = "integration/custom_plugin.rs"]
 mod custom_plugin;
+// The navigation strategies on the paper's worked examples (Figs. 4, 5), checked against the hidden truth.
+#[path = "integration/strategies.rs"]
+mod strategies;

@@ -1,0 +1,157 @@
+//! The paper's worked examples for the navigation strategies, run as whole
+//! experiments at small size, with checks that look at the hidden truth
+//! (which only a test, never a strategy, may do).
+
+use crate::util::root;
+use alfd_framework::config::ExperimentConfig;
+use alfd_framework::experiment::{self, RunOptions, RunOutcome};
+use alfd_framework::prelude::*;
+use alfd_framework::rng::derive_seed;
+use alfd_strategies::novelty::{Novelty, NoveltyParams};
+use alfd_worlds::nav::synthetic::classes::BURNED;
+
+/// Runs `config` (a path under the repository root) with `overrides` in a temporary folder.
+fn run(config: &str, overrides: &[&str]) -> (ExperimentConfig, RunOutcome, tempfile::TempDir) {
+    let over: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let cfg = ExperimentConfig::load(&root().join(config), &over).unwrap();
+    let registry = alfd::builtin_registry().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let options = RunOptions { out: dir.path().join("run"), force: true, progress: false };
+    let outcome = experiment::run(&cfg, &registry, &options).unwrap();
+    (cfg, outcome, dir)
+}
+
+/// The value of `metric` for `arm` at `round` of repetition `rep`.
+fn metric(outcome: &RunOutcome, arm: &str, rep: usize, round: usize, metric: &str) -> f64 {
+    outcome
+        .measurements
+        .iter()
+        .find(|m| m.arm == arm && m.repetition == rep && m.round == round && m.metric == metric)
+        .unwrap_or_else(|| panic!("no {metric} for {arm} rep {rep} round {round}"))
+        .value
+}
+
+/// The training set an arm ended with (`training_sets/<arm>/rep<r>.json`).
+fn training_set(outcome: &RunOutcome, arm: &str, rep: usize) -> Vec<Demonstration> {
+    let text = std::fs::read_to_string(outcome.dir.join(format!("training_sets/{arm}/rep{rep}.json"))).unwrap();
+    let saved: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
+    saved.into_iter().map(|s| serde_json::from_value(s["answer"].clone()).unwrap()).collect()
+}
+
+/// The scene of repetition `rep`, regenerated exactly as the experiment loop does.
+fn scene(cfg: &ExperimentConfig, rep: usize) -> Scene<Navigation> {
+    let registry = alfd::builtin_registry().unwrap();
+    let tools = Navigation::tools(cfg, &registry).unwrap();
+    let world = registry.navigation.worlds.build(&cfg.world, &registry, "world").unwrap();
+    world.generate(&tools, &mut stream(derive_seed(cfg.seed, "repetition", rep as u64), "world", 0)).unwrap()
+}
+
+/// Mean novelty of the burned cells over the mean novelty of all cells, for
+/// the novelty strategy `params` fitted on what `learner` met training on `demos`.
+fn burned_novelty(
+    scene: &Scene<Navigation>,
+    cfg: &ExperimentConfig,
+    params: &NoveltyParams,
+    demos: &[Demonstration],
+) -> f64 {
+    let registry = alfd::builtin_registry().unwrap();
+    let learner = registry.navigation.learners.build(cfg.learner.as_ref().unwrap(), &registry, "learner").unwrap();
+    let data = NavDataset { demos: demos.to_vec() };
+    let model = learner.fit(&scene.view, &data, &mut stream(1, "test/fit", 0)).unwrap();
+    let density = registry.densities.build(&params.density, &registry, "density").unwrap();
+    let mut novelty = Novelty::new(params.clone(), density).unwrap();
+    let (map, _) = novelty.novelty_map(&scene.view, &model, &mut stream(2, "test/novelty", 0)).unwrap();
+    let classes = scene.truth.classes.as_ref().unwrap().classes.as_slice();
+    let burned: Vec<f64> = classes.iter().zip(&map).filter(|(k, _)| **k == BURNED).map(|(_, v)| *v).collect();
+    assert!(burned.len() > 100, "the test world needs a burn ({} burned cells)", burned.len());
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    mean(&burned) / mean(&map)
+}
+
+/// Silver, Bagnell & Stentz, Fig. 4: five expert paths that stay off the
+/// burned areas leave them novel; the novelty round asks about them, after
+/// which they are less novel and the costmap validates better.
+///
+/// The scenario needs a world where the expert's routes can avoid the burns
+/// and the burns are the novel terrain; seed 6 gives one at 160². Those
+/// preconditions are asserted first, so a change in the world generator
+/// fails here instead of passing vacuously. Novelty's batch is a random
+/// draw (proportional to score): over 8 seeds at this size, 4 met the
+/// preconditions and 2 of those then crossed the burns and made them
+/// familiar; at 512² it was 3 of 5 (docs/perf/navfig.md has the table).
+#[test]
+fn fig4_novelty_round_makes_the_burns_familiar_and_improves_the_cost_ratio() {
+    let (cfg, outcome, _dir) = run(
+        "configs/novelty_fig4.toml",
+        &[
+            "world.size=160",
+            "repetitions=1",
+            "evaluation.validation_pairs=40",
+            "seed_set.strategy.clearance=6",
+            "output.maps=\"none\"",
+            "output.plots=false",
+            "seed=6",
+        ],
+    );
+    let scene = scene(&cfg, 0);
+    let classes = &scene.truth.classes.as_ref().unwrap().classes;
+    let demos = training_set(&outcome, "novelty", 0);
+    assert_eq!(demos.len(), 10);
+    let burned_on = |d: &Demonstration| d.path.iter().filter(|&&c| *classes.get(c) == BURNED).count();
+    // the scenario: the expert's five paths avoid the burns ...
+    assert!(demos[..5].iter().all(|d| burned_on(d) == 0), "seed paths cross burns");
+
+    let arm = cfg.arms.iter().find(|a| a.name == "novelty").unwrap();
+    let mut table = arm.strategy.table().clone();
+    table.remove("kind");
+    let params: NoveltyParams = table.try_into().unwrap();
+    let before = burned_novelty(&scene, &cfg, &params, &demos[..5]);
+    let after = burned_novelty(&scene, &cfg, &params, &demos);
+    // ... which are then much more novel than the average cell;
+    assert!(before > 1.5, "burns must start out novel: {before}");
+    // what novelty does: it asks about paths across the burns, after which
+    // they are about as familiar as the average cell
+    assert!(demos[5..].iter().map(burned_on).sum::<usize>() > 0, "no novelty path crosses a burn");
+    assert!(after < 0.75 * before && after < 1.2, "relative novelty of the burned cells {before} -> {after}");
+
+    let (r0, r1) =
+        (metric(&outcome, "novelty", 0, 0, "cost_ratio_mean"), metric(&outcome, "novelty", 0, 1, "cost_ratio_mean"));
+    assert!(r1 < r0, "validation cost ratio {r0} -> {r1}");
+
+    // And it is the strategy, not luck: from the same five paths, the
+    // expert's answers to novelty's batches cross more novel terrain than
+    // the answers to random pairs (total novelty per answer, over 6 draws of
+    // 5 queries), and more so when the top scores are taken (greedy) than
+    // when the batch is drawn in proportion to them (the config's choice).
+    let registry = alfd::builtin_registry().unwrap();
+    let oracle = registry.navigation.oracles.build(cfg.oracle.as_ref().unwrap(), &registry, "oracle").unwrap();
+    let oracle = oracle.make(&scene).unwrap();
+    let learner = registry.navigation.learners.build(cfg.learner.as_ref().unwrap(), &registry, "learner").unwrap();
+    let data = NavDataset { demos: demos[..5].to_vec() };
+    let model = learner.fit(&scene.view, &data, &mut stream(1, "test/fit", 0)).unwrap();
+    let density = registry.densities.build(&params.density, &registry, "density").unwrap();
+    let (map, _) = Novelty::new(params.clone(), density)
+        .unwrap()
+        .novelty_map(&scene.view, &model, &mut stream(2, "test/novelty", 0))
+        .unwrap();
+    let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &*learner, round: 1, pool: &[] };
+    let novelty_per_answer = |spec: &PluginSpec| {
+        let mut strategy = registry.navigation.strategies.build(spec, &registry, "s").unwrap();
+        let (mut sum, mut answers) = (0.0, 0);
+        for draw in 0..6 {
+            for q in strategy.select(&ctx, 5, &mut stream(3, "test/draw", draw)).unwrap() {
+                let a = oracle.answer(&q, &mut stream(4, "test/oracle", draw)).unwrap();
+                sum += a.path.iter().map(|&c| map[scene.view.shape().index(c)]).sum::<f64>();
+                answers += 1;
+            }
+        }
+        sum / f64::from(answers)
+    };
+    let mut greedy = arm.strategy.table().clone();
+    greedy.insert("selection".into(), toml::Value::String("greedy".into()));
+    let proportional = novelty_per_answer(&arm.strategy);
+    let greedy = novelty_per_answer(&PluginSpec::from_table(greedy));
+    let random = novelty_per_answer(&PluginSpec::of_kind("random"));
+    assert!(proportional > 1.1 * random, "novelty per answer: proportional {proportional}, random {random}");
+    assert!(greedy > 1.25 * random && greedy > proportional, "greedy {greedy}, proportional {proportional}");
+}
