@@ -136,8 +136,17 @@ impl Learner<Skill> for DbaSkill {
         "dba"
     }
 
-    /// Deterministic: the random stream is not used.
+    /// Deterministic: the random stream is not used. Without any
+    /// demonstration or correction the model is the prior "no motion yet":
+    /// an empty trajectory with the view's dimension names (the learner
+    /// contract asks for a prior; the experiment loop fits one before a seed
+    /// set of demonstrations is chosen). Corrections without demonstrations
+    /// stay an error ([`DbaSkillError::NoDemonstrations`]).
     fn fit(&self, view: &SkillView, data: &SkillDataset, _rng: &mut StreamRng) -> Result<SkillModel, PluginError> {
+        if data.demos.is_empty() && data.corrections.is_empty() {
+            let motion = Trajectory { names: view.names.clone(), t: Vec::new(), data: Vec::new() };
+            return Ok(SkillModel { motion, raw_average: None });
+        }
         Ok(self.fit_dataset(view.rate_hz, data)?)
     }
 }

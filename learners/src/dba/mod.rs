@@ -34,9 +34,11 @@
 //! seams; see [`splice`] for why time-scaling.
 //!
 //! Works on any dimension: 2-D handwriting and 7-D arm data fit the same way.
-//! Deviation from the [`Learner`](alfd_framework::learner::Learner) contract:
-//! an empty dataset is an error ([`DbaSkillError::NoDemonstrations`]) — a
-//! motion cannot be averaged from nothing, and no prior motion exists.
+//! The prior (the [`Learner`](alfd_framework::learner::Learner) fitted on an
+//! empty dataset) is "no motion yet": an empty trajectory. A motion cannot be
+//! averaged from nothing, so [`DbaSkill::fit_dataset`] without demonstrations,
+//! or corrections without demonstrations, is an error
+//! ([`DbaSkillError::NoDemonstrations`]).
 
 mod average;
 mod learner;

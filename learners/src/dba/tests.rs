@@ -268,7 +268,13 @@ fn skill_err(data: &SkillDataset) -> DbaSkillError {
 fn error_variants() {
     use TrajectoryError as T;
     assert_eq!(skill_err(&SkillDataset::default()), DbaSkillError::NoDemonstrations);
-    assert!(matches!(fit(DbaParams::default(), 2, &SkillDataset::default()), Err(PluginError::Precondition { .. })));
+    // The prior of an empty training set is no motion; corrections without demonstrations are an error.
+    let prior = fit(DbaParams::default(), 2, &SkillDataset::default()).unwrap();
+    assert!(prior.motion.is_empty() && prior.raw_average.is_none());
+    assert_eq!(prior.motion.dims(), 2);
+    let mut only_corrections = SkillDataset::default();
+    only_corrections.corrections.push((Segment { start_s: 0.0, end_s: 0.2 }, demo(vec![0.0; 20], 2, RATE)));
+    assert!(matches!(fit(DbaParams::default(), 2, &only_corrections), Err(PluginError::Precondition { .. })));
 
     let mut data = dataset(2, 1);
     data.demos[2] = dataset(3, 1).demos[0].clone();
