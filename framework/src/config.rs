@@ -404,14 +404,14 @@ impl ExperimentConfig {
             }
             DesignConfig::Sequential {} => {}
         }
-        if let MapRounds::Named(s) = &self.output.maps {
-            if !["none", "final", "all"].contains(&s.as_str()) {
-                return Err(invalid(
-                    "output.maps".into(),
-                    format!("\"{s}\""),
-                    "\"none\", \"final\", \"all\" or a list of rounds",
-                ));
-            }
+        if let MapRounds::Named(s) = &self.output.maps
+            && !["none", "final", "all"].contains(&s.as_str())
+        {
+            return Err(invalid(
+                "output.maps".into(),
+                format!("\"{s}\""),
+                "\"none\", \"final\", \"all\" or a list of rounds",
+            ));
         }
         Ok(())
     }

@@ -18,7 +18,7 @@ impl<'a> Samples<'a> {
     /// # Panics
     /// If `dim == 0` or `data.len()` is not a multiple of `dim`.
     pub fn new(data: &'a [f32], dim: usize) -> Self {
-        assert!(dim > 0 && data.len() % dim == 0, "samples: data length must be a multiple of dim > 0");
+        assert!(dim > 0 && data.len().is_multiple_of(dim), "samples: data length must be a multiple of dim > 0");
         Self { data, dim }
     }
     /// Number of vectors.

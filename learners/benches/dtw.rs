@@ -73,11 +73,11 @@ fn peers_dir() -> Option<PathBuf> {
 
 /// The DTW pair and, when it is the peers' own data, their check value.
 fn dtw_pair() -> (Vec<f64>, Vec<f64>, Option<f64>) {
-    if let Some(dir) = peers_dir() {
-        if let (Some(a), Some(b)) = (read_f64(&dir.join("dtw_a.f64")), read_f64(&dir.join("dtw_b.f64"))) {
-            assert_eq!((a.len(), b.len()), (1000 * D, 4000 * D), "peer DTW files have the wrong size");
-            return (a, b, Some(4.288545697));
-        }
+    if let Some(dir) = peers_dir()
+        && let (Some(a), Some(b)) = (read_f64(&dir.join("dtw_a.f64")), read_f64(&dir.join("dtw_b.f64")))
+    {
+        assert_eq!((a.len(), b.len()), (1000 * D, 4000 * D), "peer DTW files have the wrong size");
+        return (a, b, Some(4.288545697));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     (joint_traj(&mut rng, 1000), joint_traj(&mut rng, 4000), None)

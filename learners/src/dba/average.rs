@@ -211,10 +211,10 @@ pub fn dba(seqs: &[&[f64]], dims: usize, opts: &DbaOptions) -> Result<DbaResult,
     if !(opts.tolerance >= 0.0 && opts.tolerance.is_finite()) {
         return Err(DbaError::BadTolerance { value: opts.tolerance });
     }
-    if let Band::Fraction(f) = opts.band {
-        if !(f >= 0.0 && f.is_finite()) {
-            return Err(DbaError::Sequence { index: 0, source: DtwError::BadBand { value: f } });
-        }
+    if let Band::Fraction(f) = opts.band
+        && !(f >= 0.0 && f.is_finite())
+    {
+        return Err(DbaError::Sequence { index: 0, source: DtwError::BadBand { value: f } });
     }
     let init_index = match opts.init {
         DbaInit::First => 0,
@@ -276,11 +276,12 @@ pub fn dba(seqs: &[&[f64]], dims: usize, opts: &DbaOptions) -> Result<DbaResult,
         }
         let prev = costs.last().copied();
         costs.push(total);
-        if let Some(prev) = prev {
-            if opts.tolerance > 0.0 && prev - total <= opts.tolerance * prev {
-                converged = true;
-                break;
-            }
+        if let Some(prev) = prev
+            && opts.tolerance > 0.0
+            && prev - total <= opts.tolerance * prev
+        {
+            converged = true;
+            break;
         }
     }
     Ok(DbaResult { average, len, init_index, iterations: costs.len(), costs, converged })

@@ -169,7 +169,7 @@ pub(crate) fn check(which: &'static str, x: &[f64], dims: usize) -> Result<usize
     if x.is_empty() {
         return Err(DtwError::Empty { which });
     }
-    if x.len() % dims != 0 {
+    if !x.len().is_multiple_of(dims) {
         return Err(DtwError::Ragged { which, len: x.len(), dims });
     }
     if let Some(p) = x.iter().position(|v| !v.is_finite()) {

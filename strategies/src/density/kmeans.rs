@@ -55,7 +55,10 @@ impl SoaPoints {
     /// # Panics
     /// If `dims == 0` or `rows.len()` is not a multiple of `dims`.
     pub fn from_rows(rows: &[f32], dims: usize) -> Self {
-        assert!(dims > 0 && rows.len() % dims == 0, "SoaPoints::from_rows: length must be a multiple of dims > 0");
+        assert!(
+            dims > 0 && rows.len().is_multiple_of(dims),
+            "SoaPoints::from_rows: length must be a multiple of dims > 0"
+        );
         let mut p = Self::zeros(rows.len() / dims, dims);
         let len = p.len;
         p.data.par_chunks_mut(p.stride).enumerate().for_each(|(e, col)| {
@@ -71,7 +74,10 @@ impl SoaPoints {
     /// # Panics
     /// If `dims == 0` or `rows.len()` is not a multiple of `dims`.
     pub fn from_rows_f64(rows: &[f64], dims: usize) -> Self {
-        assert!(dims > 0 && rows.len() % dims == 0, "SoaPoints::from_rows_f64: length must be a multiple of dims > 0");
+        assert!(
+            dims > 0 && rows.len().is_multiple_of(dims),
+            "SoaPoints::from_rows_f64: length must be a multiple of dims > 0"
+        );
         let mut p = Self::zeros(rows.len() / dims, dims);
         let len = p.len;
         p.data.par_chunks_mut(p.stride).enumerate().for_each(|(e, col)| {
@@ -276,7 +282,7 @@ fn nearest_scalar(coords: &[&[f32]], tables: &CentreTables, labels: &mut [u32]) 
 /// nearest centre, ties to the lowest index.
 pub(crate) fn nearest_chunk(points: &SoaPoints, start: usize, tables: &CentreTables, labels: &mut [u32]) {
     let len = labels.len();
-    debug_assert!(len % PAD == 0 && start % PAD == 0);
+    debug_assert!(len.is_multiple_of(PAD) && start.is_multiple_of(PAD));
     macro_rules! go {
         ($d:literal) => {{
             let coords: [&[f32]; $d] = core::array::from_fn(|e| &points.padded(e)[start..start + len]);
@@ -401,7 +407,7 @@ pub struct LloydReport {
 /// If `centres.len()` is not a positive multiple of `points.dims()`.
 pub fn lloyd(points: &SoaPoints, centres: &mut [f64], max_iter: usize, tol_abs: f64) -> LloydReport {
     let dims = points.dims;
-    assert!(!centres.is_empty() && centres.len() % dims == 0, "lloyd: centres must be k x dims with k >= 1");
+    assert!(!centres.is_empty() && centres.len().is_multiple_of(dims), "lloyd: centres must be k x dims with k >= 1");
     let k = centres.len() / dims;
     let sum_sq = points.sum_sq_norms();
     let mut labels = vec![0u32; points.stride];

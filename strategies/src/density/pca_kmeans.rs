@@ -213,7 +213,7 @@ impl DensityModel for PcaKMeansDensity {
         let n = out.len().min(samples.len());
         out[n..].fill(f64::NAN);
         let tables = kmeans::CentreTables::new(&f.centres, dims);
-        const { assert!(ROWS % PAD == 0 && ROWS <= CHUNK) };
+        const { assert!(ROWS.is_multiple_of(PAD) && ROWS <= CHUNK) };
         out[..n].par_chunks_mut(ROWS).zip(samples.data[..n * d].par_chunks(ROWS * d)).for_each_init(
             || (SoaPoints::zeros(ROWS, dims), vec![0u32; ROWS], vec![0.0f32; dims]),
             |(pts, labels, y), (o, rows)| {

@@ -219,18 +219,18 @@ impl Evaluator<Skill> for SkillMetrics {
         }
         let mut out = Vec::new();
         if let Some(ideal) = self.ideal() {
-            if let Some(kin) = self.kin.as_deref() {
-                if let Some(v) = rmse_ee_time_normalised(kin, m, ideal) {
-                    out.push(MetricValue::new("rmse_ee_m", v));
-                }
+            if let Some(kin) = self.kin.as_deref()
+                && let Some(v) = rmse_ee_time_normalised(kin, m, ideal)
+            {
+                out.push(MetricValue::new("rmse_ee_m", v));
             }
             if let Some(v) = rmse_time_normalised(m, ideal) {
                 out.push(MetricValue::new("rmse_joint_rad", v));
             }
-            if let Some(kin) = self.kin.as_deref() {
-                if let Some(v) = rmse_ee_dtw(kin, m, ideal) {
-                    out.push(MetricValue::new("rmse_ee_dtw_m", v));
-                }
+            if let Some(kin) = self.kin.as_deref()
+                && let Some(v) = rmse_ee_dtw(kin, m, ideal)
+            {
+                out.push(MetricValue::new("rmse_ee_dtw_m", v));
             }
             if let Some(v) = rmse_dtw(m, ideal) {
                 out.push(MetricValue::new("rmse_joint_dtw_rad", v));

@@ -84,15 +84,15 @@ pub fn parse_csv(text: &str, file: &Path) -> Result<Trajectory, DataError> {
                 return Err(bad(file, row, col(j, &header), format!("`{f}` is not a finite number")));
             }
             if j == 0 {
-                if let Some(&prev) = t.last() {
-                    if v <= prev {
-                        return Err(bad(
-                            file,
-                            row,
-                            col(0, &header),
-                            format!("time {v} s does not increase (previous row: {prev} s)"),
-                        ));
-                    }
+                if let Some(&prev) = t.last()
+                    && v <= prev
+                {
+                    return Err(bad(
+                        file,
+                        row,
+                        col(0, &header),
+                        format!("time {v} s does not increase (previous row: {prev} s)"),
+                    ));
                 }
                 t.push(v);
             } else {
@@ -140,25 +140,25 @@ pub fn read_all(paths: &[PathBuf]) -> Result<Vec<Trajectory>, DataError> {
     let mut out: Vec<Trajectory> = Vec::with_capacity(paths.len());
     for p in paths {
         let tr = read_csv(p)?;
-        if let Some(first) = out.first() {
-            if first.names != tr.names {
-                let k = (0..first.names.len().max(tr.names.len()))
-                    .find(|&k| first.names.get(k) != tr.names.get(k))
-                    .unwrap_or(0);
-                let mut header = vec!["t".to_string()];
-                header.extend(tr.names.iter().cloned());
-                return Err(bad(
-                    p,
-                    1,
-                    col(k + 1, &header),
-                    format!(
-                        "header t,{} differs from {}'s t,{}",
-                        tr.names.join(","),
-                        paths[0].display(),
-                        first.names.join(",")
-                    ),
-                ));
-            }
+        if let Some(first) = out.first()
+            && first.names != tr.names
+        {
+            let k = (0..first.names.len().max(tr.names.len()))
+                .find(|&k| first.names.get(k) != tr.names.get(k))
+                .unwrap_or(0);
+            let mut header = vec!["t".to_string()];
+            header.extend(tr.names.iter().cloned());
+            return Err(bad(
+                p,
+                1,
+                col(k + 1, &header),
+                format!(
+                    "header t,{} differs from {}'s t,{}",
+                    tr.names.join(","),
+                    paths[0].display(),
+                    first.names.join(",")
+                ),
+            ));
         }
         out.push(tr);
     }
