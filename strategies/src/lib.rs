@@ -10,6 +10,12 @@
 //! * [`expert_choice`] — a person's choice: routes between familiar landmarks, repeated;
 //! * [`density`] — density models for novelty: `pca-kmeans`, `gmm`;
 //!
+//! Skill domain (Lekha's thesis, §3.7):
+//!
+//! * [`demonstrations`] — whole demonstrations (the passive LfD baseline, seed sets);
+//! * [`change_point`] — label queries at change points of the learned motion, corrections on "no";
+//! * [`segment_loop`] — the label-and-correction loop the skill label strategies share;
+//!
 //! Each plugin is one module with its params, implementation and unit
 //! tests; [`register`] adds them all to a registry.
 
@@ -17,7 +23,9 @@ use alfd_framework::error::RegistryError;
 use alfd_framework::registry::Registry;
 
 pub mod candidates;
+pub mod change_point;
 pub mod committee;
+pub mod demonstrations;
 pub mod density;
 pub mod expert_choice;
 pub mod from_pool;
@@ -26,6 +34,9 @@ pub mod novelty;
 pub mod plan_divergence;
 pub mod qbb;
 pub mod random;
+pub mod segment_loop;
+#[cfg(test)]
+mod skill_test_utils;
 
 /// Adds every strategy and density model of this crate to `registry`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
@@ -36,5 +47,7 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     random::register(registry)?;
     from_pool::register(registry)?;
     density::register(registry)?;
+    demonstrations::register(registry)?;
+    change_point::register(registry)?;
     Ok(())
 }

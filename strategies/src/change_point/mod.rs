@@ -1,0 +1,124 @@
+//! `change-point`: label queries at the change points of the learned motion,
+//! corrective demonstrations where the answer is no — Lekha's thesis §3.7
+//! (Baxter pick-and-place and writing).
+//!
+//! **Change points** (§3.7.2, [`change_points`] / [`detect`]): of the motion
+//! M_LfD learned from the demonstrations (the smoothed DBA average),
+//! 1. the second derivative of each joint (three-point finite differences);
+//! 2. its standard deviation over consecutive windows of `window_s` = 0.5 s;
+//! 3. the mean of those standard deviations over all windows;
+//! 4. windows whose standard deviation is above the mean are change points;
+//!    adjacent ones are merged into one change point.
+//!
+//! The thesis does not say how the joints' statistics are combined; the
+//! default `combine = "norm"` scores a window by `sqrt(Σ_j std_j²)`, the
+//! standard deviation of the joint-space acceleration vector, so one mean
+//! threshold applies to the whole arm; `combine = "any"` thresholds each
+//! joint against its own mean and takes the union. For minimum-jerk moves
+//! the acceleration changes fastest where the arm stops at a waypoint, so
+//! change points fall where subtasks end (grasp, place, pen down / up).
+//!
+//! **Queries** (§3.7.3, [`crate::segment_loop`]): execute the current motion;
+//! at each change point in order ask a label query about the segment since
+//! the previous one; on "no" ask a demonstration query for that segment;
+//! the learner splices the correction in with blending at the seams
+//! (`alfd_learners::dba::splice`); continue until every segment is
+//! confirmed (the arm then stops) or the arm's `max_queries` / `rounds` run
+//! out.
+//!
+//! Deviations and choices: segments end at the *end* of a change-point
+//! window (so the stop the change point marks belongs to the subtask it
+//! ends); one correction per round (the learner refits after each, so later
+//! labels are asked about the corrected motion, as on the robot); segments
+//! that were corrected are asked about again in the next pass instead of
+//! being assumed right. Deterministic: the random stream is only used if
+//! M_LfD has to be refitted.
+
+mod detect;
+mod params;
+
+pub use detect::{Combine, Detection, Window, change_points, detect, second_derivative};
+pub use params::ChangePointParams;
+
+use crate::segment_loop::{FigureNames, QueryPoints, ScoreTrace, SegmentLoop};
+use alfd_framework::figure::Figure;
+use alfd_framework::prelude::*;
+
+/// The `change-point` strategy (see the [module docs](self)).
+pub struct ChangePointQueries {
+    params: ChangePointParams,
+    lp: SegmentLoop,
+}
+
+impl ChangePointQueries {
+    /// The strategy with validated `params`.
+    ///
+    /// # Errors
+    /// The first parameter that fails [`ChangePointParams::validate`].
+    pub fn new(params: ChangePointParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        let names = FigureNames {
+            points: "change_points",
+            points_title: "Change points of M_LfD: windows whose second-derivative std is above the mean",
+        };
+        Ok(Self { lp: SegmentLoop::new("change-point", params.min_segment_s, names), params })
+    }
+
+    /// The query points of `motion` (the detector's change points), with the window scores.
+    pub fn query_points(&self, motion: &Trajectory) -> QueryPoints {
+        query_points(&self.params, motion)
+    }
+}
+
+fn query_points(params: &ChangePointParams, motion: &Trajectory) -> QueryPoints {
+    let det = detect(motion, params.window_s, params.combine);
+    let (title, y_label) = match params.combine {
+        Combine::Norm => ("second-derivative std per window", "rad/s²"),
+        Combine::Any => ("largest per-joint std / joint mean", "ratio"),
+    };
+    let score = ScoreTrace {
+        threshold: Some(det.threshold),
+        ..ScoreTrace::steps(title, y_label, det.windows.iter().map(|w| (w.start_s, w.end_s, w.score)))
+    };
+    QueryPoints { windows: det.change_points, score: Some(score) }
+}
+
+impl QueryStrategy<Skill> for ChangePointQueries {
+    fn name(&self) -> &'static str {
+        "change-point"
+    }
+    fn select(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        budget: usize,
+        rng: &mut StreamRng,
+    ) -> Result<Vec<SkillQuery>, PluginError> {
+        let params = &self.params;
+        self.lp.select(ctx, budget, rng, |m, _, _| Ok(query_points(params, m)))
+    }
+    fn follow_up(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        query: &SkillQuery,
+        answer: &SkillAnswer,
+    ) -> Option<SkillQuery> {
+        self.lp.follow_up(ctx, query, answer)
+    }
+    fn figures(&self) -> Vec<Figure> {
+        self.lp.figures()
+    }
+    fn min_training_set(&self) -> usize {
+        1
+    }
+}
+
+/// Registers `change-point`.
+pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
+    registry.skill.strategies.add(
+        "change-point",
+        "label queries at change points of the learned motion, corrections where the answer is no (Lekha §3.7)",
+        |p: ChangePointParams, ctx| {
+            Ok(Box::new(ChangePointQueries::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?))
+        },
+    )
+}

@@ -1,0 +1,69 @@
+//! Parameters of the `change-point` strategy.
+
+use super::detect::Combine;
+use alfd_framework::error::ParamError;
+use alfd_framework::params::{Params, check};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of [`super::ChangePointQueries`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ChangePointParams {
+    /// Window of the second-derivative standard deviation (s); thesis: 0.5.
+    pub window_s: f64,
+    /// How joints are combined: `norm` (one score per window) or `any` (per joint, union).
+    pub combine: Combine,
+    /// Segment boundaries closer than this to the previous one or to the end are dropped (s).
+    pub min_segment_s: f64,
+}
+
+impl Default for ChangePointParams {
+    fn default() -> Self {
+        Self { window_s: 0.5, combine: Combine::Norm, min_segment_s: 0.2 }
+    }
+}
+
+impl Params for ChangePointParams {
+    const DOCS: &'static [(&'static str, &'static str)] = &[
+        ("window_s", "window of the second-derivative standard deviation (s), > 0; the thesis uses 0.5"),
+        (
+            "combine",
+            "norm (window score = sqrt of the summed per-joint variances, above its mean) or any (per joint, union)",
+        ),
+        ("min_segment_s", "boundaries closer than this to the previous one or to the motion's end are dropped (s)"),
+    ];
+
+    fn validate(&self) -> Result<(), ParamError> {
+        check::positive("window_s", self.window_s)?;
+        check::non_negative("min_segment_s", self.min_segment_s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_documented() {
+        ChangePointParams::default().validate().unwrap();
+        let table = toml::Table::try_from(ChangePointParams::default()).unwrap();
+        assert_eq!(table.len(), ChangePointParams::DOCS.len());
+        for key in table.keys() {
+            assert!(ChangePointParams::DOCS.iter().any(|(k, _)| k == key), "{key}");
+        }
+    }
+
+    #[test]
+    fn each_rule_rejects() {
+        let d = ChangePointParams::default;
+        for w in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+            assert_eq!(ChangePointParams { window_s: w, ..d() }.validate().unwrap_err().field, "window_s");
+        }
+        for m in [-0.1, f64::NAN] {
+            assert_eq!(ChangePointParams { min_segment_s: m, ..d() }.validate().unwrap_err().field, "min_segment_s");
+        }
+        let p: ChangePointParams = toml::from_str("combine = 'any'").unwrap();
+        assert_eq!(p.combine, Combine::Any);
+        assert!(toml::from_str::<ChangePointParams>("window = 0.5").is_err());
+    }
+}

@@ -1,0 +1,556 @@
+//! The label-and-correction query loop of Lekha's thesis §3.7.3, shared by
+//! the skill label-query strategies (`change-point`, `variance-points`,
+//! `random-points`). They differ only in where the query points are.
+//!
+//! **Segments.** Once, from the motion learned from the demonstrations
+//! alone (M_LfD), the strategy finds its query points: windows
+//! `(start_s, end_s)` in seconds from the motion's start. The end of each
+//! window is a *segment boundary*; segment `k` runs from boundary `k − 1`
+//! (or 0) to boundary `k`, and a final segment runs from the last boundary
+//! to the end of the motion. So the label asked "at" a change point covers
+//! the subtask done since the previous change point, change point included
+//! (the end-effector stops there: it is where a subtask's goal is reached).
+//! Boundaries closer than `min_segment_s` to the previous one or to the end
+//! of the motion are dropped (their segment joins the next).
+//!
+//! The segmentation stays fixed for the whole loop: corrections are spliced
+//! in on the motion's own clock (`alfd_learners::dba::splice`), so a
+//! segment means the same part of the task in every round.
+//!
+//! **The loop** (one *pass* executes the current motion from the start):
+//! 1. `select` returns a label query for the first segment of the pass not
+//!    yet confirmed ("was this subtask done right?"), on the current motion;
+//! 2. a *yes* is followed (`follow_up`) by the label query of the next
+//!    unconfirmed segment of the pass, on the same execution;
+//! 3. a *no* is followed by a demonstration query ("show me this part
+//!    again") for the same segment, i.e. from the previous change point to
+//!    this one; the round then ends, the learner splices the correction in
+//!    (blending at the seams), and the next round continues the pass after
+//!    that segment on the corrected motion;
+//! 4. after the last segment a new pass starts, asking again only about
+//!    segments that are not confirmed (the corrected ones);
+//! 5. when every segment's latest label is *yes* the task succeeded:
+//!    `select` returns nothing and the arm stops. The arm's `max_queries`
+//!    (labels and demonstrations together) and `rounds` bound the loop.
+//!
+//! A segment is *confirmed* when its latest answered label in the training
+//! set is *yes*, so the loop also resumes correctly from a saved training
+//! set. Each round holds at most one correction, so rounds must exceed the
+//! number of corrections wanted; the arm's `batch` only needs to be ≥ 1.
+
+use alfd_framework::figure::{ChartFigure, Figure, Panel, Series, SeriesStyle};
+use alfd_framework::prelude::*;
+use alfd_framework::skill::{Kinematics, Segment};
+use std::sync::Arc;
+
+/// Query points and, for figures, the score they were chosen by.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct QueryPoints {
+    /// Windows `(start_s, end_s)`, seconds from the motion's start, in time order.
+    pub windows: Vec<(f64, f64)>,
+    /// The score over time the windows were chosen from, if any.
+    pub score: Option<ScoreTrace>,
+}
+
+/// A score over time with its threshold, drawn under the query points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoreTrace {
+    /// Panel title.
+    pub title: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// Times (s).
+    pub x: Vec<f64>,
+    /// Scores.
+    pub y: Vec<f64>,
+    /// Threshold line, if the points are the windows above one.
+    pub threshold: Option<f64>,
+}
+
+impl ScoreTrace {
+    /// A step trace of per-window scores over `(start_s, end_s, score)` windows.
+    pub fn steps(title: &str, y_label: &str, windows: impl Iterator<Item = (f64, f64, f64)>) -> Self {
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for (a, b, s) in windows {
+            x.extend([a, b]);
+            y.extend([s, s]);
+        }
+        Self { title: title.into(), y_label: y_label.into(), x, y, threshold: None }
+    }
+}
+
+/// Segments between the ends of the query windows (see the module docs).
+///
+/// ```
+/// use alfd_strategies::segment_loop::segments_between;
+/// let s = segments_between(&[(1.0, 1.5), (1.5, 1.6), (4.0, 4.95)], 5.0, 0.2);
+/// let ends: Vec<(f64, f64)> = s.iter().map(|s| (s.start_s, s.end_s)).collect();
+/// // 1.6 is within 0.2 s of 1.5 and 4.95 of the end: both dropped
+/// assert_eq!(ends, vec![(0.0, 1.5), (1.5, 5.0)]);
+/// ```
+pub fn segments_between(windows: &[(f64, f64)], motion_s: f64, min_segment_s: f64) -> Vec<Segment> {
+    let mut ends: Vec<f64> = windows.iter().map(|w| w.1).filter(|e| e.is_finite()).collect();
+    ends.sort_by(f64::total_cmp);
+    let mut out = Vec::new();
+    let mut from = 0.0;
+    for e in ends {
+        if e - from >= min_segment_s && motion_s - e >= min_segment_s {
+            out.push(Segment { start_s: from, end_s: e });
+            from = e;
+        }
+    }
+    if motion_s > from {
+        out.push(Segment { start_s: from, end_s: motion_s });
+    }
+    out
+}
+
+fn same(a: &Segment, b: &Segment) -> bool {
+    (a.start_s - b.start_s).abs() < 1e-9 && (a.end_s - b.end_s).abs() < 1e-9
+}
+
+/// The segmentation of one M_LfD.
+#[derive(Debug, Clone)]
+struct Plan {
+    /// `(demonstrations, motion samples)` it was made for.
+    key: (usize, usize),
+    initial: Trajectory,
+    points: QueryPoints,
+    segments: Vec<Segment>,
+}
+
+/// What the last `select` saw, for figures.
+#[derive(Clone)]
+struct Snapshot {
+    current: Trajectory,
+    labels: Vec<(Segment, bool)>,
+    kinematics: Option<Arc<dyn Kinematics>>,
+}
+
+/// Names of a strategy's figures.
+#[derive(Debug, Clone, Copy)]
+pub struct FigureNames {
+    /// File stem of the query-points figure (`change_points`).
+    pub points: &'static str,
+    /// Its title.
+    pub points_title: &'static str,
+}
+
+/// The loop's state (see the module docs). A strategy owns one and passes
+/// its point finder to [`SegmentLoop::select`].
+pub struct SegmentLoop {
+    plugin: &'static str,
+    min_segment_s: f64,
+    names: FigureNames,
+    plan: Option<Plan>,
+    /// Next segment of the current pass.
+    cursor: usize,
+    snapshot: Option<Snapshot>,
+}
+
+impl SegmentLoop {
+    /// A loop for strategy `plugin` (named in errors).
+    pub fn new(plugin: &'static str, min_segment_s: f64, names: FigureNames) -> Self {
+        Self { plugin, min_segment_s, names, plan: None, cursor: 0, snapshot: None }
+    }
+
+    /// The segments of the current plan (empty before the first `select`).
+    pub fn segments(&self) -> &[Segment] {
+        self.plan.as_ref().map_or(&[], |p| &p.segments)
+    }
+
+    /// The query points of the current plan.
+    pub fn points(&self) -> Option<&QueryPoints> {
+        self.plan.as_ref().map(|p| &p.points)
+    }
+
+    /// M_LfD: the motion the segmentation was made on.
+    fn initial_motion(&self, ctx: &QueryContext<'_, Skill>, rng: &mut StreamRng) -> Result<Trajectory, PluginError> {
+        if ctx.data.corrections.is_empty() {
+            return Ok(ctx.model.motion.clone());
+        }
+        // Resumed from a training set with corrections: refit on the demonstrations alone.
+        let demos = SkillDataset { demos: ctx.data.demos.clone(), ..SkillDataset::default() };
+        Ok(ctx.learner.fit(ctx.view, &demos, rng)?.motion)
+    }
+
+    /// The label query of `select` (see the module docs). `find` returns the
+    /// query points of M_LfD.
+    ///
+    /// # Errors
+    /// A motion with fewer than 2 samples, or an error of `find` or of
+    /// refitting M_LfD.
+    pub fn select(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        budget: usize,
+        rng: &mut StreamRng,
+        find: impl FnOnce(&Trajectory, &QueryContext<'_, Skill>, &mut StreamRng) -> Result<QueryPoints, PluginError>,
+    ) -> Result<Vec<SkillQuery>, PluginError> {
+        let motion = &ctx.model.motion;
+        if motion.len() < 2 {
+            return Err(PluginError::precondition(
+                self.plugin,
+                format!("the model motion has {} samples; at least 2 are needed", motion.len()),
+            ));
+        }
+        let key = (ctx.data.demos.len(), motion.len());
+        if self.plan.as_ref().is_none_or(|p| p.key != key) {
+            let initial = self.initial_motion(ctx, rng)?;
+            let points = find(&initial, ctx, rng)?;
+            let segments = segments_between(&points.windows, initial.duration(), self.min_segment_s);
+            self.plan = Some(Plan { key, initial, points, segments });
+            self.cursor = 0;
+        }
+        self.snapshot = Some(Snapshot {
+            current: motion.clone(),
+            labels: ctx.data.labels.clone(),
+            kinematics: ctx.view.kinematics.clone(),
+        });
+        if budget == 0 {
+            return Ok(Vec::new());
+        }
+        let confirmed = self.confirmed(ctx.data);
+        let n = confirmed.len();
+        let next = (self.cursor..n).find(|&k| !confirmed[k]).or_else(|| (0..n).find(|&k| !confirmed[k]));
+        Ok(match next {
+            Some(k) => {
+                self.cursor = k;
+                vec![self.label(ctx, k)]
+            }
+            None => Vec::new(),
+        })
+    }
+
+    /// Per segment: its latest label in `data` is yes.
+    fn confirmed(&self, data: &SkillDataset) -> Vec<bool> {
+        self.segments()
+            .iter()
+            .map(|s| data.labels.iter().rev().find(|(l, _)| same(l, s)).is_some_and(|(_, y)| *y))
+            .collect()
+    }
+
+    fn executed(ctx: &QueryContext<'_, Skill>, s: &Segment) -> (Trajectory, f64) {
+        let m = &ctx.model.motion;
+        let t0 = m.t[0];
+        (m.slice(t0 + s.start_s, t0 + s.end_s), m.duration())
+    }
+
+    fn label(&self, ctx: &QueryContext<'_, Skill>, k: usize) -> SkillQuery {
+        let segment = self.segments()[k];
+        let (executed, motion_s) = Self::executed(ctx, &segment);
+        SkillQuery::Label { instance: ctx.view.target_instance, segment, motion_s, executed }
+    }
+
+    /// The query that follows an answer (see the module docs).
+    pub fn follow_up(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        query: &SkillQuery,
+        answer: &SkillAnswer,
+    ) -> Option<SkillQuery> {
+        let SkillQuery::Label { segment, .. } = query else { return None };
+        let k = self.segments().iter().position(|s| same(s, segment))?;
+        match answer {
+            SkillAnswer::Label(true) => {
+                let confirmed = self.confirmed(ctx.data);
+                match (k + 1..confirmed.len()).find(|&j| !confirmed[j]) {
+                    Some(j) => {
+                        self.cursor = j;
+                        Some(self.label(ctx, j))
+                    }
+                    None => {
+                        self.cursor = confirmed.len();
+                        None
+                    }
+                }
+            }
+            SkillAnswer::Label(false) => {
+                self.cursor = k + 1;
+                let (executed, motion_s) = Self::executed(ctx, segment);
+                Some(SkillQuery::Correction {
+                    instance: ctx.view.target_instance,
+                    segment: *segment,
+                    motion_s,
+                    executed,
+                })
+            }
+            _ => None,
+        }
+    }
+
+    /// The figures of the last selection: the query points on M_LfD, and
+    /// M_LfD against the current (corrected) motion.
+    pub fn figures(&self) -> Vec<Figure> {
+        let (Some(plan), Some(snap)) = (&self.plan, &self.snapshot) else { return Vec::new() };
+        let boundaries: Vec<f64> = plan.segments.iter().skip(1).map(|s| s.start_s).collect();
+        let rel = |tr: &Trajectory| -> Vec<f64> { tr.t.iter().map(|t| t - tr.t[0]).collect() };
+        let mut figs = Vec::new();
+        // 1. Query points on M_LfD, per joint, with the score underneath.
+        let mut panels = Vec::new();
+        for (j, name) in plan.initial.names.iter().enumerate() {
+            let mut p = Panel {
+                title: name.clone(),
+                x_label: "time (s)".into(),
+                y_label: "rad".into(),
+                spans: plan.points.windows.clone(),
+                vlines: boundaries.clone(),
+                ..Panel::default()
+            };
+            p.series.push(
+                Series::line(if j == 0 { "M_LfD" } else { "" }, rel(&plan.initial), plan.initial.column(j))
+                    .with_color(INITIAL),
+            );
+            panels.push(p);
+        }
+        if let Some(sc) = &plan.points.score {
+            let mut p = Panel {
+                title: sc.title.clone(),
+                x_label: "time (s)".into(),
+                y_label: sc.y_label.clone(),
+                spans: plan.points.windows.clone(),
+                ..Panel::default()
+            };
+            p.series.push(Series::line("score", sc.x.clone(), sc.y.clone()).with_color(SCORE));
+            if let (Some(th), Some(first), Some(last)) = (sc.threshold, sc.x.first(), sc.x.last()) {
+                p.series.push(
+                    Series::line("threshold (mean)", vec![*first, *last], vec![th, th])
+                        .with_color(BLACK)
+                        .with_style(SeriesStyle::Dashed),
+                );
+            }
+            panels.push(p);
+        }
+        figs.push(Figure::Chart(ChartFigure {
+            name: self.names.points.into(),
+            title: format!(
+                "{} ({} windows, {} segments; dashed lines: segment boundaries)",
+                self.names.points_title,
+                plan.points.windows.len(),
+                plan.segments.len()
+            ),
+            panels,
+            columns: 4,
+        }));
+        // 2. The corrected motion.
+        let corrected: Vec<(f64, f64)> = plan
+            .segments
+            .iter()
+            .filter(|s| snap.labels.iter().any(|(l, y)| !*y && same(l, s)))
+            .map(|s| (s.start_s, s.end_s))
+            .collect();
+        let asked = snap.labels.len();
+        let no = snap.labels.iter().filter(|(_, y)| !*y).count();
+        let mut panels = Vec::new();
+        for (j, name) in plan.initial.names.iter().enumerate() {
+            let mut p = Panel {
+                title: name.clone(),
+                x_label: "time (s)".into(),
+                y_label: "rad".into(),
+                spans: corrected.clone(),
+                vlines: boundaries.clone(),
+                ..Panel::default()
+            };
+            p.series.push(
+                Series::line(if j == 0 { "M_LfD" } else { "" }, rel(&plan.initial), plan.initial.column(j))
+                    .with_color(INITIAL)
+                    .with_style(SeriesStyle::Dashed),
+            );
+            p.series.push(
+                Series::line(if j == 0 { "corrected" } else { "" }, rel(&snap.current), snap.current.column(j))
+                    .with_color(CURRENT),
+            );
+            panels.push(p);
+        }
+        if let Some(kin) = snap.kinematics.as_deref() {
+            panels.extend(ee_panels(kin, &plan.initial, &snap.current, &plan.segments));
+        }
+        figs.push(Figure::Chart(ChartFigure {
+            name: "corrections".into(),
+            title: format!(
+                "Corrected motion: {asked} label queries ({no} no), {} segments corrected (shaded)",
+                corrected.len()
+            ),
+            panels,
+            columns: 4,
+        }));
+        figs
+    }
+}
+
+const INITIAL: [u8; 3] = [90, 90, 90];
+const CURRENT: [u8; 3] = [214, 39, 40];
+const SCORE: [u8; 3] = [31, 119, 180];
+const BLACK: [u8; 3] = [0, 0, 0];
+
+/// End-effector top (x–y) and side (x–z) views of M_LfD and the corrected
+/// motion, with the segment boundaries of the corrected motion marked.
+fn ee_panels(kin: &dyn Kinematics, initial: &Trajectory, current: &Trajectory, segments: &[Segment]) -> Vec<Panel> {
+    let path = |tr: &Trajectory| -> Vec<[f64; 3]> { (0..tr.len()).map(|i| kin.forward(tr.sample(i))).collect() };
+    let (pi, pc) = (path(initial), path(current));
+    let t0 = current.t[0];
+    let marks: Vec<[f64; 3]> =
+        segments.iter().skip(1).map(|s| kin.forward(&current.interpolate(t0 + s.start_s))).collect();
+    let axis = ["x (m)", "y (m)", "z (m)"];
+    [(0, 1, "end effector, top view"), (0, 2, "end effector, side view")]
+        .into_iter()
+        .map(|(a, b, title)| {
+            let proj = |pts: &[[f64; 3]]| -> (Vec<f64>, Vec<f64>) {
+                (pts.iter().map(|p| p[a]).collect(), pts.iter().map(|p| p[b]).collect())
+            };
+            let mut p = Panel {
+                title: title.into(),
+                x_label: axis[a].into(),
+                y_label: axis[b].into(),
+                equal_aspect: true,
+                ..Panel::default()
+            };
+            let (x, y) = proj(&pi);
+            p.series.push(Series::line("", x, y).with_color(INITIAL).with_style(SeriesStyle::Dashed));
+            let (x, y) = proj(&pc);
+            p.series.push(Series::line("", x, y).with_color(CURRENT));
+            let (x, y) = proj(&marks);
+            p.series.push(Series::points(if b == 1 { "boundaries" } else { "" }, x, y).with_color(BLACK));
+            p
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skill_test_utils::{FixedMotion, view};
+
+    #[test]
+    fn segments_run_between_window_ends_and_to_the_end() {
+        let s = segments_between(&[(0.5, 1.0), (2.0, 2.5)], 4.0, 0.2);
+        let v: Vec<(f64, f64)> = s.iter().map(|s| (s.start_s, s.end_s)).collect();
+        assert_eq!(v, vec![(0.0, 1.0), (1.0, 2.5), (2.5, 4.0)]);
+        // A window at the very end adds no empty segment; no windows: one segment.
+        let s = segments_between(&[(3.5, 4.0)], 4.0, 0.2);
+        assert_eq!(s.len(), 1);
+        assert_eq!(segments_between(&[], 4.0, 0.2), vec![Segment { start_s: 0.0, end_s: 4.0 }]);
+        // Unsorted and zero-width windows (points) work too.
+        let s = segments_between(&[(3.0, 3.0), (1.0, 1.0)], 4.0, 0.2);
+        assert_eq!(s.iter().map(|s| s.end_s).collect::<Vec<_>>(), vec![1.0, 3.0, 4.0]);
+    }
+
+    /// Runs the loop against a scripted teacher: `wrong[k]` segments answer
+    /// no until corrected `fixes[k]` times. Returns the queries asked, per round.
+    fn run_loop(wrong: &[usize], rounds: usize) -> Vec<Vec<String>> {
+        let v = view(1, 0, 100.0);
+        let learner = FixedMotion::ramp(4.0);
+        let mut data = SkillDataset::default();
+        data.demos.push(learner.0.clone());
+        let mut lp = SegmentLoop::new("test", 0.2, FigureNames { points: "p", points_title: "t" });
+        let mut corrections = [0usize; 3];
+        let mut log = Vec::new();
+        let find = |_: &Trajectory, _: &QueryContext<'_, Skill>, _: &mut StreamRng| {
+            Ok(QueryPoints { windows: vec![(0.5, 1.0), (2.0, 2.5)], score: None })
+        };
+        for round in 0..rounds {
+            let model = learner.fit(&v, &data, &mut stream(0, "f", 0)).unwrap();
+            let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round, pool: &[] };
+            let mut rng = stream(0, "s", round as u64);
+            let qs = lp.select(&ctx, 1, &mut rng, find).unwrap();
+            if qs.is_empty() {
+                break;
+            }
+            let mut asked = Vec::new();
+            let mut answered = Vec::new();
+            let mut next = qs.into_iter().next();
+            while let Some(q) = next.take() {
+                let (k, a) = match &q {
+                    SkillQuery::Label { segment, executed, .. } => {
+                        assert!((executed.t[0] - segment.start_s).abs() < 1e-9);
+                        let k = lp.segments().iter().position(|s| s == segment).unwrap();
+                        asked.push(format!("L{k}"));
+                        (k, SkillAnswer::Label(corrections[k] >= wrong[k]))
+                    }
+                    SkillQuery::Correction { segment, .. } => {
+                        let k = lp.segments().iter().position(|s| s == segment).unwrap();
+                        asked.push(format!("C{k}"));
+                        corrections[k] += 1;
+                        (k, SkillAnswer::Correction(learner.0.slice(segment.start_s, segment.end_s)))
+                    }
+                    other => panic!("{other:?}"),
+                };
+                let _ = k;
+                next = lp.follow_up(&ctx, &q, &a);
+                answered.push((q, a));
+            }
+            for (q, a) in answered {
+                data.push(q, a);
+            }
+            log.push(asked);
+        }
+        log
+    }
+
+    #[test]
+    fn a_pass_asks_every_segment_in_order_when_all_are_right() {
+        assert_eq!(run_loop(&[0, 0, 0], 5), vec![vec!["L0", "L1", "L2"]]);
+    }
+
+    #[test]
+    fn no_is_corrected_then_the_pass_continues_and_a_new_pass_rechecks() {
+        // Segment 1 needs one correction, segment 2 two.
+        let log = run_loop(&[0, 1, 2], 10);
+        assert_eq!(
+            log,
+            vec![
+                vec!["L0", "L1", "C1"],
+                vec!["L2", "C2"],
+                // new pass: only the corrected segments are asked again
+                vec!["L1", "L2", "C2"],
+                vec!["L2"],
+            ]
+        );
+    }
+
+    #[test]
+    fn figures_show_points_and_corrections() {
+        let log = run_loop(&[1, 0, 0], 1);
+        assert_eq!(log, vec![vec!["L0", "C0"]]);
+        let v = view(1, 0, 100.0);
+        let learner = FixedMotion::ramp(4.0);
+        let data = SkillDataset { demos: vec![learner.0.clone()], ..SkillDataset::default() };
+        let model = learner.fit(&v, &data, &mut stream(0, "f", 0)).unwrap();
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
+        let mut lp = SegmentLoop::new("test", 0.2, FigureNames { points: "pts", points_title: "t" });
+        assert!(lp.figures().is_empty());
+        lp.select(&ctx, 1, &mut stream(0, "s", 0), |_, _, _| {
+            Ok(QueryPoints {
+                windows: vec![(1.0, 1.5)],
+                score: Some(ScoreTrace {
+                    threshold: Some(0.5),
+                    ..ScoreTrace::steps("s", "y", [(0.0, 4.0, 1.0)].into_iter())
+                }),
+            })
+        })
+        .unwrap();
+        let figs = lp.figures();
+        let names: Vec<&str> = figs.iter().map(Figure::name).collect();
+        assert_eq!(names, vec!["pts", "corrections"]);
+        let Figure::Chart(c) = &figs[0] else { panic!() };
+        assert_eq!(c.panels.len(), 2, "one joint and the score panel");
+        assert_eq!(c.panels[0].spans, vec![(1.0, 1.5)]);
+        assert_eq!(c.panels[0].vlines, vec![1.5]);
+    }
+
+    #[test]
+    fn budget_zero_asks_nothing_and_a_short_motion_is_an_error() {
+        let v = view(1, 0, 100.0);
+        let learner = FixedMotion::ramp(4.0);
+        let data = SkillDataset { demos: vec![learner.0.clone()], ..SkillDataset::default() };
+        let model = learner.fit(&v, &data, &mut stream(0, "f", 0)).unwrap();
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
+        let mut lp = SegmentLoop::new("test", 0.2, FigureNames { points: "p", points_title: "t" });
+        let none = |_: &Trajectory, _: &QueryContext<'_, Skill>, _: &mut StreamRng| Ok(QueryPoints::default());
+        assert!(lp.select(&ctx, 0, &mut stream(0, "s", 0), none).unwrap().is_empty());
+        let short = FixedMotion(Trajectory { names: vec!["x".into()], t: vec![0.0], data: vec![0.0] });
+        let model = short.fit(&v, &data, &mut stream(0, "f", 0)).unwrap();
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &short, round: 1, pool: &[] };
+        assert!(matches!(lp.select(&ctx, 1, &mut stream(0, "s", 0), none), Err(PluginError::Precondition { .. })));
+    }
+}
