@@ -30,8 +30,11 @@
 //!
 //! **Corrections** ([`splice`], thesis §3.7.3): each corrective
 //! demonstration in `data.corrections` is smoothed like the average,
-//! time-scaled onto its segment and cross-faded in over `blend_s` at both
-//! seams; see [`splice`] for why time-scaling.
+//! time-scaled onto its segment and blended in over `blend_s`: faded in
+//! inside the segment at its start, and at its end the rest of the motion is
+//! shifted to meet the correction's final state, fading out over `blend_s`
+//! (so a corrected subtask goal at the segment's end is kept); see
+//! [`splice`] for why time-scaling.
 //!
 //! Works on any dimension: 2-D handwriting and 7-D arm data fit the same way.
 //! The prior (the [`Learner`](alfd_framework::learner::Learner) fitted on an

@@ -24,7 +24,8 @@ pub struct DbaParams {
     pub smoothing_s: f64,
     /// What fills the smoothing window at the ends: `point-reflect` or `renormalise`.
     pub smoothing_edge: Edge,
-    /// Cross-fade time at each seam of a spliced correction (s).
+    /// Blend time at each seam of a spliced correction (s): fade-in inside
+    /// the segment at its start, fade-out of the end gap after it.
     pub blend_s: f64,
 }
 
@@ -50,7 +51,10 @@ impl Params for DbaParams {
         ("tolerance", "stop when the summed squared DTW falls by at most this fraction in an iteration; 0 = never"),
         ("smoothing_s", "Gaussian smoothing sigma of the average, in seconds; 0 = off"),
         ("smoothing_edge", "window fill at the ends: point-reflect (keeps endpoints and slopes) or renormalise"),
-        ("blend_s", "cosine cross-fade time at each seam of a spliced correction, in seconds"),
+        (
+            "blend_s",
+            "cosine blend time at each seam of a spliced correction (in at the start, gap fading out after the end), s",
+        ),
     ];
 
     fn validate(&self) -> Result<(), ParamError> {

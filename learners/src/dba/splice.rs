@@ -12,13 +12,22 @@
 //! demonstrated, which for a segment between two change points is the
 //! smaller distortion.
 //!
-//! At both seams the motion and the correction are cross-faded over `blend_s`
-//! seconds *inside* the segment, with the smooth weight
-//! `w = (1 − cos(π·x / blend_s)) / 2` (`x` = time from the nearer seam): at
-//! the seam the motion is unchanged (`w = 0`), from `blend_s` into the segment
-//! on it is the correction (`w = 1`), and nothing outside the segment moves.
-//! `blend_s` is capped at half the segment. A segment reaching past the
-//! end of the motion has no end seam there (the motion ends in the correction).
+//! Both seams blend over `blend_s` seconds with the smooth weight
+//! `w(x) = (1 − cos(π·x / blend_s)) / 2`:
+//! * **start seam**, inside the segment: the motion is cross-faded into the
+//!   correction, `m + w(x)·(c − m)` with `x` the time since `start_s` (the
+//!   motion is unchanged at the seam; from `blend_s` on it is the correction);
+//! * **end seam**, after the segment: the correction is kept up to `end_s`
+//!   (the segment's goal, where the arm stops, is the teacher's), and the
+//!   rest of the motion is shifted by the gap `Δ = c(end_s) − m(end_s)`,
+//!   fading out, `m + (1 − w(x))·Δ` with `x` the time since `end_s`. Blending
+//!   inside the segment instead would pull the motion back to its old state
+//!   at `end_s` — exactly where a subtask's corrected goal is.
+//!
+//! So the motion is continuous at both seams, nothing before the segment and
+//! nothing from `end_s + blend_s` on moves. The start blend is capped at half
+//! the segment. A segment reaching past the end of the motion has no end
+//! seam (the motion ends in the correction); one starting at 0 no start seam.
 
 use super::trajectory::{TrajectoryError, check_trajectory, interpolate_at};
 use alfd_framework::skill::{Segment, Trajectory};
@@ -73,6 +82,9 @@ fn weight(x: f64, blend: f64) -> f64 {
 /// assert_eq!(motion.data[50], 0.0); // before the segment
 /// assert_eq!(motion.data[150], 1.0); // its middle
 /// assert!(motion.data[105] > 0.0 && motion.data[105] < 1.0); // blending in
+/// assert_eq!(motion.data[200], 1.0); // its end: the correction's goal
+/// assert!(motion.data[210] > 0.0 && motion.data[210] < 1.0); // fading out after it
+/// assert_eq!(motion.data[230], 0.0); // untouched from end + blend on
 /// ```
 ///
 /// # Errors
@@ -101,24 +113,39 @@ pub fn splice(
     let d = motion.dims();
     let t0 = motion.t[0];
     let (c0, cdur) = (correction.t[0], correction.duration());
+    // The end-seam gap, from the motion before it is changed.
+    let gap: Option<Vec<f64>> = (end_s < duration_s).then(|| {
+        let mut at_end = vec![0.0; d];
+        interpolate_at(motion, t0 + end_s, 0, &mut at_end);
+        let last = correction.sample(correction.len() - 1);
+        last.iter().zip(&at_end).map(|(c, m)| c - m).collect()
+    });
     let mut value = vec![0.0; d];
     let mut hint = 0;
     for (ti, row) in motion.t.iter().zip(motion.data.chunks_exact_mut(d)) {
         let tau = ti - t0;
-        if tau < start_s || tau > end_s {
+        if tau < start_s {
+            continue;
+        }
+        if tau > end_s {
+            let x = tau - end_s;
+            match &gap {
+                Some(g) if blend_s > 0.0 && x < blend_s => {
+                    let keep = 1.0 - weight(x, blend_s);
+                    for (m, dg) in row.iter_mut().zip(g) {
+                        *m += keep * dg;
+                    }
+                }
+                _ => {}
+            }
+            if x >= blend_s {
+                break;
+            }
             continue;
         }
         let u = (tau - start_s) / seg;
         hint = interpolate_at(correction, c0 + u * cdur, hint, &mut value);
-        // Without an end seam inside the motion, only the start one fades.
-        let x = if end_s > duration_s { tau - start_s } else { (tau - start_s).min(end_s - tau) };
-        let w = if start_s <= 0.0 && end_s > duration_s {
-            1.0
-        } else if start_s <= 0.0 {
-            weight(end_s - tau, blend)
-        } else {
-            weight(x, blend)
-        };
+        let w = if start_s <= 0.0 { 1.0 } else { weight(tau - start_s, blend) };
         for (m, c) in row.iter_mut().zip(&value) {
             *m += w * (c - *m);
         }
@@ -169,21 +196,23 @@ mod tests {
         let natural = max_jump(&motion);
         let jump = max_jump(&m);
         assert!(jump < natural + 0.03, "jump {jump} vs natural {natural}");
-        // Untouched outside the segment (bit for bit).
-        for i in (0..150).chain(251..401) {
+        // Untouched before the segment and from its end + blend on (bit for bit).
+        for i in (0..150).chain(271..401) {
             assert_eq!(m.sample(i), motion.sample(i), "sample {i}");
         }
-        // The correction (time-scaled) in the middle of the segment.
-        for i in 175..=225 {
+        // The correction (time-scaled) from the start blend to the segment's end.
+        for i in 175..=250 {
             let t = i as f64 * DT;
             let want = [t.sin() + 0.3, (2.0 * t).cos() - 0.3];
             for c in 0..2 {
                 assert!((m.sample(i)[c] - want[c]).abs() < 1e-4, "sample {i}: {:?} vs {want:?}", m.sample(i));
             }
         }
-        // Partly blended near the seams.
+        // Partly blended near the seams: inside the start one, after the end one.
         assert!((m.sample(160)[0] - motion.sample(160)[0]).abs() > 0.01);
         assert!((m.sample(160)[0] - (1.6f64.sin() + 0.3)).abs() > 0.01);
+        let (after, old) = (m.sample(260)[0], motion.sample(260)[0]);
+        assert!(after - old > 0.05 && after - old < 0.25, "{after} vs {old}: the 0.3 offset half faded");
     }
 
     #[test]
@@ -195,10 +224,14 @@ mod tests {
         assert_eq!(m.sample(100), &[1.0, 1.0]);
         assert_eq!(m.sample(50), &[0.0, 0.0]);
         assert!(max_jump(&m) < 0.2);
+        // From the start: no start seam; the end seam fades the gap out after 0.5 s.
         let mut m = motion.clone();
         splice(&mut m, Segment { start_s: 0.0, end_s: 0.5 }, &corr, 0.1).unwrap();
         assert_eq!(m.sample(0), &[1.0, 1.0]);
-        assert_eq!(m.sample(50), &[0.0, 0.0]);
+        assert_eq!(m.sample(50), &[1.0, 1.0]);
+        assert!(m.sample(55)[0] > 0.0 && m.sample(55)[0] < 1.0);
+        assert_eq!(m.sample(60), &[0.0, 0.0]);
+        assert!(max_jump(&m) < 0.2);
     }
 
     #[test]

@@ -235,10 +235,12 @@ fn corrections_are_spliced_in() {
     data.corrections.push((seg, corr));
     let m = fit(params, d, &data).unwrap().motion;
     assert_eq!(m.len(), base.len());
-    for i in (0..50).chain(131..base.len()) {
+    // Untouched before the segment and from its end + blend (0.2 s) on; the
+    // offset is kept to the segment's end and fades out after it.
+    for i in (0..50).chain(151..base.len()) {
         assert_eq!(m.sample(i), base.sample(i), "sample {i} moved");
     }
-    for i in 75..=105 {
+    for i in 75..=130 {
         for c in 0..d {
             assert!((m.sample(i)[c] - base.sample(i)[c] - 0.4).abs() < 1e-9, "sample {i}");
         }
