@@ -4,14 +4,18 @@
 //!
 //! **Segments.** Once, from the motion learned from the demonstrations
 //! alone (M_LfD), the strategy finds its query points: windows
-//! `(start_s, end_s)` in seconds from the motion's start. The end of each
-//! window is a *segment boundary*; segment `k` runs from boundary `k − 1`
-//! (or 0) to boundary `k`, and a final segment runs from the last boundary
-//! to the end of the motion. So the label asked "at" a change point covers
-//! the subtask done since the previous change point, change point included
-//! (the end-effector stops there: it is where a subtask's goal is reached).
-//! Boundaries closer than `min_segment_s` to the previous one or to the end
-//! of the motion are dropped (their segment joins the next).
+//! `(start_s, end_s)` in seconds from the motion's start. Each window gives
+//! one *segment boundary*: the instant inside it where M_LfD is slowest
+//! (least joint-space speed; a zero-width window is its own instant).
+//! Segment `k` runs from boundary `k − 1` (or 0) to boundary `k`, and a
+//! final segment from the last boundary to the end of the motion. So the
+//! label asked at a change point covers the subtask done since the previous
+//! change point: a change point window is where the arm stops and starts
+//! again, and the stop is where a subtask's goal is reached. Splitting at
+//! the stop (rather than at a window edge, where the arm is already moving)
+//! also puts every seam of a spliced correction where the arm is nearly at
+//! rest. Boundaries closer than `min_segment_s` to the previous one or to
+//! the end of the motion are dropped (their segment joins the next).
 //!
 //! The segmentation stays fixed for the whole loop: corrections are spliced
 //! in on the motion's own clock (`alfd_learners::dba::splice`), so a
@@ -79,17 +83,45 @@ impl ScoreTrace {
     }
 }
 
-/// Segments between the ends of the query windows (see the module docs).
+/// The instant (s from the motion's start) in `window` where `motion` is
+/// slowest: the least joint-space speed `‖q(i+1) − q(i−1)‖ / (t(i+1) − t(i−1))`
+/// (one-sided at the ends), the earliest on ties. A window holding no
+/// sample (zero width, or between samples) gives its start.
+pub fn slowest_instant(motion: &Trajectory, window: (f64, f64)) -> f64 {
+    let n = motion.len();
+    if n < 2 {
+        return window.0;
+    }
+    let t0 = motion.t[0];
+    let speed = |i: usize| -> f64 {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        let dt = motion.t[b] - motion.t[a];
+        let d2: f64 = motion.sample(a).iter().zip(motion.sample(b)).map(|(x, y)| (x - y) * (x - y)).sum();
+        if dt > 0.0 { d2.sqrt() / dt } else { f64::INFINITY }
+    };
+    let lo = motion.t.partition_point(|&t| t - t0 < window.0 - 1e-9);
+    let hi = motion.t.partition_point(|&t| t - t0 <= window.1 + 1e-9);
+    let mut best: Option<(usize, f64)> = None;
+    for i in lo..hi {
+        let v = speed(i);
+        if best.is_none_or(|(_, b)| v < b) {
+            best = Some((i, v));
+        }
+    }
+    best.map_or(window.0, |(i, _)| motion.t[i] - t0)
+}
+
+/// Segments between boundary instants (see the module docs).
 ///
 /// ```
 /// use alfd_strategies::segment_loop::segments_between;
-/// let s = segments_between(&[(1.0, 1.5), (1.5, 1.6), (4.0, 4.95)], 5.0, 0.2);
+/// let s = segments_between(&[1.5, 1.6, 4.95], 5.0, 0.2);
 /// let ends: Vec<(f64, f64)> = s.iter().map(|s| (s.start_s, s.end_s)).collect();
 /// // 1.6 is within 0.2 s of 1.5 and 4.95 of the end: both dropped
 /// assert_eq!(ends, vec![(0.0, 1.5), (1.5, 5.0)]);
 /// ```
-pub fn segments_between(windows: &[(f64, f64)], motion_s: f64, min_segment_s: f64) -> Vec<Segment> {
-    let mut ends: Vec<f64> = windows.iter().map(|w| w.1).filter(|e| e.is_finite()).collect();
+pub fn segments_between(boundaries: &[f64], motion_s: f64, min_segment_s: f64) -> Vec<Segment> {
+    let mut ends: Vec<f64> = boundaries.iter().copied().filter(|e| e.is_finite()).collect();
     ends.sort_by(f64::total_cmp);
     let mut out = Vec::new();
     let mut from = 0.0;
@@ -198,7 +230,8 @@ impl SegmentLoop {
         if self.plan.as_ref().is_none_or(|p| p.key != key) {
             let initial = self.initial_motion(ctx, rng)?;
             let points = find(&initial, ctx, rng)?;
-            let segments = segments_between(&points.windows, initial.duration(), self.min_segment_s);
+            let boundaries: Vec<f64> = points.windows.iter().map(|&w| slowest_instant(&initial, w)).collect();
+            let segments = segments_between(&boundaries, initial.duration(), self.min_segment_s);
             self.plan = Some(Plan { key, initial, points, segments });
             self.cursor = 0;
         }
@@ -422,17 +455,27 @@ mod tests {
     use crate::skill_test_utils::{FixedMotion, view};
 
     #[test]
-    fn segments_run_between_window_ends_and_to_the_end() {
-        let s = segments_between(&[(0.5, 1.0), (2.0, 2.5)], 4.0, 0.2);
+    fn segments_run_between_boundaries_and_to_the_end() {
+        let s = segments_between(&[1.0, 2.5], 4.0, 0.2);
         let v: Vec<(f64, f64)> = s.iter().map(|s| (s.start_s, s.end_s)).collect();
         assert_eq!(v, vec![(0.0, 1.0), (1.0, 2.5), (2.5, 4.0)]);
-        // A window at the very end adds no empty segment; no windows: one segment.
-        let s = segments_between(&[(3.5, 4.0)], 4.0, 0.2);
-        assert_eq!(s.len(), 1);
+        // A boundary at the very end adds no empty segment; none: one segment.
+        assert_eq!(segments_between(&[3.9], 4.0, 0.2).len(), 1);
         assert_eq!(segments_between(&[], 4.0, 0.2), vec![Segment { start_s: 0.0, end_s: 4.0 }]);
-        // Unsorted and zero-width windows (points) work too.
-        let s = segments_between(&[(3.0, 3.0), (1.0, 1.0)], 4.0, 0.2);
+        // Unsorted boundaries work too.
+        let s = segments_between(&[3.0, 1.0], 4.0, 0.2);
         assert_eq!(s.iter().map(|s| s.end_s).collect::<Vec<_>>(), vec![1.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn boundaries_are_where_the_motion_is_slowest() {
+        // x = cos(πt): at rest at t = 0, 1, 2, 3 (s), fastest in between.
+        let m =
+            crate::skill_test_utils::sampled(2, 3.0, 100.0, |t, j| (j + 1) as f64 * (std::f64::consts::PI * t).cos());
+        assert!((slowest_instant(&m, (0.6, 1.3)) - 1.0).abs() < 1e-9);
+        assert!((slowest_instant(&m, (1.2, 1.4)) - 1.2).abs() < 1e-9, "the edge nearest the stop");
+        assert!((slowest_instant(&m, (2.5, 3.0)) - 3.0).abs() < 1e-9);
+        assert_eq!(slowest_instant(&m, (1.234, 1.234)), 1.234, "a window without samples is its start");
     }
 
     /// Runs the loop against a scripted teacher: `wrong[k]` segments answer
@@ -535,7 +578,9 @@ mod tests {
         let Figure::Chart(c) = &figs[0] else { panic!() };
         assert_eq!(c.panels.len(), 2, "one joint and the score panel");
         assert_eq!(c.panels[0].spans, vec![(1.0, 1.5)]);
-        assert_eq!(c.panels[0].vlines, vec![1.5]);
+        // One boundary, inside the window (the ramp is equally fast everywhere).
+        assert_eq!(c.panels[0].vlines.len(), 1);
+        assert!((1.0..=1.5).contains(&c.panels[0].vlines[0]), "{:?}", c.panels[0].vlines);
     }
 
     #[test]
