@@ -55,7 +55,8 @@ impl PluginSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum MapRounds {
-    /// `"none"`, `"final"` (last round of each arm) or `"all"`.
+    /// `"none"`, `"final"` (the round each arm ends at: its last round, or
+    /// earlier when its query budget runs out or its strategy stops) or `"all"`.
     Named(String),
     /// Explicit round numbers (0 = after the seed set).
     List(Vec<usize>),

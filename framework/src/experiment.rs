@@ -11,7 +11,7 @@
 //! run is bit-identical on any number of threads, and adding an arm does not
 //! change the numbers of the others.
 
-use crate::config::{ArmConfig, DesignConfig, ExperimentConfig, PluginSpec, SeedSetConfig, SubsetsDesign};
+use crate::config::{ArmConfig, DesignConfig, ExperimentConfig, MapRounds, PluginSpec, SeedSetConfig, SubsetsDesign};
 use crate::domain::{Answer, Dataset, Domain, Effort};
 use crate::error::{ConfigError, DataError, Error, PluginError};
 use crate::evaluator::Evaluator;
@@ -292,6 +292,7 @@ fn run_domain<D: Domain>(
     let mut rows: Vec<Measurement> = Vec::new();
     let mut query_log: Vec<QueryRecord> = Vec::new();
     let mut metric_infos: Vec<MetricInfo> = Vec::new();
+    let mut tables = Vec::new();
     // The augment design keeps one world (and its expert pool) for every repetition.
     let mut fixed_world: Option<BuiltWorld<D>> = None;
     let mut fixed_pool: Option<Answered<D>> = None;
@@ -313,6 +314,7 @@ fn run_domain<D: Domain>(
         };
         if metric_infos.is_empty() {
             metric_infos = evaluator.metrics();
+            tables = evaluator.result_tables();
         }
         let env = RepEnv {
             rep,
@@ -406,6 +408,7 @@ fn run_domain<D: Domain>(
             DesignConfig::Subsets(d) => cfg.repetitions * d.subsets,
             _ => cfg.repetitions,
         },
+        tables,
     };
     let manifest = Manifest {
         alfd_version: env!("CARGO_PKG_VERSION").into(),
@@ -594,10 +597,15 @@ fn run_arm<D: Domain>(
     let limit = if arm.max_queries == 0 { usize::MAX } else { arm.max_queries };
     let figure_dir = format!("maps/rep{}/{}", env.rep, name);
     let mut figures = Vec::<(String, Figure)>::new();
+    // `maps = "final"` means the round an arm ends at: its last round, the
+    // round its query budget ran out, or the round its strategy had nothing
+    // left to ask (an active learner that has succeeded stops early).
+    let final_only = matches!(&env.config.output.maps, MapRounds::Named(s) if s == "final");
+    let figures_on = evaluate && env.figures;
 
     for round in 0..=arm.rounds {
-        let draw = evaluate && env.figures && env.config.output.maps.includes(round, arm.rounds);
         let last = round == arm.rounds || training.queries() >= limit;
+        let draw = figures_on && (env.config.output.maps.includes(round, arm.rounds) || (final_only && last));
         // Without per-round evaluation (the subsets design) only the final
         // set matters: skip fitting unless the strategy needs the model.
         if !evaluate && last {
@@ -622,6 +630,12 @@ fn run_arm<D: Domain>(
             }
         }
         if last {
+            if final_only && figures_on && round > 0 {
+                // The strategy's pictures of its last selection (the round before).
+                for fig in strategy.figures() {
+                    figures.push((format!("round{}_{}", round - 1, fig.name()), fig));
+                }
+            }
             break;
         }
         let ctx = QueryContext {
@@ -641,6 +655,14 @@ fn run_arm<D: Domain>(
             }
         }
         if queries.is_empty() {
+            if final_only && figures_on && !draw {
+                for fig in env.evaluator.model_figures(&model, &training.data) {
+                    figures.push((format!("round{round}_{}", fig.name()), fig));
+                }
+                for fig in strategy.figures() {
+                    figures.push((format!("round{round}_{}", fig.name()), fig));
+                }
+            }
             if evaluate {
                 bar.inc((arm.rounds - round) as u64);
             }
