@@ -5,6 +5,7 @@ use crate::error::{Error, PluginError};
 use crate::figure::Figure;
 use crate::metrics::{MetricInfo, MetricValue};
 use crate::oracle::Oracle;
+use crate::report::table::ResultTable;
 use crate::rng::StreamRng;
 use crate::world::Scene;
 
@@ -25,6 +26,12 @@ pub trait Evaluator<D: Domain>: Send + Sync {
     }
     /// Pictures of the world itself (true cost, imagery), once per repetition.
     fn scene_figures(&self) -> Vec<Figure> {
+        Vec::new()
+    }
+    /// Tables of `summary.md` comparing the model every arm starts from with
+    /// each arm's final model on chosen metrics (skills: Lekha's Tables 1–2).
+    /// Default: none.
+    fn result_tables(&self) -> Vec<ResultTable> {
         Vec::new()
     }
 }

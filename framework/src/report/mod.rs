@@ -3,6 +3,7 @@
 //! `metrics.csv` and the manifest.
 
 pub mod render;
+pub mod table;
 
 use crate::error::{DataError, Error};
 use crate::figure::{ChartFigure, Figure, Panel, Series};
@@ -27,6 +28,9 @@ pub struct RunMeta {
     pub metrics: Vec<MetricInfo>,
     /// Number of repetitions.
     pub repetitions: usize,
+    /// Result tables the evaluator asked for ([`crate::evaluator::Evaluator::result_tables`]).
+    #[serde(default)]
+    pub tables: Vec<table::ResultTable>,
 }
 
 /// Per (arm, round): the values of one metric over repetitions, and the examples.
@@ -84,6 +88,9 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
         meta.repetitions,
         if meta.repetitions == 1 { "" } else { "s" }
     );
+    for t in &meta.tables {
+        s.push_str(&table::render_table(t, &meta.arms, rows));
+    }
     let names = metric_order(meta, rows);
     let arrow = |n: &str| match meta.metrics.iter().find(|m| m.name == n) {
         Some(m) if m.higher_is_better => " ↑",
@@ -101,7 +108,14 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
     for arm in &meta.arms {
         let arm_rows: Vec<&Measurement> = rows.iter().filter(|r| &r.arm == arm).collect();
         let Some(last) = arm_rows.iter().map(|r| r.round).max() else { continue };
-        let at_last: Vec<&&Measurement> = arm_rows.iter().filter(|r| r.round == last).collect();
+        // An arm can stop early in some repetitions (its strategy had nothing left to ask).
+        let mut last_of: BTreeMap<usize, usize> = BTreeMap::new();
+        for r in &arm_rows {
+            let e = last_of.entry(r.repetition).or_insert(r.round);
+            *e = (*e).max(r.round);
+        }
+        let at_last: Vec<&&Measurement> =
+            arm_rows.iter().filter(|r| last_of.get(&r.repetition) == Some(&r.round)).collect();
         let ex: Vec<f64> = dedup_reps(&at_last, |r| r.examples as f64);
         let (em, _) = mean_std(&ex);
         let _ = write!(s, "| {arm} | {last} | {} |", fmt_count(em));
@@ -402,6 +416,7 @@ mod tests {
             arms: vec!["a".into(), "b".into()],
             metrics: vec![MetricInfo::new("cost_ratio_mean", "mean cost ratio", false)],
             repetitions: 2,
+            tables: Vec::new(),
         }
     }
 
@@ -429,6 +444,25 @@ mod tests {
         // a is lower than b by exactly 1 in every repetition: significant everywhere
         assert!(s.contains("**a vs b**: a is better at 0, 5, 10 examples, b at none (p < 0.01 at 0, 5, 10)"), "{s}");
         assert!(s.contains("| 5 | 1.800 ± 0.071 | 2.800 ± 0.071 | 2 |"), "{s}");
+    }
+
+    #[test]
+    fn final_round_is_per_repetition_and_tables_are_included() {
+        // Arm b stops after round 1 in repetition 0: its final values are rounds 1 and 2.
+        let rows: Vec<Measurement> =
+            rows().into_iter().filter(|r| !(r.arm == "b" && r.repetition == 0 && r.round == 2)).collect();
+        let mut m = meta();
+        m.tables.push(table::ResultTable {
+            title: "Results".into(),
+            initial: "M0".into(),
+            finals: "M1".into(),
+            columns: vec![table::TableColumn::new("cost_ratio_mean", "ratio", table::ColumnFormat::Value)],
+            notes: Vec::new(),
+        });
+        let s = summary_markdown(&m, &rows);
+        // b: 3 - 0.25 = 2.75 (rep 0, round 1) and 3 - 0.5 + 0.1 = 2.6 (rep 1, round 2)
+        assert!(s.contains("| b | 2 | 7.5 | 2.675 ± 0.106 |"), "{s}");
+        assert!(s.contains("## Results") && s.contains("| M1 | b | 1.5 | 2.675 ± 0.106 |"), "{s}");
     }
 
     #[test]

@@ -219,8 +219,13 @@ fn render_map(m: &MapFigure) -> Result<Vec<u8>, Error> {
 }
 
 /// Short tick labels: 3 significant digits, scientific outside [1e-3, 1e5).
+/// Magnitudes below 1e-12 are shown as 0: a tick at `lo + k·step` that
+/// should be 0 comes out as ±1e-17 or so.
 pub fn format_tick(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
+    if v.abs() < 1e-12 {
+        return "0".into();
+    }
+    if !v.is_finite() {
         return format!("{v}");
     }
     let a = v.abs();
@@ -435,6 +440,8 @@ mod tests {
         assert_eq!(format_tick(250.0), "250");
         assert_eq!(format_tick(0.5), "0.5");
         assert_eq!(format_tick(123456.0), "1.23e5");
+        assert_eq!(format_tick(-1.3877787807814457e-17), "0");
+        assert_eq!(format_tick(0.0), "0");
     }
 
     #[test]
