@@ -14,9 +14,18 @@
 //! differ (as in Lekha's Figs. 10, 14 and 19). Joints are clamped into their
 //! limits.
 //!
-//! **Label query** on segment `[a, b]` of an executed motion of duration
-//! `T`: the segment covers the ideal times `[a, b] · T_ideal / T` (phase
-//! mapping). The answer is *yes* iff every key state whose ideal time lies
+//! **Which part of the task a segment is.** A segment `[a, b]` of an
+//! executed motion of duration `T` is first mapped by phase to the ideal
+//! times `[a, b] · T_ideal / T`; then, as a person watching would, each end
+//! is moved to the ideal instant whose end-effector position is nearest to
+//! the executed one at that end, within `±align_window_s` of the phase
+//! estimate (ties, e.g. a dwell, go to the instant nearest the estimate; a
+//! segment starting at 0 or ending at `T` keeps that end). A learned motion's
+//! timing is not proportional to the ideal one (DBA averages time-warped
+//! demonstrations; here by up to ~1 s in 14 s), so phase alone would judge
+//! and redo the wrong stretch of the task. The result is `[a', b']`.
+//!
+//! **Label query**: the answer is *yes* iff every key state whose ideal time lies
 //! in `(a', b']` (`[0, b']` for a segment starting at 0) is reached, in
 //! order, by the executed segment within `tolerance_m`
 //! ([`super::check::reach_in_order`], holds included), and, for a writing
@@ -24,7 +33,7 @@
 //! ideal ink (key states of writing use `stroke_tolerance_m` too).
 //!
 //! **Correction query**: a fresh demonstration (warped, offset and noised as
-//! above) of the ideal motion over the segment's phase-mapped ideal times,
+//! above) of the ideal motion over the segment's ideal times `[a', b']`,
 //! blended over its first `blend_s` from the executed motion's first sample,
 //! on the executed clock (it starts at `segment.start_s`).
 
@@ -141,6 +150,9 @@ pub struct TeacherParams {
     pub stroke_tolerance_m: f64,
     /// Corrections blend from the executed state over this long (s).
     pub blend_s: f64,
+    /// Segment ends are mapped to the ideal motion by phase, then moved to the
+    /// nearest ideal end-effector state within ± this (s); 0 = phase only.
+    pub align_window_s: f64,
 }
 
 impl Default for TeacherParams {
@@ -160,6 +172,7 @@ impl Default for TeacherParams {
             tolerance_m: 0.015,
             stroke_tolerance_m: 0.01,
             blend_s: 0.5,
+            align_window_s: 1.5,
         }
     }
 }
@@ -180,6 +193,10 @@ impl Params for TeacherParams {
         ("tolerance_m", "label answers: a key state is reached within this distance (m), > 0"),
         ("stroke_tolerance_m", "label answers of writing: ink and stroke key states within this distance (m), > 0"),
         ("blend_s", "a correction blends from the executed state over this long (s), >= 0"),
+        (
+            "align_window_s",
+            "segment ends map to ideal time by phase, then to the nearest ideal end-effector state within +- this (s); 0 = phase only",
+        ),
     ];
 
     fn validate(&self) -> Result<(), ParamError> {
@@ -196,7 +213,8 @@ impl Params for TeacherParams {
         check::non_negative("precision_window_s", self.precision_window_s)?;
         check::positive("tolerance_m", self.tolerance_m)?;
         check::positive("stroke_tolerance_m", self.stroke_tolerance_m)?;
-        check::non_negative("blend_s", self.blend_s)
+        check::non_negative("blend_s", self.blend_s)?;
+        check::non_negative("align_window_s", self.align_window_s)
     }
 }
 
@@ -263,6 +281,8 @@ pub struct SimulatedTeacher {
     careful: Vec<Vec<(f64, f64)>>,
     /// Per instance: the ideal ink (writing) in page coordinates, flattened.
     ideal_ink: Vec<Vec<[f64; 2]>>,
+    /// Per instance: the end-effector positions of the ideal motion.
+    ideal_ee: Vec<Vec<[f64; 3]>>,
 }
 
 impl SimulatedTeacher {
@@ -323,6 +343,8 @@ impl SimulatedTeacher {
             ideal_ink.push(ink);
         }
         let limits = kin.joint_limits();
+        let ideal_ee =
+            truth.ideal.iter().map(|tr| (0..tr.len()).map(|i| kin.forward(tr.sample(i))).collect()).collect();
         Ok(Self {
             var: params.variability(),
             params,
@@ -332,6 +354,7 @@ impl SimulatedTeacher {
             rate_hz: scene.view.rate_hz,
             careful,
             ideal_ink,
+            ideal_ee,
         })
     }
 
@@ -441,8 +464,29 @@ impl SimulatedTeacher {
         self.perform(instance, 0.0, dur, 0.0, rng)
     }
 
-    /// The ideal-time window of a segment (phase mapping), clamped to the ideal motion.
-    fn window(&self, instance: usize, start_s: f64, end_s: f64, motion_s: f64) -> Result<(f64, f64), PluginError> {
+    /// The ideal time of the executed end-effector position `p` near ideal
+    /// time `tp`: the ideal sample within `±align_window_s` of `tp` nearest to
+    /// `p`, ties (a dwell) going to the one nearest `tp` in time.
+    fn locate(&self, instance: usize, tp: f64, p: [f64; 3]) -> f64 {
+        let w = self.params.align_window_s;
+        let (ideal, ee) = (&self.truth.ideal[instance], &self.ideal_ee[instance]);
+        let t0 = ideal.t.first().copied().unwrap_or(0.0);
+        let lo = ideal.t.partition_point(|&t| t - t0 < tp - w);
+        let hi = ideal.t.partition_point(|&t| t - t0 <= tp + w);
+        // 1 mm per 10 s of time difference: breaks ties only.
+        let score = |i: usize| super::baxter::dist(ee[i], p) + 1e-4 * (ideal.t[i] - t0 - tp).abs();
+        (lo..hi).min_by(|&i, &j| score(i).total_cmp(&score(j))).map_or(tp, |i| ideal.t[i] - t0)
+    }
+
+    /// The ideal-time window of a segment (see the module docs), clamped to the ideal motion.
+    fn window(
+        &self,
+        instance: usize,
+        start_s: f64,
+        end_s: f64,
+        motion_s: f64,
+        executed: &Trajectory,
+    ) -> Result<(f64, f64), PluginError> {
         let ti = self.ideal(instance)?.duration();
         if !(motion_s > 0.0 && start_s.is_finite() && end_s >= start_s) {
             return Err(PluginError::precondition(
@@ -451,7 +495,21 @@ impl SimulatedTeacher {
             ));
         }
         let scale = ti / motion_s;
-        Ok(((start_s * scale).clamp(0.0, ti), (end_s * scale).clamp(0.0, ti)))
+        let (pa, pb) = ((start_s * scale).clamp(0.0, ti), (end_s * scale).clamp(0.0, ti));
+        if self.params.align_window_s <= 0.0 || executed.is_empty() {
+            return Ok((pa, pb));
+        }
+        let a = if start_s <= 0.0 { 0.0 } else { self.locate(instance, pa, self.kin.forward(executed.sample(0))) };
+        // The end is located only if `executed` reaches it (a correction query may hold just the first state).
+        let reaches_end = executed.duration() >= end_s - start_s - 1.5 / self.rate_hz;
+        let b = if end_s >= motion_s - 1e-9 {
+            ti
+        } else if reaches_end {
+            self.locate(instance, pb, self.kin.forward(executed.sample(executed.len() - 1)))
+        } else {
+            pb
+        };
+        Ok(if b > a { (a, b) } else { (pa, pb) })
     }
 
     /// The key states a segment is judged on, with the tolerance that applies.
@@ -474,7 +532,7 @@ impl SimulatedTeacher {
         motion_s: f64,
         executed: &Trajectory,
     ) -> Result<bool, PluginError> {
-        let (a, b) = self.window(instance, start_s, end_s, motion_s)?;
+        let (a, b) = self.window(instance, start_s, end_s, motion_s, executed)?;
         let (keys, tol) = self.judged(instance, a, b);
         let ee: Vec<[f64; 3]> = (0..executed.len()).map(|i| self.kin.forward(executed.sample(i))).collect();
         if reach_in_order(&ee, &executed.t, &keys, tol).iter().any(Option::is_none) {
@@ -499,7 +557,7 @@ impl SimulatedTeacher {
         executed: &Trajectory,
         rng: &mut StreamRng,
     ) -> Result<Trajectory, PluginError> {
-        let (a, b) = self.window(instance, start_s, end_s, motion_s)?;
+        let (a, b) = self.window(instance, start_s, end_s, motion_s, executed)?;
         let mut c = self.perform(instance, a, b, start_s, rng)?;
         if executed.is_empty() || executed.dims() != c.dims() {
             return Err(PluginError::precondition(

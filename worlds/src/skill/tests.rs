@@ -199,6 +199,50 @@ fn label_says_no_when_the_segment_end_is_displaced_beyond_tolerance() {
     assert!(!tw.label(0, a, b, wi.duration(), &displaced(&wi.slice(a, b), [0.015, 0.0, 0.0])).unwrap());
 }
 
+/// M_Std played with everything after its first 40 % slowed down by 1.5x
+/// (a learned motion's timing is not proportional to the ideal one), and the
+/// warp `ideal time → executed time`.
+fn slow_end(ideal: &Trajectory) -> (Trajectory, impl Fn(f64) -> f64) {
+    let knee = 0.4 * ideal.duration();
+    let warp = move |t: f64| if t < knee { t } else { knee + 1.5 * (t - knee) };
+    let n = (warp(ideal.duration()) * 100.0).round() as usize + 1;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / 100.0).collect();
+    let unwarp = |te: f64| if te < knee { te } else { knee + (te - knee) / 1.5 };
+    let data = t.iter().flat_map(|&te| ideal.interpolate(unwarp(te))).collect();
+    (Trajectory { names: ideal.names.clone(), t, data }, warp)
+}
+
+#[test]
+fn segments_are_located_by_task_state_not_by_phase_alone() {
+    let scene = pick_place_scene();
+    let ideal = &scene.truth.ideal[0];
+    let (motion, warp) = slow_end(ideal);
+    let keys = &scene.truth.key_states[0];
+    let g = keys.iter().position(|k| k.name == "grasp").unwrap();
+    // The executed approach-to-grasp subtask; by phase it maps well before the grasp.
+    let (a, b) = (warp(keys[g - 1].t_s), warp(keys[g].t_s));
+    assert!(b * ideal.duration() / motion.duration() < keys[g].t_s - 0.3);
+    let seg = motion.slice(a, b);
+    let q = SkillQuery::Correction {
+        instance: 0,
+        segment: Segment { start_s: a, end_s: b },
+        motion_s: motion.duration(),
+        executed: seg.clone(),
+    };
+    let end_of = |t: &SimulatedTeacher| {
+        let SkillAnswer::Correction(c) = t.answer(&q, &mut stream(3, "c", 0)).unwrap() else { panic!() };
+        dist(kin(scene).forward(c.sample(c.len() - 1)), keys[g].position)
+    };
+    let phase_only =
+        SimulatedTeacher::new(TeacherParams { align_window_s: 0.0, ..TeacherParams::default() }, scene).unwrap();
+    assert!(end_of(&phase_only) > 0.02, "by phase the correction stops short of the grasp");
+    // Located by the arm's state, the segment is the approach-to-grasp subtask: redone to the grasp, judged right.
+    let t = teacher(scene);
+    assert!(end_of(&t) < 0.015);
+    assert!(t.label(0, a, b, motion.duration(), &seg).unwrap());
+    assert!(!t.label(0, a, b, motion.duration(), &displaced(&seg, [0.02, 0.0, 0.0])).unwrap());
+}
+
 #[test]
 fn correction_starts_at_the_executed_state_and_ends_at_the_subtask_goal() {
     let scene = pick_place_scene();
