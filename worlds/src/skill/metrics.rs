@@ -37,6 +37,7 @@ use alfd_framework::figure::{ChartFigure, Figure, PALETTE, Panel, Series, Series
 use alfd_framework::metrics::{MetricInfo, MetricValue};
 use alfd_framework::oracle::Oracle;
 use alfd_framework::params::{Params, check};
+use alfd_framework::report::table::{ColumnFormat, ResultTable, TableColumn};
 use alfd_framework::rng::StreamRng;
 use alfd_framework::skill::{
     KeyState, Kinematics, Skill, SkillDataset, SkillModel, SkillTruth, Trajectory, WritingSurface,
@@ -168,6 +169,7 @@ pub struct SkillMetrics {
     kin: Option<Arc<dyn Kinematics>>,
     target: usize,
     names: Vec<String>,
+    task: String,
 }
 
 impl SkillMetrics {
@@ -179,6 +181,7 @@ impl SkillMetrics {
             kin: scene.view.kinematics.clone(),
             target: scene.view.target_instance,
             names: scene.view.names.clone(),
+            task: scene.view.task.clone(),
         }
     }
 
@@ -257,6 +260,49 @@ impl Evaluator<Skill> for SkillMetrics {
 
     fn scene_figures(&self) -> Vec<Figure> {
         figures(self.kin.as_deref(), &self.truth, self.target, &[], None, None)
+    }
+
+    fn result_tables(&self) -> Vec<ResultTable> {
+        let c = TableColumn::new;
+        vec![ResultTable {
+            title: format!("Task {}: M_LfD and the final models (Lekha's Tables 1-2)", self.task),
+            initial: "M_LfD".into(),
+            finals: "final".into(),
+            columns: vec![
+                c("success", "success", ColumnFormat::Successes),
+                c("rmse_joint_rad", "joint RMSE (rad), time-norm.", ColumnFormat::Value),
+                c("rmse_joint_dtw_rad", "joint RMSE (rad), DTW", ColumnFormat::Value),
+                c("rmse_ee_m", "EE RMSE (m), time-norm.", ColumnFormat::Value),
+                c("rmse_ee_dtw_m", "EE RMSE (m), DTW", ColumnFormat::Value),
+                c("label_queries", "label queries", ColumnFormat::Count),
+                c("demo_queries", "demonstration queries", ColumnFormat::Count),
+                c("demonstrations", "whole demonstrations", ColumnFormat::Count),
+                c("demo_seconds", "teacher demonstration (s)", ColumnFormat::Value),
+            ],
+            notes: vec![
+                "M_LfD: the motion learned from the seed demonstrations alone (round 0); final: each arm's \
+                 motion at the round it ended at (an active arm stops once every segment is labelled right)."
+                    .into(),
+                format!(
+                    "success: executed on the target instance, every key state is reached in order within {} m{}.",
+                    self.params.tolerance_m,
+                    if self.truth.surface.is_some() {
+                        format!(" (writing: {} m, and the ink within it)", self.params.stroke_tolerance_m)
+                    } else {
+                        String::new()
+                    }
+                ),
+                "RMSE against the ideal motion M_Std. time-norm.: both motions resampled to the same number of \
+                 samples over their own durations (charges timing and shape); DTW: over the optimal DTW warping \
+                 path (charges shape only). Joint RMSE over all joints and samples; EE: Euclidean end-effector \
+                 distance."
+                    .into(),
+                "label queries: yes/no questions about executed segments; demonstration queries: corrections of \
+                 a segment; teacher demonstration: seconds demonstrated in all (whole demonstrations and \
+                 corrections)."
+                    .into(),
+            ],
+        }]
     }
 }
 
