@@ -235,10 +235,12 @@ fn corrections_are_spliced_in() {
     data.corrections.push((seg, corr));
     let m = fit(params, d, &data).unwrap().motion;
     assert_eq!(m.len(), base.len());
-    for i in (0..50).chain(131..base.len()) {
+    // Untouched before the segment and from its end + blend (0.2 s) on; the
+    // offset is kept to the segment's end and fades out after it.
+    for i in (0..50).chain(151..base.len()) {
         assert_eq!(m.sample(i), base.sample(i), "sample {i} moved");
     }
-    for i in 75..=105 {
+    for i in 75..=130 {
         for c in 0..d {
             assert!((m.sample(i)[c] - base.sample(i)[c] - 0.4).abs() < 1e-9, "sample {i}");
         }
@@ -268,7 +270,13 @@ fn skill_err(data: &SkillDataset) -> DbaSkillError {
 fn error_variants() {
     use TrajectoryError as T;
     assert_eq!(skill_err(&SkillDataset::default()), DbaSkillError::NoDemonstrations);
-    assert!(matches!(fit(DbaParams::default(), 2, &SkillDataset::default()), Err(PluginError::Precondition { .. })));
+    // The prior of an empty training set is no motion; corrections without demonstrations are an error.
+    let prior = fit(DbaParams::default(), 2, &SkillDataset::default()).unwrap();
+    assert!(prior.motion.is_empty() && prior.raw_average.is_none());
+    assert_eq!(prior.motion.dims(), 2);
+    let mut only_corrections = SkillDataset::default();
+    only_corrections.corrections.push((Segment { start_s: 0.0, end_s: 0.2 }, demo(vec![0.0; 20], 2, RATE)));
+    assert!(matches!(fit(DbaParams::default(), 2, &only_corrections), Err(PluginError::Precondition { .. })));
 
     let mut data = dataset(2, 1);
     data.demos[2] = dataset(3, 1).demos[0].clone();
