@@ -220,6 +220,13 @@ fn render_map(m: &MapFigure) -> Result<Vec<u8>, Error> {
 
 /// Short tick labels: 3 significant digits, scientific outside [1e-3, 1e5).
 pub fn format_tick(v: f64) -> String {
+    format_tick_in(v, 0.0)
+}
+
+/// Like [`format_tick`], on an axis spanning `span`: enough decimals that
+/// ticks about a tenth of the span apart get distinct labels (1.205 and
+/// 1.21 on an axis from 1.17 to 1.21, not 1.21 twice).
+pub fn format_tick_in(v: f64, span: f64) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
     }
@@ -228,6 +235,8 @@ pub fn format_tick(v: f64) -> String {
         return format!("{v:.2e}");
     }
     let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+    let needed = if span > 0.0 && span.is_finite() { (-(span / 10.0).log10()).ceil().max(0.0) as usize } else { 0 };
+    let digits = digits.max(needed).min(9);
     let s = format!("{v:.digits$}");
     if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
 }
@@ -350,8 +359,8 @@ where
         .configure_mesh()
         .x_desc(p.x_label.clone())
         .y_desc(p.y_label.clone())
-        .x_label_formatter(&|v| format_tick(*v))
-        .y_label_formatter(&|v| format_tick(*v))
+        .x_label_formatter(&|v| format_tick_in(*v, x1 - x0))
+        .y_label_formatter(&|v| format_tick_in(*v, y1 - y0))
         .light_line_style(RGBColor(235, 235, 235))
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 14))
@@ -449,6 +458,11 @@ mod tests {
         assert_eq!(format_tick(250.0), "250");
         assert_eq!(format_tick(0.5), "0.5");
         assert_eq!(format_tick(123456.0), "1.23e5");
+        // on a narrow axis, neighbouring ticks stay distinct
+        assert_eq!(format_tick_in(1.205, 0.04), "1.205");
+        assert_eq!(format_tick_in(1.21, 0.04), "1.21");
+        assert_ne!(format_tick_in(1.195, 0.04), format_tick_in(1.19, 0.04));
+        assert_eq!(format_tick_in(250.0, 400.0), "250");
     }
 
     #[test]
