@@ -155,7 +155,9 @@ impl Novelty {
             .collect();
         Some(Figure::Chart(ChartFigure {
             name: "novelty_feature_space".into(),
-            title: "Feature space (PCA of the training data): seen vectors, the new queries' and the centres".into(),
+            title:
+                "Feature space (PCA of the training data): training vectors, the chosen queries' cells, K-means centres"
+                    .into(),
             panels,
             columns: 2,
         }))
