@@ -10,6 +10,10 @@
 //!
 //! Candidates are drawn in groups that share a start cell, so that the
 //! planner's `plan_many` can answer each group with one one-to-all search.
+//! Under a constant cost (LEARCH's initial hypothesis) no search is needed:
+//! the straight 8-connected line between the ends is an optimal path
+//! ([`straight_line`]), which halves the cost of scoring with both
+//! hypotheses.
 
 use alfd_framework::planner::Plan;
 use alfd_framework::prelude::*;
@@ -109,6 +113,42 @@ pub fn draw(view: &NavView, spec: &CandidateSpec, rng: &mut StreamRng) -> Vec<Pa
     out
 }
 
+/// The 8-connected cells of the straight line from `a` to `b`: `n = `
+/// Chebyshev distance steps, cell `t` at the rounded `a + t (b − a) / n`.
+/// Every step moves one cell along the major axis and at most one along the
+/// other, so the line has the fewest steps and diagonals an 8-connected path
+/// can have: it is optimal under any constant cost.
+pub fn straight_line(a: Cell, b: Cell) -> Vec<Cell> {
+    let n = i64::from(a.chebyshev(b));
+    if n == 0 {
+        return vec![a];
+    }
+    // rounded linear interpolation, exact at both ends
+    let lerp = |p: u32, q: u32, t: i64| {
+        let v = i64::from(p) + (2 * t * (i64::from(q) - i64::from(p)) + n).div_euclid(2 * n);
+        u32::try_from(v).expect("between the two ends, so within u32")
+    };
+    (0..=n).map(|t| Cell::new(lerp(a.row, b.row, t), lerp(a.col, b.col, t))).collect()
+}
+
+/// Plans `queries` under `cost`: straight lines when the cost is constant
+/// (see [`straight_line`]), else the view's planner.
+pub fn plan_all(view: &NavView, cost: &CostGrid, queries: &[PathQuery]) -> Vec<Option<Plan>> {
+    if cost.min_cost() != cost.max_cost() {
+        return view.planner.plan_many(cost, queries);
+    }
+    let shape = cost.shape();
+    queries
+        .iter()
+        .map(|q| {
+            (shape.contains(q.start) && shape.contains(q.goal)).then(|| {
+                let path = straight_line(q.start, q.goal);
+                Plan { cost: cost.path_cost(&path), path }
+            })
+        })
+        .collect()
+}
+
 /// Plans `queries` under each hypothesis of `spec` and aggregates `cell_scores`
 /// (row-major, one per cell) along each plan.
 pub fn score(
@@ -119,14 +159,15 @@ pub fn score(
     spec: &CandidateSpec,
 ) -> Scored {
     let shape = view.shape();
-    let current = view.planner.plan_many(&model.cost, &queries);
+    let current = plan_all(view, &model.cost, &queries);
     let mut scores: Vec<f64> = vec![f64::NEG_INFINITY; queries.len()];
     for h in &spec.hypotheses {
         let owned;
         let plans = match h {
             Hypothesis::Current => &current,
+            Hypothesis::Initial if std::sync::Arc::ptr_eq(&model.initial, &model.cost) => &current,
             Hypothesis::Initial => {
-                owned = view.planner.plan_many(&model.initial, &queries);
+                owned = plan_all(view, &model.initial, &queries);
                 &owned
             }
         };
@@ -168,6 +209,46 @@ mod tests {
         starts.dedup();
         assert!(starts.len() <= 4, "{starts:?}");
         assert!(q.iter().all(|x| x.start.chebyshev(x.goal) >= 5));
+    }
+
+    #[test]
+    fn straight_lines_are_optimal_under_a_constant_cost() {
+        use alfd_framework::test_utils::SimpleDijkstra;
+        let shape = Shape::new(30, 40);
+        let flat = CostGrid::constant(shape, 2.5).unwrap();
+        let mut rng = stream(4, "lines", 0);
+        for _ in 0..200 {
+            let a = Cell::new(rng.gen_range(0..30), rng.gen_range(0..40));
+            let b = Cell::new(rng.gen_range(0..30), rng.gen_range(0..40));
+            let line = straight_line(a, b);
+            assert_eq!((line[0], line[line.len() - 1]), (a, b));
+            assert!(line.windows(2).all(|w| w[0].chebyshev(w[1]) == 1), "{a:?} -> {b:?}: {line:?}");
+            let best = SimpleDijkstra.plan(&flat, a, b).unwrap().cost;
+            assert!((flat.path_cost(&line) - best).abs() < 1e-9 * best.max(1.0), "{a:?} -> {b:?}");
+        }
+        assert_eq!(straight_line(Cell::new(3, 3), Cell::new(3, 3)), vec![Cell::new(3, 3)]);
+    }
+
+    #[test]
+    fn constant_costs_are_planned_without_search() {
+        // plan_all gives optimal plans under a constant cost, the planner's
+        // under any other, and None outside the grid
+        let scene = two_terrain_scene(Shape::new(16, 16));
+        let q = vec![
+            PathQuery::new(Cell::new(0, 0), Cell::new(15, 9)),
+            PathQuery::new(Cell::new(2, 14), Cell::new(15, 0)),
+            PathQuery::new(Cell::new(2, 14), Cell::new(16, 0)),
+        ];
+        let flat = CostGrid::constant(Shape::new(16, 16), 1.0).unwrap();
+        let plans = plan_all(&scene.view, &flat, &q);
+        assert!(plans[2].is_none());
+        for (p, q) in plans.iter().zip(&q).take(2) {
+            let p = p.as_ref().unwrap();
+            assert_eq!(p.path, straight_line(q.start, q.goal));
+            assert!((p.cost - q.start.octile(q.goal)).abs() < 1e-9);
+        }
+        let cost = alfd_framework::test_utils::two_terrain_cost(&scene);
+        assert_eq!(plan_all(&scene.view, &cost, &q), scene.view.planner.plan_many(&cost, &q));
     }
 
     #[test]

@@ -87,22 +87,19 @@ pub fn avoided_cells(features: &FeatureRaster, rules: &[BandRule]) -> Result<Vec
 }
 
 /// Number of cells of `mask` within `radius` cells (Chebyshev) of the
-/// straight line from `a` to `b` (sampled once per cell step).
+/// straight line from `a` to `b` ([`crate::candidates::straight_line`]).
 pub fn corridor_hits(mask: &[bool], shape: Shape, a: Cell, b: Cell, radius: u32) -> usize {
     if mask.is_empty() {
         return 0;
     }
-    let n = i64::from(a.chebyshev(b).max(1));
     let r = i64::from(radius);
     let (rows, cols) = (shape.rows as i64, shape.cols as i64);
     let mut seen = std::collections::HashSet::new();
-    for t in 0..=n {
-        // rounded linear interpolation, exact at both ends
-        let lerp = |p: u32, q: u32| i64::from(p) + ((i64::from(q) - i64::from(p)) * 2 * t + n).div_euclid(2 * n);
-        let (cr, cc) = (lerp(a.row, b.row), lerp(a.col, b.col));
+    for c in crate::candidates::straight_line(a, b) {
+        let (cr, cc) = (i64::from(c.row), i64::from(c.col));
         for rr in (cr - r).max(0)..=(cr + r).min(rows - 1) {
-            for c in (cc - r).max(0)..=(cc + r).min(cols - 1) {
-                let i = (rr * cols + c) as usize;
+            for k in (cc - r).max(0)..=(cc + r).min(cols - 1) {
+                let i = (rr * cols + k) as usize;
                 if mask[i] {
                     seen.insert(i);
                 }
