@@ -14,6 +14,8 @@
 //!
 //! * [`demonstrations`] — whole demonstrations (the passive LfD baseline, seed sets);
 //! * [`change_point`] — label queries at change points of the learned motion, corrections on "no";
+//! * [`variance_points`] — the same loop where the DTW-aligned demonstrations vary most;
+//! * [`random_points`] — the same loop at random instants (baseline);
 //! * [`segment_loop`] — the label-and-correction loop the skill label strategies share;
 //!
 //! Each plugin is one module with its params, implementation and unit
@@ -34,9 +36,11 @@ pub mod novelty;
 pub mod plan_divergence;
 pub mod qbb;
 pub mod random;
+pub mod random_points;
 pub mod segment_loop;
 #[cfg(test)]
 mod skill_test_utils;
+pub mod variance_points;
 
 /// Adds every strategy and density model of this crate to `registry`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
@@ -49,5 +53,7 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     density::register(registry)?;
     demonstrations::register(registry)?;
     change_point::register(registry)?;
+    variance_points::register(registry)?;
+    random_points::register(registry)?;
     Ok(())
 }

@@ -69,6 +69,8 @@ pub struct ScoreTrace {
     pub y: Vec<f64>,
     /// Threshold line, if the points are the windows above one.
     pub threshold: Option<f64>,
+    /// Legend label of the threshold line.
+    pub threshold_label: String,
 }
 
 impl ScoreTrace {
@@ -79,7 +81,7 @@ impl ScoreTrace {
             x.extend([a, b]);
             y.extend([s, s]);
         }
-        Self { title: title.into(), y_label: y_label.into(), x, y, threshold: None }
+        Self { title: title.into(), y_label: y_label.into(), x, y, threshold: None, threshold_label: String::new() }
     }
 }
 
@@ -347,7 +349,7 @@ impl SegmentLoop {
             p.series.push(Series::line("score", sc.x.clone(), sc.y.clone()).with_color(SCORE));
             if let (Some(th), Some(first), Some(last)) = (sc.threshold, sc.x.first(), sc.x.last()) {
                 p.series.push(
-                    Series::line("threshold (mean)", vec![*first, *last], vec![th, th])
+                    Series::line(sc.threshold_label.clone(), vec![*first, *last], vec![th, th])
                         .with_color(BLACK)
                         .with_style(SeriesStyle::Dashed),
                 );

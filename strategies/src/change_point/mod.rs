@@ -78,6 +78,7 @@ fn query_points(params: &ChangePointParams, motion: &Trajectory) -> QueryPoints 
     };
     let score = ScoreTrace {
         threshold: Some(det.threshold),
+        threshold_label: "threshold (mean)".into(),
         ..ScoreTrace::steps(title, y_label, det.windows.iter().map(|w| (w.start_s, w.end_s, w.score)))
     };
     QueryPoints { windows: det.change_points, score: Some(score) }
