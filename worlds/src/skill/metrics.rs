@@ -27,8 +27,10 @@
 //! * `duration_s`: the model motion's duration (no preferred direction, reported as lower is better).
 //!
 //! Figures: the demonstrations per joint (one panel per joint) with M_Std
-//! and the model motion; the end-effector paths as x–y and x–z panels with
-//! equal aspect; for writing, the ink on the page seen along the page normal.
+//! and the model motion (`joints`); the raw DBA average against the model
+//! motion, i.e. the smoothed average with any corrections (`average`); the
+//! end-effector paths as x–y and x–z panels with equal aspect (`ee_path`);
+//! for writing, the ink on the page seen along the page normal (`page`).
 
 use super::check::{directed_hausdorff, ink_strokes, reach_in_order};
 use alfd_framework::error::{Error, ParamError, PluginError};
@@ -306,7 +308,7 @@ impl Evaluator<Skill> for SkillMetrics {
     }
 }
 
-const GREY: [u8; 3] = [150, 150, 150];
+const RAW: [u8; 3] = PALETTE[0];
 /// Demonstration colours: the palette without its red (the model's colour).
 const DEMO: [[u8; 3]; 9] =
     [PALETTE[0], PALETTE[1], PALETTE[2], PALETTE[4], PALETTE[5], PALETTE[6], PALETTE[7], PALETTE[8], PALETTE[9]];
@@ -341,9 +343,6 @@ pub fn figures(
             let label = if j == 0 { format!("demo {}", i + 1) } else { String::new() };
             p.series.push(traj_series(&label, d, j, DEMO[i % DEMO.len()], SeriesStyle::Line));
         }
-        if let Some(r) = raw {
-            p.series.push(traj_series(if j == 0 { "average (raw)" } else { "" }, r, j, GREY, SeriesStyle::Line));
-        }
         if let Some(i) = ideal {
             p.series.push(traj_series(if j == 0 { "M_Std" } else { "" }, i, j, BLACK, SeriesStyle::Dashed));
         }
@@ -356,6 +355,31 @@ pub fn figures(
         figs.push(Figure::Chart(ChartFigure {
             name: "joints".into(),
             title: "Demonstrations per joint".into(),
+            panels,
+            columns: 4,
+        }));
+    }
+    // The DBA average, raw and smoothed (the model motion: at round 0 the
+    // smoothed average itself, later with the corrections spliced in).
+    if let (Some(r), Some(m)) = (raw, motion) {
+        let panels = names
+            .iter()
+            .enumerate()
+            .map(|(j, name)| Panel {
+                title: name.clone(),
+                x_label: "time (s)".into(),
+                y_label: "rad".into(),
+                series: vec![
+                    traj_series(if j == 0 { "DBA average (raw)" } else { "" }, r, j, RAW, SeriesStyle::Line),
+                    traj_series(if j == 0 { "model (smoothed)" } else { "" }, m, j, RED, SeriesStyle::Line),
+                ],
+                ..Panel::default()
+            })
+            .collect();
+        figs.push(Figure::Chart(ChartFigure {
+            name: "average".into(),
+            title: "DBA average of the demonstrations: raw, and the model motion (Gaussian-smoothed, corrections spliced in)"
+                .into(),
             panels,
             columns: 4,
         }));
@@ -427,6 +451,13 @@ pub fn figures(
         }
         if let Some(m) = motion {
             add(m, "model", RED, SeriesStyle::Line);
+        }
+        // Head room above the digits for the legend.
+        let ys = p.series.iter().flat_map(|s| s.y.iter().copied()).filter(|y| y.is_finite());
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+        if lo < hi {
+            let h = hi - lo;
+            p.y_range = Some((lo - 0.08 * h, hi + 0.55 * h));
         }
         figs.push(Figure::Chart(ChartFigure {
             name: "page".into(),

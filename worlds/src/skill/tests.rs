@@ -346,6 +346,13 @@ fn figures_have_a_panel_per_joint_and_equal_aspect_paths() {
     assert_eq!(j.panels[0].series.len(), 4 + 2);
     let alfd_framework::figure::Figure::Chart(e) = &figs[1] else { panic!() };
     assert!(e.panels.iter().all(|p| p.equal_aspect));
+    // With a raw average: the average figure, raw and smoothed per joint.
+    let model = SkillModel { raw_average: Some(scene.truth.ideal[0].clone()), ..model };
+    let figs = m.model_figures(&model, &data);
+    let names: Vec<&str> = figs.iter().map(|f| f.name()).collect();
+    assert_eq!(names, ["joints", "average", "ee_path"]);
+    let alfd_framework::figure::Figure::Chart(a) = &figs[1] else { panic!() };
+    assert_eq!((a.panels.len(), a.panels[3].series.len()), (7, 2));
     let w = write_scene();
     let wf = SkillMetrics::new(SkillMetricsParams::default(), w).scene_figures();
     assert_eq!(wf.last().map(|f| f.name()), Some("page"));
