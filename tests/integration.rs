@@ -17,3 +17,6 @@ mod registry;
 // Plugins from a user's own crate: the custom-strategy example end to end.
 #[path = "integration/custom_plugin.rs"]
 mod custom_plugin;
+// The skill domain end to end: active label and correction queries on Baxter's tasks.
+#[path = "integration/skill.rs"]
+mod skill;
