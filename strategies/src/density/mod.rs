@@ -1,5 +1,5 @@
 //! Density models for novelty: how unlike the data seen so far a feature
-//! vector is ([`DensityModel`]).
+//! vector is ([`DensityModel`](alfd_framework::density::DensityModel)).
 //!
 //! * `pca-kmeans` ([`PcaKMeansDensity`]) — Silver, Bagnell & Stentz, "Active
 //!   Learning from Demonstration for Robust Autonomous Navigation", §III-A:
