@@ -123,3 +123,59 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
         },
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skill_test_utils::{FixedMotion, sampled, view};
+    use alfd_framework::skill::Segment;
+
+    /// Rest, a minimum-jerk move over [1, 2.5] s, rest, a move back over [4, 5.5] s, rest.
+    fn two_moves() -> Trajectory {
+        let mj = |u: f64| {
+            let u = u.clamp(0.0, 1.0);
+            u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
+        };
+        sampled(1, 7.0, 100.0, move |t, _| mj((t - 1.0) / 1.5) - mj((t - 4.0) / 1.5))
+    }
+
+    #[test]
+    fn asks_about_segments_between_the_stops_at_change_points() {
+        let v = view(1, 0, 100.0);
+        let learner = FixedMotion(two_moves());
+        let data = SkillDataset { demos: vec![learner.0.clone()], ..SkillDataset::default() };
+        let model = learner.fit(&v, &data, &mut stream(0, "f", 0)).unwrap();
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
+        let mut s = ChangePointQueries::new(ChangePointParams::default()).unwrap();
+        let q = s.select(&ctx, 1, &mut stream(0, "s", 0)).unwrap();
+        assert_eq!(q.len(), 1);
+        let SkillQuery::Label { segment, executed, motion_s, instance } = &q[0] else { panic!("{q:?}") };
+        assert_eq!((*instance, *motion_s), (0, 7.0));
+        assert_eq!(segment.start_s, 0.0);
+        assert_eq!(executed.t.last().copied(), Some(segment.end_s));
+        // Every boundary is a stop: the arm is at rest there (speed ~ 0).
+        let segs: Vec<Segment> = s.lp.segments().to_vec();
+        assert!(segs.len() >= 3, "{segs:?}");
+        let m = two_moves();
+        for b in segs.iter().skip(1).map(|s| s.start_s) {
+            let (x0, x1) = (m.interpolate(b - 0.01)[0], m.interpolate(b + 0.01)[0]);
+            assert!((x1 - x0).abs() / 0.02 < 0.05, "boundary {b} s is not at rest");
+        }
+        // "no" → a correction of the same segment; "yes" → the next segment's label.
+        match s.follow_up(&ctx, &q[0], &SkillAnswer::Label(false)) {
+            Some(SkillQuery::Correction { segment: c, .. }) => assert_eq!(c, *segment),
+            other => panic!("{other:?}"),
+        }
+        match s.follow_up(&ctx, &q[0], &SkillAnswer::Label(true)) {
+            Some(SkillQuery::Label { segment: n, .. }) => assert_eq!(n, segs[1]),
+            other => panic!("{other:?}"),
+        }
+        assert!(s.figures().iter().any(|f| f.name() == "change_points"));
+    }
+
+    #[test]
+    fn rejects_bad_params_at_build() {
+        let p = ChangePointParams { window_s: 0.0, ..ChangePointParams::default() };
+        assert_eq!(ChangePointQueries::new(p).err().map(|e| e.field), Some("window_s".into()));
+    }
+}
