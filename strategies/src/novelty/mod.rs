@@ -17,8 +17,11 @@
 //!    (`greedy`).
 //!
 //! Our choices beyond the paper: candidates share start cells (one
-//! one-to-all search per start), and the fit set is capped at
-//! `max_fit_vectors` by a seeded random subsample.
+//! one-to-all search per start); the fit set is capped at
+//! `max_fit_vectors` by a seeded random subsample; and with `standardize`
+//! (default) every band is standardised with the map's mean and standard
+//! deviation before the density sees it ([`crate::scaling`]): the bands come
+//! in unlike units, and a PCA of raw values would be dominated by elevation.
 
 mod params;
 
@@ -27,15 +30,19 @@ pub(crate) use params::check_candidates;
 
 use crate::candidates::{self, Scored};
 use crate::maps;
+use crate::scaling::BandScaling;
 use alfd_framework::density::{DensityModel, Samples};
 use alfd_framework::figure::{ChartFigure, ColorMap, Figure, Panel, Series};
 use alfd_framework::prelude::*;
 use rand::Rng;
+use std::sync::Arc;
 
 /// The novelty strategy.
 pub struct Novelty {
     params: NoveltyParams,
     density: Box<dyn DensityModel>,
+    /// The scaling of the raster it was computed for (the view is the same every round).
+    scaling: Option<(Arc<FeatureRaster>, Arc<BandScaling>)>,
     last: Option<LastRound>,
 }
 
@@ -44,6 +51,7 @@ struct LastRound {
     shape: Shape,
     novelty: Vec<f64>,
     chosen_paths: Vec<Vec<Cell>>,
+    training: NavDataset,
     imagery: Figure,
     scatter: Option<Figure>,
 }
@@ -52,17 +60,36 @@ impl Novelty {
     /// A novelty strategy with its (unfitted) density model.
     pub fn new(params: NoveltyParams, density: Box<dyn DensityModel>) -> Result<Self, ParamError> {
         params.validate()?;
-        Ok(Self { params, density, last: None })
+        Ok(Self { params, density, scaling: None, last: None })
+    }
+
+    /// The band scaling applied before the density: the map's own statistics
+    /// with `standardize`, else the identity. Computed once per raster.
+    pub fn scaling(&mut self, view: &NavView) -> Arc<BandScaling> {
+        if let Some((f, s)) = &self.scaling
+            && Arc::ptr_eq(f, &view.features)
+        {
+            return Arc::clone(s);
+        }
+        let s = Arc::new(if self.params.standardize {
+            BandScaling::of_map(&view.features)
+        } else {
+            BandScaling::identity(view.features.bands())
+        });
+        self.scaling = Some((Arc::clone(&view.features), Arc::clone(&s)));
+        s
     }
 
     /// Fits the density on what the learner met (or a random map subset) and
-    /// returns the row-major novelty of every cell, and the fit vectors used.
+    /// returns the row-major novelty of every cell, and the (scaled) fit
+    /// vectors used.
     pub fn novelty_map(
         &mut self,
         view: &NavView,
         model: &NavModel,
         rng: &mut StreamRng,
     ) -> Result<(Vec<f64>, Vec<f32>), PluginError> {
+        let scaling = self.scaling(view);
         let f = &view.features;
         let s = f.shape();
         let cells: Vec<usize> = if model.encountered.is_empty() {
@@ -74,21 +101,25 @@ impl Novelty {
         } else {
             model.encountered.iter().map(|&i| i as usize).collect()
         };
-        let mut fit = Vec::with_capacity(cells.len() * f.bands());
-        for &c in &cells {
-            fit.extend_from_slice(f.at(c));
-        }
+        let fit = scaling.gather(f, cells);
         self.density.fit(Samples::new(&fit, f.bands()), rng)?;
         let mut novelty = vec![0.0; s.len()];
-        self.density.score_many(Samples::new(f.as_slice(), f.bands()), &mut novelty);
+        scaling.score_map(self.density.as_ref(), f, &mut novelty);
         Ok((novelty, fit))
     }
 
-    fn scatter(&self, view: &NavView, fit: &[f32], chosen: &[Vec<Cell>], rng: &mut StreamRng) -> Option<Figure> {
+    fn scatter(
+        &self,
+        view: &NavView,
+        scaling: &BandScaling,
+        fit: &[f32],
+        chosen: &[Vec<Cell>],
+        rng: &mut StreamRng,
+    ) -> Option<Figure> {
         let f = &view.features;
         let bands = f.bands();
         let n_fit = fit.len() / bands;
-        let take = 3000.min(n_fit);
+        let take = 2000.min(n_fit);
         let mut old = Vec::with_capacity(take);
         for _ in 0..take {
             let i = rng.gen_range(0..n_fit);
@@ -98,7 +129,7 @@ impl Novelty {
             .iter()
             .flatten()
             .step_by(2)
-            .filter_map(|&c| self.density.project(f.at(f.shape().index(c))))
+            .filter_map(|&c| self.density.project(&scaling.cell(f, f.shape().index(c))))
             .collect();
         let centres = self.density.centres();
         let dims = old.first().map_or(0, Vec::len);
@@ -114,16 +145,17 @@ impl Novelty {
                 x_label: format!("PC{}", a + 1),
                 y_label: format!("PC{}", b + 1),
                 series: vec![
-                    Series::points("training examples", col(&old, a), col(&old, b)).with_color([150, 150, 150]),
-                    Series::points("queried paths", col(&new, a), col(&new, b)).with_color([255, 127, 14]),
-                    Series::points("K-means centres", col(&centres, a), col(&centres, b)).with_color([20, 20, 20]),
+                    Series::points("seen in training", col(&old, a), col(&old, b)).with_color([31, 119, 180]),
+                    Series::points("on the chosen queries' paths", col(&new, a), col(&new, b))
+                        .with_color([214, 39, 40]),
+                    Series::markers("cluster centres", col(&centres, a), col(&centres, b)).with_color([20, 20, 20]),
                 ],
                 ..Panel::default()
             })
             .collect();
         Some(Figure::Chart(ChartFigure {
             name: "novelty_feature_space".into(),
-            title: "Feature space (PCA) of training examples and new queries".into(),
+            title: "Feature space (PCA of the training data): seen vectors, the new queries' and the centres".into(),
             panels,
             columns: 2,
         }))
@@ -148,15 +180,17 @@ impl QueryStrategy<Navigation> for Novelty {
         let chosen = alfd_framework::query::choose(self.params.selection, &scores, budget, rng);
         let chosen_paths: Vec<Vec<Cell>> =
             chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect();
-        let scatter = self.scatter(ctx.view, &fit, &chosen_paths, rng);
+        let scaling = self.scaling(ctx.view);
+        let scatter = self.scatter(ctx.view, &scaling, &fit, &chosen_paths, rng);
         let imagery = maps::paths_over_imagery(
             "novelty_queries",
-            "Queries chosen by novelty (predicted paths)",
+            "Queries chosen by novelty over the imagery",
             ctx.view,
+            ctx.data,
             chosen_paths.clone(),
-            "predicted path",
         );
-        self.last = Some(LastRound { shape: ctx.view.shape(), novelty, chosen_paths, imagery, scatter });
+        let training = ctx.data.clone();
+        self.last = Some(LastRound { shape: ctx.view.shape(), novelty, chosen_paths, training, imagery, scatter });
         Ok(chosen.into_iter().map(|i| queries[i]).collect())
     }
 
@@ -164,14 +198,14 @@ impl QueryStrategy<Navigation> for Novelty {
         let Some(l) = &self.last else { return Vec::new() };
         let map = maps::scalar(
             "novelty_map",
-            "Novelty of every cell",
+            "Novelty of every cell (density of the training features)",
             l.shape,
             l.novelty.clone(),
             ColorMap::Viridis,
             false,
             "novelty",
         );
-        let mut figs = vec![maps::with_paths(map, &l.chosen_paths, [255, 255, 255]), l.imagery.clone()];
+        let mut figs = vec![maps::training_and_chosen(map, &l.training, &l.chosen_paths), l.imagery.clone()];
         figs.extend(l.scatter.clone());
         figs
     }
