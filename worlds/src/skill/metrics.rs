@@ -265,22 +265,11 @@ impl Evaluator<Skill> for SkillMetrics {
     }
 
     fn result_tables(&self) -> Vec<ResultTable> {
-        let c = TableColumn::new;
         vec![ResultTable {
             title: format!("Task {}: M_LfD and the final models (Lekha's Tables 1-2)", self.task),
             initial: "M_LfD".into(),
             finals: "final".into(),
-            columns: vec![
-                c("success", "success", ColumnFormat::Successes),
-                c("rmse_joint_rad", "joint RMSE (rad), time-norm.", ColumnFormat::Value),
-                c("rmse_joint_dtw_rad", "joint RMSE (rad), DTW", ColumnFormat::Value),
-                c("rmse_ee_m", "EE RMSE (m), time-norm.", ColumnFormat::Value),
-                c("rmse_ee_dtw_m", "EE RMSE (m), DTW", ColumnFormat::Value),
-                c("label_queries", "label queries", ColumnFormat::Count),
-                c("demo_queries", "demonstration queries", ColumnFormat::Count),
-                c("demonstrations", "whole demonstrations", ColumnFormat::Count),
-                c("demo_seconds", "teacher demonstration (s)", ColumnFormat::Value),
-            ],
+            columns: columns(self.kin.is_some(), self.truth.key_states.iter().any(|k| !k.is_empty())),
             notes: vec![
                 "M_LfD: the motion learned from the seed demonstrations alone (round 0); final: each arm's \
                  motion at the round it ended at (an active arm stops once every segment is labelled right)."
@@ -306,6 +295,31 @@ impl Evaluator<Skill> for SkillMetrics {
             ],
         }]
     }
+}
+
+/// The result-table columns; without kinematics (recorded data) the RMSE
+/// is in the data's own units and there is no end-effector error, without
+/// key states no success.
+fn columns(kinematics: bool, key_states: bool) -> Vec<TableColumn> {
+    let c = TableColumn::new;
+    let mut v = Vec::new();
+    if key_states {
+        v.push(c("success", "success", ColumnFormat::Successes));
+    }
+    if kinematics {
+        v.push(c("rmse_joint_rad", "joint RMSE (rad), time-norm.", ColumnFormat::Value));
+        v.push(c("rmse_joint_dtw_rad", "joint RMSE (rad), DTW", ColumnFormat::Value));
+        v.push(c("rmse_ee_m", "EE RMSE (m), time-norm.", ColumnFormat::Value));
+        v.push(c("rmse_ee_dtw_m", "EE RMSE (m), DTW", ColumnFormat::Value));
+    } else {
+        v.push(c("rmse_joint_rad", "RMSE (data units), time-norm.", ColumnFormat::Value));
+        v.push(c("rmse_joint_dtw_rad", "RMSE (data units), DTW", ColumnFormat::Value));
+    }
+    v.push(c("label_queries", "label queries", ColumnFormat::Count));
+    v.push(c("demo_queries", "demonstration queries", ColumnFormat::Count));
+    v.push(c("demonstrations", "whole demonstrations", ColumnFormat::Count));
+    v.push(c("demo_seconds", "teacher demonstration (s)", ColumnFormat::Value));
+    v
 }
 
 const RAW: [u8; 3] = PALETTE[0];
@@ -334,11 +348,12 @@ pub fn figures(
     let ideal = truth.ideal.get(target);
     let names: Vec<String> = motion.or(ideal).or(demos.first()).map(|t| t.names.clone()).unwrap_or_default();
     let mut figs = Vec::new();
+    // Joint angles for the arm; recorded data (no kinematics) keeps its own units.
+    let unit = if kin.is_some() { "rad" } else { "value" };
     // Demonstrations per joint.
     let mut panels = Vec::new();
     for (j, name) in names.iter().enumerate() {
-        let mut p =
-            Panel { title: name.clone(), x_label: "time (s)".into(), y_label: "rad".into(), ..Panel::default() };
+        let mut p = Panel { title: name.clone(), x_label: "time (s)".into(), y_label: unit.into(), ..Panel::default() };
         for (i, d) in demos.iter().enumerate() {
             let label = if j == 0 { format!("demo {}", i + 1) } else { String::new() };
             p.series.push(traj_series(&label, d, j, DEMO[i % DEMO.len()], SeriesStyle::Line));
@@ -368,7 +383,7 @@ pub fn figures(
             .map(|(j, name)| Panel {
                 title: name.clone(),
                 x_label: "time (s)".into(),
-                y_label: "rad".into(),
+                y_label: unit.into(),
                 series: vec![
                     traj_series(if j == 0 { "DBA average (raw)" } else { "" }, r, j, RAW, SeriesStyle::Line),
                     traj_series(if j == 0 { "model (smoothed)" } else { "" }, m, j, RED, SeriesStyle::Line),
