@@ -17,6 +17,9 @@ mod registry;
 // Plugins from a user's own crate: the custom-strategy example end to end.
 #[path = "integration/custom_plugin.rs"]
 mod custom_plugin;
+// The skill domain end to end: active label and correction queries on Baxter's tasks.
+#[path = "integration/skill.rs"]
+mod skill;
 // The navigation strategies on the paper's worked examples (Figs. 4, 5), checked against the hidden truth.
 #[path = "integration/strategies.rs"]
 mod strategies;

@@ -27,8 +27,10 @@
 //! * `duration_s`: the model motion's duration (no preferred direction, reported as lower is better).
 //!
 //! Figures: the demonstrations per joint (one panel per joint) with M_Std
-//! and the model motion; the end-effector paths as x–y and x–z panels with
-//! equal aspect; for writing, the ink on the page seen along the page normal.
+//! and the model motion (`joints`); the raw DBA average against the model
+//! motion, i.e. the smoothed average with any corrections (`average`); the
+//! end-effector paths as x–y and x–z panels with equal aspect (`ee_path`);
+//! for writing, the ink on the page seen along the page normal (`page`).
 
 use super::check::{directed_hausdorff, ink_strokes, reach_in_order};
 use alfd_framework::error::{Error, ParamError, PluginError};
@@ -263,22 +265,11 @@ impl Evaluator<Skill> for SkillMetrics {
     }
 
     fn result_tables(&self) -> Vec<ResultTable> {
-        let c = TableColumn::new;
         vec![ResultTable {
             title: format!("Task {}: M_LfD and the final models (Lekha's Tables 1-2)", self.task),
             initial: "M_LfD".into(),
             finals: "final".into(),
-            columns: vec![
-                c("success", "success", ColumnFormat::Successes),
-                c("rmse_joint_rad", "joint RMSE (rad), time-norm.", ColumnFormat::Value),
-                c("rmse_joint_dtw_rad", "joint RMSE (rad), DTW", ColumnFormat::Value),
-                c("rmse_ee_m", "EE RMSE (m), time-norm.", ColumnFormat::Value),
-                c("rmse_ee_dtw_m", "EE RMSE (m), DTW", ColumnFormat::Value),
-                c("label_queries", "label queries", ColumnFormat::Count),
-                c("demo_queries", "demonstration queries", ColumnFormat::Count),
-                c("demonstrations", "whole demonstrations", ColumnFormat::Count),
-                c("demo_seconds", "teacher demonstration (s)", ColumnFormat::Value),
-            ],
+            columns: columns(self.kin.is_some(), self.truth.key_states.iter().any(|k| !k.is_empty())),
             notes: vec![
                 "M_LfD: the motion learned from the seed demonstrations alone (round 0); final: each arm's \
                  motion at the round it ended at (an active arm stops once every segment is labelled right)."
@@ -306,7 +297,32 @@ impl Evaluator<Skill> for SkillMetrics {
     }
 }
 
-const GREY: [u8; 3] = [150, 150, 150];
+/// The result-table columns; without kinematics (recorded data) the RMSE
+/// is in the data's own units and there is no end-effector error, without
+/// key states no success.
+fn columns(kinematics: bool, key_states: bool) -> Vec<TableColumn> {
+    let c = TableColumn::new;
+    let mut v = Vec::new();
+    if key_states {
+        v.push(c("success", "success", ColumnFormat::Successes));
+    }
+    if kinematics {
+        v.push(c("rmse_joint_rad", "joint RMSE (rad), time-norm.", ColumnFormat::Value));
+        v.push(c("rmse_joint_dtw_rad", "joint RMSE (rad), DTW", ColumnFormat::Value));
+        v.push(c("rmse_ee_m", "EE RMSE (m), time-norm.", ColumnFormat::Value));
+        v.push(c("rmse_ee_dtw_m", "EE RMSE (m), DTW", ColumnFormat::Value));
+    } else {
+        v.push(c("rmse_joint_rad", "RMSE (data units), time-norm.", ColumnFormat::Value));
+        v.push(c("rmse_joint_dtw_rad", "RMSE (data units), DTW", ColumnFormat::Value));
+    }
+    v.push(c("label_queries", "label queries", ColumnFormat::Count));
+    v.push(c("demo_queries", "demonstration queries", ColumnFormat::Count));
+    v.push(c("demonstrations", "whole demonstrations", ColumnFormat::Count));
+    v.push(c("demo_seconds", "teacher demonstration (s)", ColumnFormat::Value));
+    v
+}
+
+const RAW: [u8; 3] = PALETTE[0];
 /// Demonstration colours: the palette without its red (the model's colour).
 const DEMO: [[u8; 3]; 9] =
     [PALETTE[0], PALETTE[1], PALETTE[2], PALETTE[4], PALETTE[5], PALETTE[6], PALETTE[7], PALETTE[8], PALETTE[9]];
@@ -332,17 +348,15 @@ pub fn figures(
     let ideal = truth.ideal.get(target);
     let names: Vec<String> = motion.or(ideal).or(demos.first()).map(|t| t.names.clone()).unwrap_or_default();
     let mut figs = Vec::new();
+    // Joint angles for the arm; recorded data (no kinematics) keeps its own units.
+    let unit = if kin.is_some() { "rad" } else { "value" };
     // Demonstrations per joint.
     let mut panels = Vec::new();
     for (j, name) in names.iter().enumerate() {
-        let mut p =
-            Panel { title: name.clone(), x_label: "time (s)".into(), y_label: "rad".into(), ..Panel::default() };
+        let mut p = Panel { title: name.clone(), x_label: "time (s)".into(), y_label: unit.into(), ..Panel::default() };
         for (i, d) in demos.iter().enumerate() {
             let label = if j == 0 { format!("demo {}", i + 1) } else { String::new() };
             p.series.push(traj_series(&label, d, j, DEMO[i % DEMO.len()], SeriesStyle::Line));
-        }
-        if let Some(r) = raw {
-            p.series.push(traj_series(if j == 0 { "average (raw)" } else { "" }, r, j, GREY, SeriesStyle::Line));
         }
         if let Some(i) = ideal {
             p.series.push(traj_series(if j == 0 { "M_Std" } else { "" }, i, j, BLACK, SeriesStyle::Dashed));
@@ -356,6 +370,31 @@ pub fn figures(
         figs.push(Figure::Chart(ChartFigure {
             name: "joints".into(),
             title: "Demonstrations per joint".into(),
+            panels,
+            columns: 4,
+        }));
+    }
+    // The DBA average, raw and smoothed (the model motion: at round 0 the
+    // smoothed average itself, later with the corrections spliced in).
+    if let (Some(r), Some(m)) = (raw, motion) {
+        let panels = names
+            .iter()
+            .enumerate()
+            .map(|(j, name)| Panel {
+                title: name.clone(),
+                x_label: "time (s)".into(),
+                y_label: unit.into(),
+                series: vec![
+                    traj_series(if j == 0 { "DBA average (raw)" } else { "" }, r, j, RAW, SeriesStyle::Line),
+                    traj_series(if j == 0 { "model (smoothed)" } else { "" }, m, j, RED, SeriesStyle::Line),
+                ],
+                ..Panel::default()
+            })
+            .collect();
+        figs.push(Figure::Chart(ChartFigure {
+            name: "average".into(),
+            title: "DBA average of the demonstrations: raw, and the model motion (Gaussian-smoothed, corrections spliced in)"
+                .into(),
             panels,
             columns: 4,
         }));
@@ -427,6 +466,13 @@ pub fn figures(
         }
         if let Some(m) = motion {
             add(m, "model", RED, SeriesStyle::Line);
+        }
+        // Head room above the digits for the legend.
+        let ys = p.series.iter().flat_map(|s| s.y.iter().copied()).filter(|y| y.is_finite());
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+        if lo < hi {
+            let h = hi - lo;
+            p.y_range = Some((lo - 0.08 * h, hi + 0.55 * h));
         }
         figs.push(Figure::Chart(ChartFigure {
             name: "page".into(),
