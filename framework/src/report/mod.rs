@@ -195,6 +195,41 @@ fn by_rep(rows: &[Measurement], arm: &str, examples: usize, metric: &str) -> BTr
         .collect()
 }
 
+/// Each repetition's last measurement of `metric` for `arm`: repetition →
+/// (examples, value) at its highest round.
+fn final_by_rep(rows: &[Measurement], arm: &str, metric: &str) -> BTreeMap<usize, (usize, f64)> {
+    let mut last: BTreeMap<usize, (usize, usize, f64)> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.arm == arm && r.metric == metric) {
+        let e = last.entry(r.repetition).or_insert((r.round, r.examples, r.value));
+        if r.round > e.0 {
+            *e = (r.round, r.examples, r.value);
+        }
+    }
+    last.into_iter().map(|(rep, (_, ex, v))| (rep, (ex, v))).collect()
+}
+
+/// The result of one paired comparison row.
+struct Outcome {
+    a_wins: bool,
+    /// Paired t-test p-value.
+    p: f64,
+    /// Pitman–Morgan p-value.
+    var_p: f64,
+    a_less_var: bool,
+}
+
+/// " Final models: a is better (p = 0.012)." and the like.
+fn final_sentence(a: &str, b: &str, o: &Outcome) -> String {
+    let verdict = if o.p < 0.05 {
+        format!("{} is better (p = {:.3})", if o.a_wins { a } else { b }, o.p)
+    } else if o.p.is_nan() {
+        "no test (too few pairs, or no differences)".to_string()
+    } else {
+        format!("no significant difference (p = {:.3})", o.p)
+    };
+    format!(" Final models (each repetition's last round): {verdict}.")
+}
+
 /// Joins numbers into "5, 10, 20".
 fn list(v: &[usize]) -> String {
     if v.is_empty() { "none".into() } else { v.iter().map(usize::to_string).collect::<Vec<_>>().join(", ") }
@@ -229,12 +264,10 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
             let (mut a_better, mut b_better, mut same) = (Vec::new(), Vec::new(), Vec::new());
             let (mut a_strong, mut b_strong) = (Vec::new(), Vec::new());
             let (mut a_less_var, mut b_less_var) = (Vec::new(), Vec::new());
-            for &examples in &sizes {
-                let va = by_rep(rows, a, examples, &metric.name);
-                let vb = by_rep(rows, b, examples, &metric.name);
+            let row = |s: &mut String, label: &str, va: &BTreeMap<usize, f64>, vb: &BTreeMap<usize, f64>| {
                 let common: Vec<usize> = va.keys().filter(|k| vb.contains_key(k)).copied().collect();
                 if common.is_empty() {
-                    continue;
+                    return None;
                 }
                 let xa: Vec<f64> = common.iter().map(|k| va[k]).collect();
                 let xb: Vec<f64> = common.iter().map(|k| vb[k]).collect();
@@ -254,7 +287,7 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
                 };
                 let _ = writeln!(
                     s,
-                    "| {examples} | {} | {} | {} | {} | {} | {} |",
+                    "| {label} | {} | {} | {} | {} | {} | {} |",
                     format_values(&xa),
                     format_values(&xb),
                     common.len(),
@@ -263,26 +296,48 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
                     p(&v)
                 );
                 let a_wins = if metric.higher_is_better { ma > mb } else { ma < mb };
-                if t.p_value < 0.05 {
+                Some(Outcome { a_wins, p: t.p_value, var_p: v.p_value, a_less_var: sa < sb })
+            };
+            for &examples in &sizes {
+                let va = by_rep(rows, a, examples, &metric.name);
+                let vb = by_rep(rows, b, examples, &metric.name);
+                let Some(o) = row(&mut s, &examples.to_string(), &va, &vb) else { continue };
+                if o.p < 0.05 {
                     let (better, strong) =
-                        if a_wins { (&mut a_better, &mut a_strong) } else { (&mut b_better, &mut b_strong) };
+                        if o.a_wins { (&mut a_better, &mut a_strong) } else { (&mut b_better, &mut b_strong) };
                     better.push(examples);
-                    if t.p_value < 0.01 {
+                    if o.p < 0.01 {
                         strong.push(examples);
                     }
                 } else {
                     same.push(examples);
                 }
-                if v.p_value < 0.05 {
-                    if sa < sb { a_less_var.push(examples) } else { b_less_var.push(examples) }
+                if o.var_p < 0.05 {
+                    if o.a_less_var { a_less_var.push(examples) } else { b_less_var.push(examples) }
                 }
             }
+            // The arms' last models, paired by repetition, when they end at
+            // different training-set sizes (a skill arm that stops once every
+            // segment is right; arms with different round budgets).
+            let (fa, fb) = (final_by_rep(rows, a, &metric.name), final_by_rep(rows, b, &metric.name));
+            let differ = fa.iter().any(|(rep, (ea, _))| fb.get(rep).is_some_and(|(eb, _)| eb != ea));
+            let final_outcome = if differ {
+                let va = fa.iter().map(|(&k, &(_, v))| (k, v)).collect();
+                let vb = fb.iter().map(|(&k, &(_, v))| (k, v)).collect();
+                row(&mut s, "final", &va, &vb)
+            } else {
+                None
+            };
             let _ = writeln!(s);
-            sentences.push(comparison_sentence(
+            let mut sentence = comparison_sentence(
                 (a, &a_better, &a_strong, &a_less_var),
                 (b, &b_better, &b_strong, &b_less_var),
                 &same,
-            ));
+            );
+            if let Some(o) = final_outcome {
+                sentence.push_str(&final_sentence(a, b, &o));
+            }
+            sentences.push(sentence);
         }
     }
     let _ = writeln!(s, "### In words\n");
@@ -525,6 +580,42 @@ mod tests {
         let table = &s[s.find("### a vs b").expect("comparison table")..];
         assert!(!table.contains("| 0 |"), "{s}");
         assert!(!table.contains("| 15 |"), "{s}");
+    }
+
+    #[test]
+    fn arms_ending_at_different_sizes_get_a_final_comparison() {
+        // skill-like: "b" is the passive baseline (round 0 only), "a" stops
+        // at a repetition-dependent round with fewer errors
+        let mut v = Vec::new();
+        let a_last = [2usize, 1, 3, 2];
+        for (rep, &last) in a_last.iter().enumerate() {
+            let noise = [0.01, -0.02, 0.015, 0.0][rep];
+            v.push(Measurement {
+                arm: "b".into(),
+                repetition: rep,
+                round: 0,
+                examples: 4,
+                metric: "cost_ratio_mean".into(),
+                value: 0.10 + noise,
+            });
+            for round in 0..=last {
+                v.push(Measurement {
+                    arm: "a".into(),
+                    repetition: rep,
+                    round,
+                    examples: 4 + round,
+                    metric: "cost_ratio_mean".into(),
+                    value: 0.10 + noise - 0.02 * round as f64 + 0.003 * rep as f64,
+                });
+            }
+        }
+        let s = summary_markdown(&meta(), &v);
+        let table = &s[s.find("### a vs b").expect("comparison table")..];
+        assert!(table.contains("| final |"), "{s}");
+        assert!(s.contains("Final models (each repetition's last round): a is better (p = "), "{s}");
+        // equal final sizes: no extra row
+        let s = summary_markdown(&meta(), &rows());
+        assert!(!s.contains("| final |"), "{s}");
     }
 
     #[test]
