@@ -170,6 +170,79 @@ pub struct FigureNames {
     pub points_title: &'static str,
 }
 
+/// Where a segment-loop strategy asks: the one thing `change-point`,
+/// `variance-points` and `random-points` do differently. A new label-query
+/// strategy implements this and is registered as a [`SegmentQueries`].
+pub trait PointFinder: Send {
+    /// Registry name of the strategy (the TOML `kind`), named in errors.
+    const KIND: &'static str;
+    /// The query points of `motion` (M_LfD) in the context of the round.
+    ///
+    /// # Errors
+    /// Whatever makes the points impossible to find (e.g. demonstrations of
+    /// another dimension).
+    fn find(
+        &self,
+        motion: &Trajectory,
+        ctx: &QueryContext<'_, Skill>,
+        rng: &mut StreamRng,
+    ) -> Result<QueryPoints, PluginError>;
+}
+
+/// A label-and-correction query strategy: a [`PointFinder`] driving the
+/// [`SegmentLoop`].
+pub struct SegmentQueries<F> {
+    finder: F,
+    lp: SegmentLoop,
+}
+
+impl<F: PointFinder> SegmentQueries<F> {
+    /// The strategy asking where `finder` says, dropping boundaries closer
+    /// than `min_segment_s` (s).
+    pub fn from_finder(finder: F, min_segment_s: f64, names: FigureNames) -> Self {
+        Self { lp: SegmentLoop::new(F::KIND, min_segment_s, names), finder }
+    }
+
+    /// The point finder.
+    pub fn finder(&self) -> &F {
+        &self.finder
+    }
+
+    /// The loop's state (segments and points of the current plan).
+    pub fn segment_loop(&self) -> &SegmentLoop {
+        &self.lp
+    }
+}
+
+impl<F: PointFinder> QueryStrategy<Skill> for SegmentQueries<F> {
+    fn name(&self) -> &'static str {
+        F::KIND
+    }
+    fn select(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        budget: usize,
+        rng: &mut StreamRng,
+    ) -> Result<Vec<SkillQuery>, PluginError> {
+        let finder = &self.finder;
+        self.lp.select(ctx, budget, rng, |m, ctx, rng| finder.find(m, ctx, rng))
+    }
+    fn follow_up(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        query: &SkillQuery,
+        answer: &SkillAnswer,
+    ) -> Option<SkillQuery> {
+        self.lp.follow_up(ctx, query, answer)
+    }
+    fn figures(&self) -> Vec<Figure> {
+        self.lp.figures()
+    }
+    fn min_training_set(&self) -> usize {
+        1
+    }
+}
+
 /// The loop's state (see the module docs). A strategy owns one and passes
 /// its point finder to [`SegmentLoop::select`].
 pub struct SegmentLoop {

@@ -40,15 +40,29 @@ mod params;
 pub use detect::{Combine, Detection, Window, change_points, detect, second_derivative};
 pub use params::ChangePointParams;
 
-use crate::segment_loop::{FigureNames, QueryPoints, ScoreTrace, SegmentLoop};
-use alfd_framework::figure::Figure;
+use crate::segment_loop::{FigureNames, PointFinder, QueryPoints, ScoreTrace, SegmentQueries};
 use alfd_framework::prelude::*;
 
-/// The `change-point` strategy (see the [module docs](self)).
-pub struct ChangePointQueries {
+/// Where `change-point` asks: the change points of M_LfD (§3.7.2).
+#[derive(Debug, Clone)]
+pub struct ChangePoints {
     params: ChangePointParams,
-    lp: SegmentLoop,
 }
+
+impl PointFinder for ChangePoints {
+    const KIND: &'static str = "change-point";
+    fn find(
+        &self,
+        motion: &Trajectory,
+        _ctx: &QueryContext<'_, Skill>,
+        _rng: &mut StreamRng,
+    ) -> Result<QueryPoints, PluginError> {
+        Ok(query_points(&self.params, motion))
+    }
+}
+
+/// The `change-point` strategy (see the [module docs](self)).
+pub type ChangePointQueries = SegmentQueries<ChangePoints>;
 
 impl ChangePointQueries {
     /// The strategy with validated `params`.
@@ -61,12 +75,12 @@ impl ChangePointQueries {
             points: "change_points",
             points_title: "Change points of M_LfD: windows whose second-derivative std is above the mean",
         };
-        Ok(Self { lp: SegmentLoop::new("change-point", params.min_segment_s, names), params })
+        Ok(Self::from_finder(ChangePoints { params: params.clone() }, params.min_segment_s, names))
     }
 
     /// The query points of `motion` (the detector's change points), with the window scores.
     pub fn query_points(&self, motion: &Trajectory) -> QueryPoints {
-        query_points(&self.params, motion)
+        query_points(&self.finder().params, motion)
     }
 }
 
@@ -82,35 +96,6 @@ fn query_points(params: &ChangePointParams, motion: &Trajectory) -> QueryPoints 
         ..ScoreTrace::steps(title, y_label, det.windows.iter().map(|w| (w.start_s, w.end_s, w.score)))
     };
     QueryPoints { windows: det.change_points, score: Some(score) }
-}
-
-impl QueryStrategy<Skill> for ChangePointQueries {
-    fn name(&self) -> &'static str {
-        "change-point"
-    }
-    fn select(
-        &mut self,
-        ctx: &QueryContext<'_, Skill>,
-        budget: usize,
-        rng: &mut StreamRng,
-    ) -> Result<Vec<SkillQuery>, PluginError> {
-        let params = &self.params;
-        self.lp.select(ctx, budget, rng, |m, _, _| Ok(query_points(params, m)))
-    }
-    fn follow_up(
-        &mut self,
-        ctx: &QueryContext<'_, Skill>,
-        query: &SkillQuery,
-        answer: &SkillAnswer,
-    ) -> Option<SkillQuery> {
-        self.lp.follow_up(ctx, query, answer)
-    }
-    fn figures(&self) -> Vec<Figure> {
-        self.lp.figures()
-    }
-    fn min_training_set(&self) -> usize {
-        1
-    }
 }
 
 /// Registers `change-point`.
@@ -154,7 +139,7 @@ mod tests {
         assert_eq!(segment.start_s, 0.0);
         assert_eq!(executed.t.last().copied(), Some(segment.end_s));
         // Every boundary is a stop: the arm is at rest there (speed ~ 0).
-        let segs: Vec<Segment> = s.lp.segments().to_vec();
+        let segs: Vec<Segment> = s.segment_loop().segments().to_vec();
         assert!(segs.len() >= 3, "{segs:?}");
         let m = two_moves();
         for b in segs.iter().skip(1).map(|s| s.start_s) {

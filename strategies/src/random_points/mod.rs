@@ -9,8 +9,7 @@
 //! stream of the round the segmentation is made in.
 
 use crate::change_point::change_points;
-use crate::segment_loop::{FigureNames, QueryPoints, SegmentLoop};
-use alfd_framework::figure::Figure;
+use crate::segment_loop::{FigureNames, PointFinder, QueryPoints, SegmentQueries};
 use alfd_framework::prelude::*;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -47,11 +46,26 @@ impl Params for RandomPointsParams {
     }
 }
 
-/// The `random-points` strategy (see the [module docs](self)).
-pub struct RandomPoints {
+/// Where `random-points` asks: uniform random instants.
+#[derive(Debug, Clone)]
+pub struct RandomInstants {
     params: RandomPointsParams,
-    lp: SegmentLoop,
 }
+
+impl PointFinder for RandomInstants {
+    const KIND: &'static str = "random-points";
+    fn find(
+        &self,
+        motion: &Trajectory,
+        _ctx: &QueryContext<'_, Skill>,
+        rng: &mut StreamRng,
+    ) -> Result<QueryPoints, PluginError> {
+        Ok(random_instants(&self.params, motion, rng))
+    }
+}
+
+/// The `random-points` strategy (see the [module docs](self)).
+pub type RandomPoints = SegmentQueries<RandomInstants>;
 
 impl RandomPoints {
     /// The strategy with validated `params`.
@@ -61,7 +75,7 @@ impl RandomPoints {
     pub fn new(params: RandomPointsParams) -> Result<Self, ParamError> {
         params.validate()?;
         let names = FigureNames { points: "random_points", points_title: "Query points of M_LfD: random instants" };
-        Ok(Self { lp: SegmentLoop::new("random-points", params.min_segment_s, names), params })
+        Ok(Self::from_finder(RandomInstants { params: params.clone() }, params.min_segment_s, names))
     }
 }
 
@@ -71,35 +85,6 @@ fn random_instants(params: &RandomPointsParams, motion: &Trajectory, rng: &mut S
     let mut t: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..=dur.max(f64::MIN_POSITIVE))).collect();
     t.sort_by(f64::total_cmp);
     QueryPoints { windows: t.into_iter().map(|x| (x, x)).collect(), score: None }
-}
-
-impl QueryStrategy<Skill> for RandomPoints {
-    fn name(&self) -> &'static str {
-        "random-points"
-    }
-    fn select(
-        &mut self,
-        ctx: &QueryContext<'_, Skill>,
-        budget: usize,
-        rng: &mut StreamRng,
-    ) -> Result<Vec<SkillQuery>, PluginError> {
-        let params = &self.params;
-        self.lp.select(ctx, budget, rng, |m, _, rng| Ok(random_instants(params, m, rng)))
-    }
-    fn follow_up(
-        &mut self,
-        ctx: &QueryContext<'_, Skill>,
-        query: &SkillQuery,
-        answer: &SkillAnswer,
-    ) -> Option<SkillQuery> {
-        self.lp.follow_up(ctx, query, answer)
-    }
-    fn figures(&self) -> Vec<Figure> {
-        self.lp.figures()
-    }
-    fn min_training_set(&self) -> usize {
-        1
-    }
 }
 
 /// Registers `random-points`.

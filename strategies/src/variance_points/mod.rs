@@ -28,8 +28,7 @@ mod params;
 pub use params::VariancePointsParams;
 
 use crate::change_point::change_points;
-use crate::segment_loop::{FigureNames, QueryPoints, ScoreTrace, SegmentLoop};
-use alfd_framework::figure::Figure;
+use crate::segment_loop::{FigureNames, PointFinder, QueryPoints, ScoreTrace, SegmentQueries};
 use alfd_framework::prelude::*;
 use alfd_learners::dtw::{Band, DtwError, DtwWorkspace};
 use rayon::prelude::*;
@@ -124,12 +123,28 @@ fn top_windows(t: &[f64], score: &[f64], window_s: f64, n: usize) -> (Vec<(f64, 
     (picked.into_iter().map(|k| (windows[k].0, windows[k].1)).collect(), windows)
 }
 
-/// The `variance-points` strategy (see the [module docs](self)).
-pub struct VariancePoints {
+/// Where `variance-points` asks: the windows where the DTW-aligned
+/// demonstrations vary most.
+#[derive(Debug, Clone)]
+pub struct HighestVariance {
     params: VariancePointsParams,
     band: Band,
-    lp: SegmentLoop,
 }
+
+impl PointFinder for HighestVariance {
+    const KIND: &'static str = "variance-points";
+    fn find(
+        &self,
+        motion: &Trajectory,
+        ctx: &QueryContext<'_, Skill>,
+        _rng: &mut StreamRng,
+    ) -> Result<QueryPoints, PluginError> {
+        query_points(&self.params, self.band, motion, &ctx.data.demos)
+    }
+}
+
+/// The `variance-points` strategy (see the [module docs](self)).
+pub type VariancePoints = SegmentQueries<HighestVariance>;
 
 impl VariancePoints {
     /// The strategy with validated `params`.
@@ -144,7 +159,7 @@ impl VariancePoints {
             points: "variance_points",
             points_title: "Query points of M_LfD: windows where the DTW-aligned demonstrations vary most",
         };
-        Ok(Self { lp: SegmentLoop::new("variance-points", params.min_segment_s, names), params, band })
+        Ok(Self::from_finder(HighestVariance { params: params.clone(), band }, params.min_segment_s, names))
     }
 }
 
@@ -160,35 +175,6 @@ fn query_points(
     let (windows, scores) = top_windows(&motion.t, &var, params.window_s, n);
     let score = ScoreTrace::steps("variance across aligned demonstrations per window", "rad²", scores.into_iter());
     Ok(QueryPoints { windows, score: Some(score) })
-}
-
-impl QueryStrategy<Skill> for VariancePoints {
-    fn name(&self) -> &'static str {
-        "variance-points"
-    }
-    fn select(
-        &mut self,
-        ctx: &QueryContext<'_, Skill>,
-        budget: usize,
-        rng: &mut StreamRng,
-    ) -> Result<Vec<SkillQuery>, PluginError> {
-        let (params, band) = (&self.params, self.band);
-        self.lp.select(ctx, budget, rng, |m, ctx, _| query_points(params, band, m, &ctx.data.demos))
-    }
-    fn follow_up(
-        &mut self,
-        ctx: &QueryContext<'_, Skill>,
-        query: &SkillQuery,
-        answer: &SkillAnswer,
-    ) -> Option<SkillQuery> {
-        self.lp.follow_up(ctx, query, answer)
-    }
-    fn figures(&self) -> Vec<Figure> {
-        self.lp.figures()
-    }
-    fn min_training_set(&self) -> usize {
-        2
-    }
 }
 
 /// Registers `variance-points`.
