@@ -7,7 +7,7 @@ use alfd_framework::error::ParamError;
 use alfd_framework::grid::{Cell, CostGrid};
 use alfd_framework::nav::PathQuery;
 use alfd_framework::params::Params;
-use alfd_framework::planner::{DistanceField, Plan, Planner};
+use alfd_framework::planner::{DistanceField, Landmarks, Plan, Planner};
 
 /// Exact 8-connected A*: the heuristic is the octile distance to the goal
 /// times the grid's smallest cost ([`CostGrid::min_cost`]), admissible and
@@ -65,6 +65,20 @@ impl Planner for AStarPlanner {
             return None;
         }
         let (path, cost) = search::astar_pair(&self.pool, cost, self.queue, start, goal);
+        Some(Plan { path, cost })
+    }
+
+    /// A* with the landmark lower bounds (ALT, label-correcting, exact); a
+    /// plain [`Planner::plan`] when `bounds` are for another grid shape.
+    fn plan_bounded(&self, cost: &CostGrid, start: Cell, goal: Cell, bounds: &Landmarks) -> Option<Plan> {
+        let shape = cost.shape();
+        if !shape.contains(start) || !shape.contains(goal) {
+            return None;
+        }
+        if bounds.shape() != shape {
+            return self.plan(cost, start, goal);
+        }
+        let (path, cost) = search::alt_pair(&self.pool, cost, self.queue, bounds, start, goal);
         Some(Plan { path, cost })
     }
 

@@ -8,7 +8,7 @@ use alfd_framework::error::ParamError;
 use alfd_framework::grid::{Cell, CostGrid};
 use alfd_framework::nav::PathQuery;
 use alfd_framework::params::Params;
-use alfd_framework::planner::{DistanceField, Plan, Planner};
+use alfd_framework::planner::{DistanceField, Landmarks, Plan, Planner};
 
 /// Exact 8-connected Dijkstra: single pair by bidirectional search (or a
 /// forward search with early stop at the goal), one-to-all distance fields,
@@ -79,6 +79,20 @@ impl Planner for DijkstraPlanner {
             PairSearch::Bidirectional => bidir::bidirectional_pair(&self.bi_pool, cost, self.queue, start, goal)?,
             PairSearch::Forward => search::dijkstra_pair(&self.pool, cost, self.queue, start, goal),
         };
+        Some(Plan { path, cost })
+    }
+
+    /// A* with the landmark lower bounds (ALT, label-correcting, exact); a
+    /// plain [`Planner::plan`] when `bounds` are for another grid shape.
+    fn plan_bounded(&self, cost: &CostGrid, start: Cell, goal: Cell, bounds: &Landmarks) -> Option<Plan> {
+        let shape = cost.shape();
+        if !shape.contains(start) || !shape.contains(goal) {
+            return None;
+        }
+        if bounds.shape() != shape {
+            return self.plan(cost, start, goal);
+        }
+        let (path, cost) = search::alt_pair(&self.pool, cost, self.queue, bounds, start, goal);
         Some(Plan { path, cost })
     }
 

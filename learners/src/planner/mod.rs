@@ -22,6 +22,22 @@
 //! a pair across open ground this settles two regions of half the radius,
 //! about half the cells of a forward search.
 //!
+//! **Landmark (ALT) pairs.** [`Planner::plan_bounded`](alfd_framework::planner::Planner::plan_bounded) on either
+//! planner runs A* with the lower bound `max_l |D_l(goal) − D_l(v)|` from a
+//! shared [`Landmarks`](alfd_framework::planner::Landmarks) table (Goldberg
+//! & Harrelson 2005), whose one-to-all fields `D_l` were computed on a base
+//! grid at most the searched grid cell by cell (LEARCH: the base cost under
+//! every loss-augmented one). The kernel is label-correcting (a node whose
+//! distance improves after expansion is reopened) and stops once the popped
+//! key reaches the goal's distance, so it is exact with any admissible
+//! bound, even one made a few ulps inconsistent by rounding; the bound is
+//! also shrunk by a relative `1e-12` and an absolute
+//! [`Landmarks::margin`](alfd_framework::planner::Landmarks::margin)
+//! (`1e-12 ×` the largest landmark distance) so rounding in the fields
+//! cannot make it overshoot. It runs on the radix heap (binary with
+//! `queue = "binary"`). The landmark table is cell-interleaved in the padded
+//! layout (one aligned row of 4 or 8 `f64` per cell).
+//!
 //! **Queues.** Dijkstra's default is a circular bucket queue of width
 //! `min_cost` (Dial's algorithm): because every edge costs at least
 //! `min_cost`, all entries of the lowest bucket are final, so the distances
@@ -358,6 +374,116 @@ mod tests {
                 assert_eq!(m.as_ref().unwrap(), s, "{kind}: lone queries use the pair search");
             }
         }
+    }
+
+    /// Every planner's `plan_bounded` (ALT A*) against the reference on
+    /// `cost`, with landmarks computed on `base` (cell by cell at most `cost`).
+    fn check_alt(base: &CostGrid, cost: &CostGrid, count: usize, seed: u64) {
+        use alfd_framework::planner::Landmarks;
+        let shape = cost.shape();
+        let lm = Landmarks::build(&DijkstraPlanner::default(), base, &Landmarks::border_cells(shape, count)).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        for _ in 0..6 {
+            let s = Cell::new(rng.gen_range(0..shape.rows as u32), rng.gen_range(0..shape.cols as u32));
+            let reference = SimpleDijkstra.distances(cost, s);
+            for (kind, p) in planners() {
+                for _ in 0..4 {
+                    let g = Cell::new(rng.gen_range(0..shape.rows as u32), rng.gen_range(0..shape.cols as u32));
+                    let plan = p.plan_bounded(cost, s, g, &lm).unwrap();
+                    assert!(
+                        close(plan.cost, reference.cost_to(g)),
+                        "{kind} L={count}: {} vs {}",
+                        plan.cost,
+                        reference.cost_to(g)
+                    );
+                    assert_eq!(plan.path.first(), Some(&s));
+                    assert_eq!(plan.path.last(), Some(&g));
+                    assert!(close(cost.path_cost(&plan.path), plan.cost), "{kind}: the path has the reported cost");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn alt_matches_dijkstra_on_random_grids() {
+        for (seed, lo, hi) in [(21, 1.0, 1.5), (22, 0.1, 100.0), (23, 1e-3, 1e4)] {
+            let g = random_grid(37, 45, seed, lo, hi);
+            for count in [1, 4, 8] {
+                check_alt(&g, &g, count, seed + count as u64);
+            }
+        }
+        // many ties: few distinct costs, mostly the minimum
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(24);
+        let tied: Vec<f64> = (0..40 * 40).map(|_| [1.0, 1.0, 1.0, 2.0][rng.gen_range(0..4)]).collect();
+        let tied = CostGrid::new(Shape::new(40, 40), tied).unwrap();
+        check_alt(&tied, &tied, 4, 25);
+        check_alt(
+            &CostGrid::constant(Shape::new(30, 20), 3.0).unwrap(),
+            &CostGrid::constant(Shape::new(30, 20), 3.0).unwrap(),
+            8,
+            26,
+        );
+    }
+
+    #[test]
+    fn alt_is_exact_on_raised_costs_above_the_landmark_base() {
+        // LEARCH's loss augmentation: a band of cells raised by a factor >= 1
+        // (and, harder, large random raises) over the grid the landmarks saw.
+        for (seed, lo, hi) in [(31, 1.0, 2.0), (32, 0.05, 50.0)] {
+            let base = random_grid(41, 39, seed, lo, hi);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let band: Vec<(usize, f64)> = (0..base.shape().len())
+                .filter(|i| (i % 39).abs_diff(i / 39) < 4)
+                .map(|i| (i, base.as_slice()[i] * (1.0 + 4.0 * rng.gen_range(0.0..1.0))))
+                .collect();
+            let mut banded = base.clone();
+            banded.set_costs(&band).unwrap();
+            let wild: Vec<f64> = base.as_slice().iter().map(|&c| c * rng.gen_range(1.0..30.0)).collect();
+            let wild = CostGrid::new(base.shape(), wild).unwrap();
+            for count in [4, 8] {
+                check_alt(&base, &banded, count, seed);
+                check_alt(&base, &wild, count, seed + 1);
+            }
+        }
+    }
+
+    #[test]
+    fn alt_with_other_shape_bounds_falls_back_to_plan() {
+        use alfd_framework::planner::Landmarks;
+        let g = random_grid(20, 20, 41, 1.0, 9.0);
+        let other = random_grid(10, 12, 42, 1.0, 9.0);
+        let lm =
+            Landmarks::build(&DijkstraPlanner::default(), &other, &Landmarks::border_cells(other.shape(), 4)).unwrap();
+        for (kind, p) in planners() {
+            let (s, t) = (Cell::new(1, 2), Cell::new(19, 15));
+            assert_eq!(p.plan_bounded(&g, s, t, &lm), p.plan(&g, s, t), "{kind}");
+            assert!(p.plan_bounded(&g, s, Cell::new(20, 0), &lm).is_none());
+        }
+    }
+
+    #[test]
+    fn alt_is_deterministic_across_threads() {
+        use alfd_framework::planner::Landmarks;
+        let g = random_grid(60, 60, 43, 0.5, 20.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(44);
+        let queries: Vec<(Cell, Cell)> = (0..32)
+            .map(|_| {
+                (
+                    Cell::new(rng.gen_range(0..60), rng.gen_range(0..60)),
+                    Cell::new(rng.gen_range(0..60), rng.gen_range(0..60)),
+                )
+            })
+            .collect();
+        let p = DijkstraPlanner::default();
+        let build = || Landmarks::build(&p, &g, &Landmarks::border_cells(g.shape(), 8)).unwrap();
+        let lm = build();
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        assert_eq!(one.install(build), lm, "landmark fields must not depend on the thread count");
+        let serial: Vec<Plan> = queries.iter().map(|&(s, t)| p.plan_bounded(&g, s, t, &lm).unwrap()).collect();
+        let four = rayon::ThreadPoolBuilder::new().num_threads(4).build().unwrap();
+        let parallel: Vec<Plan> =
+            four.install(|| queries.par_iter().map(|&(s, t)| p.plan_bounded(&g, s, t, &lm).unwrap()).collect());
+        assert_eq!(serial, parallel);
     }
 
     #[test]

@@ -14,7 +14,7 @@ use super::queue::{
     buckets_needed, grow_ring, ring_for,
 };
 use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
-use alfd_framework::planner::{DistanceField, NEIGHBOURS, NO_PRED};
+use alfd_framework::planner::{DistanceField, LandmarkTable, Landmarks, NEIGHBOURS, NO_PRED};
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
@@ -522,6 +522,110 @@ fn astar_kernel<Q: MonotoneQueue>(
         }
     }
     None
+}
+
+/// A* from `start` to `goal` (padded indices) with any admissible
+/// heuristic `heur` (padded index to lower bound); returns the goal's cost.
+///
+/// Label-correcting, so it stays exact when rounding makes the heuristic a
+/// few ulps inconsistent (landmark bounds): a node is marked expanded by
+/// storing `-g` (sign bit; the start's `-0.0` included) and is reopened when
+/// its distance later improves (`nd < |dist|` writes a positive distance and
+/// pushes it again). The search stops once the popped key reaches the goal's
+/// current distance: every pending key is at least that (the queues are
+/// monotone; the radix heap raises a key that undershoots by rounding), and
+/// an admissible heuristic makes a pending key a lower bound on any path
+/// through it.
+#[inline(never)]
+fn alt_kernel<Q: MonotoneQueue>(
+    b: Buffers<'_>,
+    q: &mut Q,
+    start: usize,
+    goal: usize,
+    heur: impl Fn(usize) -> f64,
+) -> Option<f64> {
+    let Buffers { h, width, dist, pred, touched } = b;
+    let off = offsets(width);
+    let h_start = heur(start);
+    q.clear(h_start);
+    dist[start] = 0.0;
+    pred[start] = NO_PRED;
+    touched.push(start as u32);
+    q.push(h_start, start as u32);
+    while let Some(it) = q.pop() {
+        if it.key >= dist[goal].abs() {
+            break;
+        }
+        let u = it.node as usize;
+        let g = dist[u];
+        if g.is_sign_negative() {
+            continue; // already expanded with its current distance
+        }
+        dist[u] = -g;
+        let hu = h[u];
+        for k in 0..8 {
+            let v = u.wrapping_add_signed(off[k]);
+            let nd = g + (hu + h[v]) * STEP[k];
+            let dv = dist[v].abs();
+            if nd < dv {
+                if dv == f64::INFINITY {
+                    touched.push(v as u32);
+                }
+                dist[v] = nd;
+                pred[v] = k as u8;
+                q.push(nd + heur(v), v as u32);
+            }
+        }
+    }
+    let d = dist[goal].abs();
+    d.is_finite().then_some(d)
+}
+
+/// The landmark lower bound on the cost from every cell to `goal`, as the
+/// ALT kernel uses it: `max_l |D_l(goal) − D_l(v)|`, shrunk by a relative
+/// `1e-12` and by [`Landmarks::margin`] (so rounding in the fields cannot
+/// make it exceed the true distance), never below 0.
+const ALT_SHRINK: f64 = 1.0 - 1e-12;
+
+/// Optimal single-pair plan by A* with landmark lower bounds (ALT); cells
+/// must be inside and `lm` must have the grid's shape and lower-bound its
+/// costs. The bucket queue kind uses the radix heap (ALT keys have no
+/// useful bucket width: the searches are short and the heap is exact).
+pub(crate) fn alt_pair(
+    pool: &WorkspacePool,
+    cost: &CostGrid,
+    kind: QueueKind,
+    lm: &Landmarks,
+    s: Cell,
+    g: Cell,
+) -> (Vec<Cell>, f64) {
+    debug_assert_eq!(lm.shape(), cost.shape());
+    let p = cost.padded_half();
+    let (start, goal) = (p.index(s), p.index(g));
+    let margin = lm.margin();
+    pool.with(cost.shape(), |ws| {
+        ws.reset();
+        ws.dirty = Dirty::Touched;
+        let Workspace { dist, pred, touched, radix, binary, .. } = &mut *ws;
+        let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
+        macro_rules! run {
+            ($t:expr) => {{
+                let t = $t;
+                let at_goal = t[goal];
+                let heur = |v: usize| (t[v].gap(&at_goal) * ALT_SHRINK - margin).max(0.0);
+                match kind {
+                    QueueKind::Binary => alt_kernel(b, binary, start, goal, heur),
+                    QueueKind::Bucket | QueueKind::Radix => alt_kernel(b, radix, start, goal, heur),
+                }
+            }};
+        }
+        let found = match lm.table() {
+            LandmarkTable::Four(t) => run!(t),
+            LandmarkTable::Eight(t) => run!(t),
+        };
+        let c = found.expect("every cell of a cost grid is reachable");
+        (trace(ws, p, start, goal), c)
+    })
 }
 
 /// The queue to use on `cost` for `kind`, with the bucket queue configured.
