@@ -10,7 +10,7 @@ use alfd_framework::grid::{Cell, CostGrid, CostGridError, Shape};
 use alfd_framework::learner::Learner;
 use alfd_framework::nav::{Demonstration, NavDataset, NavModel, NavView, Navigation, PathQuery};
 use alfd_framework::params::Params;
-use alfd_framework::planner::Planner;
+use alfd_framework::planner::{LandmarkError, Landmarks, Planner};
 use alfd_framework::rng::StreamRng;
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -49,6 +49,10 @@ pub enum LearchError {
     /// The regression failed.
     #[error(transparent)]
     Regress(#[from] RegressError),
+    /// The landmark fields could not be built (the planner returned a field
+    /// that is not a finite one-to-all field of the grid).
+    #[error(transparent)]
+    Landmarks(#[from] LandmarkError),
 }
 
 impl From<LearchError> for PluginError {
@@ -444,6 +448,22 @@ impl LearchState<'_> {
             spare.unwrap_or_else(|| base.clone()) // cloned outside the lock
         };
         let give = |g: CostGrid| pool.lock().unwrap_or_else(PoisonError::into_inner).push(g);
+        // Landmark fields on the base cost lower-bound every augmented search
+        // (augmented costs are never below it), so one table serves all. A
+        // constant base cost (the initial hypothesis) is planned without
+        // them: its countless equal-cost paths would be broken differently
+        // from the plain search, and the chosen path enters the gradient.
+        let p = &self.params;
+        let enough = self.demos.len() as f64 >= p.landmark_threshold * p.landmarks as f64;
+        let landmarks = if p.landmarks > 0 && enough && base.min_cost() < base.max_cost() {
+            Some(Landmarks::build(planner, base, &Landmarks::border_cells(base.shape(), p.landmarks))?)
+        } else {
+            None
+        };
+        let search = |g: &CostGrid, d: &Demo| match &landmarks {
+            Some(lm) => planner.plan_bounded(g, d.start, d.goal, lm),
+            None => planner.plan(g, d.start, d.goal),
+        };
         let plan_one = |d: &Demo| -> Result<Planned, LearchError> {
             let plan = if lambda > 0.0 && !d.band.is_empty() {
                 let mut g = take();
@@ -456,14 +476,14 @@ impl LearchState<'_> {
                     .map(|&(i, m)| (i as usize, costs[i as usize] * ((1.0 - lambda * m) / (1.0 - lambda))))
                     .collect();
                 g.set_costs(&raised)?;
-                let plan = planner.plan(&g, d.start, d.goal);
+                let plan = search(&g, d);
                 let restore: Vec<(usize, f64)> = d.band.iter().map(|&(i, _)| (i as usize, costs[i as usize])).collect();
                 g.set_costs(&restore)?;
                 give(g);
                 plan
             } else {
                 // no loss: the base grid is planned on unchanged
-                planner.plan(base, d.start, d.goal)
+                search(base, d)
             };
             let plan = plan.ok_or(LearchError::NoPath { index: d.first })?;
             let path: Vec<u32> = plan.path.iter().map(|&c| base.shape().index(c) as u32).collect();
@@ -735,6 +755,73 @@ mod tests {
             assert_eq!(a.encountered, b.encountered);
             assert_eq!(a.diagnostics, b.diagnostics);
         }
+    }
+
+    /// A smooth-feature world planned by the crate's Dijkstra (which implements
+    /// `plan_bounded`, so landmarks are really used), and its demonstrations.
+    fn smooth_world(side: usize, n: usize) -> (NavView, NavDataset) {
+        use super::super::synth::{log_linear_cost, optimal_demos, smooth_raster};
+        let shape = Shape::new(side, side);
+        let planner: Arc<dyn Planner> = Arc::new(crate::planner::DijkstraPlanner::default());
+        let features = Arc::new(smooth_raster(shape, 6, 3));
+        let truth = log_linear_cost(&features, 0.0, &[0.8, -0.6, 0.5, 0.4, -0.3, 0.3]);
+        let data = optimal_demos(&*planner, &truth, n, (side / 3) as u32, 4);
+        (NavView { features, planner, cell_size_m: 1.0, min_separation: 2 }, data)
+    }
+
+    #[test]
+    fn landmarks_on_and_off_learn_the_same_cost() {
+        let (view, data) = smooth_world(40, 12);
+        let base = LearchParams { iterations: 6, ..Default::default() };
+        let off = fit(LearchParams { landmarks: 0, ..base.clone() }, &view, &data);
+        for landmarks in [1, 4, 8] {
+            let on = fit(LearchParams { landmarks, landmark_threshold: 0.0, ..base.clone() }, &view, &data);
+            for key in ["training_objective_first", "training_objective_last", "training_cost_ratio_last"] {
+                let (a, b) = (diag(&off, key), diag(&on, key));
+                assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "L={landmarks} {key}: {a} vs {b}");
+            }
+            let worst = off
+                .cost
+                .as_slice()
+                .iter()
+                .zip(on.cost.as_slice())
+                .map(|(a, b)| (a / b - 1.0).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-9, "L={landmarks}: learned costs differ by {worst}");
+            // continuous costs: no ties, so the very same paths were planned
+            assert_eq!(off.encountered, on.encountered, "L={landmarks}");
+        }
+        // the same with the threshold keeping landmarks off (12 < 4 x 4)
+        let gated = fit(LearchParams { landmarks: 4, landmark_threshold: 4.0, ..base.clone() }, &view, &data);
+        assert_eq!(gated.cost.as_slice(), off.cost.as_slice());
+    }
+
+    #[test]
+    fn landmarks_with_a_planner_without_plan_bounded_still_work() {
+        // SimpleDijkstra keeps the trait's default plan_bounded (plain plan).
+        let (scene, _, data) = two_terrain(5);
+        let params = LearchParams { iterations: 4, ..Default::default() };
+        let off = fit(LearchParams { landmarks: 0, ..params.clone() }, &scene.view, &data);
+        let on = fit(LearchParams { landmarks: 4, landmark_threshold: 0.0, ..params }, &scene.view, &data);
+        assert_eq!(off.cost.as_slice(), on.cost.as_slice());
+        assert_eq!(off.encountered, on.encountered);
+    }
+
+    #[test]
+    fn landmarks_are_thread_count_independent() {
+        let (view, data) = smooth_world(32, 10);
+        let params = LearchParams { iterations: 4, landmarks: 8, landmark_threshold: 0.0, ..Default::default() };
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| fit(params.clone(), &view, &data))
+        };
+        let (a, b) = (run(1), run(3));
+        assert_eq!(a.cost.as_slice(), b.cost.as_slice());
+        assert_eq!(a.encountered, b.encountered);
+        assert_eq!(a.diagnostics, b.diagnostics);
     }
 
     #[test]

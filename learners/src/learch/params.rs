@@ -2,6 +2,7 @@
 
 use alfd_framework::error::ParamError;
 use alfd_framework::params::{Params, check};
+use alfd_framework::planner::Landmarks;
 use serde::{Deserialize, Serialize};
 
 /// The regressor fitted to the functional gradient each iteration.
@@ -56,6 +57,17 @@ pub struct LearchParams {
     /// Plan every demonstration once more under the final cost to report
     /// `training_cost_ratio_last` (one extra planning pass per fit).
     pub diagnostics: bool,
+    /// Landmarks for the loss-augmented searches (0 = off, at most 8): each
+    /// iteration computes this many one-to-all fields on the learned cost
+    /// (border cells) and plans every demonstration by A* with their lower
+    /// bounds (ALT), which the augmented costs (never below the learned
+    /// ones) keep exact. Only planners implementing `plan_bounded` (the
+    /// built-in `dijkstra` and `a-star`) gain from it.
+    pub landmarks: usize,
+    /// Landmarks are used only in iterations with at least
+    /// `landmark_threshold × landmarks` distinct demonstrations (each
+    /// landmark field costs about as much as a few plain pair searches).
+    pub landmark_threshold: f64,
 }
 
 impl Default for LearchParams {
@@ -74,6 +86,8 @@ impl Default for LearchParams {
             max_log_cost: 8.0,
             balance: true,
             diagnostics: true,
+            landmarks: 4,
+            landmark_threshold: 3.0,
         }
     }
 }
@@ -93,6 +107,14 @@ impl Params for LearchParams {
         ("max_log_cost", "log-cost kept within ln(initial_cost) +- max_log_cost, in (0, 50]"),
         ("balance", "balance the targets: raise and lower weights each sum to 1/2"),
         ("diagnostics", "plan the demonstrations under the final cost to report training_cost_ratio_last"),
+        (
+            "landmarks",
+            "landmark fields per iteration for ALT-guided loss-augmented searches (exact), 0 = off, at most 8",
+        ),
+        (
+            "landmark_threshold",
+            "use landmarks only with at least landmark_threshold x landmarks distinct demonstrations, in [0, 1e6]",
+        ),
     ];
 
     fn validate(&self) -> Result<(), ParamError> {
@@ -108,6 +130,8 @@ impl Params for LearchParams {
         check::count_in("tree_depth", self.tree_depth, 1, 8)?;
         check::in_half_open("tree_min_leaf", self.tree_min_leaf, 0.0, 0.5)?;
         check::in_half_open("max_log_cost", self.max_log_cost, 0.0, MAX_LOG_COST)?;
+        check::count_in("landmarks", self.landmarks, 0, Landmarks::MAX)?;
+        check::in_range("landmark_threshold", self.landmark_threshold, 0.0, 1e6)?;
         // the largest cost must stay finite
         let top = self.initial_cost.ln() + self.max_log_cost;
         if top >= 700.0 {
@@ -206,6 +230,15 @@ mod tests {
         assert_eq!(field_of(LearchParams { max_log_cost: 0.0, ..Default::default() }), "max_log_cost");
         assert_eq!(field_of(LearchParams { max_log_cost: 51.0, ..Default::default() }), "max_log_cost");
         assert_eq!(field_of(LearchParams { max_log_cost: f64::NAN, ..Default::default() }), "max_log_cost");
+    }
+
+    #[test]
+    fn rejects_bad_landmarks() {
+        assert_eq!(field_of(LearchParams { landmarks: 9, ..Default::default() }), "landmarks");
+        LearchParams { landmarks: 0, ..Default::default() }.validate().unwrap();
+        LearchParams { landmarks: 8, ..Default::default() }.validate().unwrap();
+        assert_eq!(field_of(LearchParams { landmark_threshold: -1.0, ..Default::default() }), "landmark_threshold");
+        assert_eq!(field_of(LearchParams { landmark_threshold: f64::NAN, ..Default::default() }), "landmark_threshold");
     }
 
     #[test]
