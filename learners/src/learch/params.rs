@@ -86,8 +86,8 @@ impl Default for LearchParams {
             max_log_cost: 8.0,
             balance: true,
             diagnostics: true,
-            landmarks: 4,
-            landmark_threshold: 3.0,
+            landmarks: 8,
+            landmark_threshold: 4.0,
         }
     }
 }

@@ -122,6 +122,9 @@ pub(crate) struct Workspace {
     touched: Vec<u32>,
     dirty: Dirty,
     marks: Vec<u64>,
+    /// Padded heuristic values of the cells an ALT search touched (written
+    /// on first touch; sized on first ALT use, empty otherwise).
+    hbuf: Vec<f64>,
     bucket: BucketQueue,
     radix: RadixHeap,
     binary: BinaryQueue,
@@ -137,6 +140,7 @@ impl Workspace {
             touched: Vec::new(),
             dirty: Dirty::Clean,
             marks: vec![0; n.div_ceil(64)],
+            hbuf: Vec::new(),
             bucket: BucketQueue::default(),
             radix: RadixHeap::default(),
             binary: BinaryQueue::default(),
@@ -153,6 +157,7 @@ impl Workspace {
             self.pred.resize(n, NO_PRED);
             self.marks.clear();
             self.marks.resize(n.div_ceil(64), 0);
+            self.hbuf.clear();
             self.touched.clear();
             self.dirty = Dirty::Clean;
         }
@@ -404,7 +409,14 @@ fn dijkstra_bucket_kernel<'q, B: Buckets<'q>, S: Stop, const TRACK: bool>(
 /// than `dist[goal]`, and with an admissible `h` no pending entry can lead to
 /// a cheaper path. Keys that undershoot the current bucket by rounding join it.
 #[inline(never)]
-fn astar_bucket_kernel(b: Buffers<'_>, q: &mut BucketQueue, start: usize, goal: usize, heur: Heuristic) -> Option<f64> {
+fn astar_bucket_kernel<const CACHE: bool>(
+    b: Buffers<'_>,
+    q: &mut BucketQueue,
+    start: usize,
+    goal: usize,
+    heur: impl Fn(usize, usize, usize) -> f64,
+    hbuf: &mut [f64],
+) -> Option<f64> {
     let Buffers { h, width: w, dist, pred, touched } = b;
     q.clear();
     let inv = q.inv_width;
@@ -413,7 +425,10 @@ fn astar_bucket_kernel(b: Buffers<'_>, q: &mut BucketQueue, start: usize, goal: 
     dist[start] = 0.0;
     pred[start] = NO_PRED;
     touched.push(start as u32);
-    let h_start = heur.at(start / w, start % w);
+    let h_start = heur(start, start / w, start % w);
+    if CACHE {
+        hbuf[start] = h_start;
+    }
     let mut cur = bucket_index(h_start, inv);
     buckets[(cur & mask) as usize].push(Item { key: h_start, node: start as u32 });
     let mut pending = 1usize;
@@ -424,7 +439,8 @@ fn astar_bucket_kernel(b: Buffers<'_>, q: &mut BucketQueue, start: usize, goal: 
             let u = it.node as usize;
             let g = dist[u];
             let (ur, uc) = (u / w, u % w);
-            if it.key > g + heur.at(ur, uc) || u == goal {
+            let h_u = if CACHE { hbuf[u] } else { heur(u, ur, uc) };
+            if it.key > g + h_u || u == goal {
                 continue;
             }
             let hu = h[u];
@@ -434,12 +450,21 @@ fn astar_bucket_kernel(b: Buffers<'_>, q: &mut BucketQueue, start: usize, goal: 
                     let nd = g + (hu + h[v]) * $step;
                     let dv = dist[v];
                     if nd < dv {
-                        if dv == f64::INFINITY {
+                        let h_v = if dv == f64::INFINITY {
                             touched.push(v as u32);
-                        }
+                            let x = heur(v, $r, $c);
+                            if CACHE {
+                                hbuf[v] = x;
+                            }
+                            x
+                        } else if CACHE {
+                            hbuf[v]
+                        } else {
+                            heur(v, $r, $c)
+                        };
                         dist[v] = nd;
                         pred[v] = $k;
-                        let key = nd + heur.at($r, $c);
+                        let key = nd + h_v;
                         let bk = bucket_index(key, inv).max(cur);
                         if bk - cur > mask {
                             mask = grow_ring(buckets, mask, inv, cur, bk, 0);
@@ -589,8 +614,13 @@ const ALT_SHRINK: f64 = 1.0 - 1e-12;
 
 /// Optimal single-pair plan by A* with landmark lower bounds (ALT); cells
 /// must be inside and `lm` must have the grid's shape and lower-bound its
-/// costs. The bucket queue kind uses the radix heap (ALT keys have no
-/// useful bucket width: the searches are short and the heap is exact).
+/// costs. With the bucket queue it runs [`astar_bucket_kernel`] (buckets of
+/// width `min_cost`, the bound cached per touched cell) when one ring
+/// suffices, else the radix heap; the radix and binary heaps run
+/// [`alt_kernel`]. (Coarser buckets would stay exact — the kernel is
+/// label-correcting — but measured: on the bench's hidden cost, range 1e7,
+/// buckets of `span / 16384` made a search re-expand cells so often that it
+/// took 1.3 s instead of 11 ms.)
 pub(crate) fn alt_pair(
     pool: &WorkspacePool,
     cost: &CostGrid,
@@ -606,7 +636,22 @@ pub(crate) fn alt_pair(
     pool.with(cost.shape(), |ws| {
         ws.reset();
         ws.dirty = Dirty::Touched;
-        let Workspace { dist, pred, touched, radix, binary, .. } = &mut *ws;
+        // Pending keys span at most the largest edge plus the bound's largest
+        // change over an edge (at most a base edge, so at most the largest edge).
+        let (width, span) = (cost.min_cost(), 2.0 * SQRT2 * cost.max_cost());
+        let kind = match (kind, buckets_needed(width, span, cost.shape().len())) {
+            (QueueKind::Bucket, Some(n)) => {
+                ws.bucket.configure(width, n);
+                QueueKind::Bucket
+            }
+            (QueueKind::Bucket, None) => QueueKind::Radix,
+            (k, _) => k,
+        };
+        if ws.hbuf.len() != ws.dist.len() {
+            ws.hbuf.clear();
+            ws.hbuf.resize(ws.dist.len(), 0.0);
+        }
+        let Workspace { dist, pred, touched, bucket, radix, binary, hbuf, .. } = &mut *ws;
         let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
         macro_rules! run {
             ($t:expr) => {{
@@ -614,8 +659,9 @@ pub(crate) fn alt_pair(
                 let at_goal = t[goal];
                 let heur = |v: usize| (t[v].gap(&at_goal) * ALT_SHRINK - margin).max(0.0);
                 match kind {
+                    QueueKind::Bucket => astar_bucket_kernel::<true>(b, bucket, start, goal, |v, _, _| heur(v), hbuf),
                     QueueKind::Binary => alt_kernel(b, binary, start, goal, heur),
-                    QueueKind::Bucket | QueueKind::Radix => alt_kernel(b, radix, start, goal, heur),
+                    QueueKind::Radix => alt_kernel(b, radix, start, goal, heur),
                 }
             }};
         }
@@ -743,7 +789,7 @@ pub(crate) fn astar_pair(pool: &WorkspacePool, cost: &CostGrid, kind: QueueKind,
         let Workspace { dist, pred, touched, bucket, radix, binary, .. } = &mut *ws;
         let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
         let found = match kind {
-            QueueKind::Bucket => astar_bucket_kernel(b, bucket, start, goal, heur),
+            QueueKind::Bucket => astar_bucket_kernel::<false>(b, bucket, start, goal, |_, r, c| heur.at(r, c), &mut []),
             QueueKind::Radix => astar_kernel(b, radix, start, goal, heur),
             QueueKind::Binary => astar_kernel(b, binary, start, goal, heur),
         };
@@ -876,7 +922,8 @@ mod tests {
             Heuristic { goal_row: p.index(goal) / p.width, goal_col: p.index(goal) % p.width, scale: g.min_cost() };
         let Workspace { dist, pred, touched, bucket, .. } = &mut ws;
         let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
-        let c = astar_bucket_kernel(b, bucket, p.index(s), p.index(goal), heur).unwrap();
+        let c = astar_bucket_kernel::<false>(b, bucket, p.index(s), p.index(goal), |_, r, c| heur.at(r, c), &mut [])
+            .unwrap();
         assert!(ws.bucket.mask > 1);
         assert!(close(c, reference.cost_to(goal)));
     }
