@@ -30,7 +30,7 @@ use alfd_framework::prelude::Shape;
 use alfd_framework::rng::stream;
 use alfd_learners::learch::synth::{log_linear_cost, optimal_demos, smooth_raster};
 use alfd_learners::learch::{LearchCostmap, LearchParams};
-use alfd_learners::planner::DijkstraPlanner;
+use alfd_learners::planner::{DijkstraParams, DijkstraPlanner, QueueKind};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -143,6 +143,9 @@ fn augmented_shares(planner: &dyn Planner, cost: &CostGrid, data: &NavDataset) -
     for count in [4, 8] {
         let lm = Landmarks::build(planner, cost, &Landmarks::border_cells(shape, count)).map_err(|e| e.to_string())?;
         let (mut share, mut share_base, mut t_plain, mut t_alt, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut t_radix = 0.0;
+        let radix = DijkstraPlanner::new(DijkstraParams { queue: QueueKind::Radix, ..DijkstraParams::default() })
+            .map_err(|e| e.to_string())?;
         for d in data.demos.iter().take(10) {
             let (s, g) = (d.path[0], d.path[d.path.len() - 1]);
             let aug = augmented(cost, &d.path)?;
@@ -166,15 +169,21 @@ fn augmented_shares(planner: &dyn Planner, cost: &CostGrid, data: &NavDataset) -
             let t = cpu_secs(w);
             let b = planner.plan_bounded(&aug, s, g, &lm).ok_or("no path")?;
             t_alt += cpu_secs(w) - t;
+            let t = cpu_secs(w);
+            let c = radix.plan_bounded(&aug, s, g, &lm).ok_or("no path")?;
+            t_radix += cpu_secs(w) - t;
             assert!((a.cost - b.cost).abs() <= 1e-9 * a.cost, "ALT must be exact");
+            assert!((a.cost - c.cost).abs() <= 1e-9 * a.cost, "ALT must be exact");
             n += 1.0;
         }
         println!(
-            "  augmented, L={count} border: ALT must settle {:.3} (base cost {:.3}); plain {:.1} ms, ALT {:.1} ms CPU per search",
+            "  augmented, L={count} border: ALT must settle {:.3} (base cost {:.3}); CPU per search: plain {:.1} ms, \
+             ALT {:.1} ms (Dial ring where one fits), ALT {:.1} ms (radix heap)",
             share / n,
             share_base / n,
             t_plain / n * 1e3,
-            t_alt / n * 1e3
+            t_alt / n * 1e3,
+            t_radix / n * 1e3
         );
     }
     Ok(())

@@ -54,6 +54,20 @@
 //!   restores those few cells in place ([`CostGrid::set_costs`](alfd_framework::grid::CostGrid::set_costs))
 //!   instead of building a new grid per demonstration.
 //!
+//! ## Landmark lower bounds for the augmented searches
+//! Every augmented cost is at least the learned cost cell by cell, so
+//! landmark distance fields computed once per iteration on the learned cost
+//! give admissible A* bounds (ALT, Goldberg & Harrelson 2005) for all of
+//! that iteration's searches ([`Planner::plan_bounded`](alfd_framework::planner::Planner::plan_bounded);
+//! [`Landmarks`](alfd_framework::planner::Landmarks), border cells). They are
+//! used when `landmarks > 0`, the iteration has at least
+//! `landmark_threshold × landmarks` distinct demonstrations (each field
+//! costs about two plain pair searches) and the cost is not constant (the
+//! initial hypothesis: its equal-cost paths would be broken differently
+//! from the plain search, and the path enters the gradient). The results
+//! are the same optimal costs; measured gains are modest (1.1–1.2× per fit
+//! with 60 demonstrations on 1024²; see `docs/perf/learch.md`).
+//!
 //! ## Other choices beyond the paper
 //! * Distinct demonstrations are planned once per iteration and weighted by
 //!   their multiplicity (bootstrap resamples repeat demonstrations).
