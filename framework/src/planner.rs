@@ -89,7 +89,8 @@ impl DistanceField {
 }
 
 /// Exact shortest paths on an 8-connected cost grid. `plan` and `distances`
-/// are required; `plan_many` has a parallel default.
+/// are required; `plan_many` has a parallel default and `plan_bounded`
+/// (landmark-guided pairs) a default that ignores the bounds.
 ///
 /// Implementations must be exact (return a minimum-cost path) and must not
 /// allocate grid-sized buffers per query beyond what they return: keep
@@ -234,7 +235,8 @@ impl Landmarks {
     pub fn from_fields(shape: Shape, cells: &[Cell], fields: &[DistanceField]) -> Result<Self, LandmarkError> {
         Self::check_cells(shape, cells)?;
         if fields.len() != cells.len() {
-            return Err(LandmarkError::Count { got: fields.len(), max: cells.len() });
+            // a missing (or extra) field: name the first landmark without its own
+            return Err(LandmarkError::BadField { index: fields.len().min(cells.len()) });
         }
         let mut max_dist = 0.0f64;
         for (index, (f, &l)) in fields.iter().zip(cells).enumerate() {
@@ -391,6 +393,14 @@ mod tests {
         assert!(matches!(
             Landmarks::from_fields(shape, &[Cell::new(0, 0)], &[f]),
             Err(LandmarkError::BadField { index: 0 })
+        ));
+        assert!(matches!(
+            Landmarks::from_fields(
+                shape,
+                &[Cell::new(0, 0), Cell::new(3, 4)],
+                &[SimpleDijkstra.distances(&base, Cell::new(0, 0))]
+            ),
+            Err(LandmarkError::BadField { index: 1 })
         ));
         assert_eq!(Landmarks::border_cells(Shape::new(1, 1), 8), vec![Cell::new(0, 0)]);
         let lm = Landmarks::build(&SimpleDijkstra, &base, &[Cell::new(0, 0)]).expect("valid");
