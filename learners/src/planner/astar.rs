@@ -2,7 +2,7 @@
 
 use super::params::AStarParams;
 use super::search::{self, QueueKind, WorkspacePool};
-use super::{PlannerError, plan_grouped};
+use super::{PlannerError, plan_bounded_with, plan_grouped};
 use alfd_framework::error::ParamError;
 use alfd_framework::grid::{Cell, CostGrid};
 use alfd_framework::nav::PathQuery;
@@ -71,15 +71,7 @@ impl Planner for AStarPlanner {
     /// A* with the landmark lower bounds (ALT, label-correcting, exact); a
     /// plain [`Planner::plan`] when `bounds` are for another grid shape.
     fn plan_bounded(&self, cost: &CostGrid, start: Cell, goal: Cell, bounds: &Landmarks) -> Option<Plan> {
-        let shape = cost.shape();
-        if !shape.contains(start) || !shape.contains(goal) {
-            return None;
-        }
-        if bounds.shape() != shape {
-            return self.plan(cost, start, goal);
-        }
-        let (path, cost) = search::alt_pair(&self.pool, cost, self.queue, bounds, start, goal);
-        Some(Plan { path, cost })
+        plan_bounded_with(&self.pool, self.queue, cost, start, goal, bounds, || self.plan(cost, start, goal))
     }
 
     fn distances(&self, cost: &CostGrid, start: Cell) -> DistanceField {

@@ -3,7 +3,7 @@
 use super::bidir::{self, BiPool};
 use super::params::{DijkstraParams, PairSearch};
 use super::search::{self, QueueKind, WorkspacePool};
-use super::{PlannerError, plan_grouped};
+use super::{PlannerError, plan_bounded_with, plan_grouped};
 use alfd_framework::error::ParamError;
 use alfd_framework::grid::{Cell, CostGrid};
 use alfd_framework::nav::PathQuery;
@@ -85,15 +85,7 @@ impl Planner for DijkstraPlanner {
     /// A* with the landmark lower bounds (ALT, label-correcting, exact); a
     /// plain [`Planner::plan`] when `bounds` are for another grid shape.
     fn plan_bounded(&self, cost: &CostGrid, start: Cell, goal: Cell, bounds: &Landmarks) -> Option<Plan> {
-        let shape = cost.shape();
-        if !shape.contains(start) || !shape.contains(goal) {
-            return None;
-        }
-        if bounds.shape() != shape {
-            return self.plan(cost, start, goal);
-        }
-        let (path, cost) = search::alt_pair(&self.pool, cost, self.queue, bounds, start, goal);
-        Some(Plan { path, cost })
+        plan_bounded_with(&self.pool, self.queue, cost, start, goal, bounds, || self.plan(cost, start, goal))
     }
 
     fn distances(&self, cost: &CostGrid, start: Cell) -> DistanceField {

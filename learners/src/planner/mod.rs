@@ -95,9 +95,9 @@ pub use search::{QueueKind, unreached_field};
 use alfd_framework::error::{ConfigError, RegistryError};
 use alfd_framework::grid::{Cell, CostGrid, Shape};
 use alfd_framework::nav::PathQuery;
-use alfd_framework::planner::Plan;
 #[cfg(test)]
 use alfd_framework::planner::Planner;
+use alfd_framework::planner::{Landmarks, Plan};
 use alfd_framework::registry::Registry;
 use rayon::prelude::*;
 use search::WorkspacePool;
@@ -135,6 +135,28 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
             Ok(Box::new(planner))
         },
     )
+}
+
+/// `plan_bounded` for both planners: the ALT search with queue `queue`, or
+/// `fallback` (the planner's plain `plan`) when `bounds` are for another shape.
+fn plan_bounded_with(
+    pool: &search::WorkspacePool,
+    queue: search::QueueKind,
+    cost: &CostGrid,
+    start: Cell,
+    goal: Cell,
+    bounds: &Landmarks,
+    fallback: impl FnOnce() -> Option<Plan>,
+) -> Option<Plan> {
+    let shape = cost.shape();
+    if !shape.contains(start) || !shape.contains(goal) {
+        return None;
+    }
+    if bounds.shape() != shape {
+        return fallback();
+    }
+    let (path, cost) = search::alt_pair(pool, cost, queue, bounds, start, goal);
+    Some(Plan { path, cost })
 }
 
 /// `plan_many` for both planners: queries sharing a start share one

@@ -612,6 +612,20 @@ fn alt_kernel<Q: MonotoneQueue>(
 /// make it exceed the true distance), never below 0.
 const ALT_SHRINK: f64 = 1.0 - 1e-12;
 
+/// The queue an A* search uses: with `Bucket`, Dial buckets of `width` when
+/// a ring covering pending keys spanning `span` fits (configured in `ws`),
+/// else the radix heap; other kinds as asked.
+fn astar_queue(ws: &mut Workspace, kind: QueueKind, width: f64, span: f64, cells: usize) -> QueueKind {
+    match (kind, buckets_needed(width, span, cells)) {
+        (QueueKind::Bucket, Some(n)) => {
+            ws.bucket.configure(width, n);
+            QueueKind::Bucket
+        }
+        (QueueKind::Bucket, None) => QueueKind::Radix,
+        (k, _) => k,
+    }
+}
+
 /// Optimal single-pair plan by A* with landmark lower bounds (ALT); cells
 /// must be inside and `lm` must have the grid's shape and lower-bound its
 /// costs. With the bucket queue it runs [`astar_bucket_kernel`] (buckets of
@@ -639,14 +653,7 @@ pub(crate) fn alt_pair(
         // Pending keys span at most the largest edge plus the bound's largest
         // change over an edge (at most a base edge, so at most the largest edge).
         let (width, span) = (cost.min_cost(), 2.0 * SQRT2 * cost.max_cost());
-        let kind = match (kind, buckets_needed(width, span, cost.shape().len())) {
-            (QueueKind::Bucket, Some(n)) => {
-                ws.bucket.configure(width, n);
-                QueueKind::Bucket
-            }
-            (QueueKind::Bucket, None) => QueueKind::Radix,
-            (k, _) => k,
-        };
+        let kind = astar_queue(ws, kind, width, span, cost.shape().len());
         if ws.hbuf.len() != ws.dist.len() {
             ws.hbuf.clear();
             ws.hbuf.resize(ws.dist.len(), 0.0);
@@ -778,14 +785,7 @@ pub(crate) fn astar_pair(pool: &WorkspacePool, cost: &CostGrid, kind: QueueKind,
         ws.dirty = Dirty::Touched;
         // Pending A* keys span at most max_edge + the heuristic's largest step.
         let (width, span) = (cost.min_cost(), SQRT2 * (cost.max_cost() + cost.min_cost()));
-        let kind = match (kind, buckets_needed(width, span, cost.shape().len())) {
-            (QueueKind::Bucket, Some(n)) => {
-                ws.bucket.configure(width, n);
-                QueueKind::Bucket
-            }
-            (QueueKind::Bucket, None) => QueueKind::Radix,
-            (k, _) => k,
-        };
+        let kind = astar_queue(ws, kind, width, span, cost.shape().len());
         let Workspace { dist, pred, touched, bucket, radix, binary, .. } = &mut *ws;
         let b = Buffers { h: &p.half, width: p.width, dist, pred, touched };
         let found = match kind {
