@@ -62,7 +62,10 @@ pub struct LearchParams {
     /// (border cells) and plans every demonstration by A* with their lower
     /// bounds (ALT), which the augmented costs (never below the learned
     /// ones) keep exact. Only planners implementing `plan_bounded` (the
-    /// built-in `dijkstra` and `a-star`) gain from it.
+    /// built-in `dijkstra` and `a-star`) gain from it. Off by default: a
+    /// 60-demonstration fit on 1024² is 1.14–1.2× faster with 8, but a whole
+    /// paper-scale run was not measurably faster and its peak memory doubled
+    /// (docs/perf/learch.md).
     pub landmarks: usize,
     /// Landmarks are used only in iterations with at least
     /// `landmark_threshold × landmarks` distinct demonstrations (each
@@ -86,7 +89,7 @@ impl Default for LearchParams {
             max_log_cost: 8.0,
             balance: true,
             diagnostics: true,
-            landmarks: 8,
+            landmarks: 0,
             landmark_threshold: 4.0,
         }
     }
