@@ -24,7 +24,7 @@
 //!
 //! **Landmark (ALT) pairs.** [`Planner::plan_bounded`](alfd_framework::planner::Planner::plan_bounded) on either
 //! planner runs A* with the lower bound `max_l |D_l(goal) − D_l(v)|` from a
-//! shared [`Landmarks`](alfd_framework::planner::Landmarks) table (Goldberg
+//! shared [`Landmarks`] table (Goldberg
 //! & Harrelson 2005), whose one-to-all fields `D_l` were computed on a base
 //! grid at most the searched grid cell by cell (LEARCH: the base cost under
 //! every loss-augmented one). The kernel is label-correcting (a node whose
