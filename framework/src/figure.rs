@@ -146,6 +146,27 @@ pub struct Panel {
     pub y_range: Option<(f64, f64)>,
 }
 
+impl Panel {
+    /// An equal-aspect panel of the plane spanned by coordinates `a` and `b`
+    /// (0 = x, 1 = y, 2 = z) of 3-D points in metres, e.g. a top view (0, 1)
+    /// of an end-effector path; fill it with [`project`]ed series.
+    pub fn projection(title: impl Into<String>, a: usize, b: usize) -> Self {
+        const AXIS: [&str; 3] = ["x (m)", "y (m)", "z (m)"];
+        Self {
+            title: title.into(),
+            x_label: AXIS[a % 3].into(),
+            y_label: AXIS[b % 3].into(),
+            equal_aspect: true,
+            ..Self::default()
+        }
+    }
+}
+
+/// Coordinates `a` and `b` of 3-D points as the x and y of a series.
+pub fn project(points: &[[f64; 3]], a: usize, b: usize) -> (Vec<f64>, Vec<f64>) {
+    (points.iter().map(|p| p[a % 3]).collect(), points.iter().map(|p| p[b % 3]).collect())
+}
+
 /// A chart of one or more panels in a grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChartFigure {

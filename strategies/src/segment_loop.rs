@@ -42,7 +42,7 @@
 //! set. Each round holds at most one correction, so rounds must exceed the
 //! number of corrections wanted; the arm's `batch` only needs to be ≥ 1.
 
-use alfd_framework::figure::{ChartFigure, Figure, Panel, Series, SeriesStyle};
+use alfd_framework::figure::{ChartFigure, Figure, Panel, Series, SeriesStyle, project};
 use alfd_framework::prelude::*;
 use alfd_framework::skill::{Kinematics, Segment};
 use std::sync::Arc;
@@ -397,14 +397,7 @@ impl SegmentLoop {
         // 1. Query points on M_LfD, per joint, with the score underneath.
         let mut panels = Vec::new();
         for (j, name) in plan.initial.names.iter().enumerate() {
-            let mut p = Panel {
-                title: name.clone(),
-                x_label: "time (s)".into(),
-                y_label: "rad".into(),
-                spans: plan.points.windows.clone(),
-                vlines: boundaries.clone(),
-                ..Panel::default()
-            };
+            let mut p = joint_panel(name, plan.points.windows.clone(), boundaries.clone());
             p.series.push(
                 Series::line(if j == 0 { "M_LfD" } else { "" }, rel(&plan.initial), plan.initial.column(j))
                     .with_color(INITIAL),
@@ -451,14 +444,7 @@ impl SegmentLoop {
         let no = snap.labels.iter().filter(|(_, y)| !*y).count();
         let mut panels = Vec::new();
         for (j, name) in plan.initial.names.iter().enumerate() {
-            let mut p = Panel {
-                title: name.clone(),
-                x_label: "time (s)".into(),
-                y_label: "rad".into(),
-                spans: corrected.clone(),
-                vlines: boundaries.clone(),
-                ..Panel::default()
-            };
+            let mut p = joint_panel(name, corrected.clone(), boundaries.clone());
             p.series.push(
                 Series::line(if j == 0 { "M_LfD" } else { "" }, rel(&plan.initial), plan.initial.column(j))
                     .with_color(INITIAL)
@@ -486,6 +472,11 @@ impl SegmentLoop {
     }
 }
 
+/// A per-joint panel over time (rad) with shaded `spans` and dashed `vlines`.
+fn joint_panel(name: &str, spans: Vec<(f64, f64)>, vlines: Vec<f64>) -> Panel {
+    Panel { title: name.into(), x_label: "time (s)".into(), y_label: "rad".into(), spans, vlines, ..Panel::default() }
+}
+
 const INITIAL: [u8; 3] = [90, 90, 90];
 const CURRENT: [u8; 3] = [214, 39, 40];
 const SCORE: [u8; 3] = [31, 119, 180];
@@ -499,20 +490,11 @@ fn ee_panels(kin: &dyn Kinematics, initial: &Trajectory, current: &Trajectory, s
     let t0 = current.t[0];
     let marks: Vec<[f64; 3]> =
         segments.iter().skip(1).map(|s| kin.forward(&current.interpolate(t0 + s.start_s))).collect();
-    let axis = ["x (m)", "y (m)", "z (m)"];
     [(0, 1, "end effector, top view"), (0, 2, "end effector, side view")]
         .into_iter()
         .map(|(a, b, title)| {
-            let proj = |pts: &[[f64; 3]]| -> (Vec<f64>, Vec<f64>) {
-                (pts.iter().map(|p| p[a]).collect(), pts.iter().map(|p| p[b]).collect())
-            };
-            let mut p = Panel {
-                title: title.into(),
-                x_label: axis[a].into(),
-                y_label: axis[b].into(),
-                equal_aspect: true,
-                ..Panel::default()
-            };
+            let proj = |pts: &[[f64; 3]]| project(pts, a, b);
+            let mut p = Panel::projection(title, a, b);
             let (x, y) = proj(&pi);
             p.series.push(Series::line("", x, y).with_color(INITIAL).with_style(SeriesStyle::Dashed));
             let (x, y) = proj(&pc);

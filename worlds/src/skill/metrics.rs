@@ -35,7 +35,7 @@
 use super::check::{directed_hausdorff, ink_strokes, reach_in_order};
 use alfd_framework::error::{Error, ParamError, PluginError};
 use alfd_framework::evaluator::{Evaluator, EvaluatorFactory};
-use alfd_framework::figure::{ChartFigure, Figure, PALETTE, Panel, Series, SeriesStyle};
+use alfd_framework::figure::{ChartFigure, Figure, PALETTE, Panel, Series, SeriesStyle, project};
 use alfd_framework::metrics::{MetricInfo, MetricValue};
 use alfd_framework::oracle::Oracle;
 use alfd_framework::params::{Params, check};
@@ -402,37 +402,28 @@ pub fn figures(
     let Some(kin) = kin else { return figs };
     // End-effector paths: x–y (top view) and x–z (side view).
     let paths = |tr: &Trajectory| ee_path(kin, tr);
-    let proj = |pts: &[[f64; 3]], a: usize, b: usize| -> (Vec<f64>, Vec<f64>) {
-        (pts.iter().map(|p| p[a]).collect(), pts.iter().map(|p| p[b]).collect())
-    };
+
     let mut ee_panels = Vec::new();
     for (a, b, title) in [(0, 1, "top view (x-y)"), (0, 2, "side view (x-z)")] {
-        let axis = ["x (m)", "y (m)", "z (m)"];
-        let mut p = Panel {
-            title: title.into(),
-            x_label: axis[a].into(),
-            y_label: axis[b].into(),
-            equal_aspect: true,
-            ..Panel::default()
-        };
+        let mut p = Panel::projection(title, a, b);
         for (i, d) in demos.iter().enumerate() {
-            let (x, y) = proj(&paths(d), a, b);
+            let (x, y) = project(&paths(d), a, b);
             let label = if a == 0 && b == 1 { format!("demo {}", i + 1) } else { String::new() };
             p.series.push(Series::line(label, x, y).with_color(DEMO[i % DEMO.len()]));
         }
         if let Some(i) = ideal {
-            let (x, y) = proj(&paths(i), a, b);
+            let (x, y) = project(&paths(i), a, b);
             p.series.push(
                 Series::line(if b == 1 { "M_Std" } else { "" }, x, y).with_color(BLACK).with_style(SeriesStyle::Dashed),
             );
         }
         if let Some(m) = motion {
-            let (x, y) = proj(&paths(m), a, b);
+            let (x, y) = project(&paths(m), a, b);
             p.series.push(Series::line(if b == 1 { "model" } else { "" }, x, y).with_color(RED));
         }
         if let Some(keys) = truth.key_states.get(target) {
             let pts: Vec<[f64; 3]> = keys.iter().map(|k| k.position).collect();
-            let (x, y) = proj(&pts, a, b);
+            let (x, y) = project(&pts, a, b);
             p.series.push(Series::points(if b == 1 { "key states" } else { "" }, x, y).with_color(BLACK));
         }
         ee_panels.push(p);
