@@ -284,11 +284,20 @@ where
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| render_err(&c.name, x);
     root.fill(&WHITE).map_err(e)?;
     let (title_area, body) = root.split_vertically(40);
+    // the largest size up to 20 px at which the title fits the figure's width
+    let room = title_area.dim_in_pixel().0.saturating_sub(24);
+    let size = (11..=20)
+        .rev()
+        .find(|&s| {
+            let font = ("sans-serif", s).into_font().style(FontStyle::Bold).color(&BLACK);
+            title_area.estimate_text_size(&c.title, &font).is_ok_and(|(w, _)| w <= room)
+        })
+        .unwrap_or(11);
     title_area
         .draw(&Text::new(
             c.title.clone(),
             (12, 10),
-            ("sans-serif", 20).into_font().style(FontStyle::Bold).color(&BLACK),
+            ("sans-serif", size).into_font().style(FontStyle::Bold).color(&BLACK),
         ))
         .map_err(e)?;
     let cols = c.columns.clamp(1, c.panels.len().max(1));
