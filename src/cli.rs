@@ -6,6 +6,8 @@ use alfd_framework::config::ExperimentConfig;
 use alfd_framework::error::{ConfigError, Error};
 use alfd_framework::experiment::{self, RunOptions};
 use alfd_framework::registry::{PluginTable, Registry};
+use alfd_framework::report;
+use alfd_framework::suite::{self, Suite};
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
 use std::io::IsTerminal;
@@ -24,9 +26,9 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run an experiment and write its run folder.
+    /// Run an experiment (or a suite of them) and write its run folder.
     Run {
-        /// The experiment config (TOML).
+        /// The experiment config (TOML); one with `[[suite]]` tables runs each member.
         config: PathBuf,
         /// Run folder (default: `runs/<experiment name>`).
         #[arg(long)]
@@ -70,7 +72,7 @@ pub enum Command {
     },
     /// Rebuild summary.md and the plots of a run folder from its metrics.csv.
     Report {
-        /// The run folder.
+        /// The run folder (a suite's folder rebuilds every member).
         dir: PathBuf,
     },
 }
@@ -112,14 +114,21 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             if let Some(s) = scale {
                 set.insert(0, format!("scale=\"{s}\""));
             }
-            let cfg = ExperimentConfig::load(&config, &set)?;
-            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
             let progress = !quiet && std::io::stderr().is_terminal();
             let started = std::time::Instant::now();
-            let outcome = experiment::run(&cfg, registry, &RunOptions { out, force, progress })?;
+            let (dir, summary) = if let Some(suite) = Suite::load(&config, &set)? {
+                let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&suite.name));
+                let outcome = suite.run(registry, &RunOptions { out, force, progress })?;
+                (outcome.dir, outcome.summary)
+            } else {
+                let cfg = ExperimentConfig::load(&config, &set)?;
+                let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
+                let outcome = experiment::run(&cfg, registry, &RunOptions { out, force, progress })?;
+                (outcome.dir, outcome.summary)
+            };
             if !quiet {
-                println!("{}", outcome.summary);
-                eprintln!("wrote {} in {:.1} s", outcome.dir.display(), started.elapsed().as_secs_f64());
+                println!("{summary}");
+                eprintln!("wrote {} in {:.1} s", dir.display(), started.elapsed().as_secs_f64());
             }
             Ok(())
         }
@@ -127,19 +136,27 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             if let Some(s) = scale {
                 set.insert(0, format!("scale=\"{s}\""));
             }
+            let print = |resolved: &experiment::ResolvedConfig, what: &str| -> Result<(), Error> {
+                let text = toml::to_string(&resolved.config)
+                    .map_err(|e| ConfigError::Usage(format!("cannot print config: {e}")))?;
+                println!("# {what}: valid ({} domain); every default filled in\n{text}", resolved.domain);
+                Ok(())
+            };
+            if let Some(suite) = Suite::load(&config, &set)? {
+                for (m, resolved) in suite.members.iter().zip(suite.validate(registry)?) {
+                    print(&resolved, &format!("{} suite member {}", config.display(), m.name))?;
+                }
+                return Ok(());
+            }
             let cfg = ExperimentConfig::load(&config, &set)?;
-            let resolved = experiment::validate(&cfg, registry)?;
-            let text = toml::to_string(&resolved.config)
-                .map_err(|e| ConfigError::Usage(format!("cannot print config: {e}")))?;
-            println!("# {}: valid ({} domain); every default filled in\n{text}", config.display(), resolved.domain);
-            Ok(())
+            print(&experiment::validate(&cfg, registry)?, &config.display().to_string())
         }
         Command::Plugins { markdown } => {
             print!("{}", if markdown { plugins_markdown(registry) } else { plugins_text(registry) });
             Ok(())
         }
         Command::Report { dir } => {
-            let summary = alfd_framework::report::rebuild(&dir)?;
+            let summary = if suite::is_suite_dir(&dir) { suite::rebuild(&dir)? } else { report::rebuild(&dir)? };
             println!("{summary}");
             Ok(())
         }

@@ -298,14 +298,20 @@ impl ExperimentConfig {
     /// assignments again (so that they win over the scale).
     pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Self, ConfigError> {
         let syntax = |message: String| ConfigError::Syntax { file: file.into(), message };
-        let mut table: toml::Table = toml::from_str(text).map_err(|e| syntax(e.to_string()))?;
-        let has_scale = |t: &toml::Table| t.get("scale").and_then(toml::Value::as_str).is_some_and(|s| !s.is_empty());
+        let table: toml::Table = toml::from_str(text).map_err(|e| syntax(e.to_string()))?;
         if overrides.is_empty() && !has_scale(&table) {
             // Parsing the text itself keeps line and column in messages.
             let cfg: Self = toml::from_str(text).map_err(|e| syntax(e.to_string()))?;
             cfg.check()?;
             return Ok(cfg);
         }
+        Self::from_table(table, file, overrides)
+    }
+
+    /// Builds a config from an already parsed TOML table, with overrides
+    /// applied as in [`ExperimentConfig::parse`] (`file` names it in messages).
+    pub fn from_table(mut table: toml::Table, file: &str, overrides: &[String]) -> Result<Self, ConfigError> {
+        let syntax = |message: String| ConfigError::Syntax { file: file.into(), message };
         for o in overrides {
             apply_override(&mut table, o)?;
         }
@@ -440,6 +446,10 @@ impl ExperimentConfig {
     }
 }
 
+fn has_scale(t: &toml::Table) -> bool {
+    t.get("scale").and_then(toml::Value::as_str).is_some_and(|s| !s.is_empty())
+}
+
 /// Applies the entries of `scales.<scale>` to `table` (see
 /// [`ExperimentConfig::scales`]).
 fn apply_scale(table: &mut toml::Table) -> Result<(), ConfigError> {
@@ -473,7 +483,7 @@ fn apply_scale(table: &mut toml::Table) -> Result<(), ConfigError> {
 }
 
 /// "arms[1].rounds" -> ["arms", "1", "rounds"]
-fn key_parts(key: &str) -> Vec<String> {
+pub(crate) fn key_parts(key: &str) -> Vec<String> {
     key.trim().replace('[', ".").replace(']', "").split('.').filter(|s| !s.is_empty()).map(String::from).collect()
 }
 
@@ -495,7 +505,7 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), C
     apply_rest(table, &parts, value).map_err(usage)
 }
 
-fn apply_rest(table: &mut toml::Table, parts: &[String], value: toml::Value) -> Result<(), String> {
+pub(crate) fn apply_rest(table: &mut toml::Table, parts: &[String], value: toml::Value) -> Result<(), String> {
     let (first, rest) = parts.split_first().ok_or("empty key")?;
     if rest.is_empty() {
         table.insert(first.clone(), value);

@@ -85,6 +85,16 @@ pub enum ConfigError {
     /// A command-line problem (bad `--set`, run folder exists, ...).
     #[error("{0}")]
     Usage(String),
+    /// An error in one experiment of a suite (`[[suite]]` entry `index`).
+    #[error("suite[{index}] ({member}): {source}")]
+    InMember {
+        /// Position of the entry in `[[suite]]`.
+        index: usize,
+        /// The member's name.
+        member: String,
+        /// The error in the member's merged config.
+        source: Box<ConfigError>,
+    },
 }
 
 impl ConfigError {

@@ -37,6 +37,7 @@ pub mod report;
 pub mod rng;
 pub mod skill;
 pub mod stats;
+pub mod suite;
 pub mod test_utils;
 pub mod world;
 

@@ -40,6 +40,12 @@ impl RunDir {
         Ok(Self { target: target.to_path_buf(), staging, force, committed: false })
     }
 
+    /// Where the folder is being written (the hidden staging folder) until
+    /// [`RunDir::commit`] moves it into place.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
     /// Writes `bytes` to `relative` inside the run folder (parents created).
     pub fn write(&self, relative: &str, bytes: &[u8]) -> Result<(), Error> {
         let path = self.staging.join(relative);

@@ -210,3 +210,59 @@ fn report_rebuilds_summary_byte_for_byte() {
     assert_eq!(std::fs::read(out.join("summary.md")).unwrap(), before);
     assert_eq!(std::fs::read(out.join("plots/learning_curve.png")).unwrap(), png_before);
 }
+
+#[test]
+fn a_suite_runs_its_members_as_separate_experiments_and_report_rebuilds_it() {
+    let d = tempfile::tempdir().unwrap();
+    let suite = format!(
+        "{TINY_NAV}\n[[suite]]\nname = \"smaller\"\n\"world.size\" = 48\ndescription = \"on 48 x 48\"\n\n\
+         [[suite]]\nname = \"plain\"\n"
+    );
+    let cfg = write_config(d.path(), "suite.toml", &suite);
+    let out = d.path().join("suite");
+    let (code, _, err) = outcome(&alfd(&["run", &cfg, "-q", "--out", out.to_str().unwrap()]));
+    assert_eq!(code, 0, "{err}");
+    for f in ["suite.json", "summary.md", "smaller/metrics.csv", "plain/metrics.csv", "plain/summary.md"] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    // each member is exactly the base experiment with its overrides
+    let alone = run_tiny(d.path(), "alone", &["world.size=48"]);
+    assert_eq!(
+        std::fs::read(out.join("smaller/metrics.csv")).unwrap(),
+        std::fs::read(alone.join("metrics.csv")).unwrap()
+    );
+    let plain = run_tiny(d.path(), "plain_alone", &[]);
+    assert_eq!(
+        std::fs::read(out.join("plain/metrics.csv")).unwrap(),
+        std::fs::read(plain.join("metrics.csv")).unwrap()
+    );
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.starts_with("# tiny\n"), "{summary}");
+    assert!(summary.contains("- [`smaller/`](smaller/summary.md): on 48 x 48\n"), "{summary}");
+    assert!(summary.contains("\n## smaller\n") && summary.contains("\n## plain\n"), "{summary}");
+    assert!(summary.contains("\n### Final round\n"), "{summary}");
+    // report rebuilds the members and the suite summary byte for byte
+    let before = files(&out);
+    std::fs::remove_file(out.join("summary.md")).unwrap();
+    std::fs::remove_file(out.join("plain/summary.md")).unwrap();
+    std::fs::remove_dir_all(out.join("smaller/plots")).unwrap();
+    let (code, _, err) = outcome(&alfd(&["report", out.to_str().unwrap()]));
+    assert_eq!(code, 0, "{err}");
+    assert!(files(&out) == before, "report did not rebuild the suite folder byte for byte");
+}
+
+#[test]
+fn a_bad_suite_member_is_named_and_nothing_is_written() {
+    let d = tempfile::tempdir().unwrap();
+    let suite = format!(
+        "{TINY_NAV}\n[[suite]]\nname = \"ok\"\n\n[[suite]]\nname = \"bad\"\n\"arms[0].strategy.kind\" = \"nope\"\n"
+    );
+    let cfg = write_config(d.path(), "suite.toml", &suite);
+    let out = d.path().join("suite");
+    let (code, _, err) = outcome(&alfd(&["run", &cfg, "-q", "--out", out.to_str().unwrap()]));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("suite[1] (bad): arms[0].strategy: unknown strategy kind \"nope\""), "{err}");
+    assert!(err.contains("expert-choice"), "the registered kinds are listed: {err}");
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1, "only the config file is left");
+}

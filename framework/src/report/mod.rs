@@ -353,8 +353,8 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
 type Side<'a> = (&'a str, &'a [usize], &'a [usize], &'a [usize]);
 
 /// "a is better at 10, 20 examples (p < 0.01 at 20); no significant
-/// difference at 2, 5 (paired t-test). Lower variance (Pitman–Morgan,
-/// p < 0.05): a at 20."
+/// difference at 2, 5 (paired t-test). Lower variance at the 5 % level
+/// (Pitman–Morgan): a at 20."
 fn comparison_sentence(a: Side<'_>, b: Side<'_>, same: &[usize]) -> String {
     let mut parts = Vec::new();
     for (name, better, strong, _) in [a, b] {
@@ -374,11 +374,11 @@ fn comparison_sentence(a: Side<'_>, b: Side<'_>, same: &[usize]) -> String {
         .map(|(name, _, _, less)| format!("{name} at {}", list(less)))
         .collect();
     let var = if var.is_empty() {
-        "Variances do not differ significantly (Pitman–Morgan, p < 0.05).".to_string()
+        "Variances do not differ at the 5 % level (Pitman–Morgan).".to_string()
     } else {
-        format!("Lower variance (Pitman–Morgan, p < 0.05): {}.", var.join("; "))
+        format!("Lower variance at the 5 % level (Pitman–Morgan): {}.", var.join("; "))
     };
-    format!("- **{} vs {}** (paired t-test, p < 0.05): {}. {var}", a.0, b.0, parts.join("; "))
+    format!("- **{} vs {}** (paired t-test at the 5 % level): {}. {var}", a.0, b.0, parts.join("; "))
 }
 
 fn dedup_reps(rows: &[&&Measurement], f: impl Fn(&Measurement) -> f64) -> Vec<f64> {
@@ -560,7 +560,7 @@ mod tests {
         // a is lower than b by exactly 1 in every repetition: significant everywhere
         assert!(
             s.contains(
-                "**a vs b** (paired t-test, p < 0.05): a is better at 0, 5, 10 examples (p < 0.01 at 0, 5, 10)."
+                "**a vs b** (paired t-test at the 5 % level): a is better at 0, 5, 10 examples (p < 0.01 at 0, 5, 10)."
             ),
             "{s}"
         );
@@ -623,8 +623,8 @@ mod tests {
         let s = comparison_sentence(("a", &[10], &[], &[]), ("b", &[], &[], &[10]), &[2, 5]);
         assert_eq!(
             s,
-            "- **a vs b** (paired t-test, p < 0.05): a is better at 10 examples; no significant difference at 2, 5. \
-             Lower variance (Pitman–Morgan, p < 0.05): b at 10."
+            "- **a vs b** (paired t-test at the 5 % level): a is better at 10 examples; no significant difference at 2, 5. \
+             Lower variance at the 5 % level (Pitman–Morgan): b at 10."
         );
         let s = comparison_sentence(("a", &[], &[], &[]), ("b", &[], &[], &[]), &[2, 5]);
         assert!(s.contains("no significant difference at any size (2, 5 examples)"), "{s}");

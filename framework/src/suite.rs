@@ -1,0 +1,349 @@
+//! Suites: several experiments from one config file.
+//!
+//! A config with `[[suite]]` tables is a suite. Everything outside them is a
+//! shared base experiment; each `[[suite]]` entry names one member and
+//! overrides base keys in `--set` syntax (like a `[scales.NAME]` table):
+//!
+//! ```toml
+//! name = "skill_tables"
+//! seed = 2019
+//! repetitions = 5
+//! [world]
+//! kind = "baxter-pick-place-varying"
+//! # ... learner, evaluation, [[arms]] shared by every member ...
+//!
+//! [[suite]]
+//! name = "pick_place_fixed"
+//! description = "fixed box positions"
+//! "world.kind" = "baxter-pick-place"
+//!
+//! [[suite]]
+//! name = "write_412"
+//! world = { kind = "baxter-write", text = "412" }
+//! ```
+//!
+//! A member's config is the base with its entries applied, then the
+//! command line's `--set` and `--scale` exactly as for a single experiment
+//! (so `--scale small` shrinks every member). `alfd run` validates every
+//! member before running any, runs them in order into `OUT/<member>/` (each
+//! a complete run folder) and writes `OUT/summary.md` (the members'
+//! summaries one after the other, under a list of the members) and
+//! `OUT/suite.json`. Like a run folder, `OUT` appears only when every member
+//! has finished. `alfd report OUT` rebuilds every member and the summary.
+
+use crate::config::{ExperimentConfig, apply_rest, key_parts};
+use crate::error::{ConfigError, DataError, Error};
+use crate::experiment::{self, RunOptions, RunOutcome};
+use crate::output::{RunDir, write_atomic};
+use crate::registry::Registry;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// A parsed suite: its name, description and fully merged member configs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Suite {
+    /// The suite's name (default: the file stem); names the run folder.
+    pub name: String,
+    /// Free text for the summary.
+    pub description: String,
+    /// The members, in file order; each config's `name` is the member's.
+    pub members: Vec<ExperimentConfig>,
+}
+
+/// What `suite.json` records: enough to rebuild the summary.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct SuiteManifest {
+    alfd_version: String,
+    name: String,
+    description: String,
+    members: Vec<SuiteMember>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct SuiteMember {
+    name: String,
+    description: String,
+}
+
+/// What a finished suite produced.
+#[derive(Debug, Clone)]
+pub struct SuiteOutcome {
+    /// The suite's folder.
+    pub dir: std::path::PathBuf,
+    /// The text of its `summary.md`.
+    pub summary: String,
+    /// Each member's outcome (its `dir` is where it was written before the
+    /// suite folder was moved into place).
+    pub members: Vec<RunOutcome>,
+}
+
+impl Suite {
+    /// Reads `path`; `Ok(None)` if it has no `[[suite]]` tables (a single
+    /// experiment: use [`ExperimentConfig::load`]).
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Option<Self>, ConfigError> {
+        let file = path.display().to_string();
+        let text =
+            std::fs::read_to_string(path).map_err(|e| ConfigError::Usage(format!("{file}: cannot read: {e}")))?;
+        let stem = path.file_stem().map_or_else(|| "suite".into(), |s| s.to_string_lossy().into_owned());
+        Self::parse(&text, &file, &stem, overrides)
+    }
+
+    /// Parses TOML text (`file` names it in messages; `stem` is the default
+    /// name); `Ok(None)` if it is not a suite.
+    pub fn parse(text: &str, file: &str, stem: &str, overrides: &[String]) -> Result<Option<Self>, ConfigError> {
+        let mut base: toml::Table =
+            toml::from_str(text).map_err(|e| ConfigError::Syntax { file: file.into(), message: e.to_string() })?;
+        let Some(entries) = base.remove("suite") else { return Ok(None) };
+        let invalid = |key: String, value: String, allowed: &str| ConfigError::InvalidValue {
+            key,
+            value,
+            allowed: allowed.into(),
+        };
+        let entries = match entries {
+            toml::Value::Array(a) if !a.is_empty() => a,
+            other => {
+                return Err(invalid("suite".into(), other.to_string(), "one or more [[suite]] tables"));
+            }
+        };
+        let name = match base.get("name") {
+            Some(toml::Value::String(s)) if !s.is_empty() => s.clone(),
+            _ => stem.to_string(),
+        };
+        let description = base.get("description").and_then(toml::Value::as_str).unwrap_or_default().to_string();
+        let mut members = Vec::with_capacity(entries.len());
+        let mut seen = std::collections::BTreeSet::new();
+        for (index, entry) in entries.into_iter().enumerate() {
+            let toml::Value::Table(mut entry) = entry else {
+                return Err(invalid(format!("suite[{index}]"), entry.to_string(), "a [[suite]] table"));
+            };
+            let member = match entry.remove("name") {
+                Some(toml::Value::String(s))
+                    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') =>
+                {
+                    s
+                }
+                other => {
+                    return Err(invalid(
+                        format!("suite[{index}].name"),
+                        other.map_or_else(|| "nothing".into(), |v| v.to_string()),
+                        "a non-empty name of letters, digits, '-' and '_' (it names the member's folder)",
+                    ));
+                }
+            };
+            if !seen.insert(member.clone()) {
+                return Err(invalid(
+                    format!("suite[{index}].name"),
+                    format!("\"{member}\""),
+                    "a name no other member has",
+                ));
+            }
+            let mut table = base.clone();
+            table.insert("name".into(), toml::Value::String(member.clone()));
+            for (key, value) in entry {
+                let parts = key_parts(&key);
+                if parts.is_empty() || ["suite", "scale", "scales"].contains(&parts[0].as_str()) {
+                    return Err(invalid(
+                        format!("suite[{index}].\"{key}\""),
+                        value.to_string(),
+                        "a config key other than name / suite / scale / scales",
+                    ));
+                }
+                apply_rest(&mut table, &parts, value)
+                    .map_err(|m| ConfigError::Usage(format!("suite[{index}]: {key}: {m}")))?;
+            }
+            let cfg = ExperimentConfig::from_table(table, file, overrides).map_err(|e| ConfigError::InMember {
+                index,
+                member: member.clone(),
+                source: Box::new(e),
+            })?;
+            members.push(cfg);
+        }
+        Ok(Some(Self { name, description, members }))
+    }
+
+    /// Validates (resolves) every member; the first error names its member.
+    pub fn validate(&self, registry: &Registry) -> Result<Vec<experiment::ResolvedConfig>, ConfigError> {
+        self.members
+            .iter()
+            .enumerate()
+            .map(|(index, m)| {
+                experiment::validate(m, registry).map_err(|e| ConfigError::InMember {
+                    index,
+                    member: m.name.clone(),
+                    source: Box::new(e),
+                })
+            })
+            .collect()
+    }
+
+    /// Runs every member (after validating them all) and writes the suite
+    /// folder `options.out` atomically.
+    pub fn run(&self, registry: &Registry, options: &RunOptions) -> Result<SuiteOutcome, Error> {
+        self.validate(registry)?;
+        let dir = RunDir::create(&options.out, options.force)?;
+        let mut outcomes = Vec::with_capacity(self.members.len());
+        for m in &self.members {
+            let out = dir.path().join(&m.name);
+            outcomes.push(experiment::run(m, registry, &RunOptions { out, force: false, progress: options.progress })?);
+        }
+        let manifest = SuiteManifest {
+            alfd_version: env!("CARGO_PKG_VERSION").into(),
+            name: self.name.clone(),
+            description: self.description.clone(),
+            members: self
+                .members
+                .iter()
+                .map(|m| SuiteMember { name: m.name.clone(), description: m.description.clone() })
+                .collect(),
+        };
+        let json = serde_json::to_string_pretty(&manifest)
+            .map_err(|e| Error::Render { name: "suite.json".into(), message: e.to_string() })?;
+        dir.write("suite.json", json.as_bytes())?;
+        let texts: Vec<&str> = outcomes.iter().map(|o| o.summary.as_str()).collect();
+        let summary = summary_markdown(&manifest, &texts);
+        dir.write("summary.md", summary.as_bytes())?;
+        let out = dir.commit()?;
+        Ok(SuiteOutcome { dir: out, summary, members: outcomes })
+    }
+}
+
+/// Whether `dir` is a suite folder (it has `suite.json`).
+pub fn is_suite_dir(dir: &Path) -> bool {
+    dir.join("suite.json").is_file()
+}
+
+/// Rebuilds every member of suite folder `dir` (see
+/// [`report::rebuild`](crate::report::rebuild)) and its `summary.md`;
+/// returns the summary text.
+pub fn rebuild(dir: &Path) -> Result<String, Error> {
+    let path = dir.join("suite.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let manifest: SuiteManifest = serde_json::from_str(&text)
+        .map_err(|e| Error::Data(DataError::Read { file: path.clone(), message: e.to_string() }))?;
+    let mut texts = Vec::with_capacity(manifest.members.len());
+    for m in &manifest.members {
+        texts.push(crate::report::rebuild(&dir.join(&m.name))?);
+    }
+    let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
+    let summary = summary_markdown(&manifest, &refs);
+    write_atomic(&dir.join("summary.md"), summary.as_bytes())?;
+    Ok(summary)
+}
+
+/// The suite's summary: a list of the members, then each member's summary
+/// with its headings one level down.
+fn summary_markdown(manifest: &SuiteManifest, member_summaries: &[&str]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}\n", manifest.name);
+    if !manifest.description.trim().is_empty() {
+        let _ = writeln!(s, "{}\n", manifest.description.trim());
+    }
+    let _ = writeln!(
+        s,
+        "A suite of {} experiments; each has its own run folder (metrics.csv, plots, maps, summary.md):\n",
+        manifest.members.len()
+    );
+    for m in &manifest.members {
+        let _ = writeln!(s, "- [`{0}/`]({0}/summary.md): {1}", m.name, m.description.trim());
+    }
+    for text in member_summaries {
+        s.push('\n');
+        for line in text.lines() {
+            if line.starts_with('#') {
+                s.push('#');
+            }
+            s.push_str(line);
+            s.push('\n');
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = r#"
+name = "both"
+description = "two sizes"
+seed = 3
+[world]
+kind = "synthetic-terrain"
+size = 64
+[[arms]]
+name = "a"
+[arms.strategy]
+kind = "random"
+[scales.small]
+"world.size" = 16
+"#;
+
+    fn parse(extra: &str, overrides: &[String]) -> Result<Option<Suite>, ConfigError> {
+        Suite::parse(&format!("{BASE}{extra}"), "t.toml", "t", overrides)
+    }
+
+    #[test]
+    fn a_config_without_suite_tables_is_not_a_suite() {
+        assert_eq!(parse("", &[]).unwrap(), None);
+    }
+
+    #[test]
+    fn members_override_the_base_and_the_command_line_overrides_members() {
+        let extra = r#"
+[[suite]]
+name = "big"
+"world.size" = 128
+description = "the big one"
+[[suite]]
+name = "plain"
+"#;
+        let s = parse(extra, &[]).unwrap().unwrap();
+        assert_eq!((s.name.as_str(), s.description.as_str()), ("both", "two sizes"));
+        let names: Vec<&str> = s.members.iter().map(|m| m.name.as_str()).collect();
+        assert_eq!(names, ["big", "plain"]);
+        assert_eq!(s.members[0].world.table().get("size").and_then(toml::Value::as_integer), Some(128));
+        assert_eq!(s.members[0].description, "the big one");
+        assert_eq!(s.members[1].world.table().get("size").and_then(toml::Value::as_integer), Some(64));
+        assert_eq!(s.members[1].description, "two sizes");
+        // --set and --scale apply to every member, after its own entries
+        let s = parse(extra, &["seed=9".into()]).unwrap().unwrap();
+        assert!(s.members.iter().all(|m| m.seed == 9));
+        let s = parse(extra, &["scale=small".into()]).unwrap().unwrap();
+        assert!(s.members.iter().all(|m| m.world.table().get("size").and_then(toml::Value::as_integer) == Some(16)));
+    }
+
+    #[test]
+    fn bad_members_name_their_entry() {
+        let err = parse("[[suite]]\nname = \"x y\"\n", &[]).unwrap_err().to_string();
+        assert!(err.contains("suite[0].name") && err.contains("\"x y\""), "{err}");
+        let err = parse("[[suite]]\nname = \"a\"\n[[suite]]\nname = \"a\"\n", &[]).unwrap_err().to_string();
+        assert!(err.contains("suite[1].name") && err.contains("no other member"), "{err}");
+        let err = parse("[[suite]]\n", &[]).unwrap_err().to_string();
+        assert!(err.contains("suite[0].name") && err.contains("nothing"), "{err}");
+        let err = parse("[[suite]]\nname = \"a\"\nscale = \"small\"\n", &[]).unwrap_err().to_string();
+        assert!(err.contains("suite[0].\"scale\""), "{err}");
+        let err =
+            parse("[[suite]]\nname = \"a\"\n[[suite]]\nname = \"b\"\nrepetitions = 0\n", &[]).unwrap_err().to_string();
+        assert!(err.starts_with("suite[1] (b): repetitions: must be at least 1"), "{err}");
+        let err = parse("suite = 3\n", &[]).unwrap_err().to_string();
+        assert!(err.contains("suite: must be one or more [[suite]] tables"), "{err}");
+    }
+
+    #[test]
+    fn summary_lists_members_and_demotes_their_headings() {
+        let manifest = SuiteManifest {
+            alfd_version: "0".into(),
+            name: "s".into(),
+            description: "d".into(),
+            members: vec![
+                SuiteMember { name: "m1".into(), description: "one".into() },
+                SuiteMember { name: "m2".into(), description: "two".into() },
+            ],
+        };
+        let s = summary_markdown(&manifest, &["# m1\n\ntext\n## Final round\n", "# m2\n"]);
+        assert!(s.starts_with("# s\n\nd\n\nA suite of 2 experiments"), "{s}");
+        assert!(s.contains("- [`m1/`](m1/summary.md): one\n- [`m2/`](m2/summary.md): two\n"), "{s}");
+        assert!(s.contains("\n## m1\n\ntext\n### Final round\n\n## m2\n"), "{s}");
+    }
+}
