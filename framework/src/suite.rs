@@ -326,7 +326,7 @@ name = "plain"
         let err =
             parse("[[suite]]\nname = \"a\"\n[[suite]]\nname = \"b\"\nrepetitions = 0\n", &[]).unwrap_err().to_string();
         assert!(err.starts_with("suite[1] (b): repetitions: must be at least 1"), "{err}");
-        let err = parse("suite = 3\n", &[]).unwrap_err().to_string();
+        let err = Suite::parse(&format!("suite = 3\n{BASE}"), "t.toml", "t", &[]).unwrap_err().to_string();
         assert!(err.contains("suite: must be one or more [[suite]] tables"), "{err}");
     }
 

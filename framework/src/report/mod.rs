@@ -628,7 +628,7 @@ mod tests {
         );
         let s = comparison_sentence(("a", &[], &[], &[]), ("b", &[], &[], &[]), &[2, 5]);
         assert!(s.contains("no significant difference at any size (2, 5 examples)"), "{s}");
-        assert!(s.contains("Variances do not differ significantly"), "{s}");
+        assert!(s.contains("Variances do not differ at the 5 % level"), "{s}");
     }
 
     #[test]
