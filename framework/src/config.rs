@@ -343,8 +343,7 @@ impl ExperimentConfig {
         }
         let mut seen = std::collections::BTreeSet::new();
         for (i, a) in self.arms.iter().enumerate() {
-            let ok = !a.name.is_empty() && a.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-            if !ok {
+            if !is_folder_name(&a.name) {
                 return Err(invalid(
                     format!("arms[{i}].name"),
                     format!("\"{}\"", a.name),
@@ -467,23 +466,39 @@ fn apply_scale(table: &mut toml::Table) -> Result<(), ConfigError> {
             },
         });
     };
+    apply_entries(table, entries, &format!("scales.{name}"), &["scale", "scales"])
+}
+
+/// Applies a table of overrides in `--set` key syntax (`"world.size" = 128`)
+/// to `table`; `at` names the entries' table in messages, and keys starting
+/// with one of `reserved` are refused.
+pub(crate) fn apply_entries(
+    table: &mut toml::Table,
+    entries: &toml::Table,
+    at: &str,
+    reserved: &[&str],
+) -> Result<(), ConfigError> {
     for (key, value) in entries {
         let parts = key_parts(key);
-        if parts.is_empty() || parts[0] == "scale" || parts[0] == "scales" {
+        if parts.is_empty() || reserved.contains(&parts[0].as_str()) {
             return Err(ConfigError::InvalidValue {
-                key: format!("scales.{name}.\"{key}\""),
+                key: format!("{at}.\"{key}\""),
                 value: value.to_string(),
-                allowed: "a config key other than scale / scales".into(),
+                allowed: format!("a config key other than {}", reserved.join(" / ")),
             });
         }
-        apply_rest(table, &parts, value.clone())
-            .map_err(|m| ConfigError::Usage(format!("scales.{name}: {key}: {m}")))?;
+        apply_rest(table, &parts, value.clone()).map_err(|m| ConfigError::Usage(format!("{at}: {key}: {m}")))?;
     }
     Ok(())
 }
 
+/// A name that can name a folder: non-empty, letters, digits, '-' and '_'.
+pub(crate) fn is_folder_name(s: &str) -> bool {
+    !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+}
+
 /// "arms[1].rounds" -> ["arms", "1", "rounds"]
-pub(crate) fn key_parts(key: &str) -> Vec<String> {
+fn key_parts(key: &str) -> Vec<String> {
     key.trim().replace('[', ".").replace(']', "").split('.').filter(|s| !s.is_empty()).map(String::from).collect()
 }
 
@@ -505,7 +520,7 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), C
     apply_rest(table, &parts, value).map_err(usage)
 }
 
-pub(crate) fn apply_rest(table: &mut toml::Table, parts: &[String], value: toml::Value) -> Result<(), String> {
+fn apply_rest(table: &mut toml::Table, parts: &[String], value: toml::Value) -> Result<(), String> {
     let (first, rest) = parts.split_first().ok_or("empty key")?;
     if rest.is_empty() {
         table.insert(first.clone(), value);

@@ -31,7 +31,7 @@
 //! `OUT/suite.json`. Like a run folder, `OUT` appears only when every member
 //! has finished. `alfd report OUT` rebuilds every member and the summary.
 
-use crate::config::{ExperimentConfig, apply_rest, key_parts};
+use crate::config::{ExperimentConfig, apply_entries, is_folder_name};
 use crate::error::{ConfigError, DataError, Error};
 use crate::experiment::{self, RunOptions, RunOutcome};
 use crate::output::{RunDir, write_atomic};
@@ -73,8 +73,7 @@ pub struct SuiteOutcome {
     pub dir: std::path::PathBuf,
     /// The text of its `summary.md`.
     pub summary: String,
-    /// Each member's outcome (its `dir` is where it was written before the
-    /// suite folder was moved into place).
+    /// Each member's outcome (its `dir` inside the suite's folder).
     pub members: Vec<RunOutcome>,
 }
 
@@ -118,11 +117,7 @@ impl Suite {
                 return Err(invalid(format!("suite[{index}]"), entry.to_string(), "a [[suite]] table"));
             };
             let member = match entry.remove("name") {
-                Some(toml::Value::String(s))
-                    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') =>
-                {
-                    s
-                }
+                Some(toml::Value::String(s)) if is_folder_name(&s) => s,
                 other => {
                     return Err(invalid(
                         format!("suite[{index}].name"),
@@ -140,18 +135,7 @@ impl Suite {
             }
             let mut table = base.clone();
             table.insert("name".into(), toml::Value::String(member.clone()));
-            for (key, value) in entry {
-                let parts = key_parts(&key);
-                if parts.is_empty() || ["suite", "scale", "scales"].contains(&parts[0].as_str()) {
-                    return Err(invalid(
-                        format!("suite[{index}].\"{key}\""),
-                        value.to_string(),
-                        "a config key other than name / suite / scale / scales",
-                    ));
-                }
-                apply_rest(&mut table, &parts, value)
-                    .map_err(|m| ConfigError::Usage(format!("suite[{index}]: {key}: {m}")))?;
-            }
+            apply_entries(&mut table, &entry, &format!("suite[{index}]"), &["suite", "scale", "scales"])?;
             let cfg = ExperimentConfig::from_table(table, file, overrides).map_err(|e| ConfigError::InMember {
                 index,
                 member: member.clone(),
@@ -204,6 +188,9 @@ impl Suite {
         let summary = summary_markdown(&manifest, &texts);
         dir.write("summary.md", summary.as_bytes())?;
         let out = dir.commit()?;
+        for (o, m) in outcomes.iter_mut().zip(&self.members) {
+            o.dir = out.join(&m.name);
+        }
         Ok(SuiteOutcome { dir: out, summary, members: outcomes })
     }
 }
