@@ -46,9 +46,13 @@ pub enum Command {
             help = "Override a config key, e.g. --set world.size=128 --set arms[0].rounds=2"
         )]
         set: Vec<String>,
-        /// Replace an existing run folder.
+        /// Replace an existing run folder, or discard an interrupted run of it.
         #[arg(long)]
         force: bool,
+        /// Continue an interrupted run of this folder (same config) from the
+        /// work it finished; the output is the same as an uninterrupted run's.
+        #[arg(long)]
+        resume: bool,
         /// No progress bars, no summary on stdout.
         #[arg(long, short)]
         quiet: bool,
@@ -107,7 +111,7 @@ where
 
 fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
     match command {
-        Command::Run { config, out, seed, scale, mut set, force, quiet } => {
+        Command::Run { config, out, seed, scale, mut set, force, resume, quiet } => {
             if let Some(s) = seed {
                 set.push(format!("seed={s}"));
             }
@@ -116,19 +120,25 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             }
             let progress = !quiet && std::io::stderr().is_terminal();
             let started = std::time::Instant::now();
-            let (dir, summary) = if let Some(suite) = Suite::load(&config, &set)? {
+            let (dir, summary, resumed) = if let Some(suite) = Suite::load(&config, &set)? {
                 let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&suite.name));
-                let outcome = suite.run(registry, &RunOptions { out, force, progress })?;
-                (outcome.dir, outcome.summary)
+                let outcome = suite.run(registry, &RunOptions { out, force, resume, progress })?;
+                let resumed = outcome.members.iter().map(|m| m.resumed).sum();
+                (outcome.dir, outcome.summary, resumed)
             } else {
                 let cfg = ExperimentConfig::load(&config, &set)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
-                let outcome = experiment::run(&cfg, registry, &RunOptions { out, force, progress })?;
-                (outcome.dir, outcome.summary)
+                let outcome = experiment::run(&cfg, registry, &RunOptions { out, force, resume, progress })?;
+                (outcome.dir, outcome.summary, outcome.resumed)
             };
             if !quiet {
                 println!("{summary}");
-                eprintln!("wrote {} in {:.1} s", dir.display(), started.elapsed().as_secs_f64());
+                let reused = if resumed > 0 {
+                    format!(" (resumed: {resumed} finished units of the interrupted run reused)")
+                } else {
+                    String::new()
+                };
+                eprintln!("wrote {} in {:.1} s{reused}", dir.display(), started.elapsed().as_secs_f64());
             }
             Ok(())
         }

@@ -23,3 +23,6 @@ mod skill;
 // The navigation strategies on the paper's worked examples (Figs. 4, 5), checked against the hidden truth.
 #[path = "integration/strategies.rs"]
 mod strategies;
+// Interrupted runs and suites: `--resume` reuses the finished work and writes the same files.
+#[path = "integration/resume.rs"]
+mod resume;

@@ -20,7 +20,7 @@ use crate::learner::Learner;
 use crate::metrics::{Measurement, MetricInfo, MetricValue};
 use crate::nav::Navigation;
 use crate::oracle::Oracle;
-use crate::output::RunDir;
+use crate::output::{DirOptions, RunDir};
 use crate::query::{QueryContext, QueryStrategy};
 use crate::registry::Registry;
 use crate::report::{self, RunMeta};
@@ -29,7 +29,8 @@ use crate::skill::Skill;
 use crate::world::Scene;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
@@ -38,8 +39,11 @@ use std::sync::{Arc, Mutex};
 pub struct RunOptions {
     /// The run folder to create.
     pub out: PathBuf,
-    /// Replace an existing run folder.
+    /// Replace an existing run folder (or discard an interrupted one).
     pub force: bool,
+    /// Continue an interrupted run of the same configuration from the units
+    /// it finished (see [`crate::output`]); the output is the same.
+    pub resume: bool,
     /// Draw progress bars on stderr.
     pub progress: bool,
 }
@@ -53,6 +57,8 @@ pub struct RunOutcome {
     pub summary: String,
     /// Every measurement (also in `metrics.csv`).
     pub measurements: Vec<Measurement>,
+    /// Finished units reloaded from an interrupted run (0 for a fresh run).
+    pub resumed: usize,
 }
 
 /// A config with every plugin table resolved (defaults filled in, validated).
@@ -281,7 +287,11 @@ fn run_domain<D: Domain>(
 ) -> Result<RunOutcome, Error> {
     let resolved = resolve::<D>(config, registry)?;
     let cfg = &resolved.config;
-    let dir = RunDir::create(&options.out, options.force)?;
+    let fingerprint = fingerprint(&resolved)?;
+    let dir = RunDir::create(
+        &options.out,
+        &DirOptions { force: options.force, resume: options.resume, fingerprint: &fingerprint },
+    )?;
     let tools = D::tools(cfg, registry)?;
 
     let per_rep: u64 = match &cfg.design {
@@ -373,8 +383,17 @@ fn run_domain<D: Domain>(
                 .par_iter()
                 .map(|&i| {
                     let arm = &cfg.arms[i];
+                    let key = format!("rep{rep}/arm/{}", arm.name);
+                    if let Some(saved) = load_unit::<SavedArm<D::Query, D::Answer>>(&dir, &key) {
+                        if evaluate_rounds {
+                            bar.inc(arm.rounds as u64 + 1);
+                        }
+                        return Ok(saved.into_result());
+                    }
                     let start = arm_start(&env, arm, &shared_seed, &finished)?;
-                    run_arm(&env, arm, start, &pool, evaluate_rounds, &bar)
+                    let result = run_arm(&env, arm, start, &pool, evaluate_rounds, &bar)?;
+                    save_unit(&dir, &key, &SavedArm::of(&result))?;
+                    Ok(result)
                 })
                 .collect();
             for (&i, r) in ready.iter().zip(results) {
@@ -426,8 +445,99 @@ fn run_domain<D: Domain>(
         .map_err(|e| Error::Render { name: "queries.json".into(), message: e.to_string() })?;
     dir.write("queries.json", queries_json.as_bytes())?;
     let summary = report::write_report(&dir, &meta, &rows, cfg.output.plots)?;
+    let resumed = dir.resumed();
     let out = dir.commit()?;
-    Ok(RunOutcome { dir: out, summary, measurements: rows })
+    Ok(RunOutcome { dir: out, summary, measurements: rows, resumed })
+}
+
+/// What a run's output is a function of: the alfd version and the resolved
+/// configuration, less the thread count (the output does not depend on it).
+pub fn fingerprint(resolved: &ResolvedConfig) -> Result<String, Error> {
+    let mut config = resolved.config.clone();
+    config.threads = 0;
+    let json = serde_json::to_string_pretty(&config)
+        .map_err(|e| Error::Render { name: "config fingerprint".into(), message: e.to_string() })?;
+    Ok(format!("alfd {}\n{json}\n", env!("CARGO_PKG_VERSION")))
+}
+
+/// A measurement as saved in a checkpoint unit, its value as bits so that
+/// every value (NaN and infinities included) comes back exactly.
+#[derive(Serialize, Deserialize)]
+struct SavedRow {
+    arm: String,
+    repetition: usize,
+    round: usize,
+    examples: usize,
+    metric: String,
+    bits: u64,
+}
+
+fn saved_rows(rows: &[Measurement]) -> Vec<SavedRow> {
+    rows.iter()
+        .map(|m| SavedRow {
+            arm: m.arm.clone(),
+            repetition: m.repetition,
+            round: m.round,
+            examples: m.examples,
+            metric: m.metric.clone(),
+            bits: m.value.to_bits(),
+        })
+        .collect()
+}
+
+fn loaded_rows(rows: Vec<SavedRow>) -> Vec<Measurement> {
+    rows.into_iter()
+        .map(|r| Measurement {
+            arm: r.arm,
+            repetition: r.repetition,
+            round: r.round,
+            examples: r.examples,
+            metric: r.metric,
+            value: f64::from_bits(r.bits),
+        })
+        .collect()
+}
+
+/// One finished arm of one repetition, as a checkpoint unit.
+#[derive(Serialize, Deserialize)]
+struct SavedArm<Q, A> {
+    rows: Vec<SavedRow>,
+    queries: Vec<QueryRecord>,
+    training: Vec<SavedExample<Q, A>>,
+}
+
+impl<Q: Clone, A: Clone> SavedArm<Q, A> {
+    fn of<D: Domain<Query = Q, Answer = A>>(r: &ArmResult<D>) -> Self {
+        Self {
+            rows: saved_rows(&r.rows),
+            queries: r.queries.clone(),
+            training: r
+                .training
+                .pairs
+                .iter()
+                .map(|(q, a)| SavedExample { query: q.clone(), answer: a.clone() })
+                .collect(),
+        }
+    }
+    fn into_result<D: Domain<Query = Q, Answer = A>>(self) -> ArmResult<D> {
+        ArmResult {
+            rows: loaded_rows(self.rows),
+            queries: self.queries,
+            training: Answered::from_pairs(self.training.into_iter().map(|e| (e.query, e.answer)).collect()),
+        }
+    }
+}
+
+fn save_unit<T: Serialize>(dir: &RunDir, key: &str, value: &T) -> Result<(), Error> {
+    let json = serde_json::to_vec(value)
+        .map_err(|e| Error::Render { name: format!("checkpoint unit {key}"), message: e.to_string() })?;
+    dir.save_unit(key, &json)
+}
+
+/// A unit an interrupted run finished; one that does not decode (never
+/// written by this version) is simply computed again.
+fn load_unit<T: DeserializeOwned>(dir: &RunDir, key: &str) -> Option<T> {
+    serde_json::from_slice(&dir.unit(key)?).ok()
 }
 
 /// The training set an arm starts from: another arm's, a saved file, its own seed set, or the shared one.
@@ -542,7 +652,7 @@ fn build_learner<D: Domain>(
 }
 
 /// One asked query, for `queries.json`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 struct QueryRecord {
     arm: String,
     repetition: usize,
@@ -729,21 +839,15 @@ fn evaluate_subsets<D: Domain>(
         .map(|&(a, k, n, r)| {
             let arm = &env.config.arms[a];
             let pairs = &arms[a].training.pairs;
-            let mut idx: Vec<usize> = (0..pairs.len()).collect();
-            idx.shuffle(&mut stream(env.seed, &format!("subsets/n{n}"), r as u64));
-            idx.truncate(n);
-            idx.sort_unstable();
-            let subset = Answered::<D>::from_pairs(idx.iter().map(|&i| pairs[i].clone()).collect());
-            let learner = build_learner(env, Some((a, arm)))?;
-            let model = learner.fit(
-                &env.scene.view,
-                &subset.data,
-                &mut stream(env.seed, &format!("subsets/n{n}/fit"), r as u64),
-            )?;
-            let values = env.evaluator.evaluate(&model, &subset.data)?;
-            let mut out = Vec::new();
-            let repetition = env.rep * design.subsets + r;
-            push_rows(&mut out, (&arm.name, repetition, k, n), &values, &subset.effort, n);
+            let key = format!("rep{}/subsets/{}/n{n}-r{r}", env.rep, arm.name);
+            let out = match load_unit::<Vec<SavedRow>>(env.dir, &key) {
+                Some(saved) => loaded_rows(saved),
+                None => {
+                    let out = fit_subset(env, design, (a, arm), pairs, (k, n, r))?;
+                    save_unit(env.dir, &key, &saved_rows(&out))?;
+                    out
+                }
+            };
             let mut d = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             d.insert((a, k, r));
             let draws = if n == pairs.len() { 1 } else { design.subsets };
@@ -757,6 +861,29 @@ fn evaluate_subsets<D: Domain>(
     for r in rows {
         out.extend(r?);
     }
+    Ok(out)
+}
+
+/// Subset draw `r` of size `n` of arm `a`'s training set, fitted and evaluated.
+fn fit_subset<D: Domain>(
+    env: &RepEnv<'_, D>,
+    design: &SubsetsDesign,
+    (a, arm): (usize, &ArmConfig),
+    pairs: &[(D::Query, D::Answer)],
+    (k, n, r): (usize, usize, usize),
+) -> Result<Vec<Measurement>, Error> {
+    let mut idx: Vec<usize> = (0..pairs.len()).collect();
+    idx.shuffle(&mut stream(env.seed, &format!("subsets/n{n}"), r as u64));
+    idx.truncate(n);
+    idx.sort_unstable();
+    let subset = Answered::<D>::from_pairs(idx.iter().map(|&i| pairs[i].clone()).collect());
+    let learner = build_learner(env, Some((a, arm)))?;
+    let model =
+        learner.fit(&env.scene.view, &subset.data, &mut stream(env.seed, &format!("subsets/n{n}/fit"), r as u64))?;
+    let values = env.evaluator.evaluate(&model, &subset.data)?;
+    let mut out = Vec::new();
+    let repetition = env.rep * design.subsets + r;
+    push_rows(&mut out, (&arm.name, repetition, k, n), &values, &subset.effort, n);
     Ok(out)
 }
 

@@ -1,12 +1,43 @@
-//! Run folders, written atomically.
+//! Run folders, written atomically and resumable after an interruption.
 //!
-//! Everything goes into a hidden staging folder next to the target
-//! (`.NAME.staging-PID`); [`RunDir::commit`] renames it into place. A run that
-//! fails (or is interrupted) leaves no half-written run folder behind: the
-//! staging folder is removed when the [`RunDir`] is dropped uncommitted.
+//! Everything goes into a hidden partial folder next to the target
+//! (`.NAME.partial`); [`RunDir::commit`] renames it into place. A run that
+//! fails with an error leaves nothing behind: the partial folder is removed
+//! when the [`RunDir`] is dropped uncommitted.
+//!
+//! A run that is *killed* (Ctrl-C, `kill`, a lost machine) keeps its partial
+//! folder, and with it the finished work units the experiment saved there
+//! ([`RunDir::save_unit`]: one arm of one repetition, one subset fit). Started
+//! again with `resume`, the run reloads those units instead of recomputing
+//! them. Every unit is a pure function of the configuration and the seed, so
+//! a resumed run writes the same files, byte for byte, as an uninterrupted
+//! one; the partial folder records the configuration it was started with
+//! (the *fingerprint*) and refuses to resume under a different one.
 
 use crate::error::{ConfigError, Error};
 use std::path::{Path, PathBuf};
+
+/// Inside the partial folder: the fingerprint, the lock and the saved units.
+const CHECKPOINT: &str = ".checkpoint";
+
+/// Environment variable of the interruption test hook: the process exits
+/// with [`KILLED_EXIT_CODE`], leaving its partial folder as a kill would,
+/// right after saving that many units.
+pub const KILL_AFTER_UNITS: &str = "ALFD_TEST_KILL_AFTER_UNITS";
+/// Exit code of the interruption test hook.
+pub const KILLED_EXIT_CODE: i32 = 137;
+
+/// How to open a run folder.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DirOptions<'a> {
+    /// Replace an existing run folder, or discard an interrupted one.
+    pub force: bool,
+    /// Continue an interrupted run of the same configuration.
+    pub resume: bool,
+    /// What the run is a function of (its resolved configuration and the
+    /// alfd version); a partial folder with another fingerprint is not resumed.
+    pub fingerprint: &'a str,
+}
 
 /// A run folder being written.
 #[derive(Debug)]
@@ -15,16 +46,20 @@ pub struct RunDir {
     staging: PathBuf,
     force: bool,
     committed: bool,
+    resumed: usize,
 }
 
 impl RunDir {
-    /// Starts a run folder at `target`. An existing folder is an error unless `force`.
-    pub fn create(target: &Path, force: bool) -> Result<Self, Error> {
-        if target.exists() && !force {
-            return Err(Error::Config(ConfigError::Usage(format!(
+    /// Starts a run folder at `target`. An existing folder is an error unless
+    /// `force`; so is an interrupted run's partial folder, unless `resume`
+    /// (continue it: same fingerprint required) or `force` (discard it).
+    pub fn create(target: &Path, options: &DirOptions<'_>) -> Result<Self, Error> {
+        let usage = |m: String| Error::Config(ConfigError::Usage(m));
+        if target.exists() && !options.force {
+            return Err(usage(format!(
                 "run folder {} already exists; choose another --out or pass --force to replace it",
                 target.display()
-            ))));
+            )));
         }
         let name = target.file_name().map_or_else(|| "run".into(), |n| n.to_string_lossy().into_owned());
         let parent = match target.parent() {
@@ -32,18 +67,57 @@ impl RunDir {
             _ => PathBuf::from("."),
         };
         std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
-        let staging = parent.join(format!(".{name}.staging-{}", std::process::id()));
+        let staging = parent.join(format!(".{name}.partial"));
+        let checkpoint = staging.join(CHECKPOINT);
+        let mut resumed = 0;
         if staging.exists() {
-            std::fs::remove_dir_all(&staging).map_err(|e| Error::io(&staging, e))?;
+            if let Some(pid) = live_writer(&checkpoint.join("lock")) {
+                return Err(usage(format!(
+                    "{} is being written by process {pid} (another alfd run of {}); wait for it or stop it \
+                     (if no such run is active, delete {})",
+                    staging.display(),
+                    target.display(),
+                    checkpoint.join("lock").display()
+                )));
+            }
+            let units = count_files(&checkpoint.join("units"));
+            if options.resume {
+                let path = checkpoint.join("fingerprint");
+                let old = std::fs::read_to_string(&path).unwrap_or_default();
+                if let Some(diff) = first_difference(&old, options.fingerprint) {
+                    return Err(usage(format!(
+                        "cannot resume {}: it was started with another configuration or alfd version \
+                         ({diff}); run with its original config, or pass --force without --resume to start over",
+                        staging.display()
+                    )));
+                }
+                resumed = units;
+            } else if options.force {
+                std::fs::remove_dir_all(&staging).map_err(|e| Error::io(&staging, e))?;
+            } else {
+                return Err(usage(format!(
+                    "an interrupted run of {} is in {} ({units} finished units kept); pass --resume to \
+                     continue it, or --force to discard it and start over",
+                    target.display(),
+                    staging.display()
+                )));
+            }
         }
-        std::fs::create_dir_all(&staging).map_err(|e| Error::io(&staging, e))?;
-        Ok(Self { target: target.to_path_buf(), staging, force, committed: false })
+        std::fs::create_dir_all(&checkpoint).map_err(|e| Error::io(&checkpoint, e))?;
+        write_atomic(&checkpoint.join("fingerprint"), options.fingerprint.as_bytes())?;
+        write_atomic(&checkpoint.join("lock"), std::process::id().to_string().as_bytes())?;
+        Ok(Self { target: target.to_path_buf(), staging, force: options.force, committed: false, resumed })
     }
 
-    /// Where the folder is being written (the hidden staging folder) until
+    /// Where the folder is being written (the hidden partial folder) until
     /// [`RunDir::commit`] moves it into place.
     pub fn path(&self) -> &Path {
         &self.staging
+    }
+
+    /// How many saved units an interrupted run left for this one.
+    pub fn resumed(&self) -> usize {
+        self.resumed
     }
 
     /// Writes `bytes` to `relative` inside the run folder (parents created).
@@ -55,7 +129,44 @@ impl RunDir {
         std::fs::write(&path, bytes).map_err(|e| Error::io(self.target.join(relative), e))
     }
 
-    /// Moves the finished folder into place (replacing an old one if forced).
+    /// The saved unit `key` (a relative path such as `rep0/arm/novelty`), if
+    /// an interrupted run of the same configuration finished it.
+    pub fn unit(&self, key: &str) -> Option<Vec<u8>> {
+        std::fs::read(self.unit_path(key)).ok()
+    }
+
+    /// Saves a finished unit atomically: a kill mid-write leaves no half unit.
+    pub fn save_unit(&self, key: &str, bytes: &[u8]) -> Result<(), Error> {
+        let path = self.unit_path(key);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+        }
+        match std::env::var(KILL_AFTER_UNITS).ok().and_then(|v| v.parse::<usize>().ok()) {
+            None => write_atomic(&path, bytes),
+            Some(limit) => {
+                // Test hook (tests/integration/resume.rs): die like a killed
+                // process, without unwinding, once this process has saved
+                // `limit` units; the lock keeps other threads from saving more.
+                static SAVED: std::sync::Mutex<usize> = std::sync::Mutex::new(0);
+                let mut saved = SAVED.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                if *saved < limit {
+                    write_atomic(&path, bytes)?;
+                    *saved += 1;
+                }
+                if *saved >= limit {
+                    std::process::exit(KILLED_EXIT_CODE);
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn unit_path(&self, key: &str) -> PathBuf {
+        self.staging.join(CHECKPOINT).join("units").join(format!("{key}.json"))
+    }
+
+    /// Drops the saved units and moves the finished folder into place
+    /// (replacing an old one if forced).
     pub fn commit(mut self) -> Result<PathBuf, Error> {
         if self.target.exists() {
             if !self.force {
@@ -66,6 +177,8 @@ impl RunDir {
             }
             std::fs::remove_dir_all(&self.target).map_err(|e| Error::io(&self.target, e))?;
         }
+        let checkpoint = self.staging.join(CHECKPOINT);
+        std::fs::remove_dir_all(&checkpoint).map_err(|e| Error::io(&checkpoint, e))?;
         std::fs::rename(&self.staging, &self.target).map_err(|e| Error::io(&self.target, e))?;
         self.committed = true;
         Ok(self.target.clone())
@@ -75,11 +188,50 @@ impl RunDir {
 impl Drop for RunDir {
     fn drop(&mut self) {
         if !self.committed {
-            // Best effort: a staging folder we cannot remove is only litter,
+            // Best effort: a partial folder we cannot remove is only litter,
             // and the run already reports its own error.
             let _ = std::fs::remove_dir_all(&self.staging);
         }
     }
+}
+
+/// The process named in `lock`, if it is another process that is still alive
+/// (known on Linux through `/proc`; elsewhere a lock is never considered live).
+fn live_writer(lock: &Path) -> Option<u32> {
+    let pid: u32 = std::fs::read_to_string(lock).ok()?.trim().parse().ok()?;
+    let alive = pid != std::process::id() && Path::new("/proc").join(pid.to_string()).exists();
+    alive.then_some(pid)
+}
+
+/// Files below `dir`, recursively (0 if it does not exist).
+fn count_files(dir: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else { return 0 };
+    entries
+        .flatten()
+        .map(|e| match e.file_type() {
+            Ok(t) if t.is_dir() => count_files(&e.path()),
+            Ok(t) if t.is_file() => usize::from(!e.file_name().to_string_lossy().starts_with('.')),
+            _ => 0,
+        })
+        .sum()
+}
+
+/// The first line where `old` and `new` differ, both quoted; `None` if equal.
+fn first_difference(old: &str, new: &str) -> Option<String> {
+    if old == new {
+        return None;
+    }
+    let (mut a, mut b) = (old.lines(), new.lines());
+    for line in 1.. {
+        match (a.next(), b.next()) {
+            (Some(x), Some(y)) if x == y => {}
+            (x, y) => {
+                let show = |l: Option<&str>| l.map_or_else(|| "nothing".to_string(), |l| format!("`{}`", l.trim()));
+                return Some(format!("line {line}: {} then, {} now", show(x), show(y)));
+            }
+        }
+    }
+    None
 }
 
 /// Writes `bytes` to `path` atomically (temporary file + rename).
@@ -97,12 +249,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 mod tests {
     use super::*;
 
+    fn fresh(force: bool) -> DirOptions<'static> {
+        DirOptions { force, resume: false, fingerprint: "config v1" }
+    }
+
     #[test]
     fn uncommitted_run_leaves_nothing() {
         let d = tempfile::tempdir().unwrap();
         let target = d.path().join("run");
         {
-            let r = RunDir::create(&target, false).unwrap();
+            let r = RunDir::create(&target, &fresh(false)).unwrap();
             r.write("a/b.txt", b"x").unwrap();
         }
         assert!(!target.exists());
@@ -113,14 +269,81 @@ mod tests {
     fn existing_folder_needs_force() {
         let d = tempfile::tempdir().unwrap();
         let target = d.path().join("run");
-        let r = RunDir::create(&target, false).unwrap();
+        let r = RunDir::create(&target, &fresh(false)).unwrap();
         r.write("x.txt", b"1").unwrap();
         r.commit().unwrap();
-        assert!(matches!(RunDir::create(&target, false), Err(Error::Config(ConfigError::Usage(_)))));
-        let r = RunDir::create(&target, true).unwrap();
+        assert!(matches!(RunDir::create(&target, &fresh(false)), Err(Error::Config(ConfigError::Usage(_)))));
+        let r = RunDir::create(&target, &fresh(true)).unwrap();
         r.write("y.txt", b"2").unwrap();
         r.commit().unwrap();
         assert!(target.join("y.txt").exists());
         assert!(!target.join("x.txt").exists());
+    }
+
+    /// A killed run: the value is never dropped, as when the process dies.
+    fn interrupted(target: &Path, fingerprint: &str, units: &[&str]) {
+        let r = RunDir::create(target, &DirOptions { fingerprint, ..fresh(false) }).unwrap();
+        r.write("maps/a.txt", b"half").unwrap();
+        for u in units {
+            r.save_unit(u, u.as_bytes()).unwrap();
+        }
+        std::mem::forget(r);
+    }
+
+    fn usage_message(r: Result<RunDir, Error>) -> String {
+        match r {
+            Err(Error::Config(ConfigError::Usage(m))) => m,
+            other => panic!("expected a usage error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn interrupted_run_resumes_with_its_units_and_commits_clean() {
+        let d = tempfile::tempdir().unwrap();
+        let target = d.path().join("run");
+        interrupted(&target, "config v1", &["rep0/arm/a", "rep0/subsets/a/n2-r0"]);
+        let partial = d.path().join(".run.partial");
+        assert!(partial.join("maps/a.txt").exists() && !target.exists());
+        // neither resume nor force: told both ways out, nothing touched
+        let m = usage_message(RunDir::create(&target, &fresh(false)));
+        assert!(m.contains("--resume") && m.contains("--force") && m.contains("2 finished units"), "{m}");
+        let r = RunDir::create(&target, &DirOptions { resume: true, ..fresh(false) }).unwrap();
+        assert_eq!(r.resumed(), 2);
+        assert_eq!(r.unit("rep0/arm/a").as_deref(), Some(&b"rep0/arm/a"[..]));
+        assert_eq!(r.unit("rep0/arm/b"), None);
+        r.write("summary.md", b"done").unwrap();
+        let out = r.commit().unwrap();
+        assert!(out.join("maps/a.txt").exists() && out.join("summary.md").exists());
+        assert!(!out.join(CHECKPOINT).exists() && !partial.exists());
+    }
+
+    #[test]
+    fn resume_refuses_another_fingerprint_and_keeps_the_units() {
+        let d = tempfile::tempdir().unwrap();
+        let target = d.path().join("run");
+        interrupted(&target, "seed = 1\nsize = 64\n", &["rep0/arm/a"]);
+        let other = DirOptions { resume: true, fingerprint: "seed = 1\nsize = 128\n", ..fresh(false) };
+        let m = usage_message(RunDir::create(&target, &other));
+        assert!(m.contains("line 2: `size = 64` then, `size = 128` now"), "{m}");
+        assert_eq!(count_files(&d.path().join(".run.partial/.checkpoint/units")), 1, "kept");
+        // --force without --resume discards it
+        let r = RunDir::create(&target, &DirOptions { fingerprint: "seed = 1\nsize = 128\n", ..fresh(true) }).unwrap();
+        assert_eq!((r.resumed(), r.unit("rep0/arm/a")), (0, None));
+    }
+
+    #[test]
+    fn a_live_writer_is_never_disturbed() {
+        if !Path::new("/proc/1").exists() {
+            return; // liveness is only known through /proc
+        }
+        let d = tempfile::tempdir().unwrap();
+        let target = d.path().join("run");
+        interrupted(&target, "config v1", &[]);
+        std::fs::write(d.path().join(".run.partial/.checkpoint/lock"), "1").unwrap();
+        for options in [fresh(true), DirOptions { resume: true, ..fresh(false) }] {
+            let m = usage_message(RunDir::create(&target, &options));
+            assert!(m.contains("being written by process 1"), "{m}");
+        }
+        assert!(d.path().join(".run.partial/maps/a.txt").exists());
     }
 }

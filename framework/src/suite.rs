@@ -34,7 +34,7 @@
 use crate::config::{ExperimentConfig, apply_entries, is_folder_name};
 use crate::error::{ConfigError, DataError, Error};
 use crate::experiment::{self, RunOptions, RunOutcome};
-use crate::output::{RunDir, write_atomic};
+use crate::output::{DirOptions, RunDir, write_atomic};
 use crate::registry::Registry;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -164,12 +164,27 @@ impl Suite {
     /// Runs every member (after validating them all) and writes the suite
     /// folder `options.out` atomically.
     pub fn run(&self, registry: &Registry, options: &RunOptions) -> Result<SuiteOutcome, Error> {
-        self.validate(registry)?;
-        let dir = RunDir::create(&options.out, options.force)?;
+        let resolved = self.validate(registry)?;
+        let mut fingerprint = String::new();
+        for r in &resolved {
+            fingerprint.push_str(&experiment::fingerprint(r)?);
+        }
+        let dir = RunDir::create(
+            &options.out,
+            &DirOptions { force: options.force, resume: options.resume, fingerprint: &fingerprint },
+        )?;
         let mut outcomes = Vec::with_capacity(self.members.len());
         for m in &self.members {
             let out = dir.path().join(&m.name);
-            outcomes.push(experiment::run(m, registry, &RunOptions { out, force: false, progress: options.progress })?);
+            // Resuming: a member folder inside the partial suite folder is a
+            // finished member (it appears only when committed).
+            let outcome = if options.resume && out.is_dir() {
+                finished_member(&out)?
+            } else {
+                let member = RunOptions { out, force: false, resume: options.resume, progress: options.progress };
+                experiment::run(m, registry, &member)?
+            };
+            outcomes.push(outcome);
         }
         let manifest = SuiteManifest {
             alfd_version: env!("CARGO_PKG_VERSION").into(),
@@ -193,6 +208,14 @@ impl Suite {
         }
         Ok(SuiteOutcome { dir: out, summary, members: outcomes })
     }
+}
+
+/// A member an interrupted suite run finished, read back from its folder.
+fn finished_member(dir: &Path) -> Result<RunOutcome, Error> {
+    let path = dir.join("summary.md");
+    let summary = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let measurements = crate::metrics::read_csv(&dir.join("metrics.csv"))?;
+    Ok(RunOutcome { dir: dir.to_path_buf(), summary, measurements, resumed: 1 })
 }
 
 /// Whether `dir` is a suite folder (it has `suite.json`).

@@ -29,7 +29,7 @@ fn change_point_queries_make_the_varying_pick_place_succeed_and_lower_the_error(
     let cfg = config();
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("skill");
-    let opts = RunOptions { out: out.clone(), force: false, progress: false };
+    let opts = RunOptions { out: out.clone(), force: false, resume: false, progress: false };
     let r = run(&cfg, &registry, &opts).unwrap();
     let rows = &r.measurements;
     let arm = "al-change-point";

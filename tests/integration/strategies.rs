@@ -16,7 +16,7 @@ fn run(config: &str, overrides: &[&str]) -> (ExperimentConfig, RunOutcome, tempf
     let cfg = ExperimentConfig::load(&root().join(config), &over).unwrap();
     let registry = alfd::builtin_registry().unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let options = RunOptions { out: dir.path().join("run"), force: true, progress: false };
+    let options = RunOptions { out: dir.path().join("run"), force: true, resume: false, progress: false };
     let outcome = experiment::run(&cfg, &registry, &options).unwrap();
     (cfg, outcome, dir)
 }

@@ -496,7 +496,8 @@ strategy = { kind = "each-instance" }
     let cfg = alfd_framework::config::ExperimentConfig::parse(text, "smoke.toml", &[]).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let opts = alfd_framework::experiment::RunOptions { out: out.clone(), force: false, progress: false };
+    let opts =
+        alfd_framework::experiment::RunOptions { out: out.clone(), force: false, resume: false, progress: false };
     let r = alfd_framework::experiment::run(&cfg, &reg, &opts).unwrap();
     let metric = |name: &str, round: usize| {
         r.measurements.iter().find(|m| m.metric == name && m.round == round).map(|m| m.value).unwrap()
