@@ -881,6 +881,14 @@ fn fit_subset<D: Domain>(
     let model =
         learner.fit(&env.scene.view, &subset.data, &mut stream(env.seed, &format!("subsets/n{n}/fit"), r as u64))?;
     let values = env.evaluator.evaluate(&model, &subset.data)?;
+    // The whole set (like the paper's Figs. 1a and 6a): its learned cost
+    // with its demonstrations, when the arm's final round gets maps.
+    if n == pairs.len() && env.figures && env.config.output.maps.includes(arm.rounds, arm.rounds) {
+        for fig in env.evaluator.model_figures(&model, &subset.data) {
+            let name = format!("full_set_{}", fig.name());
+            write_figure(env.dir, &format!("maps/rep{}/{}", env.rep, arm.name), &fig.renamed(name))?;
+        }
+    }
     let mut out = Vec::new();
     let repetition = env.rep * design.subsets + r;
     push_rows(&mut out, (&arm.name, repetition, k, n), &values, &subset.effort, n);

@@ -92,6 +92,8 @@ fn small_fig6_runs_end_to_end_with_paired_subsets() {
             assert_eq!(k, draws, "{arm} at {n}");
         }
         assert!(out.join(format!("training_sets/{arm}/rep0.json")).is_file());
+        // each whole set drawn on its learned cost (the paper's Fig. 6a)
+        assert!(out.join(format!("maps/rep0/{arm}/full_set_learned_cost.png")).is_file(), "{arm}");
     }
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     for pair in ["expert vs novelty", "expert vs qbb", "novelty vs qbb"] {
