@@ -11,14 +11,17 @@
 //!    selection;
 //! 2. the wall time of whole LEARCH fits with `landmarks = 0` and
 //!    `landmarks = LANDMARKS` (default 8; default params otherwise), run
-//!    back to back.
+//!    back to back;
+//! 3. with `REUSE=1`, whether an earlier iteration's distance field, scaled
+//!    by `α = min c_k / c_r`, bounds this iteration's searches tightly
+//!    enough to pay (see `docs/perf/learch.md`).
 //!
 //! ```text
 //! cargo run --release -p alfd-learners --example learch_landmarks
 //! SIDE=1024 DEMOS=60 ITERS=30 cargo run --release -p alfd-learners --example learch_landmarks
 //! ```
 //! `SIDE` (map side, default 1024), `DEMOS` (default 60), `ITERS` (LEARCH
-//! iterations per fit, default 30), `SKIP_SHARE=1` skips part 1, `SKIP_FIT=1` part 2.
+//! iterations per fit, default 30), `SKIP_SHARE=1` skips part 1, `SKIP_FIT=1` part 2, `REUSE=1` adds part 3.
 
 #![allow(clippy::print_stdout, reason = "an example reports on stdout")]
 
@@ -189,6 +192,61 @@ fn augmented_shares(planner: &dyn Planner, cost: &CostGrid, data: &NavDataset) -
     Ok(())
 }
 
+/// Part 3 (`REUSE=1`): can the previous iteration's search bound this one?
+/// Each iteration multiplies every cell's cost by `exp(η h)`, so with
+/// `α = min_v c_k(v) / c_r(v)` the field `α · D_r(·, g)` of an earlier
+/// iteration `r` (on its augmented cost; the loss factor is the same every
+/// iteration) is a consistent lower bound for iteration `k`. Prints `α` and
+/// the share of the map A* with that bound must settle, against the
+/// bidirectional share, for `r = k − 1` and for `r` fixed at iteration 2.
+fn reuse_shares(
+    planner: &dyn Planner,
+    state: &mut alfd_learners::learch::LearchState<'_>,
+    data: &NavDataset,
+    iters: usize,
+) -> Result<(), String> {
+    let sample: Vec<&alfd_framework::nav::Demonstration> = data.demos.iter().take(5).collect();
+    let ends = |d: &alfd_framework::nav::Demonstration| (d.path[0], d.path[d.path.len() - 1]);
+    let to_goal = |cost: &CostGrid| -> Result<Vec<DistanceField>, String> {
+        sample.iter().map(|d| Ok(planner.distances(&augmented(cost, &d.path)?, ends(d).1))).collect()
+    };
+    state.step().map_err(|e| e.to_string())?;
+    let mut prev_cost = state.cost().clone();
+    let mut prev = to_goal(&prev_cost)?;
+    let (fixed_cost, fixed) = (prev_cost.clone(), to_goal(&prev_cost)?);
+    for k in 2..=iters {
+        state.step().map_err(|e| e.to_string())?;
+        let cost = state.cost().clone();
+        let ratio_min = |old: &CostGrid| {
+            cost.as_slice().iter().zip(old.as_slice()).map(|(a, b)| a / b).fold(f64::INFINITY, f64::min)
+        };
+        let (alpha, alpha_fixed) = (ratio_min(&prev_cost), ratio_min(&fixed_cost));
+        let total = cost.shape().len() as f64;
+        let (mut bi, mut reuse, mut reuse_fixed) = (0.0, 0.0, 0.0);
+        let now = to_goal(&cost)?;
+        for (j, d) in sample.iter().enumerate() {
+            let (s, g) = ends(d);
+            let ds = planner.distances(&augmented(&cost, &d.path)?, s);
+            let mu = ds.cost_to(g);
+            let dg = &now[j];
+            bi += ds.costs().iter().zip(dg.costs()).filter(|&(&x, &y)| x < mu / 2.0 || y < mu / 2.0).count() as f64;
+            reuse += ds.costs().iter().zip(prev[j].costs()).filter(|&(&x, &y)| x + alpha * y < mu).count() as f64;
+            reuse_fixed +=
+                ds.costs().iter().zip(fixed[j].costs()).filter(|&(&x, &y)| x + alpha_fixed * y < mu).count() as f64;
+        }
+        let n = sample.len() as f64 * total;
+        println!(
+            "iteration {k:2}: alpha(k-1) {alpha:.4} alpha(2) {alpha_fixed:.4} | settled: bidirectional {:.3}, bound from k-1 {:.3}, bound from 2 {:.3}",
+            bi / n,
+            reuse / n,
+            reuse_fixed / n
+        );
+        prev = now;
+        prev_cost = cost;
+    }
+    Ok(())
+}
+
 fn main() -> Result<(), String> {
     let side = env("SIDE", 1024);
     let demos = env("DEMOS", 60);
@@ -210,6 +268,12 @@ fn main() -> Result<(), String> {
         println!("learned cost after 3 iterations:");
         settled_shares(&*planner, state.cost(), &data)?;
         augmented_shares(&*planner, state.cost(), &data)?;
+    }
+
+    if std::env::var("REUSE").is_ok() {
+        let learner = LearchCostmap::new(LearchParams::default()).map_err(|e| e.to_string())?;
+        let mut state = learner.start(&view, &data).map_err(|e| e.to_string())?;
+        reuse_shares(&*planner, &mut state, &data, iterations)?;
     }
 
     if std::env::var("SKIP_FIT").is_err() {
