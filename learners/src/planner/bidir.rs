@@ -43,6 +43,8 @@ const INF: f64 = f64::INFINITY;
 const FWD: usize = 0;
 /// Side index of the backward search (from the goal).
 const BWD: usize = 1;
+/// Padded cells per block of [`BiWorkspace::reset`] (1 KiB of labels).
+const RESET_BLOCK: usize = 64;
 
 /// Reusable buffers of a bidirectional search: both sides' labels and
 /// predecessor codes interleaved per padded cell (one cache line serves the
@@ -56,6 +58,9 @@ pub(crate) struct BiWorkspace {
     p: Vec<[u8; 2]>,
     /// Padded cells labelled by either side in this query.
     touched: Vec<u32>,
+    /// Per block of [`RESET_BLOCK`] padded cells: holds a touched cell (set
+    /// and cleared by [`BiWorkspace::reset`]).
+    dirty: Vec<bool>,
     bucket: [BucketQueue; 2],
     radix: [RadixHeap; 2],
     binary: [BinaryQueue; 2],
@@ -69,6 +74,7 @@ impl Reusable for BiWorkspace {
             d: vec![[INF; 2]; n],
             p: vec![[NO_PRED; 2]; n],
             touched: Vec::new(),
+            dirty: vec![false; n.div_ceil(RESET_BLOCK)],
             bucket: Default::default(),
             radix: Default::default(),
             binary: Default::default(),
@@ -86,15 +92,36 @@ impl Reusable for BiWorkspace {
             self.p.clear();
             self.p.resize(n, [NO_PRED; 2]);
             self.touched.clear();
+            self.dirty.clear();
+            self.dirty.resize(n.div_ceil(RESET_BLOCK), false);
         }
     }
 }
 
 impl BiWorkspace {
     /// Makes every label `+inf` again (only the touched cells were written).
+    ///
+    /// A long search touches compact regions of hundreds of thousands of
+    /// cells, and writing them back one by one in the order they were
+    /// labelled is a cache miss per cell (perf samples: 9.6 % of a
+    /// paper-scale LEARCH run, 4.2 % of `planner_timing pairs-bidir`; 3.2 %
+    /// there with blocks). So beyond one touched cell per block, every block of
+    /// [`RESET_BLOCK`] cells holding a touched one is rewritten whole, in
+    /// address order; its untouched cells are `+inf` already.
     fn reset(&mut self) {
-        for &i in &self.touched {
-            self.d[i as usize] = [INF; 2];
+        if self.touched.len() < self.dirty.len() {
+            for &i in &self.touched {
+                self.d[i as usize] = [INF; 2];
+            }
+        } else {
+            for &i in &self.touched {
+                self.dirty[i as usize / RESET_BLOCK] = true;
+            }
+            for (block, labels) in self.dirty.iter_mut().zip(self.d.chunks_mut(RESET_BLOCK)) {
+                if std::mem::take(block) {
+                    labels.fill([INF; 2]);
+                }
+            }
         }
         self.touched.clear();
     }
@@ -472,5 +499,24 @@ mod tests {
             ws.reset();
             ws.d.iter().all(|l| l[0] == INF && l[1] == INF)
         }));
+    }
+
+    #[test]
+    fn reset_is_clean_after_large_and_small_searches() {
+        // 150 x 150: a corner-to-corner search touches far more cells than
+        // there are reset blocks (block reset), a neighbour query far fewer
+        // (per-cell reset); both must leave every label +inf.
+        let g = log_grid(150, 150, 9, 2.0);
+        let pool = BiPool::default();
+        for (s, t) in [(Cell::new(0, 0), Cell::new(149, 149)), (Cell::new(70, 70), Cell::new(71, 71))] {
+            bidirectional_pair(&pool, &g, QueueKind::Bucket, s, t).unwrap();
+            let (touched, blocks) = pool.with(g.shape(), |ws| (ws.touched.len(), ws.dirty.len()));
+            assert!(labelled(&pool, g.shape()) > 0);
+            assert!(pool.with(g.shape(), |ws| {
+                ws.reset();
+                ws.d.iter().all(|l| l[0] == INF && l[1] == INF) && !ws.dirty.iter().any(|&b| b)
+            }));
+            assert_eq!(touched >= blocks, s == Cell::new(0, 0), "{touched} touched, {blocks} blocks");
+        }
     }
 }
