@@ -105,7 +105,7 @@ impl RunDir {
         }
         std::fs::create_dir_all(&checkpoint).map_err(|e| Error::io(&checkpoint, e))?;
         write_atomic(&checkpoint.join("fingerprint"), options.fingerprint.as_bytes())?;
-        write_atomic(&checkpoint.join("lock"), std::process::id().to_string().as_bytes())?;
+        write_atomic(&checkpoint.join("lock"), lock_contents().as_bytes())?;
         Ok(Self { target: target.to_path_buf(), staging, force: options.force, committed: false, resumed })
     }
 
@@ -195,11 +195,42 @@ impl Drop for RunDir {
     }
 }
 
-/// The process named in `lock`, if it is another process that is still alive
-/// (known on Linux through `/proc`; elsewhere a lock is never considered live).
+/// This process's lock: its PID and, where `/proc` tells it, its start time,
+/// so that a later process that happens to get the same PID (after a reboot,
+/// or PIDs wrapping around during a long interruption) is not taken for the
+/// writer.
+fn lock_contents() -> String {
+    let pid = std::process::id();
+    match start_time(pid) {
+        Some(t) => format!("{pid} {t}"),
+        None => pid.to_string(),
+    }
+}
+
+/// Start time of process `pid` in clock ticks since boot (`/proc/PID/stat`
+/// field 22), if known.
+fn start_time(pid: u32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // after the parenthesised command name come fields 3 (state) onwards
+    let rest = stat.rsplit_once(')')?.1;
+    rest.split_whitespace().nth(22 - 3)?.parse().ok()
+}
+
+/// The process named in `lock`, if it is another process that is still alive:
+/// the same PID with the same start time (a lock without a start time: the
+/// PID alone). Known on Linux through `/proc`; elsewhere a lock is never
+/// considered live.
 fn live_writer(lock: &Path) -> Option<u32> {
-    let pid: u32 = std::fs::read_to_string(lock).ok()?.trim().parse().ok()?;
-    let alive = pid != std::process::id() && Path::new("/proc").join(pid.to_string()).exists();
+    let text = std::fs::read_to_string(lock).ok()?;
+    let mut fields = text.split_whitespace();
+    let pid: u32 = fields.next()?.parse().ok()?;
+    if pid == std::process::id() {
+        return None;
+    }
+    let alive = match fields.next().and_then(|t| t.parse::<u64>().ok()) {
+        Some(started) => start_time(pid) == Some(started),
+        None => Path::new("/proc").join(pid.to_string()).exists(),
+    };
     alive.then_some(pid)
 }
 
@@ -345,5 +376,29 @@ mod tests {
             assert!(m.contains("being written by process 1"), "{m}");
         }
         assert!(d.path().join(".run.partial/maps/a.txt").exists());
+    }
+
+    #[test]
+    fn a_reused_pid_is_not_a_live_writer() {
+        let Some(started) = start_time(1) else {
+            return; // start times are only known through /proc
+        };
+        let d = tempfile::tempdir().unwrap();
+        let target = d.path().join("run");
+        let lock = d.path().join(".run.partial/.checkpoint/lock");
+        interrupted(&target, "config v1", &[]);
+        // process 1 is alive, but it is not the process that wrote the lock
+        std::fs::write(&lock, format!("1 {}", started + 1)).unwrap();
+        let options = DirOptions { resume: true, ..fresh(false) };
+        let dir = RunDir::create(&target, &options).unwrap();
+        // the lock now names this process, with its start time
+        let text = std::fs::read_to_string(&lock).unwrap();
+        let own = format!("{} {}", std::process::id(), start_time(std::process::id()).unwrap());
+        assert_eq!(text, own);
+        std::mem::forget(dir); // killed: the partial folder stays
+        // the same PID with its real start time is live
+        std::fs::write(&lock, format!("1 {started}")).unwrap();
+        let m = usage_message(RunDir::create(&target, &options));
+        assert!(m.contains("being written by process 1"), "{m}");
     }
 }
