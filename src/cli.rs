@@ -78,6 +78,17 @@ pub enum Command {
     Report {
         /// The run folder (a suite's folder rebuilds every member).
         dir: PathBuf,
+        /// Report on the unfinished run of DIR instead (interrupted, or still
+        /// running): what its finished units show so far, written to `--out`.
+        #[arg(long)]
+        interim: bool,
+        /// Folder of the interim report (default: DIR-interim beside DIR,
+        /// replaced each time).
+        #[arg(long, requires = "interim")]
+        out: Option<PathBuf>,
+        /// Replace an existing `--out` folder.
+        #[arg(long, requires = "interim")]
+        force: bool,
     },
 }
 
@@ -165,7 +176,20 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             print!("{}", if markdown { plugins_markdown(registry) } else { plugins_text(registry) });
             Ok(())
         }
-        Command::Report { dir } => {
+        Command::Report { dir, interim: true, out, force } => {
+            let (out, force) = match out {
+                Some(out) => (out, force),
+                None => {
+                    let name = dir.file_name().map_or_else(|| "run".into(), |n| n.to_string_lossy().into_owned());
+                    (dir.with_file_name(format!("{name}-interim")), true)
+                }
+            };
+            let outcome = experiment::interim_report(&dir, &out, force, registry)?;
+            println!("{}", outcome.summary);
+            eprintln!("wrote {} ({} finished units)", outcome.dir.display(), outcome.finished);
+            Ok(())
+        }
+        Command::Report { dir, .. } => {
             let summary = if suite::is_suite_dir(&dir) { suite::rebuild(&dir)? } else { report::rebuild(&dir)? };
             println!("{summary}");
             Ok(())

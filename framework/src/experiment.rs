@@ -20,7 +20,7 @@ use crate::learner::Learner;
 use crate::metrics::{Measurement, MetricInfo, MetricValue};
 use crate::nav::Navigation;
 use crate::oracle::Oracle;
-use crate::output::{DirOptions, RunDir};
+use crate::output::{DirOptions, PartialRun, RunDir};
 use crate::query::{QueryContext, QueryStrategy};
 use crate::registry::Registry;
 use crate::report::{self, RunMeta};
@@ -31,7 +31,7 @@ use rand::seq::SliceRandom;
 use rayon::prelude::*;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// How to run (from the command line, not the config).
@@ -417,29 +417,8 @@ fn run_domain<D: Domain>(
     }
     bar.finish_and_clear();
 
-    let meta = RunMeta {
-        name: cfg.name.clone(),
-        description: cfg.description.clone(),
-        domain: D::NAME.into(),
-        arms: cfg.arms.iter().map(|a| a.name.clone()).collect(),
-        metrics: metric_infos,
-        repetitions: match &cfg.design {
-            DesignConfig::Subsets(d) => cfg.repetitions * d.subsets,
-            _ => cfg.repetitions,
-        },
-        tables,
-    };
-    let manifest = Manifest {
-        alfd_version: env!("CARGO_PKG_VERSION").into(),
-        domain: D::NAME.into(),
-        seed: cfg.seed,
-        config: &resolved.config,
-        plugins: PluginList::of(registry),
-        report: &meta,
-    };
-    let manifest_json = serde_json::to_string_pretty(&manifest)
-        .map_err(|e| Error::Render { name: "manifest.json".into(), message: e.to_string() })?;
-    dir.write("manifest.json", manifest_json.as_bytes())?;
+    let meta = run_meta::<D>(cfg, cfg.description.clone(), metric_infos, tables);
+    write_manifest::<D>(&dir, cfg, registry, &meta)?;
     dir.write("metrics.csv", &crate::metrics::write_csv(&rows)?)?;
     let queries_json = serde_json::to_string(&query_log)
         .map_err(|e| Error::Render { name: "queries.json".into(), message: e.to_string() })?;
@@ -448,6 +427,196 @@ fn run_domain<D: Domain>(
     let resumed = dir.resumed();
     let out = dir.commit()?;
     Ok(RunOutcome { dir: out, summary, measurements: rows, resumed })
+}
+
+/// The report's view of a run of `cfg`.
+fn run_meta<D: Domain>(
+    cfg: &ExperimentConfig,
+    description: String,
+    metrics: Vec<MetricInfo>,
+    tables: Vec<report::table::ResultTable>,
+) -> RunMeta {
+    RunMeta {
+        name: cfg.name.clone(),
+        description,
+        domain: D::NAME.into(),
+        arms: cfg.arms.iter().map(|a| a.name.clone()).collect(),
+        metrics,
+        repetitions: match &cfg.design {
+            DesignConfig::Subsets(d) => cfg.repetitions * d.subsets,
+            _ => cfg.repetitions,
+        },
+        tables,
+    }
+}
+
+fn write_manifest<D: Domain>(
+    dir: &RunDir,
+    cfg: &ExperimentConfig,
+    registry: &Registry,
+    meta: &RunMeta,
+) -> Result<(), Error> {
+    let manifest = Manifest {
+        alfd_version: env!("CARGO_PKG_VERSION").into(),
+        domain: D::NAME.into(),
+        seed: cfg.seed,
+        config: cfg,
+        plugins: PluginList::of(registry),
+        report: meta,
+    };
+    let json = serde_json::to_string_pretty(&manifest)
+        .map_err(|e| Error::Render { name: "manifest.json".into(), message: e.to_string() })?;
+    dir.write("manifest.json", json.as_bytes())
+}
+
+/// What an interim report found.
+#[derive(Debug, Clone)]
+pub struct InterimOutcome {
+    /// The folder the interim report was written to.
+    pub dir: PathBuf,
+    /// The text of its `summary.md`.
+    pub summary: String,
+    /// Units the unfinished run has finished.
+    pub finished: usize,
+    /// The process still writing the run, if one is.
+    pub writer: Option<u32>,
+}
+
+/// An interim report of the unfinished run of `target` (interrupted, or still
+/// running in another process): `metrics.csv`, `summary.md`, the plots and a
+/// manifest, written to `out` (replaced if `force`) from the units the run
+/// has finished so far. Its config is the one recorded in the partial folder.
+/// Nothing of the run itself is touched, and the numbers are the ones the
+/// finished run will report for the same units.
+///
+/// Included: every finished arm (its rounds, in the `sequential` and
+/// `augment` designs) and, in the `subsets` design, every size whose draws
+/// are finished for every arm of the repetition (so that the paired tests
+/// compare the same draws). The summary's first lines say what is missing.
+pub fn interim_report(target: &Path, out: &Path, force: bool, registry: &Registry) -> Result<InterimOutcome, Error> {
+    let partial = PartialRun::open(target)?;
+    let fingerprint = partial.fingerprint()?;
+    let bad =
+        |m: String| Error::Data(DataError::Read { file: partial.path().join(".checkpoint/fingerprint"), message: m });
+    let (version, json) = fingerprint.split_once('\n').ok_or_else(|| bad("no version line".into()))?;
+    let ours = format!("alfd {}", env!("CARGO_PKG_VERSION"));
+    if version != ours {
+        return Err(bad(format!("the run was started by {version}; this is {ours}")));
+    }
+    let config: ExperimentConfig = serde_json::from_str(json).map_err(|e| bad(e.to_string()))?;
+    match domain_of(&config, registry)? {
+        Navigation::NAME => interim_domain::<Navigation>(&config, registry, &partial, &fingerprint, target, out, force),
+        _ => interim_domain::<Skill>(&config, registry, &partial, &fingerprint, target, out, force),
+    }
+}
+
+fn interim_domain<D: Domain>(
+    config: &ExperimentConfig,
+    registry: &Registry,
+    partial: &PartialRun,
+    fingerprint_text: &str,
+    target: &Path,
+    out: &Path,
+    force: bool,
+) -> Result<InterimOutcome, Error> {
+    let resolved = resolve::<D>(config, registry)?;
+    let cfg = &resolved.config;
+    let fp = fingerprint(&resolved)?;
+    if fp != fingerprint_text {
+        let diff = crate::output::first_difference(fingerprint_text, &fp).unwrap_or_default();
+        return Err(Error::Data(DataError::Read {
+            file: partial.path().join(".checkpoint/fingerprint"),
+            message: format!("the recorded configuration does not resolve to itself ({diff})"),
+        }));
+    }
+    // the metrics and tables the evaluator reports (the world of repetition 0)
+    let tools = D::tools(cfg, registry)?;
+    let world_seed = match cfg.design {
+        DesignConfig::Augment(_) => derive_seed(cfg.seed, "world", 0),
+        _ => derive_seed(cfg.seed, "repetition", 0),
+    };
+    let world = build_world::<D>(cfg, registry, &tools, world_seed)?;
+
+    let load = |key: &str| -> Option<Vec<u8>> { partial.unit(key) };
+    let mut rows = Vec::new();
+    let mut finished = 0;
+    let mut notes = Vec::new();
+    for rep in 0..cfg.repetitions {
+        let arms: Vec<Option<SavedArm<D::Query, D::Answer>>> = cfg
+            .arms
+            .iter()
+            .map(|a| load(&format!("rep{rep}/arm/{}", a.name)).and_then(|b| serde_json::from_slice(&b).ok()))
+            .collect();
+        finished += arms.iter().flatten().count();
+        let missing: Vec<&str> =
+            cfg.arms.iter().zip(&arms).filter(|(_, a)| a.is_none()).map(|(c, _)| c.name.as_str()).collect();
+        if !missing.is_empty() {
+            notes.push(format!("repetition {rep}: arms not finished: {}", missing.join(", ")));
+        }
+        let DesignConfig::Subsets(design) = &cfg.design else {
+            rows.extend(arms.into_iter().flatten().flat_map(|a| loaded_rows(a.rows)));
+            continue;
+        };
+        // per arm and size: the finished draws' rows, or None if any is missing
+        let mut groups: Vec<Vec<Option<Vec<Measurement>>>> = Vec::new();
+        for (arm, saved) in cfg.arms.iter().zip(&arms) {
+            let mut per_size = Vec::new();
+            for &n in &design.sizes {
+                let Some(saved) = saved else {
+                    per_size.push(None);
+                    continue;
+                };
+                let draws = match n.cmp(&saved.training.len()) {
+                    std::cmp::Ordering::Less => design.subsets,
+                    std::cmp::Ordering::Equal => 1,
+                    std::cmp::Ordering::Greater => 0,
+                };
+                let mut got = Vec::new();
+                let mut all = true;
+                for r in 0..draws {
+                    let key = format!("rep{rep}/subsets/{}/n{n}-r{r}", arm.name);
+                    match load(&key).and_then(|b| serde_json::from_slice::<Vec<SavedRow>>(&b).ok()) {
+                        Some(saved_rows) => {
+                            finished += 1;
+                            got.extend(loaded_rows(saved_rows));
+                        }
+                        None => all = false,
+                    }
+                }
+                per_size.push(all.then_some(got));
+            }
+            groups.push(per_size);
+        }
+        let complete: Vec<usize> = (0..design.sizes.len()).filter(|&k| groups.iter().all(|g| g[k].is_some())).collect();
+        for g in &mut groups {
+            for &k in &complete {
+                rows.extend(g[k].take().unwrap_or_default());
+            }
+        }
+        let sizes: Vec<String> = complete.iter().map(|&k| design.sizes[k].to_string()).collect();
+        notes.push(format!(
+            "repetition {rep}: sizes finished for every arm: {}",
+            if sizes.is_empty() { "none yet".to_string() } else { sizes.join(", ") }
+        ));
+    }
+    let writer = partial.writer();
+    let state = match writer {
+        Some(pid) => format!("still running as process {pid}"),
+        None => "interrupted".to_string(),
+    };
+    let description = format!(
+        "**Interim report** of the unfinished run {} ({state}; {finished} units finished): {}. {}",
+        target.display(),
+        notes.join("; "),
+        cfg.description
+    );
+    let meta = run_meta::<D>(cfg, description, world.evaluator.metrics(), world.evaluator.result_tables());
+    let dir = RunDir::create(out, &DirOptions { force, resume: false, fingerprint: &fp })?;
+    write_manifest::<D>(&dir, cfg, registry, &meta)?;
+    dir.write("metrics.csv", &crate::metrics::write_csv(&rows)?)?;
+    let summary = report::write_report(&dir, &meta, &rows, cfg.output.plots)?;
+    let dir = dir.commit()?;
+    Ok(InterimOutcome { dir, summary, finished, writer })
 }
 
 /// What a run's output is a function of: the alfd version and the resolved

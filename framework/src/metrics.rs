@@ -60,9 +60,14 @@ pub struct Measurement {
 /// Values are printed with Rust's shortest round-trip formatting, so equal
 /// numbers always give equal bytes.
 pub fn write_csv(rows: &[Measurement]) -> Result<Vec<u8>, Error> {
-    let mut w = csv::Writer::from_writer(Vec::new());
+    let fail = |e: csv::Error| Error::Render { name: "metrics.csv".into(), message: e.to_string() };
+    // no rows (an interim report with nothing finished yet): the header alone
+    let mut w = csv::WriterBuilder::new().has_headers(!rows.is_empty()).from_writer(Vec::new());
+    if rows.is_empty() {
+        w.write_record(["arm", "repetition", "round", "examples", "metric", "value"]).map_err(fail)?;
+    }
     for r in rows {
-        w.serialize(r).map_err(|e| Error::Render { name: "metrics.csv".into(), message: e.to_string() })?;
+        w.serialize(r).map_err(fail)?;
     }
     w.into_inner().map_err(|e| Error::Render { name: "metrics.csv".into(), message: e.to_string() })
 }
@@ -115,6 +120,11 @@ mod tests {
         let p = dir.path().join("m.csv");
         std::fs::write(&p, bytes).unwrap();
         assert_eq!(read_csv(&p).unwrap(), rows);
+        // no rows: the same header alone, read back as no rows
+        let empty = write_csv(&[]).unwrap();
+        assert_eq!(String::from_utf8(empty.clone()).unwrap(), text.lines().next().unwrap().to_string() + "\n");
+        std::fs::write(&p, empty).unwrap();
+        assert_eq!(read_csv(&p).unwrap(), vec![]);
     }
 
     #[test]

@@ -61,13 +61,10 @@ impl RunDir {
                 target.display()
             )));
         }
-        let name = target.file_name().map_or_else(|| "run".into(), |n| n.to_string_lossy().into_owned());
-        let parent = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
-        let staging = parent.join(format!(".{name}.partial"));
+        let staging = partial_folder(target);
+        if let Some(parent) = staging.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+        }
         let checkpoint = staging.join(CHECKPOINT);
         let mut resumed = 0;
         if staging.exists() {
@@ -162,7 +159,7 @@ impl RunDir {
     }
 
     fn unit_path(&self, key: &str) -> PathBuf {
-        self.staging.join(CHECKPOINT).join("units").join(format!("{key}.json"))
+        unit_file(&self.staging, key)
     }
 
     /// Drops the saved units and moves the finished folder into place
@@ -182,6 +179,65 @@ impl RunDir {
         std::fs::rename(&self.staging, &self.target).map_err(|e| Error::io(&self.target, e))?;
         self.committed = true;
         Ok(self.target.clone())
+    }
+}
+
+/// The hidden partial folder a run of `target` is written in: `.NAME.partial`
+/// beside it.
+pub fn partial_folder(target: &Path) -> PathBuf {
+    let name = target.file_name().map_or_else(|| "run".into(), |n| n.to_string_lossy().into_owned());
+    let parent = match target.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    parent.join(format!(".{name}.partial"))
+}
+
+fn unit_file(staging: &Path, key: &str) -> PathBuf {
+    staging.join(CHECKPOINT).join("units").join(format!("{key}.json"))
+}
+
+/// A read-only look at the partial folder of an unfinished run (interrupted,
+/// or still being written by another process), for interim reports. It
+/// takes no lock and writes nothing.
+#[derive(Debug)]
+pub struct PartialRun {
+    staging: PathBuf,
+}
+
+impl PartialRun {
+    /// The partial folder of the run of `target`; an error if there is none.
+    pub fn open(target: &Path) -> Result<Self, Error> {
+        let staging = partial_folder(target);
+        if !staging.join(CHECKPOINT).join("fingerprint").is_file() {
+            return Err(Error::Config(ConfigError::Usage(format!(
+                "no unfinished run of {} to report on ({} does not exist or holds no checkpoint)",
+                target.display(),
+                staging.display()
+            ))));
+        }
+        Ok(Self { staging })
+    }
+
+    /// The partial folder.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// What the run was started with (see [`DirOptions::fingerprint`]).
+    pub fn fingerprint(&self) -> Result<String, Error> {
+        let path = self.staging.join(CHECKPOINT).join("fingerprint");
+        std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))
+    }
+
+    /// The saved unit `key`, if the run has finished it.
+    pub fn unit(&self, key: &str) -> Option<Vec<u8>> {
+        std::fs::read(unit_file(&self.staging, key)).ok()
+    }
+
+    /// The process still writing the folder, if one is.
+    pub fn writer(&self) -> Option<u32> {
+        live_writer(&self.staging.join(CHECKPOINT).join("lock"))
     }
 }
 
@@ -248,7 +304,7 @@ fn count_files(dir: &Path) -> usize {
 }
 
 /// The first line where `old` and `new` differ, both quoted; `None` if equal.
-fn first_difference(old: &str, new: &str) -> Option<String> {
+pub(crate) fn first_difference(old: &str, new: &str) -> Option<String> {
     if old == new {
         return None;
     }

@@ -65,6 +65,49 @@ fn run(config: &str, out: &Path, extra: &[&str], kill_after: Option<usize>) -> (
     outcome(&cmd.output().expect("the alfd binary runs"))
 }
 
+/// `alfd report OUT --interim --out INTERIM --force`, then checks the
+/// interim metrics.csv holds exactly the reference rows of the sizes whose
+/// subset units are all on disk for every arm (the reference's own order),
+/// and that the summary says it is an interim report. Returns those sizes.
+fn check_interim(out: &Path, partial: &Path, interim: &Path, reference: &Path) -> Vec<usize> {
+    let o = Command::new(env!("CARGO_BIN_EXE_alfd"))
+        .args(["report", &out.to_string_lossy(), "--interim", "--force", "--out", &interim.to_string_lossy()])
+        .output()
+        .expect("the alfd binary runs");
+    let (code, stdout, err) = outcome(&o);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("**Interim report**") && stdout.contains("interrupted"), "{stdout}");
+    // tiny_subsets: expert and novelty have 4 examples, qbb 4 (2 seeded + 2)
+    let units = partial.join(".checkpoint/units/rep0/subsets");
+    let complete: Vec<usize> = [2usize, 3, 4]
+        .into_iter()
+        .filter(|&n| {
+            let draws = if n == 4 { 1 } else { 2 };
+            ["expert", "novelty", "qbb"]
+                .iter()
+                .all(|arm| (0..draws).all(|r| units.join(format!("{arm}/n{n}-r{r}.json")).exists()))
+        })
+        .collect();
+    let listed = if complete.is_empty() {
+        "none yet".to_string()
+    } else {
+        complete.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")
+    };
+    assert!(stdout.contains(&format!("sizes finished for every arm: {listed}")), "{stdout}");
+    let csv = |dir: &Path| std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let (reference_csv, interim_csv) = (csv(reference), csv(interim));
+    let header = reference_csv.lines().next().unwrap();
+    let examples = header.split(',').position(|c| c == "examples").expect("an examples column");
+    let expected: Vec<&str> = std::iter::once(header)
+        .chain(reference_csv.lines().skip(1).filter(|l| {
+            let n: usize = l.split(',').nth(examples).unwrap().parse().unwrap();
+            complete.contains(&n)
+        }))
+        .collect();
+    assert_eq!(interim_csv.lines().collect::<Vec<_>>(), expected);
+    complete
+}
+
 /// Files under the partial folder's saved units.
 fn saved_units(partial: &Path) -> usize {
     let units = partial.join(".checkpoint/units");
@@ -97,15 +140,33 @@ fn an_interrupted_subsets_run_resumes_to_the_same_files() {
     assert!(err.contains("cannot resume") && err.contains("\"iterations\""), "{err}");
     assert_eq!(saved_units(&partial), 5);
 
+    // interim reports show the finished sizes with the reference's numbers
+    let interim = d.path().join("interim");
+    check_interim(&out, &partial, &interim, &reference);
+    let (code, _, err) = run(&cfg, &out, &["--resume", "-q"], Some(9));
+    assert_eq!(code, KILLED_EXIT_CODE, "{err}");
+    assert_eq!(saved_units(&partial), 14);
+    check_interim(&out, &partial, &interim, &reference);
+
     // resumed (and killed once more on the way): the reference, byte for byte
     let (code, _, err) = run(&cfg, &out, &["--resume", "-q"], Some(3));
     assert_eq!(code, KILLED_EXIT_CODE, "{err}");
-    assert_eq!(saved_units(&partial), 8);
+    assert_eq!(saved_units(&partial), 17);
+    let complete = check_interim(&out, &partial, &interim, &reference);
+    assert!(complete.len() >= 2, "one unit missing leaves two sizes finished for every arm: {complete:?}");
     let (code, stdout, err) = run(&cfg, &out, &["--resume"], None);
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("resumed: 8 finished units"), "{err}");
+    assert!(err.contains("resumed: 17 finished units"), "{err}");
     assert!(stdout.contains("## "), "the summary is printed: {stdout}");
     assert!(!partial.exists() && !out.join(".checkpoint").exists());
+    // nothing unfinished is left to report on
+    let o = Command::new(env!("CARGO_BIN_EXE_alfd"))
+        .args(["report", &out.to_string_lossy(), "--interim"])
+        .output()
+        .expect("the alfd binary runs");
+    let (code, _, err) = outcome(&o);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no unfinished run of"), "{err}");
     assert!(files(&out) == files(&reference), "the resumed run folder differs from the uninterrupted one");
 }
 
