@@ -610,7 +610,8 @@ fn interim_domain<D: Domain>(
         notes.join("; "),
         cfg.description
     );
-    let meta = run_meta::<D>(cfg, description, world.evaluator.metrics(), world.evaluator.result_tables());
+    let mut meta = run_meta::<D>(cfg, description, world.evaluator.metrics(), world.evaluator.result_tables());
+    meta.name = format!("{} (interim)", cfg.name); // in the summary's and every plot's title
     let dir = RunDir::create(out, &DirOptions { force, resume: false, fingerprint: &fp })?;
     write_manifest::<D>(&dir, cfg, registry, &meta)?;
     dir.write("metrics.csv", &crate::metrics::write_csv(&rows)?)?;

@@ -76,6 +76,7 @@ fn check_interim(out: &Path, partial: &Path, interim: &Path, reference: &Path) -
         .expect("the alfd binary runs");
     let (code, stdout, err) = outcome(&o);
     assert_eq!(code, 0, "{err}");
+    assert!(stdout.starts_with("# tiny_subsets (interim)\n"), "{stdout}");
     assert!(stdout.contains("**Interim report**") && stdout.contains("interrupted"), "{stdout}");
     // tiny_subsets: expert and novelty have 4 examples, qbb 4 (2 seeded + 2)
     let units = partial.join(".checkpoint/units/rep0/subsets");
