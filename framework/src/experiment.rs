@@ -498,6 +498,15 @@ pub fn interim_report(target: &Path, out: &Path, force: bool, registry: &Registr
     let fingerprint = partial.fingerprint()?;
     let bad =
         |m: String| Error::Data(DataError::Read { file: partial.path().join(".checkpoint/fingerprint"), message: m });
+    if fingerprint.lines().filter(|l| l.starts_with("alfd ")).count() > 1 {
+        // a suite records every member's configuration
+        return Err(Error::Config(ConfigError::Usage(format!(
+            "{} is a suite; report on its unfinished member with `alfd report {}/MEMBER --interim` \
+             (finished members are complete run folders in {0})",
+            target.display(),
+            partial.path().display()
+        ))));
+    }
     let (version, json) = fingerprint.split_once('\n').ok_or_else(|| bad("no version line".into()))?;
     let ours = format!("alfd {}", env!("CARGO_PKG_VERSION"));
     if version != ours {

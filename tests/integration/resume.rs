@@ -190,6 +190,23 @@ fn an_interrupted_suite_keeps_its_finished_members() {
     assert_eq!(saved_units(&partial.join(".second.partial")), 1);
     assert!(!out.exists());
 
+    // interim reports are per member: the suite names the way, its member reports
+    let report = |dir: &Path| {
+        let o = Command::new(env!("CARGO_BIN_EXE_alfd"))
+            .args(["report", &dir.to_string_lossy(), "--interim", "--out"])
+            .arg(d.path().join("interim"))
+            .arg("--force")
+            .output()
+            .expect("the alfd binary runs");
+        outcome(&o)
+    };
+    let (code, _, err) = report(&out);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is a suite") && err.contains("MEMBER --interim"), "{err}");
+    let (code, stdout, err) = report(&partial.join("second"));
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("1 units finished"), "{stdout}");
+
     let (code, _, err) = run(&cfg, &out, &["--resume", "-q"], None);
     assert_eq!(code, 0, "{err}");
     assert!(!partial.exists());
