@@ -383,7 +383,7 @@ fn run_domain<D: Domain>(
                 .par_iter()
                 .map(|&i| {
                     let arm = &cfg.arms[i];
-                    let key = format!("rep{rep}/arm/{}", arm.name);
+                    let key = arm_key(rep, &arm.name);
                     if let Some(saved) = load_unit::<SavedArm<D::Query, D::Answer>>(&dir, &key) {
                         if evaluate_rounds {
                             bar.inc(arm.rounds as u64 + 1);
@@ -546,16 +546,12 @@ fn interim_domain<D: Domain>(
     };
     let world = build_world::<D>(cfg, registry, &tools, world_seed)?;
 
-    let load = |key: &str| -> Option<Vec<u8>> { partial.unit(key) };
     let mut rows = Vec::new();
     let mut finished = 0;
     let mut notes = Vec::new();
     for rep in 0..cfg.repetitions {
-        let arms: Vec<Option<SavedArm<D::Query, D::Answer>>> = cfg
-            .arms
-            .iter()
-            .map(|a| load(&format!("rep{rep}/arm/{}", a.name)).and_then(|b| serde_json::from_slice(&b).ok()))
-            .collect();
+        let arms: Vec<Option<SavedArm<D::Query, D::Answer>>> =
+            cfg.arms.iter().map(|a| decode_unit(partial.unit(&arm_key(rep, &a.name)))).collect();
         finished += arms.iter().flatten().count();
         let missing: Vec<&str> =
             cfg.arms.iter().zip(&arms).filter(|(_, a)| a.is_none()).map(|(c, _)| c.name.as_str()).collect();
@@ -575,16 +571,10 @@ fn interim_domain<D: Domain>(
                     per_size.push(None);
                     continue;
                 };
-                let draws = match n.cmp(&saved.training.len()) {
-                    std::cmp::Ordering::Less => design.subsets,
-                    std::cmp::Ordering::Equal => 1,
-                    std::cmp::Ordering::Greater => 0,
-                };
                 let mut got = Vec::new();
                 let mut all = true;
-                for r in 0..draws {
-                    let key = format!("rep{rep}/subsets/{}/n{n}-r{r}", arm.name);
-                    match load(&key).and_then(|b| serde_json::from_slice::<Vec<SavedRow>>(&b).ok()) {
+                for r in 0..subset_draws(design, n, saved.training.len()) {
+                    match decode_unit::<Vec<SavedRow>>(partial.unit(&subset_key(rep, &arm.name, n, r))) {
                         Some(saved_rows) => {
                             finished += 1;
                             got.extend(loaded_rows(saved_rows));
@@ -716,7 +706,32 @@ fn save_unit<T: Serialize>(dir: &RunDir, key: &str, value: &T) -> Result<(), Err
 /// A unit an interrupted run finished; one that does not decode (never
 /// written by this version) is simply computed again.
 fn load_unit<T: DeserializeOwned>(dir: &RunDir, key: &str) -> Option<T> {
-    serde_json::from_slice(&dir.unit(key)?).ok()
+    decode_unit(dir.unit(key))
+}
+
+fn decode_unit<T: DeserializeOwned>(bytes: Option<Vec<u8>>) -> Option<T> {
+    serde_json::from_slice(&bytes?).ok()
+}
+
+/// Checkpoint key of one arm of repetition `rep`.
+fn arm_key(rep: usize, arm: &str) -> String {
+    format!("rep{rep}/arm/{arm}")
+}
+
+/// Checkpoint key of subset draw `r` of size `n` of an arm's set.
+fn subset_key(rep: usize, arm: &str, n: usize, r: usize) -> String {
+    format!("rep{rep}/subsets/{arm}/n{n}-r{r}")
+}
+
+/// Subset draws of size `n` from a training set of `len` examples. Every
+/// subset of the full size is the full set: it is trained once (repeating it
+/// would fake replication in the paired tests); larger sizes have none.
+fn subset_draws(design: &SubsetsDesign, n: usize, len: usize) -> usize {
+    match n.cmp(&len) {
+        std::cmp::Ordering::Less => design.subsets,
+        std::cmp::Ordering::Equal => 1,
+        std::cmp::Ordering::Greater => 0,
+    }
 }
 
 /// The training set an arm starts from: another arm's, a saved file, its own seed set, or the shared one.
@@ -1000,14 +1015,7 @@ fn evaluate_subsets<D: Domain>(
     let mut jobs = Vec::new();
     for (a, result) in arms.iter().enumerate() {
         for (k, &n) in design.sizes.iter().enumerate() {
-            // Every subset of the full size is the full set: train it once
-            // (repeating it would fake replication in the paired tests).
-            let draws = match n.cmp(&result.training.queries()) {
-                std::cmp::Ordering::Less => design.subsets,
-                std::cmp::Ordering::Equal => 1,
-                std::cmp::Ordering::Greater => 0,
-            };
-            for r in 0..draws {
+            for r in 0..subset_draws(design, n, result.training.queries()) {
                 jobs.push((a, k, n, r));
             }
         }
@@ -1018,7 +1026,7 @@ fn evaluate_subsets<D: Domain>(
         .map(|&(a, k, n, r)| {
             let arm = &env.config.arms[a];
             let pairs = &arms[a].training.pairs;
-            let key = format!("rep{}/subsets/{}/n{n}-r{r}", env.rep, arm.name);
+            let key = subset_key(env.rep, &arm.name, n, r);
             let out = match load_unit::<Vec<SavedRow>>(env.dir, &key) {
                 Some(saved) => loaded_rows(saved),
                 None => {
@@ -1029,8 +1037,7 @@ fn evaluate_subsets<D: Domain>(
             };
             let mut d = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             d.insert((a, k, r));
-            let draws = if n == pairs.len() { 1 } else { design.subsets };
-            if (0..draws).all(|rr| d.contains(&(a, k, rr))) {
+            if (0..subset_draws(design, n, pairs.len())).all(|rr| d.contains(&(a, k, rr))) {
                 bar.inc(1);
             }
             Ok(out)
