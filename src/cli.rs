@@ -2,7 +2,7 @@
 //!
 //! Exit codes: 0 success, 2 usage or config error, 1 runtime failure.
 
-use alfd_framework::config::ExperimentConfig;
+use alfd_framework::config::{CompareMetrics, ExperimentConfig};
 use alfd_framework::error::{ConfigError, Error};
 use alfd_framework::experiment::{self, RunOptions};
 use alfd_framework::registry::{PluginTable, Registry};
@@ -89,6 +89,11 @@ pub enum Command {
         /// Replace an existing `--out` folder.
         #[arg(long, requires = "interim")]
         force: bool,
+        /// Metrics with paired comparisons between arms in the summary, instead
+        /// of the config's `output.compare`: `primary`, `all`, `none`, or
+        /// metric names separated by commas. The manifest is not changed.
+        #[arg(long, value_name = "METRICS")]
+        compare: Option<String>,
     },
 }
 
@@ -176,7 +181,8 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             print!("{}", if markdown { plugins_markdown(registry) } else { plugins_text(registry) });
             Ok(())
         }
-        Command::Report { dir, interim: true, out, force } => {
+        Command::Report { dir, interim: true, out, force, compare } => {
+            let compare = compare_option(compare.as_deref())?;
             let (out, force) = match out {
                 Some(out) => (out, force),
                 None => {
@@ -184,16 +190,34 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
                     (dir.with_file_name(format!("{name}-interim")), true)
                 }
             };
-            let outcome = experiment::interim_report(&dir, &out, force, registry)?;
+            let outcome = experiment::interim_report(&dir, &out, force, compare.as_ref(), registry)?;
             println!("{}", outcome.summary);
             eprintln!("wrote {} ({} finished units)", outcome.dir.display(), outcome.finished);
             Ok(())
         }
-        Command::Report { dir, .. } => {
-            let summary = if suite::is_suite_dir(&dir) { suite::rebuild(&dir)? } else { report::rebuild(&dir)? };
+        Command::Report { dir, compare, .. } => {
+            let compare = compare_option(compare.as_deref())?;
+            let summary = if suite::is_suite_dir(&dir) {
+                suite::rebuild(&dir, compare.as_ref())?
+            } else {
+                report::rebuild_with(&dir, compare.as_ref())?
+            };
             println!("{summary}");
             Ok(())
         }
+    }
+}
+
+/// `--compare`'s value; an empty list is refused (`none` says that).
+fn compare_option(text: Option<&str>) -> Result<Option<CompareMetrics>, ConfigError> {
+    let Some(text) = text else { return Ok(None) };
+    match CompareMetrics::parse(text) {
+        CompareMetrics::List(v) if v.is_empty() => Err(ConfigError::InvalidValue {
+            key: "--compare".into(),
+            value: format!("\"{text}\""),
+            allowed: CompareMetrics::ALLOWED.into(),
+        }),
+        spec => Ok(Some(spec)),
     }
 }
 

@@ -75,6 +75,67 @@ impl MapRounds {
     }
 }
 
+/// Which metrics get paired comparisons (tests between arms) in `summary.md`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum CompareMetrics {
+    /// `"primary"` (the evaluator's first metric), `"all"` or `"none"`.
+    Named(String),
+    /// Metric names, in the order their sections appear.
+    List(Vec<String>),
+}
+
+impl Default for CompareMetrics {
+    fn default() -> Self {
+        CompareMetrics::Named("primary".into())
+    }
+}
+
+impl CompareMetrics {
+    /// What `alfd report --compare` and the config accept, for messages.
+    pub const ALLOWED: &'static str = "\"primary\", \"all\", \"none\" or a list of the evaluator's metric names";
+
+    /// Parses the command-line form: `primary`, `all`, `none`, or names
+    /// separated by commas.
+    pub fn parse(text: &str) -> Self {
+        match text.trim() {
+            t @ ("primary" | "all" | "none") => CompareMetrics::Named(t.into()),
+            t => CompareMetrics::List(t.split(',').map(|n| n.trim().to_string()).filter(|n| !n.is_empty()).collect()),
+        }
+    }
+
+    /// The metric names this selects among `metrics` (the evaluator's, primary
+    /// first); `Err` says which name is unknown (or which word is not
+    /// allowed) and lists the metrics there are.
+    pub fn resolve(&self, metrics: &[String]) -> Result<Vec<String>, String> {
+        let known = || {
+            if metrics.is_empty() { "none".to_string() } else { metrics.join(", ") }
+        };
+        match self {
+            CompareMetrics::Named(s) if s == "primary" => Ok(metrics.iter().take(1).cloned().collect()),
+            CompareMetrics::Named(s) if s == "all" => Ok(metrics.to_vec()),
+            CompareMetrics::Named(s) if s == "none" => Ok(Vec::new()),
+            CompareMetrics::Named(s) => Err(format!("must be {}, got \"{s}\"", Self::ALLOWED)),
+            CompareMetrics::List(names) => {
+                let mut out: Vec<String> = Vec::new();
+                for n in names {
+                    if !metrics.contains(n) {
+                        return Err(format!("unknown metric \"{n}\"; the evaluator's metrics are: {}", known()));
+                    }
+                    if !out.contains(n) {
+                        out.push(n.clone());
+                    }
+                }
+                Ok(out)
+            }
+        }
+    }
+
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
 /// What is written besides `metrics.csv`, `summary.md` and the manifest.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -86,11 +147,22 @@ pub struct OutputConfig {
     pub map_repetitions: usize,
     /// Draw learning curves.
     pub plots: bool,
+    /// Metrics whose paired comparisons between arms `summary.md` shows:
+    /// `"primary"` (default), `"all"`, `"none"`, or a list of metric names.
+    /// Left out of the recorded config while it is the default, so runs
+    /// started before this key existed still resume.
+    #[serde(skip_serializing_if = "CompareMetrics::is_default")]
+    pub compare: CompareMetrics,
 }
 
 impl Default for OutputConfig {
     fn default() -> Self {
-        Self { maps: MapRounds::Named("final".into()), map_repetitions: 1, plots: true }
+        Self {
+            maps: MapRounds::Named("final".into()),
+            map_repetitions: 1,
+            plots: true,
+            compare: CompareMetrics::default(),
+        }
     }
 }
 
@@ -441,6 +513,17 @@ impl ExperimentConfig {
                 "\"none\", \"final\", \"all\" or a list of rounds",
             ));
         }
+        // Metric names are checked against the evaluator's once its world is
+        // built, before any fitting; the words and an empty list here.
+        match &self.output.compare {
+            CompareMetrics::Named(s) if !["primary", "all", "none"].contains(&s.as_str()) => {
+                return Err(invalid("output.compare".into(), format!("\"{s}\""), CompareMetrics::ALLOWED));
+            }
+            CompareMetrics::List(v) if v.is_empty() => {
+                return Err(invalid("output.compare".into(), "[]".into(), CompareMetrics::ALLOWED));
+            }
+            _ => {}
+        }
         Ok(())
     }
 }
@@ -650,5 +733,40 @@ repetitions = 1
         assert!(MapRounds::Named("final".into()).includes(3, 3));
         assert!(!MapRounds::Named("final".into()).includes(2, 3));
         assert!(MapRounds::List(vec![0, 2]).includes(2, 3));
+    }
+
+    #[test]
+    fn compare_resolves_words_and_names_against_the_metrics() {
+        let m: Vec<String> = ["cost", "regret", "agreement"].iter().map(|s| s.to_string()).collect();
+        let r = |c: CompareMetrics| c.resolve(&m);
+        assert_eq!(r(CompareMetrics::default()).unwrap(), ["cost"]);
+        assert_eq!(r(CompareMetrics::parse("all")).unwrap(), m);
+        assert!(r(CompareMetrics::parse("none")).unwrap().is_empty());
+        // the given order, repeats dropped, spaces around commas ignored
+        assert_eq!(r(CompareMetrics::parse("agreement, cost,agreement")).unwrap(), ["agreement", "cost"]);
+        let e = r(CompareMetrics::parse("cost,regrets")).unwrap_err();
+        assert!(e.contains("\"regrets\"") && e.contains("cost, regret, agreement"), "{e}");
+        let e = r(CompareMetrics::Named("some".into())).unwrap_err();
+        assert!(e.contains("\"some\"") && e.contains("\"primary\""), "{e}");
+        assert!(CompareMetrics::default().resolve(&[]).unwrap().is_empty(), "no metrics, nothing to compare");
+    }
+
+    #[test]
+    fn compare_is_checked_and_left_out_of_the_recorded_config_by_default() {
+        for (set, value) in [("output.compare=\"some\"", "\"some\""), ("output.compare=[]", "[]")] {
+            match ExperimentConfig::parse(BASE, "t.toml", &[set.into()]) {
+                Err(ConfigError::InvalidValue { key, value: v, allowed }) => {
+                    assert_eq!((key.as_str(), v.as_str()), ("output.compare", value));
+                    assert!(allowed.contains("\"all\""), "{allowed}");
+                }
+                other => panic!("{set}: {other:?}"),
+            }
+        }
+        let c = ExperimentConfig::parse(BASE, "t.toml", &["output.compare=[\"a\", \"b\"]".into()]).unwrap();
+        assert_eq!(c.output.compare, CompareMetrics::List(vec!["a".into(), "b".into()]));
+        // runs started before the key existed have the same recorded config
+        let json = serde_json::to_string(&ExperimentConfig::parse(BASE, "t.toml", &[]).unwrap()).unwrap();
+        assert!(!json.contains("compare"), "{json}");
+        assert!(serde_json::to_string(&c).unwrap().contains("\"compare\":[\"a\",\"b\"]"));
     }
 }

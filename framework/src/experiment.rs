@@ -11,7 +11,9 @@
 //! run is bit-identical on any number of threads, and adding an arm does not
 //! change the numbers of the others.
 
-use crate::config::{ArmConfig, DesignConfig, ExperimentConfig, MapRounds, PluginSpec, SeedSetConfig, SubsetsDesign};
+use crate::config::{
+    ArmConfig, CompareMetrics, DesignConfig, ExperimentConfig, MapRounds, PluginSpec, SeedSetConfig, SubsetsDesign,
+};
 use crate::domain::{Answer, Dataset, Domain, Effort};
 use crate::error::{ConfigError, DataError, Error, PluginError};
 use crate::evaluator::Evaluator;
@@ -325,6 +327,8 @@ fn run_domain<D: Domain>(
         if metric_infos.is_empty() {
             metric_infos = evaluator.metrics();
             tables = evaluator.result_tables();
+            // before any fitting: a misspelt `output.compare` fails now, not after hours
+            compared_metrics(cfg, &metric_infos)?;
         }
         let env = RepEnv {
             rep,
@@ -417,7 +421,7 @@ fn run_domain<D: Domain>(
     }
     bar.finish_and_clear();
 
-    let meta = run_meta::<D>(cfg, cfg.description.clone(), metric_infos, tables);
+    let meta = run_meta::<D>(cfg, cfg.description.clone(), metric_infos, tables)?;
     write_manifest::<D>(&dir, cfg, registry, &meta)?;
     dir.write("metrics.csv", &crate::metrics::write_csv(&rows)?)?;
     let queries_json = serde_json::to_string(&query_log)
@@ -435,8 +439,9 @@ fn run_meta<D: Domain>(
     description: String,
     metrics: Vec<MetricInfo>,
     tables: Vec<report::table::ResultTable>,
-) -> RunMeta {
-    RunMeta {
+) -> Result<RunMeta, ConfigError> {
+    let compare = Some(compared_metrics(cfg, &metrics)?);
+    Ok(RunMeta {
         name: cfg.name.clone(),
         description,
         domain: D::NAME.into(),
@@ -447,7 +452,14 @@ fn run_meta<D: Domain>(
             _ => cfg.repetitions,
         },
         tables,
-    }
+        compare,
+    })
+}
+
+/// `output.compare` resolved against the evaluator's `metrics`.
+fn compared_metrics(cfg: &ExperimentConfig, metrics: &[MetricInfo]) -> Result<Vec<String>, ConfigError> {
+    let names: Vec<String> = metrics.iter().map(|m| m.name.clone()).collect();
+    cfg.output.compare.resolve(&names).map_err(|message| ConfigError::Schema { key: "output.compare".into(), message })
 }
 
 fn write_manifest<D: Domain>(
@@ -493,7 +505,13 @@ pub struct InterimOutcome {
 /// `augment` designs) and, in the `subsets` design, every size whose draws
 /// are finished for every arm of the repetition (so that the paired tests
 /// compare the same draws). The summary's first lines say what is missing.
-pub fn interim_report(target: &Path, out: &Path, force: bool, registry: &Registry) -> Result<InterimOutcome, Error> {
+pub fn interim_report(
+    target: &Path,
+    out: &Path,
+    force: bool,
+    compare: Option<&CompareMetrics>,
+    registry: &Registry,
+) -> Result<InterimOutcome, Error> {
     let partial = PartialRun::open(target)?;
     let fingerprint = partial.fingerprint()?;
     let bad =
@@ -514,8 +532,10 @@ pub fn interim_report(target: &Path, out: &Path, force: bool, registry: &Registr
     }
     let config: ExperimentConfig = serde_json::from_str(json).map_err(|e| bad(e.to_string()))?;
     match domain_of(&config, registry)? {
-        Navigation::NAME => interim_domain::<Navigation>(&config, registry, &partial, &fingerprint, target, out, force),
-        _ => interim_domain::<Skill>(&config, registry, &partial, &fingerprint, target, out, force),
+        Navigation::NAME => {
+            interim_domain::<Navigation>(&config, registry, &partial, &fingerprint, target, (out, force, compare))
+        }
+        _ => interim_domain::<Skill>(&config, registry, &partial, &fingerprint, target, (out, force, compare)),
     }
 }
 
@@ -525,8 +545,7 @@ fn interim_domain<D: Domain>(
     partial: &PartialRun,
     fingerprint_text: &str,
     target: &Path,
-    out: &Path,
-    force: bool,
+    (out, force, compare): (&Path, bool, Option<&CompareMetrics>),
 ) -> Result<InterimOutcome, Error> {
     let resolved = resolve::<D>(config, registry)?;
     let cfg = &resolved.config;
@@ -609,7 +628,10 @@ fn interim_domain<D: Domain>(
         notes.join("; "),
         cfg.description
     );
-    let mut meta = run_meta::<D>(cfg, description, world.evaluator.metrics(), world.evaluator.result_tables());
+    let mut meta = run_meta::<D>(cfg, description, world.evaluator.metrics(), world.evaluator.result_tables())?;
+    if let Some(spec) = compare {
+        meta.set_compare(spec)?;
+    }
     meta.name = format!("{} (interim)", cfg.name); // in the summary's and every plot's title
     let dir = RunDir::create(out, &DirOptions { force, resume: false, fingerprint: &fp })?;
     write_manifest::<D>(&dir, cfg, registry, &meta)?;

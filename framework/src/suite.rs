@@ -224,16 +224,16 @@ pub fn is_suite_dir(dir: &Path) -> bool {
 }
 
 /// Rebuilds every member of suite folder `dir` (see
-/// [`report::rebuild`](crate::report::rebuild)) and its `summary.md`;
-/// returns the summary text.
-pub fn rebuild(dir: &Path) -> Result<String, Error> {
+/// [`report::rebuild_with`](crate::report::rebuild_with), `compare` applying
+/// to each) and its `summary.md`; returns the summary text.
+pub fn rebuild(dir: &Path, compare: Option<&crate::config::CompareMetrics>) -> Result<String, Error> {
     let path = dir.join("suite.json");
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
     let manifest: SuiteManifest = serde_json::from_str(&text)
         .map_err(|e| Error::Data(DataError::Read { file: path.clone(), message: e.to_string() }))?;
     let mut texts = Vec::with_capacity(manifest.members.len());
     for m in &manifest.members {
-        texts.push(crate::report::rebuild(&dir.join(&m.name))?);
+        texts.push(crate::report::rebuild_with(&dir.join(&m.name), compare)?);
     }
     let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
     let summary = summary_markdown(&manifest, &refs);

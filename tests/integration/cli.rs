@@ -105,3 +105,70 @@ fn data_error_names_file_and_position() {
     assert!(err.contains("row 3") || err.contains("row 2"), "names the row: {err}");
     assert!(!out.exists(), "no half-written run folder");
 }
+
+#[test]
+fn compare_selects_the_tested_metrics_and_names_unknown_ones() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = write_config(d.path(), "c.toml", TINY_NAV);
+    let sections = |s: &str| s.matches("## Paired comparisons of ").count();
+
+    // a word that is not allowed: named with what is
+    let (code, _, err) = outcome(&alfd(&["validate", &cfg, "--set", "output.compare=sometimes"]));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("output.compare") && err.contains("sometimes") && err.contains("\"all\""), "{err}");
+
+    // an unknown metric: refused once the world is built, before any fit, nothing left behind
+    let bad = d.path().join("bad");
+    let (code, _, err) = outcome(&alfd(&[
+        "run",
+        &cfg,
+        "-q",
+        "--out",
+        bad.to_str().unwrap(),
+        "--set",
+        r#"output.compare=["regret_mean", "regrets"]"#,
+    ]));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("output.compare") && err.contains("\"regrets\""), "{err}");
+    assert!(err.contains("cost_ratio_mean") && err.contains("path_agreement"), "lists the metrics: {err}");
+    assert!(!bad.exists(), "no half-written run folder");
+    assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1, "only the config is left");
+
+    // default: the primary metric only
+    let run = d.path().join("run");
+    let (code, _, err) = outcome(&alfd(&["run", &cfg, "-q", "--out", run.to_str().unwrap()]));
+    assert_eq!(code, 0, "{err}");
+    let summary = std::fs::read_to_string(run.join("summary.md")).unwrap();
+    assert_eq!(sections(&summary), 1, "{summary}");
+    assert!(summary.contains("## Paired comparisons of cost_ratio_mean"), "{summary}");
+    assert!(!summary.contains("not corrected"), "{summary}");
+
+    // `report --compare all` tests every metric; the manifest keeps the run's choice
+    let (code, all, err) = outcome(&alfd(&["report", run.to_str().unwrap(), "--compare", "all"]));
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(sections(&all), 4, "{all}");
+    assert!(all.contains("## Paired comparisons of regret_mean"), "{all}");
+    assert!(all.contains("4 metrics are compared") && all.contains("not corrected"), "{all}");
+    assert_eq!(std::fs::read_to_string(run.join("summary.md")).unwrap().trim_end(), all.trim_end());
+    let (code, again, err) = outcome(&alfd(&["report", run.to_str().unwrap()]));
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(again.trim_end(), summary.trim_end(), "a plain report is the run's own summary again");
+
+    // a list, in its order; a misspelt name is refused and nothing is rewritten
+    let (code, two, err) =
+        outcome(&alfd(&["report", run.to_str().unwrap(), "--compare", "path_agreement,cost_ratio_mean"]));
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(sections(&two), 2, "{two}");
+    assert!(two.find("of path_agreement").unwrap() < two.find("of cost_ratio_mean\n").unwrap(), "{two}");
+    let (code, _, err) = outcome(&alfd(&["report", run.to_str().unwrap(), "--compare", "regret"]));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--compare") && err.contains("\"regret\"") && err.contains("regret_mean"), "{err}");
+    assert_eq!(std::fs::read_to_string(run.join("summary.md")).unwrap().trim_end(), two.trim_end());
+
+    // `output.compare = "all"` in the config gives the same summary as the report
+    let run_all = d.path().join("run-all");
+    let (code, _, err) =
+        outcome(&alfd(&["run", &cfg, "-q", "--out", run_all.to_str().unwrap(), "--set", "output.compare=\"all\""]));
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_to_string(run_all.join("summary.md")).unwrap().trim_end(), all.trim_end());
+}

@@ -155,6 +155,16 @@ fn an_interrupted_subsets_run_resumes_to_the_same_files() {
     assert_eq!(saved_units(&partial), 17);
     let complete = check_interim(&out, &partial, &interim, &reference);
     assert!(complete.len() >= 2, "one unit missing leaves two sizes finished for every arm: {complete:?}");
+    // the interim summary can test every metric, like `report` on a finished run
+    let o = Command::new(env!("CARGO_BIN_EXE_alfd"))
+        .args(["report", &out.to_string_lossy(), "--interim", "--force", "--out", &interim.to_string_lossy()])
+        .args(["--compare", "all"])
+        .output()
+        .expect("the alfd binary runs");
+    let (code, stdout, err) = outcome(&o);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(stdout.matches("## Paired comparisons of ").count(), 4, "{stdout}");
+    assert_eq!(saved_units(&partial), 17, "an interim report writes nothing into the partial folder");
     let (code, stdout, err) = run(&cfg, &out, &["--resume"], None);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("resumed: 17 finished units"), "{err}");

@@ -5,7 +5,8 @@
 pub mod render;
 pub mod table;
 
-use crate::error::{DataError, Error};
+use crate::config::CompareMetrics;
+use crate::error::{ConfigError, DataError, Error};
 use crate::figure::{ChartFigure, Figure, Panel, Series};
 use crate::metrics::{Measurement, MetricInfo, mean_std};
 use crate::output::{RunDir, write_atomic};
@@ -31,6 +32,32 @@ pub struct RunMeta {
     /// Result tables the evaluator asked for ([`crate::evaluator::Evaluator::result_tables`]).
     #[serde(default)]
     pub tables: Vec<table::ResultTable>,
+    /// Metrics with paired comparisons between arms, in order (`output.compare`
+    /// resolved against `metrics`); `None` (manifests written before the key
+    /// existed): the primary metric only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compare: Option<Vec<String>>,
+}
+
+impl RunMeta {
+    /// The metrics whose paired comparisons the summary shows.
+    pub fn compared(&self) -> Vec<&MetricInfo> {
+        match &self.compare {
+            None => self.metrics.iter().take(1).collect(),
+            Some(names) => names.iter().filter_map(|n| self.metrics.iter().find(|m| &m.name == n)).collect(),
+        }
+    }
+
+    /// Selects the compared metrics by `spec` (`alfd report --compare`); the
+    /// error names the unknown metric and lists the known ones.
+    pub fn set_compare(&mut self, spec: &CompareMetrics) -> Result<(), Error> {
+        let names: Vec<String> = self.metrics.iter().map(|m| m.name.clone()).collect();
+        let names = spec
+            .resolve(&names)
+            .map_err(|message| Error::Config(ConfigError::Schema { key: "--compare".into(), message }))?;
+        self.compare = Some(names);
+        Ok(())
+    }
 }
 
 /// Per (arm, round): the values of one metric over repetitions, and the examples.
@@ -159,8 +186,17 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
             let _ = writeln!(s);
         }
     }
-    if let Some(primary) = meta.metrics.first() {
-        s.push_str(&comparisons(meta, rows, primary));
+    let compared = meta.compared();
+    for metric in &compared {
+        s.push_str(&comparisons(meta, rows, metric));
+    }
+    if compared.len() > 1 && meta.arms.len() > 1 {
+        let _ = writeln!(
+            s,
+            "\nThe p-values above are per test, not corrected for multiple comparisons: {} metrics are compared at \
+             every size, and at the 5 % level about one test in twenty comes out significant by chance.",
+            compared.len()
+        );
     }
     let _ = writeln!(s, "\n## Metrics\n");
     for m in &meta.metrics {
@@ -235,7 +271,7 @@ fn list(v: &[usize]) -> String {
     if v.is_empty() { "none".into() } else { v.iter().map(usize::to_string).collect::<Vec<_>>().join(", ") }
 }
 
-/// Paired comparisons of every pair of arms on the primary metric, at each
+/// Paired comparisons of every pair of arms on `metric`, at each
 /// training-set size (examples), over repetitions present for both arms: paired
 /// t-test and Wilcoxon signed-rank p-values, and the Pitman–Morgan test of
 /// equal paired variances; then one sentence per comparison.
@@ -478,13 +514,23 @@ pub fn write_report(dir: &RunDir, meta: &RunMeta, rows: &[Measurement], plots: b
 /// `metrics.csv` and `manifest.json`; returns the summary text. Each file is
 /// replaced atomically.
 pub fn rebuild(dir: &std::path::Path) -> Result<String, Error> {
+    rebuild_with(dir, None)
+}
+
+/// [`rebuild`], with the paired comparisons of the metrics `compare` selects
+/// instead of those recorded in the manifest (`alfd report DIR --compare`).
+/// The manifest is left as it is.
+pub fn rebuild_with(dir: &std::path::Path, compare: Option<&CompareMetrics>) -> Result<String, Error> {
     let manifest_path = dir.join("manifest.json");
     let text = std::fs::read_to_string(&manifest_path).map_err(|e| Error::io(&manifest_path, e))?;
     let bad = |m: String| Error::Data(DataError::Read { file: manifest_path.clone(), message: m });
     let manifest: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    let meta: RunMeta =
+    let mut meta: RunMeta =
         serde_json::from_value(manifest.get("report").cloned().ok_or_else(|| bad("no `report` entry".into()))?)
             .map_err(|e| bad(format!("`report` entry: {e}")))?;
+    if let Some(spec) = compare {
+        meta.set_compare(spec)?;
+    }
     let plots = manifest.pointer("/config/output/plots").and_then(serde_json::Value::as_bool).unwrap_or(true);
     let rows = crate::metrics::read_csv(&dir.join("metrics.csv"))?;
     let summary = summary_markdown(&meta, &rows);
@@ -533,6 +579,7 @@ mod tests {
             metrics: vec![MetricInfo::new("cost_ratio_mean", "mean cost ratio", false)],
             repetitions: 2,
             tables: Vec::new(),
+            compare: None,
         }
     }
 
