@@ -284,6 +284,11 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
     sizes.sort_unstable();
     sizes.dedup();
     let _ = writeln!(s, "\n## Paired comparisons of {}\n", metric.name);
+    if sizes.is_empty() {
+        // the evaluator left it out everywhere (e.g. regret without a reference)
+        let _ = writeln!(s, "No measurements of {} in this run.", metric.name);
+        return s;
+    }
     let _ = writeln!(
         s,
         "Pairs are repetitions (same world, validation set and subset draw). p-values: paired t-test / Wilcoxon \
@@ -581,6 +586,28 @@ mod tests {
             tables: Vec::new(),
             compare: None,
         }
+    }
+
+    #[test]
+    fn compared_metrics_get_sections_in_order_and_a_multiple_testing_note() {
+        let mut m = meta();
+        m.metrics.push(MetricInfo::new("regret", "regret", false));
+        m.metrics.push(MetricInfo::new("unmeasured", "never reported", false));
+        let mut rows = rows();
+        rows.extend(rows.clone().into_iter().map(|r| Measurement { metric: "regret".into(), ..r }));
+        let s = summary_markdown(&m, &rows);
+        assert_eq!(s.matches("## Paired comparisons of ").count(), 1, "default: the primary only");
+        assert!(!s.contains("not corrected"), "{s}");
+        m.set_compare(&CompareMetrics::parse("unmeasured,regret,cost_ratio_mean")).unwrap();
+        let s = summary_markdown(&m, &rows);
+        let at = |h: &str| s.find(h).unwrap_or_else(|| panic!("{h}: {s}"));
+        assert!(at("of unmeasured\n") < at("of regret\n") && at("of regret\n") < at("of cost_ratio_mean\n"));
+        assert!(s.contains("No measurements of unmeasured in this run."), "{s}");
+        assert!(s.contains("3 metrics are compared") && s.contains("not corrected"), "{s}");
+        m.set_compare(&CompareMetrics::parse("none")).unwrap();
+        assert!(!summary_markdown(&m, &rows).contains("## Paired comparisons"));
+        let e = m.set_compare(&CompareMetrics::parse("regrets")).unwrap_err().to_string();
+        assert!(e.starts_with("--compare: unknown metric \"regrets\"") && e.contains("cost_ratio_mean, regret"), "{e}");
     }
 
     #[test]
