@@ -98,7 +98,7 @@ fn small_fig6_runs_end_to_end_with_paired_subsets() {
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     for pair in ["expert vs novelty", "expert vs qbb", "novelty vs qbb"] {
         assert!(summary.contains(&format!("### {pair}")), "{summary}");
-        assert!(summary.contains(&format!("**{pair}** (paired t-test")), "{summary}");
+        assert!(summary.contains(&format!("**{pair}** on cost_ratio_mean (paired t-test")), "{summary}");
     }
 }
 

@@ -371,6 +371,7 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
             };
             let _ = writeln!(s);
             let mut sentence = comparison_sentence(
+                &metric.name,
                 (a, &a_better, &a_strong, &a_less_var),
                 (b, &b_better, &b_strong, &b_less_var),
                 &same,
@@ -396,7 +397,7 @@ type Side<'a> = (&'a str, &'a [usize], &'a [usize], &'a [usize]);
 /// "a is better at 10, 20 examples (p < 0.01 at 20); no significant
 /// difference at 2, 5 (paired t-test). Lower variance at the 5 % level
 /// (Pitman–Morgan): a at 20."
-fn comparison_sentence(a: Side<'_>, b: Side<'_>, same: &[usize]) -> String {
+fn comparison_sentence(metric: &str, a: Side<'_>, b: Side<'_>, same: &[usize]) -> String {
     let mut parts = Vec::new();
     for (name, better, strong, _) in [a, b] {
         if !better.is_empty() {
@@ -419,7 +420,7 @@ fn comparison_sentence(a: Side<'_>, b: Side<'_>, same: &[usize]) -> String {
     } else {
         format!("Lower variance at the 5 % level (Pitman–Morgan): {}.", var.join("; "))
     };
-    format!("- **{} vs {}** (paired t-test at the 5 % level): {}. {var}", a.0, b.0, parts.join("; "))
+    format!("- **{} vs {}** on {metric} (paired t-test at the 5 % level): {}. {var}", a.0, b.0, parts.join("; "))
 }
 
 fn dedup_reps(rows: &[&&Measurement], f: impl Fn(&Measurement) -> f64) -> Vec<f64> {
@@ -634,7 +635,7 @@ mod tests {
         // a is lower than b by exactly 1 in every repetition: significant everywhere
         assert!(
             s.contains(
-                "**a vs b** (paired t-test at the 5 % level): a is better at 0, 5, 10 examples (p < 0.01 at 0, 5, 10)."
+                "**a vs b** on cost_ratio_mean (paired t-test at the 5 % level): a is better at 0, 5, 10 examples (p < 0.01 at 0, 5, 10)."
             ),
             "{s}"
         );
@@ -694,13 +695,13 @@ mod tests {
 
     #[test]
     fn comparison_sentence_lists_only_what_happened() {
-        let s = comparison_sentence(("a", &[10], &[], &[]), ("b", &[], &[], &[10]), &[2, 5]);
+        let s = comparison_sentence("m", ("a", &[10], &[], &[]), ("b", &[], &[], &[10]), &[2, 5]);
         assert_eq!(
             s,
-            "- **a vs b** (paired t-test at the 5 % level): a is better at 10 examples; no significant difference at 2, 5. \
+            "- **a vs b** on m (paired t-test at the 5 % level): a is better at 10 examples; no significant difference at 2, 5. \
              Lower variance at the 5 % level (Pitman–Morgan): b at 10."
         );
-        let s = comparison_sentence(("a", &[], &[], &[]), ("b", &[], &[], &[]), &[2, 5]);
+        let s = comparison_sentence("m", ("a", &[], &[], &[]), ("b", &[], &[], &[]), &[2, 5]);
         assert!(s.contains("no significant difference at any size (2, 5 examples)"), "{s}");
         assert!(s.contains("Variances do not differ at the 5 % level"), "{s}");
     }
