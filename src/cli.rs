@@ -4,7 +4,7 @@
 
 use alfd_framework::config::{CompareMetrics, ExperimentConfig};
 use alfd_framework::error::{ConfigError, Error};
-use alfd_framework::experiment::{self, RunOptions};
+use alfd_framework::experiment::{self, InterimOptions, RunOptions};
 use alfd_framework::registry::{PluginTable, Registry};
 use alfd_framework::report;
 use alfd_framework::suite::{self, Suite};
@@ -190,7 +190,7 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
                     (dir.with_file_name(format!("{name}-interim")), true)
                 }
             };
-            let outcome = experiment::interim_report(&dir, &out, force, compare.as_ref(), registry)?;
+            let outcome = experiment::interim_report(&dir, &InterimOptions { out, force, compare }, registry)?;
             println!("{}", outcome.summary);
             eprintln!("wrote {} ({} finished units)", outcome.dir.display(), outcome.finished);
             Ok(())

@@ -481,6 +481,17 @@ fn write_manifest<D: Domain>(
     dir.write("manifest.json", json.as_bytes())
 }
 
+/// Where and how to write an interim report (from the command line).
+#[derive(Debug, Clone)]
+pub struct InterimOptions {
+    /// The folder to write it to.
+    pub out: PathBuf,
+    /// Replace an existing `out`.
+    pub force: bool,
+    /// Metrics to test instead of the recorded config's `output.compare`.
+    pub compare: Option<CompareMetrics>,
+}
+
 /// What an interim report found.
 #[derive(Debug, Clone)]
 pub struct InterimOutcome {
@@ -496,7 +507,7 @@ pub struct InterimOutcome {
 
 /// An interim report of the unfinished run of `target` (interrupted, or still
 /// running in another process): `metrics.csv`, `summary.md`, the plots and a
-/// manifest, written to `out` (replaced if `force`) from the units the run
+/// manifest, written to `options.out` from the units the run
 /// has finished so far. Its config is the one recorded in the partial folder.
 /// Nothing of the run itself is touched, and the numbers are the ones the
 /// finished run will report for the same units.
@@ -505,13 +516,7 @@ pub struct InterimOutcome {
 /// `augment` designs) and, in the `subsets` design, every size whose draws
 /// are finished for every arm of the repetition (so that the paired tests
 /// compare the same draws). The summary's first lines say what is missing.
-pub fn interim_report(
-    target: &Path,
-    out: &Path,
-    force: bool,
-    compare: Option<&CompareMetrics>,
-    registry: &Registry,
-) -> Result<InterimOutcome, Error> {
+pub fn interim_report(target: &Path, options: &InterimOptions, registry: &Registry) -> Result<InterimOutcome, Error> {
     let partial = PartialRun::open(target)?;
     let fingerprint = partial.fingerprint()?;
     let bad =
@@ -532,10 +537,8 @@ pub fn interim_report(
     }
     let config: ExperimentConfig = serde_json::from_str(json).map_err(|e| bad(e.to_string()))?;
     match domain_of(&config, registry)? {
-        Navigation::NAME => {
-            interim_domain::<Navigation>(&config, registry, &partial, &fingerprint, target, (out, force, compare))
-        }
-        _ => interim_domain::<Skill>(&config, registry, &partial, &fingerprint, target, (out, force, compare)),
+        Navigation::NAME => interim_domain::<Navigation>(&config, registry, &partial, &fingerprint, target, options),
+        _ => interim_domain::<Skill>(&config, registry, &partial, &fingerprint, target, options),
     }
 }
 
@@ -545,7 +548,7 @@ fn interim_domain<D: Domain>(
     partial: &PartialRun,
     fingerprint_text: &str,
     target: &Path,
-    (out, force, compare): (&Path, bool, Option<&CompareMetrics>),
+    options: &InterimOptions,
 ) -> Result<InterimOutcome, Error> {
     let resolved = resolve::<D>(config, registry)?;
     let cfg = &resolved.config;
@@ -629,11 +632,11 @@ fn interim_domain<D: Domain>(
         cfg.description
     );
     let mut meta = run_meta::<D>(cfg, description, world.evaluator.metrics(), world.evaluator.result_tables())?;
-    if let Some(spec) = compare {
+    if let Some(spec) = &options.compare {
         meta.set_compare(spec)?;
     }
     meta.name = format!("{} (interim)", cfg.name); // in the summary's and every plot's title
-    let dir = RunDir::create(out, &DirOptions { force, resume: false, fingerprint: &fp })?;
+    let dir = RunDir::create(&options.out, &DirOptions { force: options.force, resume: false, fingerprint: &fp })?;
     write_manifest::<D>(&dir, cfg, registry, &meta)?;
     dir.write("metrics.csv", &crate::metrics::write_csv(&rows)?)?;
     let summary = report::write_report(&dir, &meta, &rows, cfg.output.plots)?;
