@@ -453,6 +453,12 @@ fn run_meta<D: Domain>(
         },
         tables,
         compare,
+        design: match &cfg.design {
+            DesignConfig::Sequential {} => "sequential",
+            DesignConfig::Subsets(_) => "subsets",
+            DesignConfig::Augment(_) => "augment",
+        }
+        .into(),
     })
 }
 

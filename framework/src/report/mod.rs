@@ -37,9 +37,19 @@ pub struct RunMeta {
     /// existed): the primary metric only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub compare: Option<Vec<String>>,
+    /// The design's kind (`sequential`, `subsets`, `augment`); empty in
+    /// manifests written before it was recorded ([`rebuild`] then reads it
+    /// from the recorded config).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub design: String,
 }
 
 impl RunMeta {
+    /// True for the `subsets` design (its repetitions are subset draws).
+    pub fn is_subsets(&self) -> bool {
+        self.design == "subsets"
+    }
+
     /// The metrics whose paired comparisons the summary shows.
     pub fn compared(&self) -> Vec<&MetricInfo> {
         match &self.compare {
@@ -126,7 +136,17 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
         None => "",
     };
     // Final round of each arm (per repetition: the last round it reached).
+    // In the subsets design a repetition is a subset draw and only draw 0
+    // has the whole training set: the largest size every draw has is final.
+    let subsets = meta.is_subsets();
     let _ = writeln!(s, "## Final round\n");
+    if subsets {
+        let _ = writeln!(
+            s,
+            "Each arm's largest subset size, over all its draws; its whole training set (fitted once) is the last row \
+             of the tables by size.\n"
+        );
+    }
     let _ = write!(s, "| arm | round | examples |");
     for n in &names {
         let _ = write!(s, " {n}{} |", arrow(n));
@@ -142,8 +162,14 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
             let e = last_of.entry(r.repetition).or_insert(r.round);
             *e = (*e).max(r.round);
         }
-        let at_last: Vec<&&Measurement> =
-            arm_rows.iter().filter(|r| last_of.get(&r.repetition) == Some(&r.round)).collect();
+        let common_last = last_of.values().copied().min();
+        let at_last: Vec<&&Measurement> = arm_rows
+            .iter()
+            .filter(
+                |r| if subsets { Some(r.round) == common_last } else { last_of.get(&r.repetition) == Some(&r.round) },
+            )
+            .collect();
+        let last = if subsets { common_last.unwrap_or(last) } else { last };
         let ex: Vec<f64> = dedup_reps(&at_last, |r| r.examples as f64);
         let (em, _) = mean_std(&ex);
         let _ = write!(s, "| {arm} | {last} | {} |", fmt_count(em));
@@ -361,7 +387,10 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
             // different training-set sizes (a skill arm that stops once every
             // segment is right; arms with different round budgets).
             let (fa, fb) = (final_by_rep(rows, a, &metric.name), final_by_rep(rows, b, &metric.name));
-            let differ = fa.iter().any(|(rep, (ea, _))| fb.get(rep).is_some_and(|(eb, _)| eb != ea));
+            // (Not in the subsets design: there the last models are whole
+            // training sets of different sizes, one fit each.)
+            let differ =
+                !meta.is_subsets() && fa.iter().any(|(rep, (ea, _))| fb.get(rep).is_some_and(|(eb, _)| eb != ea));
             let final_outcome = if differ {
                 let va = fa.iter().map(|(&k, &(_, v))| (k, v)).collect();
                 let vb = fb.iter().map(|(&k, &(_, v))| (k, v)).collect();
@@ -534,6 +563,10 @@ pub fn rebuild_with(dir: &std::path::Path, compare: Option<&CompareMetrics>) -> 
     let mut meta: RunMeta =
         serde_json::from_value(manifest.get("report").cloned().ok_or_else(|| bad("no `report` entry".into()))?)
             .map_err(|e| bad(format!("`report` entry: {e}")))?;
+    if meta.design.is_empty() {
+        let kind = manifest.pointer("/config/design/kind").and_then(serde_json::Value::as_str);
+        meta.design = kind.unwrap_or_default().to_string();
+    }
     if let Some(spec) = compare {
         meta.set_compare(spec)?;
     }
@@ -586,6 +619,7 @@ mod tests {
             repetitions: 2,
             tables: Vec::new(),
             compare: None,
+            design: String::new(),
         }
     }
 
@@ -609,6 +643,42 @@ mod tests {
         assert!(!summary_markdown(&m, &rows).contains("## Paired comparisons"));
         let e = m.set_compare(&CompareMetrics::parse("regrets")).unwrap_err().to_string();
         assert!(e.starts_with("--compare: unknown metric \"regrets\"") && e.contains("cost_ratio_mean, regret"), "{e}");
+    }
+
+    #[test]
+    fn subsets_final_round_is_the_largest_size_of_every_draw() {
+        // draws 0..3 of sizes 5 and 10; draw 0 also fits each whole set (a: 20, b: 15)
+        let mut rows = Vec::new();
+        for (arm, whole, base) in [("a", 20, 1.0), ("b", 15, 2.0)] {
+            for rep in 0..3 {
+                for (round, examples) in [(0, 5), (1, 10), (2, whole)] {
+                    if round == 2 && rep > 0 {
+                        continue;
+                    }
+                    let value = base - 0.1 * round as f64 + 0.01 * rep as f64;
+                    rows.push(Measurement {
+                        arm: arm.into(),
+                        repetition: rep,
+                        round,
+                        examples,
+                        metric: "cost_ratio_mean".into(),
+                        value,
+                    });
+                }
+            }
+        }
+        let mut m = meta();
+        m.repetitions = 3;
+        // read as a sequential run: each draw's last round, mixed sizes, and a "final" comparison
+        let s = summary_markdown(&m, &rows);
+        assert!(s.contains("| a | 2 | 13.3 |"), "{s}");
+        assert!(s.contains("| final |"), "{s}");
+        m.design = "subsets".into();
+        let s = summary_markdown(&m, &rows);
+        assert!(s.contains("| a | 1 | 10 | 0.9100 ± 0.0100 |"), "{s}");
+        assert!(s.contains("| b | 1 | 10 | 1.910 ± 0.010 |"), "{s}");
+        assert!(s.contains("whole training set (fitted once) is the last row"), "{s}");
+        assert!(!s.contains("| final |") && !s.contains("Final models"), "no comparison of unequal whole sets: {s}");
     }
 
     #[test]
