@@ -92,6 +92,9 @@ impl Default for CompareMetrics {
 }
 
 impl CompareMetrics {
+    /// The words accepted besides metric names.
+    pub const WORDS: [&'static str; 3] = ["primary", "all", "none"];
+
     /// What `alfd report --compare` and the config accept, for messages.
     pub const ALLOWED: &'static str = "\"primary\", \"all\", \"none\" or a list of the evaluator's metric names";
 
@@ -99,7 +102,7 @@ impl CompareMetrics {
     /// separated by commas.
     pub fn parse(text: &str) -> Self {
         match text.trim() {
-            t @ ("primary" | "all" | "none") => CompareMetrics::Named(t.into()),
+            t if Self::WORDS.contains(&t) => CompareMetrics::Named(t.into()),
             t => CompareMetrics::List(t.split(',').map(|n| n.trim().to_string()).filter(|n| !n.is_empty()).collect()),
         }
     }
@@ -516,7 +519,7 @@ impl ExperimentConfig {
         // Metric names are checked against the evaluator's once its world is
         // built, before any fitting; the words and an empty list here.
         match &self.output.compare {
-            CompareMetrics::Named(s) if !["primary", "all", "none"].contains(&s.as_str()) => {
+            CompareMetrics::Named(s) if !CompareMetrics::WORDS.contains(&s.as_str()) => {
                 return Err(invalid("output.compare".into(), format!("\"{s}\""), CompareMetrics::ALLOWED));
             }
             CompareMetrics::List(v) if v.is_empty() => {
