@@ -11,10 +11,12 @@ use std::process::Command;
 
 /// A tiny subsets design with an arm seeded from another: 3 arm units, then
 /// 2 + 2 + 1 subset units per arm of 4 examples (the full size is fitted once).
+/// Two threads, so that at most two subset fits are in flight at a kill.
 const TINY_SUBSETS: &str = r#"
 name = "tiny_subsets"
 seed = 9
 repetitions = 1
+threads = 2
 [design]
 kind = "subsets"
 sizes = [2, 3, 4]
@@ -130,6 +132,13 @@ fn an_interrupted_subsets_run_resumes_to_the_same_files() {
     assert_eq!(code, KILLED_EXIT_CODE, "{err}");
     assert!(!out.exists(), "no run folder before the run is complete");
     assert_eq!(saved_units(&partial), 5);
+    // subset fits start size by size (each draw for every arm): with two
+    // threads the first two finished are among the first three started,
+    // all of the smallest size
+    let subsets = partial.join(".checkpoint/units/rep0/subsets");
+    let first: Vec<String> = files(&subsets).into_iter().map(|(name, _)| name).collect();
+    assert_eq!(first.len(), 2, "{first:?}");
+    assert!(first.iter().all(|f| f.ends_with("n2-r0.json")), "{first:?}");
 
     // a plain rerun is told what to do, and touches nothing
     let (code, _, err) = run(&cfg, &out, &["-q"], None);
