@@ -50,6 +50,13 @@ impl RunMeta {
         self.design == "subsets"
     }
 
+    /// What the summary's means are taken over: `("repetition", "repetitions")`,
+    /// or in the `subsets` design `("subset draw", "subset draws")` (every
+    /// repetition's draws of a size).
+    pub fn replicate_noun(&self) -> (&'static str, &'static str) {
+        if self.is_subsets() { ("subset draw", "subset draws") } else { ("repetition", "repetitions") }
+    }
+
     /// The metrics whose paired comparisons the summary shows.
     pub fn compared(&self) -> Vec<&MetricInfo> {
         match &self.compare {
@@ -118,13 +125,15 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
     if !meta.description.is_empty() {
         let _ = writeln!(s, "{}\n", meta.description.trim());
     }
+    let (one, many) = meta.replicate_noun();
     let _ = writeln!(
         s,
-        "Domain: {}; {} repetition{}. Values are mean ± sample std over repetitions (a value without ± is a single \
+        "Domain: {}; {} {}{}. Values are mean ± sample std over {many} (a value without ± is a single \
          measurement).\n",
         meta.domain,
         meta.repetitions,
-        if meta.repetitions == 1 { "" } else { "s" }
+        if meta.repetitions == 1 { one } else { many },
+        if meta.is_subsets() { " per size, the whole training set fitted once" } else { "" },
     );
     for t in &meta.tables {
         s.push_str(&table::render_table(t, &meta.arms, rows));
@@ -317,8 +326,9 @@ pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) ->
     }
     let _ = writeln!(
         s,
-        "Pairs are repetitions (same world, validation set and subset draw). p-values: paired t-test / Wilcoxon \
+        "Pairs are {} (same world, validation set and subset draw). p-values: paired t-test / Wilcoxon \
          signed-rank / Pitman–Morgan (equal variances); `*` p < 0.05, `**` p < 0.01. {} is better when {}.\n",
+        meta.replicate_noun().1,
         metric.name,
         if metric.higher_is_better { "higher" } else { "lower" }
     );
@@ -501,7 +511,13 @@ pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
     if let Some(primary) = meta.metrics.first() {
         figs.push(Figure::Chart(ChartFigure {
             name: "learning_curve".into(),
-            title: format!("{}: {} (mean ± std over {} repetitions)", meta.name, primary.name, meta.repetitions),
+            title: format!(
+                "{}: {} (mean ± std over {} {})",
+                meta.name,
+                primary.name,
+                meta.repetitions,
+                meta.replicate_noun().1
+            ),
             panels: vec![panel(primary)],
             columns: 1,
         }));
@@ -673,8 +689,19 @@ mod tests {
         let s = summary_markdown(&m, &rows);
         assert!(s.contains("| a | 2 | 13.3 |"), "{s}");
         assert!(s.contains("| final |"), "{s}");
+        assert!(s.contains("; 3 repetitions. Values are mean ± sample std over repetitions"), "{s}");
+        assert!(s.contains("Pairs are repetitions (same world"), "{s}");
         m.design = "subsets".into();
         let s = summary_markdown(&m, &rows);
+        // what the means are over: the draws, not repetitions of the run
+        assert!(
+            s.contains(
+                "; 3 subset draws per size, the whole training set fitted once. Values are mean ± sample std over \
+                 subset draws"
+            ),
+            "{s}"
+        );
+        assert!(s.contains("Pairs are subset draws (same world") && !s.contains("repetition"), "{s}");
         assert!(s.contains("| a | 1 | 10 | 0.9100 ± 0.0100 |"), "{s}");
         assert!(s.contains("| b | 1 | 10 | 1.910 ± 0.010 |"), "{s}");
         assert!(s.contains("whole training set (fitted once) is the last row"), "{s}");
