@@ -576,11 +576,15 @@ fn interim_domain<D: Domain>(
 
     let mut rows = Vec::new();
     let mut finished = 0;
+    // every unit of the run; unknown while an arm of the subsets design has
+    // not chosen its training set (its size sets its draws)
+    let mut total = Some(0);
     let mut notes = Vec::new();
     for rep in 0..cfg.repetitions {
         let arms: Vec<Option<SavedArm<D::Query, D::Answer>>> =
             cfg.arms.iter().map(|a| decode_unit(partial.unit(&arm_key(rep, &a.name)))).collect();
         finished += arms.iter().flatten().count();
+        total = total.map(|t| t + arms.len());
         let missing: Vec<&str> =
             cfg.arms.iter().zip(&arms).filter(|(_, a)| a.is_none()).map(|(c, _)| c.name.as_str()).collect();
         if !missing.is_empty() {
@@ -597,11 +601,14 @@ fn interim_domain<D: Domain>(
             for &n in &design.sizes {
                 let Some(saved) = saved else {
                     per_size.push(None);
+                    total = None;
                     continue;
                 };
                 let mut got = Vec::new();
                 let mut all = true;
-                for r in 0..subset_draws(design, n, saved.training.len()) {
+                let draws = subset_draws(design, n, saved.training.len());
+                total = total.map(|t| t + draws);
+                for r in 0..draws {
                     match decode_unit::<Vec<SavedRow>>(partial.unit(&subset_key(rep, &arm.name, n, r))) {
                         Some(saved_rows) => {
                             finished += 1;
@@ -632,8 +639,9 @@ fn interim_domain<D: Domain>(
         None => "interrupted".to_string(),
     };
     let description = format!(
-        "**Interim report** of the unfinished run {} ({state}; {finished} units finished): {}. {}",
+        "**Interim report** of the unfinished run {} ({state}; {finished}{} units finished): {}. {}",
         target.display(),
+        total.map(|t| format!(" of {t}")).unwrap_or_default(),
         notes.join("; "),
         cfg.description
     );

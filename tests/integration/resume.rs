@@ -80,6 +80,9 @@ fn check_interim(out: &Path, partial: &Path, interim: &Path, reference: &Path) -
     assert_eq!(code, 0, "{err}");
     assert!(stdout.starts_with("# tiny_subsets (interim)\n"), "{stdout}");
     assert!(stdout.contains("**Interim report**") && stdout.contains("interrupted"), "{stdout}");
+    // 3 arms and 15 subset fits in all
+    let units = format!("{} of 18 units finished", saved_units(partial));
+    assert!(stdout.contains(&units), "{units}: {stdout}");
     // tiny_subsets: expert and novelty have 4 examples, qbb 4 (2 seeded + 2)
     let units = partial.join(".checkpoint/units/rep0/subsets");
     let complete: Vec<usize> = [2usize, 3, 4]
@@ -224,7 +227,7 @@ fn an_interrupted_suite_keeps_its_finished_members() {
     assert!(err.contains("is a suite") && err.contains("MEMBER --interim"), "{err}");
     let (code, stdout, err) = report(&partial.join("second"));
     assert_eq!(code, 0, "{err}");
-    assert!(stdout.contains("1 units finished"), "{stdout}");
+    assert!(stdout.contains("1 of 4 units finished"), "{stdout}");
 
     let (code, _, err) = run(&cfg, &out, &["--resume", "-q"], None);
     assert_eq!(code, 0, "{err}");
