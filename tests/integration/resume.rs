@@ -177,6 +177,16 @@ fn an_interrupted_subsets_run_resumes_to_the_same_files() {
     assert_eq!(code, 0, "{err}");
     assert_eq!(stdout.matches("## Paired comparisons of ").count(), 4, "{stdout}");
     assert_eq!(saved_units(&partial), 17, "an interim report writes nothing into the partial folder");
+    // what an archive of the partial folder may leave out, to be moved to
+    // another machine: the lock, and the scene maps every start rewrites
+    std::fs::remove_file(partial.join(".checkpoint/lock")).unwrap();
+    let scene: Vec<_> = std::fs::read_dir(partial.join("maps/rep0"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+        .collect();
+    assert!(!scene.is_empty());
+    scene.iter().for_each(|p| std::fs::remove_file(p).unwrap());
     let (code, stdout, err) = run(&cfg, &out, &["--resume"], None);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("resumed: 17 finished units"), "{err}");
