@@ -156,6 +156,12 @@ pub struct OutputConfig {
     /// started before this key existed still resume.
     #[serde(skip_serializing_if = "CompareMetrics::is_default")]
     pub compare: CompareMetrics,
+    /// Also save every scalar map (learned cost, true cost, novelty,
+    /// uncertainty, cost bounds) as a float64 `.npy` array beside its PNG,
+    /// for analysis outside alfd. Left out of the recorded config while
+    /// false, so runs started before this key existed still resume.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub rasters: bool,
 }
 
 impl Default for OutputConfig {
@@ -165,6 +171,7 @@ impl Default for OutputConfig {
             map_repetitions: 1,
             plots: true,
             compare: CompareMetrics::default(),
+            rasters: false,
         }
     }
 }

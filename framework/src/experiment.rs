@@ -12,7 +12,8 @@
 //! change the numbers of the others.
 
 use crate::config::{
-    ArmConfig, CompareMetrics, DesignConfig, ExperimentConfig, MapRounds, PluginSpec, SeedSetConfig, SubsetsDesign,
+    ArmConfig, CompareMetrics, DesignConfig, ExperimentConfig, MapRounds, OutputConfig, PluginSpec, SeedSetConfig,
+    SubsetsDesign,
 };
 use crate::domain::{Answer, Dataset, Domain, Effort};
 use crate::error::{ConfigError, DataError, Error, PluginError};
@@ -343,7 +344,7 @@ fn run_domain<D: Domain>(
         };
         if env.figures && !(fixed && rep > 0) {
             for f in env.evaluator.scene_figures() {
-                write_figure(&dir, &format!("maps/rep{rep}"), &f)?;
+                write_figure(&dir, &cfg.output, &format!("maps/rep{rep}"), &f)?;
             }
         }
         bar.set_message(format!("repetition {}/{}: seed set", rep + 1, cfg.repetitions));
@@ -1037,7 +1038,7 @@ fn run_arm<D: Domain>(
         }
     }
     for (stem, fig) in figures {
-        write_figure(env.dir, &figure_dir, &fig.renamed(stem))?;
+        write_figure(env.dir, &env.config.output, &figure_dir, &fig.renamed(stem))?;
     }
     Ok(ArmResult { rows, queries: log, training })
 }
@@ -1154,7 +1155,12 @@ fn fit_subset<D: Domain>(
     if n == pairs.len() && env.figures && env.config.output.maps.includes(arm.rounds, arm.rounds) {
         for fig in env.evaluator.model_figures(&model, &subset.data) {
             let name = format!("full_set_{}", fig.name());
-            write_figure(env.dir, &format!("maps/rep{}/{}", env.rep, arm.name), &fig.renamed(name))?;
+            write_figure(
+                env.dir,
+                &env.config.output,
+                &format!("maps/rep{}/{}", env.rep, arm.name),
+                &fig.renamed(name),
+            )?;
         }
     }
     let mut out = Vec::new();
@@ -1163,9 +1169,18 @@ fn fit_subset<D: Domain>(
     Ok(out)
 }
 
-fn write_figure(dir: &RunDir, sub: &str, fig: &Figure) -> Result<(), Error> {
+/// Draws `fig` into `sub/` and, with `output.rasters`, saves a scalar map's
+/// values as `sub/NAME.npy` (float64, rows × cols, C order).
+fn write_figure(dir: &RunDir, output: &OutputConfig, sub: &str, fig: &Figure) -> Result<(), Error> {
     for (ext, bytes) in crate::report::render::render(fig)? {
         dir.write(&format!("{sub}/{}.{ext}", fig.name()), &bytes)?;
+    }
+    if let Some(values) = fig.raster().filter(|_| output.rasters) {
+        let shape = values.shape();
+        dir.write(
+            &format!("{sub}/{}.npy", fig.name()),
+            &crate::npy::encode(&[shape.rows, shape.cols], values.as_slice()),
+        )?;
     }
     Ok(())
 }

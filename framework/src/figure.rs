@@ -190,6 +190,14 @@ pub enum Figure {
 }
 
 impl Figure {
+    /// The values of a scalar map (what `output.rasters` saves as `.npy`);
+    /// `None` for colour images and charts.
+    pub fn raster(&self) -> Option<&Grid<f64>> {
+        match self {
+            Figure::Map(MapFigure { layer: MapLayer::Scalar { values, .. }, .. }) => Some(values),
+            _ => None,
+        }
+    }
     /// The figure's file stem.
     pub fn name(&self) -> &str {
         match self {

@@ -27,6 +27,7 @@ pub mod grid;
 pub mod learner;
 pub mod metrics;
 pub mod nav;
+pub mod npy;
 pub mod oracle;
 pub mod output;
 pub mod params;

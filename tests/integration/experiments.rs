@@ -289,3 +289,98 @@ fn a_suite_member_failing_while_running_leaves_nothing_behind() {
     let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left.len(), 2, "only the config and the bad file are left: {left:?}");
 }
+
+/// Shortest-path cost from `start` to `goal` on an 8-connected grid whose
+/// edge `u–v` costs `step · (c[u] + c[v]) / 2` (the direct reference the
+/// saved true-cost raster is checked against).
+fn dijkstra_reference(cost: &[f64], rows: usize, cols: usize, start: (usize, usize), goal: (usize, usize)) -> f64 {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let mut dist = vec![f64::INFINITY; rows * cols];
+    let mut heap = BinaryHeap::new();
+    let s = start.0 * cols + start.1;
+    dist[s] = 0.0;
+    // keys as ordered bit patterns: non-negative finite f64s sort like their bits
+    heap.push(Reverse((0f64.to_bits(), s)));
+    while let Some(Reverse((bits, u))) = heap.pop() {
+        let du = f64::from_bits(bits);
+        if du > dist[u] {
+            continue;
+        }
+        let (r, c) = (u / cols, u % cols);
+        for dr in -1i64..=1 {
+            for dc in -1i64..=1 {
+                let (nr, nc) = (r as i64 + dr, c as i64 + dc);
+                if (dr, dc) == (0, 0) || nr < 0 || nc < 0 || nr >= rows as i64 || nc >= cols as i64 {
+                    continue;
+                }
+                let v = nr as usize * cols + nc as usize;
+                let step = if dr != 0 && dc != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                let nd = du + step * 0.5 * (cost[u] + cost[v]);
+                if nd < dist[v] {
+                    dist[v] = nd;
+                    heap.push(Reverse((nd.to_bits(), v)));
+                }
+            }
+        }
+    }
+    dist[goal.0 * cols + goal.1]
+}
+
+#[test]
+fn rasters_saves_every_scalar_map_as_npy_and_changes_nothing_else() {
+    use alfd_framework::npy;
+    let d = tempfile::tempdir().unwrap();
+    let plain = run_tiny(d.path(), "plain", &[]);
+    let with = run_tiny(d.path(), "with", &["output.rasters=true"]);
+    let (fp, fw) = (files(&plain), files(&with));
+    // every file of the plain run is there, byte for byte (the manifest records the key)
+    for (name, bytes) in &fp {
+        let other = fw.iter().find(|f| &f.0 == name).unwrap_or_else(|| panic!("{name} missing with rasters"));
+        if name != "manifest.json" {
+            assert!(&other.1 == bytes, "{name} differs with rasters on");
+        }
+    }
+    assert!(fp.iter().all(|f| !f.0.ends_with(".npy")), "npy written without output.rasters");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(with.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest.pointer("/config/output/rasters"), Some(&serde_json::Value::Bool(true)));
+    // the extra files are exactly one .npy beside each scalar map's PNG
+    let extra: Vec<&String> = fw.iter().map(|f| &f.0).filter(|n| !fp.iter().any(|f| &f.0 == *n)).collect();
+    assert!(!extra.is_empty());
+    for n in &extra {
+        assert!(n.ends_with(".npy"), "{n}");
+        assert!(fw.iter().any(|f| f.0 == n.replace(".npy", ".png")), "{n} has no PNG beside it");
+    }
+    for stem in ["maps/rep0/true_cost.npy", "maps/rep0/random/round2_learned_cost.npy"] {
+        assert!(extra.iter().any(|n| n.as_str() == stem), "no {stem} in {extra:?}");
+    }
+    assert!(!extra.iter().any(|n| n.contains("imagery")), "a colour image has no raster: {extra:?}");
+    for n in &extra {
+        let a = npy::read::<f64>(&with.join(n)).unwrap();
+        assert_eq!(a.shape, vec![64, 64], "{n}");
+        assert!(a.data.iter().all(|v| v.is_finite()), "{n}");
+    }
+    // The saved true cost is the one the noise-free expert planned on: each of
+    // its demonstrations costs, on the raster, exactly the optimum found there.
+    let truth = npy::read::<f64>(&with.join("maps/rep0/true_cost.npy")).unwrap();
+    assert!(truth.data.iter().all(|&v| v > 0.0));
+    let sets: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(with.join("training_sets/expert/rep0.json")).unwrap()).unwrap();
+    let cell = |v: &serde_json::Value| (v["row"].as_u64().unwrap() as usize, v["col"].as_u64().unwrap() as usize);
+    let demos = sets.as_array().unwrap();
+    assert!(demos.len() >= 4);
+    for demo in demos {
+        let path: Vec<(usize, usize)> = demo["answer"]["path"].as_array().unwrap().iter().map(cell).collect();
+        let cost: f64 = path
+            .windows(2)
+            .map(|w| {
+                let diag = w[0].0 != w[1].0 && w[0].1 != w[1].1;
+                let step = if diag { std::f64::consts::SQRT_2 } else { 1.0 };
+                step * 0.5 * (truth.data[w[0].0 * 64 + w[0].1] + truth.data[w[1].0 * 64 + w[1].1])
+            })
+            .sum();
+        let best = dijkstra_reference(&truth.data, 64, 64, path[0], *path.last().unwrap());
+        assert!((cost - best).abs() <= 1e-9 * best, "demonstration costs {cost} on the saved raster, optimum {best}");
+    }
+}

@@ -2,7 +2,8 @@
 //!
 //! * [`synthetic`] — `synthetic-terrain`, the seeded simulated site;
 //! * [`raster`] — `raster`, real feature bands from `.npy`/PNG files, with an
-//!   optional true-cost raster ([`npy`] is the NPY reader/writer);
+//!   optional true-cost raster ([`npy`], re-exported from the framework, is
+//!   the NPY reader/writer);
 //! * [`expert`] — `optimal-expert`, the simulated teacher: optimal paths
 //!   under a hidden true cost, optionally perturbed;
 //! * [`metrics`] — `navigation-metrics`: cost ratio, true-cost regret and
@@ -14,10 +15,11 @@
 pub mod expert;
 pub mod metrics;
 pub mod noise;
-pub mod npy;
 pub mod ops;
 pub mod raster;
 pub mod synthetic;
+
+pub use alfd_framework::npy;
 
 use alfd_framework::error::RegistryError;
 use alfd_framework::registry::Registry;

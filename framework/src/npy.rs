@@ -8,7 +8,7 @@
 //! never a panic.
 //!
 //! ```
-//! # use alfd_worlds::nav::npy;
+//! # use alfd_framework::npy;
 //! let dir = tempfile::tempdir().unwrap();
 //! let path = dir.path().join("a.npy");
 //! npy::write_f32(&path, &[2, 3], &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0]).unwrap();
@@ -17,7 +17,7 @@
 //! assert_eq!(a.data[4], 4.0);
 //! ```
 
-use alfd_framework::error::DataError;
+use crate::error::DataError;
 use rayon::prelude::*;
 use std::path::Path;
 
