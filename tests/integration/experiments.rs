@@ -1,6 +1,7 @@
 //! Whole experiments at tiny size: shipped configs, outputs, reproducibility.
 
 use crate::util::{TINY_NAV, alfd, files, outcome, root, write_config};
+use alfd_framework::grid::{Cell, CostGrid, Shape};
 use std::path::Path;
 
 /// Overrides that shrink a shipped config to a few seconds.
@@ -290,41 +291,38 @@ fn a_suite_member_failing_while_running_leaves_nothing_behind() {
     assert_eq!(left.len(), 2, "only the config and the bad file are left: {left:?}");
 }
 
-/// Shortest-path cost from `start` to `goal` on an 8-connected grid whose
-/// edge `u–v` costs `step · (c[u] + c[v]) / 2` (the direct reference the
-/// saved true-cost raster is checked against).
-fn dijkstra_reference(cost: &[f64], rows: usize, cols: usize, start: (usize, usize), goal: (usize, usize)) -> f64 {
+/// Shortest-path cost from `start` to `goal` over the 8-connected edges of
+/// `cost` (a plain binary-heap Dijkstra: the direct reference the saved
+/// true-cost raster is checked against).
+fn dijkstra_reference(cost: &CostGrid, start: Cell, goal: Cell) -> f64 {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
-    let mut dist = vec![f64::INFINITY; rows * cols];
+    let shape = cost.shape();
+    let mut dist = vec![f64::INFINITY; shape.len()];
     let mut heap = BinaryHeap::new();
-    let s = start.0 * cols + start.1;
-    dist[s] = 0.0;
+    dist[shape.index(start)] = 0.0;
     // keys as ordered bit patterns: non-negative finite f64s sort like their bits
-    heap.push(Reverse((0f64.to_bits(), s)));
+    heap.push(Reverse((0f64.to_bits(), shape.index(start))));
     while let Some(Reverse((bits, u))) = heap.pop() {
         let du = f64::from_bits(bits);
         if du > dist[u] {
             continue;
         }
-        let (r, c) = (u / cols, u % cols);
-        for dr in -1i64..=1 {
-            for dc in -1i64..=1 {
-                let (nr, nc) = (r as i64 + dr, c as i64 + dc);
-                if (dr, dc) == (0, 0) || nr < 0 || nc < 0 || nr >= rows as i64 || nc >= cols as i64 {
-                    continue;
-                }
-                let v = nr as usize * cols + nc as usize;
-                let step = if dr != 0 && dc != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
-                let nd = du + step * 0.5 * (cost[u] + cost[v]);
-                if nd < dist[v] {
-                    dist[v] = nd;
-                    heap.push(Reverse((nd.to_bits(), v)));
-                }
+        let a = shape.cell(u);
+        for (dr, dc) in (-1i64..=1).flat_map(|dr| (-1i64..=1).map(move |dc| (dr, dc))) {
+            let (r, c) = (i64::from(a.row) + dr, i64::from(a.col) + dc);
+            if (dr, dc) == (0, 0) || r < 0 || c < 0 || r >= shape.rows as i64 || c >= shape.cols as i64 {
+                continue;
+            }
+            let b = Cell::new(r as u32, c as u32);
+            let nd = du + cost.edge_cost(a, b);
+            if nd < dist[shape.index(b)] {
+                dist[shape.index(b)] = nd;
+                heap.push(Reverse((nd.to_bits(), shape.index(b))));
             }
         }
     }
-    dist[goal.0 * cols + goal.1]
+    dist[shape.index(goal)]
 }
 
 #[test]
@@ -364,23 +362,16 @@ fn rasters_saves_every_scalar_map_as_npy_and_changes_nothing_else() {
     // The saved true cost is the one the noise-free expert planned on: each of
     // its demonstrations costs, on the raster, exactly the optimum found there.
     let truth = npy::read::<f64>(&with.join("maps/rep0/true_cost.npy")).unwrap();
-    assert!(truth.data.iter().all(|&v| v > 0.0));
+    let truth = CostGrid::new(Shape::new(64, 64), truth.data).expect("finite positive costs");
     let sets: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(with.join("training_sets/expert/rep0.json")).unwrap()).unwrap();
-    let cell = |v: &serde_json::Value| (v["row"].as_u64().unwrap() as usize, v["col"].as_u64().unwrap() as usize);
+    let cell = |v: &serde_json::Value| Cell::new(v["row"].as_u64().unwrap() as u32, v["col"].as_u64().unwrap() as u32);
     let demos = sets.as_array().unwrap();
     assert!(demos.len() >= 4);
     for demo in demos {
-        let path: Vec<(usize, usize)> = demo["answer"]["path"].as_array().unwrap().iter().map(cell).collect();
-        let cost: f64 = path
-            .windows(2)
-            .map(|w| {
-                let diag = w[0].0 != w[1].0 && w[0].1 != w[1].1;
-                let step = if diag { std::f64::consts::SQRT_2 } else { 1.0 };
-                step * 0.5 * (truth.data[w[0].0 * 64 + w[0].1] + truth.data[w[1].0 * 64 + w[1].1])
-            })
-            .sum();
-        let best = dijkstra_reference(&truth.data, 64, 64, path[0], *path.last().unwrap());
+        let path: Vec<Cell> = demo["answer"]["path"].as_array().unwrap().iter().map(cell).collect();
+        let cost = truth.path_cost(&path);
+        let best = dijkstra_reference(&truth, path[0], *path.last().unwrap());
         assert!((cost - best).abs() <= 1e-9 * best, "demonstration costs {cost} on the saved raster, optimum {best}");
     }
 }
