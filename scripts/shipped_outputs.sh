@@ -22,6 +22,7 @@ for cfg in $(find configs -name '*.toml' | sort); do
     args+=(--scale small)
   elif grep -q 'synthetic-terrain' "$cfg"; then
     args+=(--set world.size=64 --set evaluation.validation_pairs=6 --set repetitions=1 --set learner.iterations=4)
+    if grep -q 'validation_starts' "$cfg"; then args+=(--set evaluation.validation_starts=2); fi
   fi
   start=$(date +%s)
   if "$bin" "${args[@]}" >"$out/${cfg//\//_}.log" 2>&1; then
