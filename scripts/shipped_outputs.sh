@@ -16,6 +16,10 @@ mkdir -p "$out"
 status=0
 for cfg in $(find configs -name '*.toml' | sort); do
   dest="$out/${cfg%.toml}"
+  if grep -q "path *= *\"runs/" "$cfg"; then
+    echo "skip $cfg (starts from another run's training sets)"
+    continue
+  fi
   rm -rf "$dest"
   args=(run "$cfg" --out "$dest" -q)
   if grep -q '^\[scales\.small\]' "$cfg"; then
