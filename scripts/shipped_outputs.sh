@@ -16,7 +16,7 @@ mkdir -p "$out"
 status=0
 for cfg in $(find configs -name '*.toml' | sort); do
   dest="$out/${cfg%.toml}"
-  if grep -q "path *= *\"runs/" "$cfg"; then
+  if grep -q "\"runs/" "$cfg"; then
     echo "skip $cfg (starts from another run's training sets)"
     continue
   fi
