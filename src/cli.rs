@@ -1,6 +1,12 @@
 //! The command line, parameterised by the registry it runs with.
 //!
 //! Exit codes: 0 success, 2 usage or config error, 1 runtime failure.
+//!
+//! Output goes through [`write_stdout`]: a reader that stops early (`alfd
+//! plugins | head -1`) ends the command quietly with exit code 0 (what it
+//! read is all it wanted; every file was written before the printing), and
+//! a standard output that cannot be written (`> /dev/full`) is an error with
+//! exit code 1. Messages on standard error are best effort and never fail.
 
 use alfd_framework::config::{CompareMetrics, ExperimentConfig};
 use alfd_framework::error::{ConfigError, Error};
@@ -10,8 +16,8 @@ use alfd_framework::report;
 use alfd_framework::suite::{self, Suite};
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
-use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::io::{IsTerminal, Write as _};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// alfd — active learning from demonstration.
@@ -33,8 +39,8 @@ pub enum Command {
         /// Run folder (default: `runs/<experiment name>`).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override the master seed.
-        #[arg(long)]
+        /// Override the master seed (a whole number from 0 to 2^64 - 1).
+        #[arg(long, allow_negative_numbers = true, value_parser = parse_seed)]
         seed: Option<u64>,
         /// Apply the config's `[scales.NAME]` overrides (e.g. small, paper).
         #[arg(long, value_name = "NAME")]
@@ -117,15 +123,79 @@ where
         }
     };
     match execute(cli.command, registry) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
+        Ok(()) | Err(Failure::ClosedPipe) => ExitCode::SUCCESS,
+        Err(Failure::Error(e, note)) => {
+            message(&format!("error: {e}"));
+            if let Some(note) = note {
+                message(&note);
+            }
             ExitCode::from(e.exit_code())
         }
     }
 }
 
-fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
+/// Why a command stopped early.
+#[derive(Debug)]
+enum Failure {
+    /// An error, with a note on what was kept (a failed run's partial folder).
+    Error(Error, Option<String>),
+    /// The reader of standard output went away (`| head -1`): not an error.
+    ClosedPipe,
+}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        Failure::Error(e, None)
+    }
+}
+
+impl From<ConfigError> for Failure {
+    fn from(e: ConfigError) -> Self {
+        Failure::Error(e.into(), None)
+    }
+}
+
+/// `--seed`'s value: a clear message for anything but a `u64`.
+fn parse_seed(text: &str) -> Result<u64, String> {
+    text.trim().parse().map_err(|_| format!("must be a whole number from 0 to {}, got {text}", u64::MAX))
+}
+
+/// Writes `text` to standard output: a closed pipe is [`Failure::ClosedPipe`],
+/// any other failure (a full device) an error naming standard output.
+fn write_stdout(text: &str) -> Result<(), std::io::Error> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()
+}
+
+fn print_out(text: &str) -> Result<(), Failure> {
+    write_stdout(text).map_err(|e| match e.kind() {
+        std::io::ErrorKind::BrokenPipe => Failure::ClosedPipe,
+        _ => Failure::Error(Error::io("standard output", e), None),
+    })
+}
+
+/// A line on standard error, best effort (a closed or full standard error
+/// must not turn a finished command into a failure).
+fn message(text: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
+}
+
+/// `result`, with a note on the work an unfinished run of `out` keeps.
+fn note_kept<T>(result: Result<T, Error>, out: &Path) -> Result<T, Failure> {
+    result.map_err(|e| {
+        let note = alfd_framework::output::kept_work(out).map(|(partial, units)| {
+            format!(
+                "note: the {units} finished units of this run are kept in {}; run the same command with --resume \
+                 to continue from them (or --force to start over)",
+                partial.display()
+            )
+        });
+        Failure::Error(e, note)
+    })
+}
+
+fn execute(command: Command, registry: &Registry) -> Result<(), Failure> {
     match command {
         Command::Run { config, out, seed, scale, mut set, force, resume, quiet } => {
             if let Some(s) = seed {
@@ -138,23 +208,25 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             let started = std::time::Instant::now();
             let (dir, summary, resumed) = if let Some(suite) = Suite::load(&config, &set)? {
                 let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&suite.name));
-                let outcome = suite.run(registry, &RunOptions { out, force, resume, progress })?;
+                let result = suite.run(registry, &RunOptions { out: out.clone(), force, resume, progress });
+                let outcome = note_kept(result, &out)?;
                 let resumed = outcome.members.iter().map(|m| m.resumed).sum();
                 (outcome.dir, outcome.summary, resumed)
             } else {
                 let cfg = ExperimentConfig::load(&config, &set)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
-                let outcome = experiment::run(&cfg, registry, &RunOptions { out, force, resume, progress })?;
+                let result = experiment::run(&cfg, registry, &RunOptions { out: out.clone(), force, resume, progress });
+                let outcome = note_kept(result, &out)?;
                 (outcome.dir, outcome.summary, outcome.resumed)
             };
             if !quiet {
-                println!("{summary}");
+                print_out(&format!("{summary}\n"))?;
                 let reused = if resumed > 0 {
                     format!(" (resumed: {resumed} finished units of the interrupted run reused)")
                 } else {
                     String::new()
                 };
-                eprintln!("wrote {} in {:.1} s{reused}", dir.display(), started.elapsed().as_secs_f64());
+                message(&format!("wrote {} in {:.1} s{reused}", dir.display(), started.elapsed().as_secs_f64()));
             }
             Ok(())
         }
@@ -162,11 +234,10 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             if let Some(s) = scale {
                 set.insert(0, format!("scale=\"{s}\""));
             }
-            let print = |resolved: &experiment::ResolvedConfig, what: &str| -> Result<(), Error> {
+            let print = |resolved: &experiment::ResolvedConfig, what: &str| -> Result<(), Failure> {
                 let text = toml::to_string(&resolved.config)
                     .map_err(|e| ConfigError::Usage(format!("cannot print config: {e}")))?;
-                println!("# {what}: valid ({} domain); every default filled in\n{text}", resolved.domain);
-                Ok(())
+                print_out(&format!("# {what}: valid ({} domain); every default filled in\n{text}\n", resolved.domain))
             };
             if let Some(suite) = Suite::load(&config, &set)? {
                 for (m, resolved) in suite.members.iter().zip(suite.validate(registry)?) {
@@ -178,8 +249,7 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             print(&experiment::validate(&cfg, registry)?, &config.display().to_string())
         }
         Command::Plugins { markdown } => {
-            print!("{}", if markdown { plugins_markdown(registry) } else { plugins_text(registry) });
-            Ok(())
+            print_out(&if markdown { plugins_markdown(registry) } else { plugins_text(registry) })
         }
         Command::Report { dir, interim: true, out, force, compare } => {
             let compare = compare_option(compare.as_deref())?;
@@ -191,8 +261,8 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
                 }
             };
             let outcome = experiment::interim_report(&dir, &InterimOptions { out, force, compare }, registry)?;
-            println!("{}", outcome.summary);
-            eprintln!("wrote {} ({} finished units)", outcome.dir.display(), outcome.finished);
+            print_out(&format!("{}\n", outcome.summary))?;
+            message(&format!("wrote {} ({} finished units)", outcome.dir.display(), outcome.finished));
             Ok(())
         }
         Command::Report { dir, compare, .. } => {
@@ -202,8 +272,7 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Error> {
             } else {
                 report::rebuild_with(&dir, compare.as_ref())?
             };
-            println!("{summary}");
-            Ok(())
+            print_out(&format!("{summary}\n"))
         }
     }
 }

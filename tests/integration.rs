@@ -26,3 +26,9 @@ mod strategies;
 // Interrupted runs and suites: `--resume` reuses the finished work and writes the same files.
 #[path = "integration/resume.rs"]
 mod resume;
+// Issue 15: run-folder safety (--force, names, failed runs), closed pipes, FIFOs, --seed, maps = "none".
+#[path = "integration/safety.rs"]
+mod safety;
+// Issue 15: mutated shipped configs and data through every input reader: no panic, no hang, errors name their source.
+#[path = "integration/fuzz.rs"]
+mod fuzz;

@@ -73,6 +73,11 @@ impl MapRounds {
             MapRounds::List(v) => v.contains(&round),
         }
     }
+
+    /// True for `"none"`: no maps at all, the world's scene maps included.
+    pub fn is_none(&self) -> bool {
+        matches!(self, MapRounds::Named(s) if s == "none")
+    }
 }
 
 /// Which metrics get paired comparisons (tests between arms) in `summary.md`.
@@ -366,11 +371,18 @@ impl ExperimentConfig {
     /// top-level fields (plugin tables are checked when resolved).
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
         let file = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|e| ConfigError::Usage(format!("{file}: cannot read: {e}")))?;
+        let text = read_config_text(path)?;
         let mut cfg = Self::parse(&text, &file, overrides)?;
         if cfg.name.is_empty() {
-            cfg.name = path.file_stem().map_or_else(|| "experiment".into(), |s| s.to_string_lossy().into_owned());
+            let stem = path.file_stem().map_or_else(|| "experiment".into(), |s| s.to_string_lossy().into_owned());
+            if !is_folder_name(&stem) {
+                return Err(ConfigError::InvalidValue {
+                    key: "name".into(),
+                    value: format!("nothing (the file name {file} gives \"{stem}\")"),
+                    allowed: format!("given when the file name is not a folder name: {NAME_ALLOWED}"),
+                });
+            }
+            cfg.name = stem;
         }
         Ok(cfg)
     }
@@ -417,6 +429,9 @@ impl ExperimentConfig {
             value,
             allowed: allowed.into(),
         };
+        if !self.name.is_empty() && !is_folder_name(&self.name) {
+            return Err(invalid("name".into(), format!("\"{}\"", self.name), NAME_ALLOWED));
+        }
         if self.repetitions == 0 {
             return Err(invalid("repetitions".into(), "0".into(), "at least 1"));
         }
@@ -583,6 +598,22 @@ pub(crate) fn apply_entries(
         apply_rest(table, &parts, value.clone()).map_err(|m| ConfigError::Usage(format!("{at}: {key}: {m}")))?;
     }
     Ok(())
+}
+
+/// What an experiment's or suite's `name` may be, for messages.
+pub(crate) const NAME_ALLOWED: &str =
+    "a non-empty name of letters, digits, '-' and '_' (one folder: it names the run folder runs/<name>)";
+
+/// The text of config file `path`. Only a regular file is read: a FIFO or a
+/// device could block forever or never end.
+pub(crate) fn read_config_text(path: &Path) -> Result<String, ConfigError> {
+    let file = path.display();
+    let meta = std::fs::metadata(path).map_err(|e| ConfigError::Usage(format!("{file}: cannot read: {e}")))?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() { "a folder" } else { "not a regular file (a FIFO, socket or device)" };
+        return Err(ConfigError::Usage(format!("{file}: cannot read: it is {what}; give a TOML config file")));
+    }
+    std::fs::read_to_string(path).map_err(|e| ConfigError::Usage(format!("{file}: cannot read: {e}")))
 }
 
 /// A name that can name a folder: non-empty, letters, digits, '-' and '_'.

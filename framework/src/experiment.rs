@@ -340,7 +340,7 @@ fn run_domain<D: Domain>(
             registry,
             config: cfg,
             dir: &dir,
-            figures: rep < cfg.output.map_repetitions,
+            figures: rep < cfg.output.map_repetitions && !cfg.output.maps.is_none(),
         };
         if env.figures && !(fixed && rep > 0) {
             for f in env.evaluator.scene_figures() {
@@ -422,7 +422,8 @@ fn run_domain<D: Domain>(
     }
     bar.finish_and_clear();
 
-    let meta = run_meta::<D>(cfg, cfg.description.clone(), metric_infos, tables)?;
+    let mut meta = run_meta::<D>(cfg, cfg.description.clone(), metric_infos, tables)?;
+    meta.counters = Some(report::check::counter_names(&meta, &rows));
     write_manifest::<D>(&dir, cfg, registry, &meta)?;
     dir.write("metrics.csv", &crate::metrics::write_csv(&rows)?)?;
     let queries_json = serde_json::to_string(&query_log)
@@ -460,6 +461,7 @@ fn run_meta<D: Domain>(
             DesignConfig::Augment(_) => "augment",
         }
         .into(),
+        counters: None,
     })
 }
 
@@ -651,6 +653,7 @@ fn interim_domain<D: Domain>(
         meta.set_compare(spec)?;
     }
     meta.name = format!("{} (interim)", cfg.name); // in the summary's and every plot's title
+    meta.counters = Some(report::check::counter_names(&meta, &rows));
     let dir = RunDir::create(&options.out, &DirOptions { force: options.force, resume: false, fingerprint: &fp })?;
     write_manifest::<D>(&dir, cfg, registry, &meta)?;
     dir.write("metrics.csv", &crate::metrics::write_csv(&rows)?)?;

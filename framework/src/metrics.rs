@@ -72,19 +72,37 @@ pub fn write_csv(rows: &[Measurement]) -> Result<Vec<u8>, Error> {
     w.into_inner().map_err(|e| Error::Render { name: "metrics.csv".into(), message: e.to_string() })
 }
 
+/// The columns of `metrics.csv`, in order.
+pub const CSV_COLUMNS: [&str; 6] = ["arm", "repetition", "round", "examples", "metric", "value"];
+
 /// Reads a `metrics.csv` written by [`write_csv`]; errors name the row.
 pub fn read_csv(path: &Path) -> Result<Vec<Measurement>, DataError> {
-    let mut r =
-        csv::Reader::from_path(path).map_err(|e| DataError::Read { file: path.into(), message: e.to_string() })?;
+    let read = |message: String| DataError::Read { file: path.into(), message };
+    let meta = std::fs::metadata(path).map_err(|e| read(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(read("not a regular file".into()));
+    }
+    let bytes = std::fs::read(path).map_err(|e| read(e.to_string()))?;
+    Ok(parse_csv(&bytes, path)?.into_iter().map(|(_, m)| m).collect())
+}
+
+/// Parses `metrics.csv` text (`file` names it in messages): each
+/// measurement with the 1-based line it starts on.
+pub fn parse_csv(bytes: &[u8], file: &Path) -> Result<Vec<(usize, Measurement)>, DataError> {
+    let mut r = csv::Reader::from_reader(bytes);
+    let headers = r.headers().map_err(|e| DataError::Read { file: file.into(), message: e.to_string() })?.clone();
     let mut out = Vec::new();
-    for (i, rec) in r.deserialize::<Measurement>().enumerate() {
-        let m = rec.map_err(|e| DataError::BadValue {
-            file: path.into(),
+    for (i, rec) in r.records().enumerate() {
+        let bad = |e: csv::Error| DataError::BadValue {
+            file: file.into(),
             row: i + 2, // 1-based, after the header
             column: e.position().map_or_else(|| "?".into(), |p| format!("record {}", p.record())),
             message: e.to_string(),
-        })?;
-        out.push(m);
+        };
+        let rec = rec.map_err(bad)?;
+        let line = rec.position().map_or(i + 2, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+        let m: Measurement = rec.deserialize(Some(&headers)).map_err(bad)?;
+        out.push((line, m));
     }
     Ok(out)
 }

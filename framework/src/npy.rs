@@ -88,6 +88,10 @@ fn read_err(file: &Path, message: impl Into<String>) -> DataError {
 
 /// Reads an `.npy` file.
 pub fn read<T: NpyTarget>(path: &Path) -> Result<NpyArray<T>, DataError> {
+    let meta = std::fs::metadata(path).map_err(|e| read_err(path, e.to_string()))?;
+    if !meta.is_file() {
+        return Err(read_err(path, "not a regular file (a folder, FIFO or device): give an .npy file"));
+    }
     let bytes = std::fs::read(path).map_err(|e| read_err(path, e.to_string()))?;
     parse(&bytes, path)
 }

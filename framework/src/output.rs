@@ -2,10 +2,11 @@
 //!
 //! Everything goes into a hidden partial folder next to the target
 //! (`.NAME.partial`); [`RunDir::commit`] renames it into place. A run that
-//! fails with an error leaves nothing behind: the partial folder is removed
-//! when the [`RunDir`] is dropped uncommitted.
+//! fails with an error before it finished any work leaves nothing behind:
+//! the partial folder is removed when the [`RunDir`] is dropped uncommitted.
 //!
-//! A run that is *killed* (Ctrl-C, `kill`, a lost machine) keeps its partial
+//! A run that fails later (a full disk, an I/O error, a plugin's error), or
+//! is *killed* (Ctrl-C, `kill`, a lost machine), keeps its partial
 //! folder, and with it the finished work units the experiment saved there
 //! ([`RunDir::save_unit`]: one arm of one repetition, one subset fit). Started
 //! again with `resume`, the run reloads those units instead of recomputing
@@ -13,6 +14,12 @@
 //! a resumed run writes the same files, byte for byte, as an uninterrupted
 //! one; the partial folder records the configuration it was started with
 //! (the *fingerprint*) and refuses to resume under a different one.
+//!
+//! The run-folder safety rule (docs/reliability.md): the target must end in
+//! a plain folder name and must not be the working directory, one of its
+//! ancestors or `$HOME`; `force` replaces only a folder alfd wrote (it holds
+//! alfd's `manifest.json` or `suite.json`, or is a partial folder with its
+//! checkpoint), never anything else.
 
 use crate::error::{ConfigError, Error};
 use std::path::{Path, PathBuf};
@@ -26,6 +33,10 @@ const CHECKPOINT: &str = ".checkpoint";
 pub const KILL_AFTER_UNITS: &str = "ALFD_TEST_KILL_AFTER_UNITS";
 /// Exit code of the interruption test hook.
 pub const KILLED_EXIT_CODE: i32 = 137;
+/// Environment variable of the failure test hook: after this process has
+/// saved that many units, saving the next fails as on a full disk (an
+/// ordinary error the run returns, unlike [`KILL_AFTER_UNITS`]).
+pub const FAIL_AFTER_UNITS: &str = "ALFD_TEST_FAIL_AFTER_UNITS";
 
 /// How to open a run folder.
 #[derive(Debug, Clone, Copy, Default)]
@@ -55,11 +66,15 @@ impl RunDir {
     /// (continue it: same fingerprint required) or `force` (discard it).
     pub fn create(target: &Path, options: &DirOptions<'_>) -> Result<Self, Error> {
         let usage = |m: String| Error::Config(ConfigError::Usage(m));
-        if target.exists() && !options.force {
-            return Err(usage(format!(
-                "run folder {} already exists; choose another --out or pass --force to replace it",
-                target.display()
-            )));
+        check_target(target)?;
+        if target.exists() {
+            if !options.force {
+                return Err(usage(format!(
+                    "run folder {} already exists; choose another --out or pass --force to replace it",
+                    target.display()
+                )));
+            }
+            refuse_foreign(target)?;
         }
         let staging = partial_folder(target);
         if let Some(parent) = staging.parent() {
@@ -90,6 +105,13 @@ impl RunDir {
                 }
                 resumed = units;
             } else if options.force {
+                if !checkpoint.is_dir() {
+                    return Err(usage(format!(
+                        "{} is not a partial folder alfd wrote (it holds no .checkpoint), so --force does not \
+                         delete it; move it away or choose another --out",
+                        staging.display()
+                    )));
+                }
                 std::fs::remove_dir_all(&staging).map_err(|e| Error::io(&staging, e))?;
             } else {
                 return Err(usage(format!(
@@ -138,6 +160,20 @@ impl RunDir {
         if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
         }
+        if let Some(limit) = std::env::var(FAIL_AFTER_UNITS).ok().and_then(|v| v.parse::<usize>().ok()) {
+            // Test hook (tests/integration/safety.rs): the disk fills up
+            // after `limit` units.
+            static SAVED: std::sync::Mutex<usize> = std::sync::Mutex::new(0);
+            let mut saved = SAVED.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            if *saved >= limit {
+                let full = std::io::Error::new(
+                    std::io::ErrorKind::StorageFull,
+                    format!("No space left on device (simulated by {FAIL_AFTER_UNITS})"),
+                );
+                return Err(Error::io(&path, full));
+            }
+            *saved += 1;
+        }
         match std::env::var(KILL_AFTER_UNITS).ok().and_then(|v| v.parse::<usize>().ok()) {
             None => write_atomic(&path, bytes),
             Some(limit) => {
@@ -172,6 +208,7 @@ impl RunDir {
                     self.target.display()
                 ))));
             }
+            refuse_foreign(&self.target)?;
             std::fs::remove_dir_all(&self.target).map_err(|e| Error::io(&self.target, e))?;
         }
         let checkpoint = self.staging.join(CHECKPOINT);
@@ -180,6 +217,91 @@ impl RunDir {
         self.committed = true;
         Ok(self.target.clone())
     }
+}
+
+/// Refuses a target that is not a plain folder name (`.`, `..`, `/`, a path
+/// ending in `..`), or that is the working directory, one of its ancestors
+/// or the home folder: nothing alfd would ever replace or rename into.
+fn check_target(target: &Path) -> Result<(), Error> {
+    let refuse = |why: &str| {
+        Err(Error::Config(ConfigError::Usage(format!(
+            "--out {}: {why}; a run folder must be a new or alfd-written folder such as runs/NAME",
+            target.display()
+        ))))
+    };
+    if !matches!(target.components().next_back(), Some(std::path::Component::Normal(_))) {
+        return refuse("not a folder name (it ends in `.`, `..` or `/`)");
+    }
+    let Ok(full) = std::fs::canonicalize(target) else { return Ok(()) }; // does not exist yet
+    if std::env::current_dir().and_then(std::fs::canonicalize).is_ok_and(|cwd| cwd.starts_with(&full)) {
+        return refuse("it is the working directory or one of its ancestors");
+    }
+    let home = std::env::var_os("HOME").map(PathBuf::from).and_then(|h| std::fs::canonicalize(h).ok());
+    if home.is_some_and(|h| h.starts_with(&full)) {
+        return refuse("it is the home folder or one of its ancestors");
+    }
+    Ok(())
+}
+
+/// Whether `dir` is a folder alfd wrote: a run folder (its `manifest.json`
+/// records the alfd version), a suite folder (`suite.json` likewise), or
+/// a partial folder with its checkpoint.
+pub fn is_run_folder(dir: &Path) -> bool {
+    let written_by_alfd = |file: &str| {
+        let path = dir.join(file);
+        // a manifest is a few kilobytes; anything huge is not one
+        let small = std::fs::metadata(&path).is_ok_and(|m| m.is_file() && m.len() < 64 << 20);
+        small
+            && std::fs::read(&path)
+                .ok()
+                .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+                .is_some_and(|v| v.get("alfd_version").is_some_and(serde_json::Value::is_string))
+    };
+    let is_dir = std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir());
+    is_dir
+        && (written_by_alfd("manifest.json")
+            || written_by_alfd("suite.json")
+            || dir.join(CHECKPOINT).join("fingerprint").is_file())
+}
+
+/// Refuses to replace `target` unless alfd wrote it ([`is_run_folder`]).
+fn refuse_foreign(target: &Path) -> Result<(), Error> {
+    if is_run_folder(target) {
+        return Ok(());
+    }
+    Err(Error::Config(ConfigError::Usage(format!(
+        "{} is not a run folder alfd wrote (it has no alfd manifest.json or suite.json), so --force does not \
+         replace it; choose another --out, or move it away yourself",
+        target.display()
+    ))))
+}
+
+/// The partial folder of an unfinished run of `target` and how many finished
+/// units it keeps, if it keeps any (a suite's: its finished members and its
+/// members' units).
+pub fn kept_work(target: &Path) -> Option<(PathBuf, usize)> {
+    let staging = partial_folder(target);
+    let units = finished_work(&staging);
+    (units > 0).then_some((staging, units))
+}
+
+/// Finished work in partial folder `staging`: its saved units, and in a
+/// suite's, each finished member and the units of an unfinished one.
+fn finished_work(staging: &Path) -> usize {
+    let mut n = count_files(&staging.join(CHECKPOINT).join("units"));
+    let Ok(entries) = std::fs::read_dir(staging) else { return n };
+    for e in entries.flatten() {
+        if !e.file_type().is_ok_and(|t| t.is_dir()) {
+            continue;
+        }
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.ends_with(".partial") {
+            n += finished_work(&e.path());
+        } else if e.path().join("manifest.json").is_file() {
+            n += 1;
+        }
+    }
+    n
 }
 
 /// The hidden partial folder a run of `target` is written in: `.NAME.partial`
@@ -243,7 +365,14 @@ impl PartialRun {
 
 impl Drop for RunDir {
     fn drop(&mut self) {
-        if !self.committed {
+        if self.committed {
+            return;
+        }
+        if finished_work(&self.staging) > 0 {
+            // A failed run keeps its finished work for `--resume`; the lock
+            // goes, so that nobody waits for this process.
+            let _ = std::fs::remove_file(self.staging.join(CHECKPOINT).join("lock"));
+        } else {
             // Best effort: a partial folder we cannot remove is only litter,
             // and the run already reports its own error.
             let _ = std::fs::remove_dir_all(&self.staging);
@@ -358,6 +487,7 @@ mod tests {
         let target = d.path().join("run");
         let r = RunDir::create(&target, &fresh(false)).unwrap();
         r.write("x.txt", b"1").unwrap();
+        r.write("manifest.json", br#"{"alfd_version": "0.1.0"}"#).unwrap();
         r.commit().unwrap();
         assert!(matches!(RunDir::create(&target, &fresh(false)), Err(Error::Config(ConfigError::Usage(_)))));
         let r = RunDir::create(&target, &fresh(true)).unwrap();
@@ -365,6 +495,52 @@ mod tests {
         r.commit().unwrap();
         assert!(target.join("y.txt").exists());
         assert!(!target.join("x.txt").exists());
+    }
+
+    #[test]
+    fn issue_15_force_replaces_only_alfd_folders() {
+        let d = tempfile::tempdir().unwrap();
+        let mine = d.path().join("mine");
+        std::fs::create_dir(&mine).unwrap();
+        std::fs::write(mine.join("draft.tex"), "x").unwrap();
+        let m = usage_message(RunDir::create(&mine, &fresh(true)));
+        assert!(m.contains("is not a run folder alfd wrote"), "{m}");
+        assert!(mine.join("draft.tex").exists() && !d.path().join(".mine.partial").exists());
+        // a folder named like a partial folder but without a checkpoint is not alfd's either
+        let stray = d.path().join(".run.partial");
+        std::fs::create_dir(&stray).unwrap();
+        std::fs::write(stray.join("keep.txt"), "x").unwrap();
+        let m = usage_message(RunDir::create(&d.path().join("run"), &fresh(true)));
+        assert!(m.contains("not a partial folder alfd wrote"), "{m}");
+        assert!(stray.join("keep.txt").exists());
+        for bad in [".", "..", "/", "a/.."] {
+            let m = usage_message(RunDir::create(Path::new(bad), &fresh(true)));
+            assert!(m.contains("not a folder name"), "{bad}: {m}");
+        }
+    }
+
+    #[test]
+    fn issue_15_a_failed_run_keeps_its_finished_units() {
+        let d = tempfile::tempdir().unwrap();
+        let target = d.path().join("run");
+        {
+            let r = RunDir::create(&target, &fresh(false)).unwrap();
+            r.save_unit("rep0/arm/a", b"a").unwrap();
+            // dropped uncommitted: the run returned an error
+        }
+        let partial = d.path().join(".run.partial");
+        assert_eq!(kept_work(&target), Some((partial.clone(), 1)));
+        assert!(!partial.join(CHECKPOINT).join("lock").exists());
+        let r = RunDir::create(&target, &DirOptions { resume: true, ..fresh(false) }).unwrap();
+        assert_eq!(r.unit("rep0/arm/a").as_deref(), Some(&b"a"[..]));
+        // a suite's: the unfinished member's units count
+        let suite = d.path().join("suite");
+        {
+            let s = RunDir::create(&suite, &fresh(false)).unwrap();
+            let m = RunDir::create(&s.path().join("member"), &fresh(false)).unwrap();
+            m.save_unit("rep0/arm/a", b"a").unwrap();
+        }
+        assert_eq!(kept_work(&suite).map(|k| k.1), Some(1));
     }
 
     /// A killed run: the value is never dropped, as when the process dies.

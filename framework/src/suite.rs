@@ -31,7 +31,7 @@
 //! `OUT/suite.json`. Like a run folder, `OUT` appears only when every member
 //! has finished. `alfd report OUT` rebuilds every member and the summary.
 
-use crate::config::{ExperimentConfig, apply_entries, is_folder_name};
+use crate::config::{ExperimentConfig, NAME_ALLOWED, apply_entries, is_folder_name, read_config_text};
 use crate::error::{ConfigError, DataError, Error};
 use crate::experiment::{self, RunOptions, RunOutcome};
 use crate::output::{DirOptions, RunDir, write_atomic};
@@ -82,8 +82,7 @@ impl Suite {
     /// experiment: use [`ExperimentConfig::load`]).
     pub fn load(path: &Path, overrides: &[String]) -> Result<Option<Self>, ConfigError> {
         let file = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|e| ConfigError::Usage(format!("{file}: cannot read: {e}")))?;
+        let text = read_config_text(path)?;
         let stem = path.file_stem().map_or_else(|| "suite".into(), |s| s.to_string_lossy().into_owned());
         Self::parse(&text, &file, &stem, overrides)
     }
@@ -109,6 +108,9 @@ impl Suite {
             Some(toml::Value::String(s)) if !s.is_empty() => s.clone(),
             _ => stem.to_string(),
         };
+        if !is_folder_name(&name) {
+            return Err(invalid("name".into(), format!("\"{name}\""), NAME_ALLOWED));
+        }
         let description = base.get("description").and_then(toml::Value::as_str).unwrap_or_default().to_string();
         let mut members = Vec::with_capacity(entries.len());
         let mut seen = std::collections::BTreeSet::new();

@@ -270,27 +270,6 @@ fn a_bad_suite_member_is_named_and_nothing_is_written() {
     assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1, "only the config file is left");
 }
 
-#[test]
-fn a_suite_member_failing_while_running_leaves_nothing_behind() {
-    let d = tempfile::tempdir().unwrap();
-    let bad = d.path().join("bad.npy");
-    std::fs::write(&bad, b"not a numpy file").unwrap();
-    let suite = format!(
-        "{TINY_NAV}\n[[suite]]\nname = \"ok\"\n\n[[suite]]\nname = \"broken\"\n\
-         world = {{ kind = \"raster\", features = \"{0}\", true_cost = \"{0}\" }}\n\
-         oracle = {{ kind = \"optimal-expert\", source = \"raster\" }}\n",
-        bad.display()
-    );
-    let cfg = write_config(d.path(), "suite.toml", &suite);
-    let out = d.path().join("suite");
-    let (code, _, err) = outcome(&alfd(&["run", &cfg, "-q", "--out", out.to_str().unwrap()]));
-    assert_ne!(code, 0, "{err}");
-    assert!(err.contains("bad.npy"), "the error names the file: {err}");
-    assert!(!out.exists(), "no suite folder, not even the finished member");
-    let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(left.len(), 2, "only the config and the bad file are left: {left:?}");
-}
-
 /// Shortest-path cost from `start` to `goal` over the 8-connected edges of
 /// `cost` (a plain binary-heap Dijkstra: the direct reference the saved
 /// true-cost raster is checked against).

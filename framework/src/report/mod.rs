@@ -2,6 +2,7 @@
 //! measurement table alone, so `alfd report DIR` can rebuild them from
 //! `metrics.csv` and the manifest.
 
+pub mod check;
 pub mod render;
 pub mod table;
 
@@ -42,6 +43,12 @@ pub struct RunMeta {
     /// from the recorded config).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub design: String,
+    /// The counters measured beside the evaluator's metrics (`queries`, the
+    /// teacher's effort: `demonstrations`, …), as [`check::counter_names`]
+    /// finds them in the rows; `None` in manifests written before they were
+    /// recorded. `alfd report` refuses rows of any other metric.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub counters: Option<Vec<String>>,
 }
 
 impl RunMeta {
@@ -573,7 +580,7 @@ pub fn rebuild(dir: &std::path::Path) -> Result<String, Error> {
 /// The manifest is left as it is.
 pub fn rebuild_with(dir: &std::path::Path, compare: Option<&CompareMetrics>) -> Result<String, Error> {
     let manifest_path = dir.join("manifest.json");
-    let text = std::fs::read_to_string(&manifest_path).map_err(|e| Error::io(&manifest_path, e))?;
+    let text = String::from_utf8_lossy(&read_regular(&manifest_path)?).into_owned();
     let bad = |m: String| Error::Data(DataError::Read { file: manifest_path.clone(), message: m });
     let manifest: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
     let mut meta: RunMeta =
@@ -587,7 +594,9 @@ pub fn rebuild_with(dir: &std::path::Path, compare: Option<&CompareMetrics>) -> 
         meta.set_compare(spec)?;
     }
     let plots = manifest.pointer("/config/output/plots").and_then(serde_json::Value::as_bool).unwrap_or(true);
-    let rows = crate::metrics::read_csv(&dir.join("metrics.csv"))?;
+    let csv_path = dir.join("metrics.csv");
+    let bytes = read_regular(&csv_path)?;
+    let rows = check::check_csv(&bytes, &csv_path, &check::Expected::of(&manifest, &meta))?;
     let summary = summary_markdown(&meta, &rows);
     write_atomic(&dir.join("summary.md"), summary.as_bytes())?;
     if plots {
@@ -600,6 +609,15 @@ pub fn rebuild_with(dir: &std::path::Path, compare: Option<&CompareMetrics>) -> 
         }
     }
     Ok(summary)
+}
+
+/// The bytes of `path`, which must be a regular file (a FIFO would block).
+fn read_regular(path: &std::path::Path) -> Result<Vec<u8>, Error> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if !meta.is_file() {
+        return Err(Error::Data(DataError::Read { file: path.into(), message: "not a regular file".into() }));
+    }
+    std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 
 #[cfg(test)]
@@ -636,6 +654,7 @@ mod tests {
             tables: Vec::new(),
             compare: None,
             design: String::new(),
+            counters: None,
         }
     }
 

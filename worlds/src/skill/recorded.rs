@@ -111,8 +111,12 @@ pub fn parse_csv(text: &str, file: &Path) -> Result<Trajectory, DataError> {
 
 /// Reads one CSV file.
 pub fn read_csv(path: &Path) -> Result<Trajectory, DataError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| DataError::Read { file: path.into(), message: e.to_string() })?;
+    let read = |message: String| DataError::Read { file: path.into(), message };
+    let meta = std::fs::metadata(path).map_err(|e| read(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(read("not a regular file (a folder, FIFO or device): give a CSV file".into()));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?;
     parse_csv(&text, path)
 }
 
