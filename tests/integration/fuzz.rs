@@ -305,7 +305,12 @@ fn names_source(e: &ConfigError, file: &str) -> bool {
         | ConfigError::MissingKind { key, .. }
         | ConfigError::InvalidValue { key, .. }
         | ConfigError::Schema { key, .. } => !key.trim().is_empty(),
-        ConfigError::Usage(m) => m.contains(file) || m.split(':').next().is_some_and(|k| !k.trim().is_empty()),
+        // `--set KEY=VALUE: …`, `FILE: …` or `KEY.PATH: …`
+        ConfigError::Usage(m) => {
+            m.contains(file)
+                || m.starts_with("--set ")
+                || m.split_once(": ").is_some_and(|(k, _)| !k.is_empty() && !k.contains(char::is_whitespace))
+        }
         ConfigError::InMember { source, .. } => names_source(source, file),
         _ => false,
     }
@@ -377,7 +382,7 @@ fn config_case(text: Vec<u8>, file: String, overrides: Vec<String>) -> Result<bo
 fn fuzz_config_parse_set_and_validate() {
     let corpus = Arc::new(corpus(&crate::util::root().join("configs"), ".toml"));
     let n = corpus.len();
-    let (ran, _) = fuzz("config (TOML + --set + validate)", cases(1500), n, |i, edits, extra| {
+    let (ran, _) = fuzz("config (TOML + --set + validate)", cases(15000), n, |i, edits, extra| {
         let (path, bytes) = &corpus[i];
         let text = apply(bytes.clone(), edits);
         let file = path.display().to_string();
@@ -399,7 +404,7 @@ fn fuzz_npy_loader() {
     corpus.push((PathBuf::from("small_f32.npy"), npy::encode(&[3], &[1.0f32, -2.0, 0.5])));
     let corpus = Arc::new(corpus);
     let n = corpus.len();
-    fuzz(".npy loader", cases(3000), n, |i, edits, extra| {
+    fuzz(".npy loader", cases(8000), n, |i, edits, extra| {
         let (path, bytes) = &corpus[i];
         let data = apply(bytes.clone(), edits);
         let file = path.clone();
@@ -424,7 +429,7 @@ fn fuzz_npy_loader() {
 fn fuzz_recorded_demonstration_csv() {
     let corpus = Arc::new(corpus(&crate::util::root().join("configs/data"), ".csv"));
     let n = corpus.len();
-    fuzz("demonstration CSV loader", cases(3000), n, |i, edits, _| {
+    fuzz("demonstration CSV loader", cases(12000), n, |i, edits, _| {
         let (path, bytes) = &corpus[i];
         let data = apply(bytes.clone(), edits);
         let file = path.clone();
@@ -479,7 +484,7 @@ fn fuzz_report_metrics_csv_check() {
     }
     let corpus = Arc::new(corpus);
     let n = corpus.len();
-    fuzz("report's metrics.csv check", cases(2000), n, |i, edits, _| {
+    fuzz("report's metrics.csv check", cases(15000), n, |i, edits, _| {
         let (path, bytes, expected, meta) = corpus[i].clone();
         let data = apply(bytes, edits);
         let what = format!("{} with edits {edits:?}", path.display());
