@@ -2,7 +2,7 @@
 //!
 //! Exit codes: 0 success, 2 usage or config error, 1 runtime failure.
 //!
-//! Output goes through [`write_stdout`]: a reader that stops early (`alfd
+//! Output goes through `write_stdout`: a reader that stops early (`alfd
 //! plugins | head -1`) ends the command quietly with exit code 0 (what it
 //! read is all it wanted; every file was written before the printing), and
 //! a standard output that cannot be written (`> /dev/full`) is an error with
