@@ -12,25 +12,18 @@
 
 use alfd::framework::error::RegistryError;
 use alfd::framework::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::process::ExitCode;
 
-/// Parameters of [`LongestPlan`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct LongestPlanParams {
-    /// Random candidate pairs scored per round.
-    pub candidates: usize,
-}
-
-impl Default for LongestPlanParams {
-    fn default() -> Self {
-        Self { candidates: 64 }
+alfd::framework::params! {
+    /// Parameters of [`LongestPlan`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct LongestPlanParams {
+        /// random candidate pairs scored per round
+        pub candidates: usize = 64,
     }
 }
 
 impl Params for LongestPlanParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[("candidates", "random candidate pairs scored per round")];
     fn validate(&self) -> Result<(), ParamError> {
         check::at_least("candidates", self.candidates, 1)
     }

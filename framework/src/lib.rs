@@ -55,7 +55,7 @@ pub mod prelude {
     pub use crate::metrics::{MetricInfo, MetricValue};
     pub use crate::nav::{Demonstration, NavDataset, NavModel, NavTruth, NavView, Navigation, PathQuery};
     pub use crate::oracle::{Oracle, OracleFactory};
-    pub use crate::params::{NoParams, Params, check};
+    pub use crate::params::{NoParams, ParamDocs, Params, check};
     pub use crate::planner::{DistanceField, Plan, Planner};
     pub use crate::query::{QueryContext, QueryStrategy, SelectionRule};
     pub use crate::registry::{BuildContext, Entry, Registry};

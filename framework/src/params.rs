@@ -1,34 +1,255 @@
 //! Plugin parameters: parse, validate, then build.
 //!
-//! A plugin's params struct derives `Serialize`, `Deserialize` (with
-//! `#[serde(default, deny_unknown_fields)]`) and `Default`, and implements
-//! [`Params`]: its `validate` rejects values the algorithm cannot use, and
-//! `DOCS` describes every field for `alfd plugins` and the config guide.
-//! The `Default` impl is the one place each default lives.
+//! A plugin's params struct is declared with [`params!`](crate::params!):
+//! each field once, with its `///` doc and its default, and the macro
+//! writes the struct, its `Default`, its serde impls (unknown keys are
+//! refused by name) and its [`ParamDocs`] for `alfd plugins` and the config
+//! guide. The plugin then implements [`Params`], whose `validate` rejects
+//! values the algorithm cannot use:
+//!
+//! ```
+//! use alfd_framework::params::{Params, ParamDocs, check};
+//! use alfd_framework::error::ParamError;
+//!
+//! alfd_framework::params! {
+//!     /// Parameters of a committee.
+//!     #[derive(Debug, Clone, PartialEq)]
+//!     pub struct CommitteeParams {
+//!         /// Bootstrap models in the committee (B), at least 2.
+//!         pub bags: usize = 8,
+//!         /// Measure disagreement on log-costs instead of costs.
+//!         pub log_cost: bool = false,
+//!     }
+//! }
+//! impl Params for CommitteeParams {
+//!     fn validate(&self) -> Result<(), ParamError> {
+//!         check::at_least("bags", self.bags, 2)
+//!     }
+//! }
+//! let p: CommitteeParams = toml::from_str("bags = 3").unwrap();
+//! assert_eq!(p, CommitteeParams { bags: 3, log_cost: false });
+//! assert_eq!(CommitteeParams::DOCS[0], ("bags", "Bootstrap models in the committee (B), at least 2."));
+//! let e = toml::from_str::<CommitteeParams>("bag = 3").unwrap_err();
+//! assert!(e.message().contains("unknown field `bag`, expected one of `bags`, `log_cost`"), "{e}");
+//! let e = toml::from_str::<CommitteeParams>("bags = \"x\"").unwrap_err();
+//! assert!(e.message().starts_with("bags: invalid type"), "{e}");
+//! ```
+//!
+//! A group of keys several plugins share (the candidate pool of the
+//! navigation strategies, the PCA step of the density models) is a params
+//! struct of its own, placed in the others with `#[flatten]`: its keys stay
+//! at the top level of the plugin's TOML table, and unknown keys are still
+//! refused by name. Flattened fields come first and may have their own
+//! default (the other fields' defaults fill its remaining keys):
+//!
+//! ```
+//! # use alfd_framework::params::ParamDocs;
+//! alfd_framework::params! {
+//!     /// Where candidates come from.
+//!     #[derive(Debug, Clone, PartialEq)]
+//!     pub struct Pool {
+//!         /// Candidates per round.
+//!         pub candidates: usize = 500,
+//!         /// Distinct start cells.
+//!         pub starts: usize = 25,
+//!     }
+//! }
+//! alfd_framework::params! {
+//!     /// A pool strategy's parameters.
+//!     #[derive(Debug, Clone, PartialEq)]
+//!     pub struct Strategy {
+//!         #[flatten]
+//!         /// The candidate pool (keys `candidates`, `starts`).
+//!         pub pool: Pool = Pool { starts: 5, ..Pool::default() },
+//!         /// Committee size.
+//!         pub bags: usize = 10,
+//!     }
+//! }
+//! let s: Strategy = toml::from_str("candidates = 7\nbags = 3").unwrap();
+//! assert_eq!(s, Strategy { pool: Pool { candidates: 7, starts: 5 }, bags: 3 });
+//! let keys: Vec<&str> = Strategy::DOCS.iter().map(|d| d.0).collect();
+//! assert_eq!(keys, ["candidates", "starts", "bags"]);
+//! assert_eq!(toml::to_string(&Strategy::default()).unwrap(), "candidates = 500\nstarts = 5\nbags = 10\n");
+//! let e = toml::from_str::<Strategy>("startz = 3").unwrap_err();
+//! assert!(e.message().contains("unknown field `startz`, expected one of `candidates`, `starts`, `bags`"), "{e}");
+//! ```
 
 use crate::error::ParamError;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-/// Typed, validated parameters of one plugin.
-pub trait Params: Serialize + DeserializeOwned + Default + Clone + std::fmt::Debug + Send + Sync + 'static {
-    /// One line per field: `(field, meaning with units and allowed values)`.
+/// The documentation of every key of a params struct, written by
+/// [`params!`](crate::params!) from the fields' `///` docs.
+pub trait ParamDocs {
+    /// One entry per TOML key: `(key, meaning with units and allowed values)`.
     /// The registry test checks that every serialised field is documented.
     const DOCS: &'static [(&'static str, &'static str)];
+}
 
+/// Typed, validated parameters of one plugin.
+pub trait Params:
+    ParamDocs + Serialize + DeserializeOwned + Default + Clone + std::fmt::Debug + Send + Sync + 'static
+{
     /// Rejects values the plugin cannot work with. Default: everything is valid.
     fn validate(&self) -> Result<(), ParamError> {
         Ok(())
     }
 }
 
-/// A plugin without parameters.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NoParams {}
+crate::params! {
+    /// A plugin without parameters.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct NoParams {}
+}
 
-impl Params for NoParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[];
+impl Params for NoParams {}
+
+/// Declares a params struct: each field once, with its `///` doc and its
+/// default (`pub name: Type = default,`). It emits the struct, its
+/// `Default`, `Serialize` and `Deserialize` (missing keys take the default;
+/// an unknown key is refused by name, listing the known ones; a bad value
+/// names its key) and [`ParamDocs`] from the docs. Fields marked
+/// `#[flatten]` (written first) hold a params struct of their own whose
+/// keys sit at the same level. The calling crate needs `serde` (for
+/// `Serialize`). See the [module docs](crate::params) for examples.
+#[macro_export]
+macro_rules! params {
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident {
+            $(
+                #[flatten]
+                $(#[doc = $fdoc:literal])*
+                $fvis:vis $ffield:ident : $fty:ty = $fdefault:expr ,
+            )*
+            $(
+                $(#[doc = $doc:literal])*
+                $ovis:vis $field:ident : $ty:ty = $default:expr
+            ),* $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(::serde::Serialize)]
+        $vis struct $name {
+            $(
+                $(#[doc = $fdoc])*
+                #[serde(flatten)]
+                $fvis $ffield: $fty,
+            )*
+            $(
+                $(#[doc = $doc])*
+                $ovis $field: $ty,
+            )*
+        }
+
+        impl ::core::default::Default for $name {
+            fn default() -> Self {
+                Self { $($ffield: $fdefault,)* $($field: $default,)* }
+            }
+        }
+
+        impl $crate::params::ParamDocs for $name {
+            const DOCS: &'static [(&'static str, &'static str)] = {
+                const OWN: &[(&str, &str)] = &[$((stringify!($field), concat!($($doc),*).trim_ascii())),*];
+                const PARTS: &[&[(&str, &str)]] = &[$(<$fty as $crate::params::ParamDocs>::DOCS,)* OWN];
+                const ALL: [(&str, &str); $crate::params::__private::docs_len(PARTS)] =
+                    $crate::params::__private::docs_concat(PARTS);
+                &ALL
+            };
+        }
+
+        impl<'de> $crate::params::__private::serde::Deserialize<'de> for $name {
+            fn deserialize<D>(deserializer: D) -> ::core::result::Result<Self, D::Error>
+            where
+                D: $crate::params::__private::serde::Deserializer<'de>,
+            {
+                #[allow(unused_mut, reason = "a struct without fields takes nothing out")]
+                let mut table = $crate::params::__private::table(deserializer)?;
+                $crate::params::__private::refuse_unknown(&table, <Self as $crate::params::ParamDocs>::DOCS)?;
+                #[allow(unused_mut, reason = "a struct without fields is not changed")]
+                let mut out = <Self as ::core::default::Default>::default();
+                $(out.$ffield = $crate::params::__private::flat(&mut table, &out.$ffield)?;)*
+                $($crate::params::__private::field(&mut table, stringify!($field), &mut out.$field)?;)*
+                Ok(out)
+            }
+        }
+    };
+}
+
+/// What [`params!`](crate::params!) expands to; not a public API.
+#[doc(hidden)]
+pub mod __private {
+    pub use serde;
+    use serde::de::{DeserializeOwned, Deserializer, Error};
+    use serde::{Deserialize, Serialize};
+
+    /// Total number of entries of `parts`.
+    pub const fn docs_len(parts: &[&[(&'static str, &'static str)]]) -> usize {
+        let mut n = 0;
+        let mut i = 0;
+        while i < parts.len() {
+            n += parts[i].len();
+            i += 1;
+        }
+        n
+    }
+
+    /// The entries of `parts`, one after another (`N` = [`docs_len`]).
+    pub const fn docs_concat<const N: usize>(
+        parts: &[&[(&'static str, &'static str)]],
+    ) -> [(&'static str, &'static str); N] {
+        let mut out = [("", ""); N];
+        let (mut i, mut k) = (0, 0);
+        while i < parts.len() {
+            let mut j = 0;
+            while j < parts[i].len() {
+                out[k] = parts[i][j];
+                j += 1;
+                k += 1;
+            }
+            i += 1;
+        }
+        out
+    }
+
+    /// The params table.
+    pub fn table<'de, D: Deserializer<'de>>(d: D) -> Result<toml::Table, D::Error> {
+        toml::Table::deserialize(d)
+    }
+
+    /// Refuses a key that is not in `docs`, in serde's words.
+    pub fn refuse_unknown<E: Error>(table: &toml::Table, docs: &[(&str, &str)]) -> Result<(), E> {
+        let Some(key) = table.keys().find(|k| !docs.iter().any(|(d, _)| d == k)) else { return Ok(()) };
+        let known: Vec<String> = docs.iter().map(|(d, _)| format!("`{d}`")).collect();
+        Err(E::custom(match known.len() {
+            0 => format!("unknown field `{key}`, there are no fields"),
+            1 => format!("unknown field `{key}`, expected {}", known[0]),
+            _ => format!("unknown field `{key}`, expected one of {}", known.join(", ")),
+        }))
+    }
+
+    /// Moves `key` out of `table` into `slot`; a bad value names the key.
+    pub fn field<T: DeserializeOwned, E: Error>(table: &mut toml::Table, key: &str, slot: &mut T) -> Result<(), E> {
+        if let Some(v) = table.remove(key) {
+            *slot = T::deserialize(v).map_err(|e| E::custom(format!("{key}: {}", e.message().trim())))?;
+        }
+        Ok(())
+    }
+
+    /// Moves the keys of a flattened params struct out of `table`, on top of `default`.
+    pub fn flat<T, E>(table: &mut toml::Table, default: &T) -> Result<T, E>
+    where
+        T: super::ParamDocs + Serialize + DeserializeOwned + Clone,
+        E: Error,
+    {
+        let given: toml::Table = T::DOCS.iter().filter_map(|(k, _)| table.remove_entry(*k)).collect();
+        if given.is_empty() {
+            return Ok(default.clone());
+        }
+        let mut all = toml::Table::try_from(default).map_err(E::custom)?;
+        all.extend(given);
+        T::deserialize(toml::Value::Table(all)).map_err(|e| E::custom(e.message().trim()))
+    }
 }
 
 /// Small validation helpers; each returns a [`ParamError`] naming `field`.

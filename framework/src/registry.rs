@@ -13,12 +13,14 @@
 //! use alfd_framework::prelude::*;
 //! use alfd_framework::registry::Registry;
 //!
-//! #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
-//! #[serde(default, deny_unknown_fields)]
-//! struct FirstParams { shift: u32 }
-//! impl Params for FirstParams {
-//!     const DOCS: &'static [(&'static str, &'static str)] = &[("shift", "cells to shift the goal by")];
+//! alfd_framework::params! {
+//!     #[derive(Debug, Clone)]
+//!     struct FirstParams {
+//!         /// Cells to shift the goal by.
+//!         shift: u32 = 0,
+//!     }
 //! }
+//! impl Params for FirstParams {}
 //! struct First(FirstParams);
 //! impl QueryStrategy<Navigation> for First {
 //!     fn name(&self) -> &'static str { "first" }
@@ -335,21 +337,17 @@ mod tests {
     use super::*;
     use crate::error::ParamError;
     use crate::params::check;
-    use serde::{Deserialize, Serialize};
 
-    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-    #[serde(default, deny_unknown_fields)]
-    struct P {
-        n: usize,
-        f: f64,
-    }
-    impl Default for P {
-        fn default() -> Self {
-            Self { n: 8, f: 1.0 }
+    crate::params! {
+        #[derive(Debug, Clone, PartialEq)]
+        struct P {
+            /// Count.
+            n: usize = 8,
+            /// Fraction.
+            f: f64 = 1.0,
         }
     }
     impl Params for P {
-        const DOCS: &'static [(&'static str, &'static str)] = &[("n", "count"), ("f", "fraction")];
         fn validate(&self) -> Result<(), ParamError> {
             check::at_least("n", self.n, 2)
         }

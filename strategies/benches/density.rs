@@ -22,7 +22,7 @@
 use alfd_framework::density::{DensityModel, Samples};
 use alfd_framework::rng::stream;
 use alfd_strategies::density::kmeans::{self, SoaPoints};
-use alfd_strategies::density::{Pca, PcaKMeansDensity, PcaKMeansParams};
+use alfd_strategies::density::{Pca, PcaKMeansDensity, PcaKMeansParams, PcaPrepParams};
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -76,7 +76,12 @@ fn kmeans_points(n: usize, k: usize) -> Vec<f64> {
 }
 
 fn fit_params() -> PcaKMeansParams {
-    PcaKMeansParams { dims: 3, clusters: 40, max_iter: 100, tolerance: 0.0, fit_sample: 0, whiten: false }
+    PcaKMeansParams {
+        pca: PcaPrepParams { dims: 3, fit_sample: 0, whiten: false },
+        clusters: 40,
+        max_iter: 100,
+        tolerance: 0.0,
+    }
 }
 
 /// The 30-D data, loaded or generated once when a bench that needs it runs:

@@ -20,7 +20,7 @@ mod common;
 
 use alfd_framework::prelude::*;
 use alfd_learners::learch::{LearchCostmap, LearchParams};
-use alfd_strategies::candidates::{self, Aggregate, CandidateSpec, Hypothesis};
+use alfd_strategies::candidates::{self, Aggregate, AlongPlans, Candidates, Hypothesis};
 use alfd_strategies::density::{PcaKMeansDensity, PcaKMeansParams};
 use alfd_strategies::novelty::{Novelty, NoveltyParams};
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
@@ -35,20 +35,15 @@ fn bench(c: &mut Criterion) {
     let mut novelty = Novelty::new(NoveltyParams::default(), density).expect("default params");
     let (cell_scores, _) =
         novelty.novelty_map(&scene.view, &model, &mut stream(7, "bench/novelty", 0)).expect("density fits");
-    let spec = CandidateSpec {
-        candidates: 500,
-        starts: 25,
-        min_separation: 0,
-        hypotheses: vec![Hypothesis::Current, Hypothesis::Initial],
-        aggregate: Aggregate::Sum,
-    };
+    let spec = Candidates { candidates: 500, starts: 25, min_separation: 0, ..Candidates::default() };
+    let along = AlongPlans { hypotheses: vec![Hypothesis::Current, Hypothesis::Initial], aggregate: Aggregate::Sum };
     let pool = candidates::draw(&scene.view, &spec, &mut stream(7, "bench/pool", 0));
 
     let mut group = c.benchmark_group("candidate_scoring");
     group.sampling_mode(SamplingMode::Flat).sample_size(10).measurement_time(Duration::from_secs(30));
     group.bench_function(BenchmarkId::new(format!("{side}x{side}"), "500pairs_2hyp"), |b| {
         b.iter(|| {
-            let s = candidates::score(&scene.view, &model, pool.clone(), &cell_scores, &spec);
+            let s = candidates::score(&scene.view, &model, pool.clone(), &cell_scores, &along);
             assert_eq!(s.scores.len(), 500);
             assert!(s.plans.iter().all(Option::is_some) && s.scores.iter().all(|v| v.is_finite() && *v > 0.0));
             s

@@ -20,6 +20,51 @@ use alfd_framework::prelude::*;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+alfd_framework::params! {
+    /// The candidate pool of a pool strategy and how its batch is chosen:
+    /// the keys every pool strategy shares (flattened into its table).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct Candidates {
+        /// random candidate start/goal pairs scored per round, at least 1
+        pub candidates: usize = 500,
+        /// distinct start cells the candidates share (one one-to-all search each), 1 to `candidates`
+        pub starts: usize = 25,
+        /// minimum start-goal distance in cells (Chebyshev); 0 = the world's `min_separation`
+        pub min_separation: u32 = 0,
+        /// how the batch is drawn from the scored candidates: "proportional" (random,
+        /// probability proportional to score) or "greedy" (top scores)
+        pub selection: SelectionRule = SelectionRule::Proportional,
+    }
+}
+
+impl Params for Candidates {
+    fn validate(&self) -> Result<(), ParamError> {
+        check::at_least("candidates", self.candidates, 1)?;
+        check::count_in("starts", self.starts, 1, self.candidates)
+    }
+}
+
+alfd_framework::params! {
+    /// How per-cell scores (novelty, uncertainty) become a candidate's score:
+    /// planned under which cost hypotheses, combined how along each plan.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct AlongPlans {
+        /// cost hypotheses each candidate is planned under: "current" and/or "initial" (not empty)
+        pub hypotheses: Vec<Hypothesis> = vec![Hypothesis::Current, Hypothesis::Initial],
+        /// how the per-cell scores are combined along a plan: "sum", "mean" or "max"
+        pub aggregate: Aggregate = Aggregate::Sum,
+    }
+}
+
+impl Params for AlongPlans {
+    fn validate(&self) -> Result<(), ParamError> {
+        if self.hypotheses.is_empty() {
+            return Err(ParamError::new("hypotheses", "[]", "a non-empty list of \"current\" and/or \"initial\""));
+        }
+        Ok(())
+    }
+}
+
 /// Which cost hypothesis a candidate is planned under.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -61,21 +106,6 @@ impl Aggregate {
     }
 }
 
-/// How candidates are drawn and scored.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CandidateSpec {
-    /// Number of candidate pairs.
-    pub candidates: usize,
-    /// Distinct start cells they share (each group: one one-to-all search).
-    pub starts: usize,
-    /// Minimum start–goal separation in cells (0: the world's).
-    pub min_separation: u32,
-    /// Cost hypotheses to plan under.
-    pub hypotheses: Vec<Hypothesis>,
-    /// Aggregation along a plan.
-    pub aggregate: Aggregate,
-}
-
 /// Scored candidates.
 #[derive(Debug, Clone)]
 pub struct Scored {
@@ -88,7 +118,7 @@ pub struct Scored {
 }
 
 /// Draws `spec.candidates` pairs in `spec.starts` groups sharing a start.
-pub fn draw(view: &NavView, spec: &CandidateSpec, rng: &mut StreamRng) -> Vec<PathQuery> {
+pub fn draw(view: &NavView, spec: &Candidates, rng: &mut StreamRng) -> Vec<PathQuery> {
     let s = view.shape();
     let groups = spec.starts.clamp(1, spec.candidates.max(1));
     let mut out = Vec::with_capacity(spec.candidates);
@@ -156,7 +186,7 @@ pub fn score(
     model: &NavModel,
     queries: Vec<PathQuery>,
     cell_scores: &[f64],
-    spec: &CandidateSpec,
+    spec: &AlongPlans,
 ) -> Scored {
     let shape = view.shape();
     let current = plan_all(view, &model.cost, &queries);
@@ -189,14 +219,8 @@ mod tests {
     use super::*;
     use alfd_framework::test_utils::{ConstantLearner, two_terrain_scene};
 
-    fn spec() -> CandidateSpec {
-        CandidateSpec {
-            candidates: 23,
-            starts: 4,
-            min_separation: 5,
-            hypotheses: vec![Hypothesis::Current],
-            aggregate: Aggregate::Sum,
-        }
+    fn spec() -> Candidates {
+        Candidates { candidates: 23, starts: 4, min_separation: 5, ..Default::default() }
     }
 
     #[test]
@@ -260,7 +284,7 @@ mod tests {
         let cells: Vec<f64> = (0..shape.len()).map(|i| f64::from(u8::from(i % 12 == 11))).collect();
         let q =
             vec![PathQuery::new(Cell::new(0, 0), Cell::new(0, 11)), PathQuery::new(Cell::new(0, 0), Cell::new(11, 0))];
-        let mut sp = spec();
+        let mut sp = AlongPlans { hypotheses: vec![Hypothesis::Current], aggregate: Aggregate::Sum };
         let s = score(&scene.view, &model, q.clone(), &cells, &sp);
         assert_eq!(s.scores, vec![1.0, 0.0]);
         sp.aggregate = Aggregate::Mean;

@@ -18,8 +18,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&out)?;
     let p = PickPlaceVaryingParams::default();
     let plans = (0..p.instances).map(|i| p.plan(i)).collect();
-    let pp = BaxterTaskWorld::build("w", "pick-place-varying", BaxterArm::default(), plans, 4, 0, 100.0, &p.ik, None)
-        .map_err(|e| format!("{e:?}"))?;
+    let pp =
+        BaxterTaskWorld::build("w", "pick-place-varying", BaxterArm::default(), plans, 4, 0, 100.0, &p.arm.ik, None)
+            .map_err(|e| format!("{e:?}"))?;
     let wr = write_world(&WriteParams::default()).map_err(|e| format!("{e:?}"))?;
     for (name, world, same_instance) in [("pick_place_varying", pp, false), ("write", wr, true)] {
         let scene = world.scene();

@@ -4,59 +4,30 @@ use super::average::DbaInit;
 use super::smooth::Edge;
 use alfd_framework::error::ParamError;
 use alfd_framework::params::{Params, check};
-use serde::{Deserialize, Serialize};
 
-/// Parameters of [`super::DbaSkill`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct DbaParams {
-    /// Sakoe–Chiba band: 0 = none; in (0, 1) a fraction of the longer
-    /// sequence; ≥ 1 a radius in samples.
-    pub band: f64,
-    /// Initial average: `medoid`, `first` or `longest`.
-    pub init: DbaInit,
-    /// Maximum DBA iterations (≥ 1).
-    pub max_iter: usize,
-    /// Stop when the summed squared DTW falls by at most this fraction in
-    /// one iteration; 0 = always run `max_iter`.
-    pub tolerance: f64,
-    /// Gaussian smoothing σ of the average (s); 0 = off.
-    pub smoothing_s: f64,
-    /// What fills the smoothing window at the ends: `point-reflect` or `renormalise`.
-    pub smoothing_edge: Edge,
-    /// Blend time at each seam of a spliced correction (s): fade-in inside
-    /// the segment at its start, fade-out of the end gap after it.
-    pub blend_s: f64,
-}
-
-impl Default for DbaParams {
-    fn default() -> Self {
-        Self {
-            band: 0.0,
-            init: DbaInit::Medoid,
-            max_iter: 20,
-            tolerance: 1e-4,
-            smoothing_s: 0.1,
-            smoothing_edge: Edge::PointReflect,
-            blend_s: 0.2,
-        }
+alfd_framework::params! {
+    /// Parameters of [`super::DbaSkill`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct DbaParams {
+        /// Sakoe-Chiba band: 0 = none; in (0, 1) a fraction of the longer sequence; >= 1 a radius in samples
+        pub band: f64 = 0.0,
+        /// initial average: medoid (least summed squared DTW to the others), first, or longest
+        pub init: DbaInit = DbaInit::Medoid,
+        /// maximum DBA iterations (align all, then move each average sample to its barycentre), >= 1
+        pub max_iter: usize = 20,
+        /// stop when the summed squared DTW falls by at most this fraction in an iteration; 0 = never
+        pub tolerance: f64 = 1e-4,
+        /// Gaussian smoothing sigma of the average, in seconds; 0 = off
+        pub smoothing_s: f64 = 0.1,
+        /// window fill at the ends: point-reflect (keeps endpoints and slopes) or renormalise
+        pub smoothing_edge: Edge = Edge::PointReflect,
+        /// cosine blend time at each seam of a spliced correction (in at the start, gap fading out after the end),
+        /// s
+        pub blend_s: f64 = 0.2,
     }
 }
 
 impl Params for DbaParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("band", "Sakoe-Chiba band: 0 = none; in (0, 1) a fraction of the longer sequence; >= 1 a radius in samples"),
-        ("init", "initial average: medoid (least summed squared DTW to the others), first, or longest"),
-        ("max_iter", "maximum DBA iterations (align all, then move each average sample to its barycentre), >= 1"),
-        ("tolerance", "stop when the summed squared DTW falls by at most this fraction in an iteration; 0 = never"),
-        ("smoothing_s", "Gaussian smoothing sigma of the average, in seconds; 0 = off"),
-        ("smoothing_edge", "window fill at the ends: point-reflect (keeps endpoints and slopes) or renormalise"),
-        (
-            "blend_s",
-            "cosine blend time at each seam of a spliced correction (in at the start, gap fading out after the end), s",
-        ),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::non_negative("band", self.band)?;
         check::at_least("max_iter", self.max_iter, 1)?;
@@ -70,6 +41,7 @@ impl Params for DbaParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use alfd_framework::params::ParamDocs;
 
     fn field_of(p: DbaParams) -> String {
         p.validate().unwrap_err().field

@@ -2,7 +2,7 @@
 //! and the exponentiated (log-linear) update. See the module docs of
 //! [`super`] for the algorithm and its deviations from the paper.
 
-use super::params::LearchParams;
+use super::params::{LearchParams, Regressor};
 use super::regress::{FeatureStats, Fitted, Points, RegressError, fit_ridge, fit_tree};
 use alfd_framework::domain::Domain;
 use alfd_framework::error::{ParamError, PluginError};
@@ -59,12 +59,6 @@ impl From<LearchError> for PluginError {
     fn from(e: LearchError) -> Self {
         PluginError::failed(KIND, e.to_string())
     }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Regressor {
-    Linear,
-    Tree,
 }
 
 /// LEARCH (Ratliff, Silver & Bagnell 2009): a log-linear costmap
@@ -176,7 +170,7 @@ impl LearchCostmap {
     /// A learner with validated `params`.
     pub fn new(params: LearchParams) -> Result<Self, ParamError> {
         params.validate()?;
-        let regressor = if params.regressor == "tree" { Regressor::Tree } else { Regressor::Linear };
+        let regressor = params.regressor;
         Ok(Self { params, regressor })
     }
 
@@ -700,19 +694,19 @@ mod tests {
 
     #[test]
     fn learns_two_terrain_training_ratio_and_road_cheaper() {
-        for regressor in ["linear", "tree"] {
+        for regressor in [Regressor::Linear, Regressor::Tree] {
             let (scene, _, data) = two_terrain(6);
-            let params = LearchParams { regressor: regressor.into(), ..Default::default() };
+            let params = LearchParams { regressor, ..Default::default() };
             let model = fit(params, &scene.view, &data);
             let before = mean_cost_ratio(&SimpleDijkstra, &model.initial, &data.demos).unwrap();
             let after = mean_cost_ratio(&SimpleDijkstra, &model.cost, &data.demos).unwrap();
-            assert!(before > 1.05, "{regressor}: the demonstrations must be non-trivial, ratio {before}");
-            assert!(after < before, "{regressor}: training cost ratio {after} not below {before}");
-            assert!(after < 1.0 + 0.25 * (before - 1.0), "{regressor}: training cost ratio {after} vs {before}");
+            assert!(before > 1.05, "{regressor:?}: the demonstrations must be non-trivial, ratio {before}");
+            assert!(after < before, "{regressor:?}: training cost ratio {after} not below {before}");
+            assert!(after < 1.0 + 0.25 * (before - 1.0), "{regressor:?}: training cost ratio {after} vs {before}");
             assert!((diag(&model, "training_cost_ratio_first") - before).abs() < 1e-9);
             assert!((diag(&model, "training_cost_ratio_last") - after).abs() < 1e-9);
             let (road, grass) = road_and_grass(&scene, &model.cost);
-            assert!(road < 0.5 * grass, "{regressor}: road {road} vs grass {grass}");
+            assert!(road < 0.5 * grass, "{regressor:?}: road {road} vs grass {grass}");
         }
     }
 
@@ -739,9 +733,9 @@ mod tests {
 
     #[test]
     fn same_data_same_cost_whatever_the_thread_count() {
-        for regressor in ["linear", "tree"] {
+        for regressor in [Regressor::Linear, Regressor::Tree] {
             let (scene, _, data) = two_terrain(5);
-            let params = LearchParams { regressor: regressor.into(), iterations: 8, ..Default::default() };
+            let params = LearchParams { regressor, iterations: 8, ..Default::default() };
             let run = |threads: usize| {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
@@ -750,8 +744,8 @@ mod tests {
                     .install(|| fit(params.clone(), &scene.view, &data))
             };
             let (a, b, c) = (run(1), run(2), run(2));
-            assert_eq!(a.cost.as_slice(), b.cost.as_slice(), "{regressor}");
-            assert_eq!(b.cost.as_slice(), c.cost.as_slice(), "{regressor}");
+            assert_eq!(a.cost.as_slice(), b.cost.as_slice(), "{regressor:?}");
+            assert_eq!(b.cost.as_slice(), c.cost.as_slice(), "{regressor:?}");
             assert_eq!(a.encountered, b.encountered);
             assert_eq!(a.diagnostics, b.diagnostics);
         }
@@ -969,9 +963,9 @@ mod tests {
 
     #[test]
     fn first_step_is_a_descent_direction() {
-        for regressor in ["linear", "tree"] {
+        for regressor in [Regressor::Linear, Regressor::Tree] {
             let (scene, _, data) = two_terrain(6);
-            let params = LearchParams { regressor: regressor.into(), step: 0.01, ..Default::default() };
+            let params = LearchParams { regressor, step: 0.01, ..Default::default() };
             let learner = LearchCostmap::new(params.clone()).unwrap();
             let mut st = learner.start(&scene.view, &data).unwrap();
             let mut before = st.clone();
@@ -988,27 +982,26 @@ mod tests {
                     g * before.cost.as_slice()[i] * (st.f[i] - before.f[i]) / eta
                 })
                 .sum();
-            assert!(d < 0.0, "{regressor}: directional derivative {d}");
+            assert!(d < 0.0, "{regressor:?}: directional derivative {d}");
             let paths: Vec<Vec<Cell>> = data.demos.iter().map(|d| d.path.clone()).collect();
             let r0 = reference_objective(&before.cost, &paths, params.loss_scale, params.loss_radius).0;
             let r1 = reference_objective(&st.cost, &paths, params.loss_scale, params.loss_radius).0;
-            assert!(r1 < r0, "{regressor}: objective {r1} not below {r0}");
+            assert!(r1 < r0, "{regressor:?}: objective {r1} not below {r0}");
         }
     }
 
     #[test]
     fn objective_does_not_increase_with_a_small_step() {
-        for regressor in ["linear", "tree"] {
+        for regressor in [Regressor::Linear, Regressor::Tree] {
             let (scene, _, data) = two_terrain(6);
-            let params =
-                LearchParams { regressor: regressor.into(), step: 0.05, step_decay: 0.0, ..Default::default() };
+            let params = LearchParams { regressor, step: 0.05, step_decay: 0.0, ..Default::default() };
             let learner = LearchCostmap::new(params).unwrap();
             let mut st = learner.start(&scene.view, &data).unwrap();
             let trace: Vec<f64> = (0..15).map(|_| st.step().unwrap().objective_raw).collect();
             for w in trace.windows(2) {
-                assert!(w[1] <= w[0] * (1.0 + 1e-9), "{regressor}: objective rose: {trace:?}");
+                assert!(w[1] <= w[0] * (1.0 + 1e-9), "{regressor:?}: objective rose: {trace:?}");
             }
-            assert!(trace[14] < 0.9 * trace[0], "{regressor}: {trace:?}");
+            assert!(trace[14] < 0.9 * trace[0], "{regressor:?}: {trace:?}");
         }
     }
 

@@ -106,7 +106,7 @@ pub mod regress;
 pub mod synth;
 
 pub use learch::{IterationReport, KIND, LearchCostmap, LearchError, LearchState, mean_cost_ratio};
-pub use params::{LearchParams, MAX_LOG_COST, MAX_LOSS_RADIUS, MAX_LOSS_SCALE, REGRESSORS};
+pub use params::{LearchParams, MAX_LOG_COST, MAX_LOSS_RADIUS, MAX_LOSS_SCALE, Regressor};
 
 use alfd_framework::error::{ConfigError, RegistryError};
 use alfd_framework::registry::Registry;

@@ -6,7 +6,15 @@ use alfd_framework::planner::Landmarks;
 use serde::{Deserialize, Serialize};
 
 /// The regressor fitted to the functional gradient each iteration.
-pub const REGRESSORS: &[&str] = &["linear", "tree"];
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Regressor {
+    /// Ridge regression on the standardised features.
+    #[default]
+    Linear,
+    /// A small weighted regression tree.
+    Tree,
+}
 
 /// Largest allowed `loss_radius`, in cells (the loss band is built cell by
 /// cell around each demonstration, O(path length × radius²) once per fit).
@@ -20,106 +28,44 @@ pub const MAX_LOSS_SCALE: f64 = 0.99;
 /// cell cost stays below e^64 ≈ 6e27, far from overflow even summed over a grid.
 pub const MAX_LOG_COST: f64 = 50.0;
 
-/// Parameters of LEARCH (see the module docs for the algorithm).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct LearchParams {
-    /// Functional gradient iterations.
-    pub iterations: usize,
-    /// Step size η₁ of the first iteration, in log-cost units per unit of the
-    /// fitted hypothesis (targets are ±1).
-    pub step: f64,
-    /// Step decay exponent: η_t = step / t^step_decay.
-    pub step_decay: f64,
-    /// The constant cost of the initial hypothesis (and of the prior model),
-    /// in [1e-6, 1e6].
-    pub initial_cost: f64,
-    /// Fraction of a cell's cost removed by the loss at full loss, in [0, 0.99]:
-    /// the loss-augmented cost is cost · (1 − loss_scale · min(1, d / loss_radius)).
-    pub loss_scale: f64,
-    /// Distance from the demonstrated path (cells, Euclidean to the nearest
-    /// path cell) at which the loss reaches its full value.
-    pub loss_radius: f64,
-    /// `linear` (ridge regression on the standardised features) or `tree`
-    /// (a small weighted regression tree).
-    pub regressor: String,
-    /// Ridge penalty of the linear regressor, relative to the total target
-    /// weight (which is normalised to 1); the bias is not penalised.
-    pub ridge: f64,
-    /// Depth of the tree regressor.
-    pub tree_depth: usize,
-    /// Smallest share of the total target weight a tree leaf may hold.
-    pub tree_min_leaf: f64,
-    /// The log-cost f is kept within ln(initial_cost) ± max_log_cost.
-    pub max_log_cost: f64,
-    /// Balance the targets: raise and lower weights each sum to one half.
-    pub balance: bool,
-    /// Plan every demonstration once more under the final cost to report
-    /// `training_cost_ratio_last` (one extra planning pass per fit).
-    pub diagnostics: bool,
-    /// Landmarks for the loss-augmented searches (0 = off, at most 8): each
-    /// iteration computes this many one-to-all fields on the learned cost
-    /// (border cells) and plans every demonstration by A* with their lower
-    /// bounds (ALT), which the augmented costs (never below the learned
-    /// ones) keep exact. Only planners implementing `plan_bounded` (the
-    /// built-in `dijkstra` and `a-star`) gain from it. Off by default: a
-    /// 60-demonstration fit on 1024² is 1.14–1.2× faster with 8, but a whole
-    /// paper-scale run was not measurably faster and its peak memory doubled
-    /// (docs/perf/learch.md).
-    pub landmarks: usize,
-    /// Landmarks are used only in iterations with at least
-    /// `landmark_threshold × landmarks` distinct demonstrations (each
-    /// landmark field costs about as much as a few plain pair searches).
-    pub landmark_threshold: f64,
-}
-
-impl Default for LearchParams {
-    fn default() -> Self {
-        Self {
-            iterations: 30,
-            step: 0.5,
-            step_decay: 0.5,
-            initial_cost: 1.0,
-            loss_scale: 0.25,
-            loss_radius: 2.0,
-            regressor: "linear".into(),
-            ridge: 1e-3,
-            tree_depth: 3,
-            tree_min_leaf: 0.01,
-            max_log_cost: 8.0,
-            balance: true,
-            diagnostics: true,
-            landmarks: 0,
-            landmark_threshold: 4.0,
-        }
+alfd_framework::params! {
+    /// Parameters of LEARCH (see the module docs for the algorithm).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct LearchParams {
+        /// functional gradient iterations (at least 1)
+        pub iterations: usize = 30,
+        /// step size of the first iteration, log-cost per unit of the fitted hypothesis (> 0)
+        pub step: f64 = 0.5,
+        /// step decay exponent: step_t = step / t^step_decay, in [0, 1]
+        pub step_decay: f64 = 0.5,
+        /// constant cost of the initial hypothesis, in [1e-6, 1e6]
+        pub initial_cost: f64 = 1.0,
+        /// fraction of a cell's cost removed at full loss in the loss-augmented search, in [0, 0.99]
+        pub loss_scale: f64 = 0.25,
+        /// distance from the demonstration (cells) at which the loss is full, in (0, 32]
+        pub loss_radius: f64 = 2.0,
+        /// regressor fitted to the functional gradient: linear (ridge) or tree
+        pub regressor: Regressor = Regressor::Linear,
+        /// ridge penalty of the linear regressor, relative to the unit total target weight (> 0)
+        pub ridge: f64 = 1e-3,
+        /// depth of the tree regressor, 1 to 8
+        pub tree_depth: usize = 3,
+        /// smallest share of the total target weight in a tree leaf, in (0, 0.5]
+        pub tree_min_leaf: f64 = 0.01,
+        /// log-cost kept within ln(initial_cost) +- max_log_cost, in (0, 50]
+        pub max_log_cost: f64 = 8.0,
+        /// balance the targets: raise and lower weights each sum to 1/2
+        pub balance: bool = true,
+        /// plan the demonstrations under the final cost to report training_cost_ratio_last
+        pub diagnostics: bool = true,
+        /// landmark fields per iteration for ALT-guided loss-augmented searches (exact), 0 = off, at most 8
+        pub landmarks: usize = 0,
+        /// use landmarks only with at least landmark_threshold x landmarks distinct demonstrations, in [0, 1e6]
+        pub landmark_threshold: f64 = 4.0,
     }
 }
 
 impl Params for LearchParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("iterations", "functional gradient iterations (at least 1)"),
-        ("step", "step size of the first iteration, log-cost per unit of the fitted hypothesis (> 0)"),
-        ("step_decay", "step decay exponent: step_t = step / t^step_decay, in [0, 1]"),
-        ("initial_cost", "constant cost of the initial hypothesis, in [1e-6, 1e6]"),
-        ("loss_scale", "fraction of a cell's cost removed at full loss in the loss-augmented search, in [0, 0.99]"),
-        ("loss_radius", "distance from the demonstration (cells) at which the loss is full, in (0, 32]"),
-        ("regressor", "regressor fitted to the functional gradient: linear (ridge) or tree"),
-        ("ridge", "ridge penalty of the linear regressor, relative to the unit total target weight (> 0)"),
-        ("tree_depth", "depth of the tree regressor, 1 to 8"),
-        ("tree_min_leaf", "smallest share of the total target weight in a tree leaf, in (0, 0.5]"),
-        ("max_log_cost", "log-cost kept within ln(initial_cost) +- max_log_cost, in (0, 50]"),
-        ("balance", "balance the targets: raise and lower weights each sum to 1/2"),
-        ("diagnostics", "plan the demonstrations under the final cost to report training_cost_ratio_last"),
-        (
-            "landmarks",
-            "landmark fields per iteration for ALT-guided loss-augmented searches (exact), 0 = off, at most 8",
-        ),
-        (
-            "landmark_threshold",
-            "use landmarks only with at least landmark_threshold x landmarks distinct demonstrations, in [0, 1e6]",
-        ),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::at_least("iterations", self.iterations, 1)?;
         check::positive("step", self.step)?;
@@ -128,7 +74,6 @@ impl Params for LearchParams {
         // below 1, or far-away cells would cost nothing
         check::in_range("loss_scale", self.loss_scale, 0.0, MAX_LOSS_SCALE)?;
         check::in_half_open("loss_radius", self.loss_radius, 0.0, MAX_LOSS_RADIUS)?;
-        check::one_of("regressor", &self.regressor, REGRESSORS)?;
         check::positive("ridge", self.ridge)?;
         check::count_in("tree_depth", self.tree_depth, 1, 8)?;
         check::in_half_open("tree_min_leaf", self.tree_min_leaf, 0.0, 0.5)?;
@@ -151,6 +96,7 @@ impl Params for LearchParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use alfd_framework::params::ParamDocs;
 
     fn field_of(p: LearchParams) -> String {
         p.validate().expect_err("must be rejected").field
@@ -204,9 +150,12 @@ mod tests {
     }
 
     #[test]
-    fn rejects_unknown_regressor() {
-        assert_eq!(field_of(LearchParams { regressor: "forest".into(), ..Default::default() }), "regressor");
-        LearchParams { regressor: "tree".into(), ..Default::default() }.validate().unwrap();
+    fn rejects_unknown_regressor_naming_key_value_and_choices() {
+        let e = toml::from_str::<LearchParams>("regressor = \"forest\"").unwrap_err();
+        assert_eq!(e.message(), "regressor: unknown variant `forest`, expected `linear` or `tree`");
+        let p: LearchParams = toml::from_str("regressor = \"tree\"").unwrap();
+        assert_eq!(p.regressor, Regressor::Tree);
+        p.validate().unwrap();
     }
 
     #[test]

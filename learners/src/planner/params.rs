@@ -29,70 +29,39 @@ impl PairSearch {
     }
 }
 
-/// Parameters of [`DijkstraPlanner`](super::DijkstraPlanner).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct DijkstraParams {
-    /// Priority queue: `bucket` (default; Dial buckets, in two nested rings
-    /// when the cost range is too wide for one), `radix` or `binary`.
-    pub queue: QueueKind,
-    /// Single-pair search: `bidirectional` (default) or `forward`. Batches
-    /// sharing a start and one-to-all fields always search forward.
-    pub pair: PairSearch,
-}
-
-impl Default for DijkstraParams {
-    fn default() -> Self {
-        Self { queue: QueueKind::Bucket, pair: PairSearch::Bidirectional }
+alfd_framework::params! {
+    /// Parameters of [`DijkstraPlanner`](super::DijkstraPlanner).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct DijkstraParams {
+        /// priority queue, all exact: "bucket" (Dial buckets of width min_cost; when sqrt(2) max_cost / min_cost >
+        /// 65533, two nested rings of them), "radix" (radix heap on the f64 key bits) or "binary" (binary heap, for
+        /// comparison)
+        pub queue: QueueKind = QueueKind::Bucket,
+        /// single-pair search, both exact: "bidirectional" (from both ends, stopped when the queue minima sum to
+        /// the best meeting cost) or "forward" (from the start until the goal is settled)
+        pub pair: PairSearch = PairSearch::Bidirectional,
     }
 }
 
 impl Params for DijkstraParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        (
-            "queue",
-            "priority queue, all exact: \"bucket\" (Dial buckets of width min_cost; when sqrt(2) max_cost / \
-             min_cost > 65533, two nested rings of them), \"radix\" (radix heap on the f64 key bits) or \
-             \"binary\" (binary heap, for comparison)",
-        ),
-        (
-            "pair",
-            "single-pair search, both exact: \"bidirectional\" (from both ends, stopped when the queue minima sum \
-             to the best meeting cost) or \"forward\" (from the start until the goal is settled)",
-        ),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::one_of("queue", self.queue.as_str(), &["bucket", "radix", "binary"])?;
         check::one_of("pair", self.pair.as_str(), &["bidirectional", "forward"])
     }
 }
 
-/// Parameters of [`AStarPlanner`](super::AStarPlanner).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AStarParams {
-    /// Priority queue of the pair search: `bucket` (default: bucket ring with
-    /// re-expansion; radix when the cost range is too wide), `radix` or
-    /// `binary`. Searches that share a start in `plan_many` and
-    /// `distances` run Dijkstra with the bucket queue.
-    pub queue: QueueKind,
-}
-
-impl Default for AStarParams {
-    fn default() -> Self {
-        Self { queue: QueueKind::Bucket }
+alfd_framework::params! {
+    /// Parameters of [`AStarPlanner`](super::AStarPlanner).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct AStarParams {
+        /// priority queue of the A* pair search, all exact: "bucket" (buckets of width min_cost on g + h,
+        /// re-expanding improved cells; radix when sqrt(2) (max_cost + min_cost) / min_cost > 65533), "radix"
+        /// (radix heap on the f64 key bits) or "binary" (binary heap, for comparison)
+        pub queue: QueueKind = QueueKind::Bucket,
     }
 }
 
 impl Params for AStarParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[(
-        "queue",
-        "priority queue of the A* pair search, all exact: \"bucket\" (buckets of width min_cost on g + h, \
-         re-expanding improved cells; radix when sqrt(2) (max_cost + min_cost) / min_cost > 65533), \"radix\" \
-         (radix heap on the f64 key bits) or \"binary\" (binary heap, for comparison)",
-    )];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::one_of("queue", self.queue.as_str(), &["bucket", "radix", "binary"])
     }

@@ -3,36 +3,21 @@
 use super::detect::Combine;
 use alfd_framework::error::ParamError;
 use alfd_framework::params::{Params, check};
-use serde::{Deserialize, Serialize};
 
-/// Parameters of [`super::ChangePointQueries`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ChangePointParams {
-    /// Window of the second-derivative standard deviation (s); thesis: 0.5.
-    pub window_s: f64,
-    /// How joints are combined: `norm` (one score per window) or `any` (per joint, union).
-    pub combine: Combine,
-    /// Segment boundaries closer than this to the previous one or to the end are dropped (s).
-    pub min_segment_s: f64,
-}
-
-impl Default for ChangePointParams {
-    fn default() -> Self {
-        Self { window_s: 0.5, combine: Combine::Norm, min_segment_s: 0.2 }
+alfd_framework::params! {
+    /// Parameters of [`super::ChangePointQueries`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct ChangePointParams {
+        /// window of the second-derivative standard deviation (s), > 0; the thesis uses 0.5
+        pub window_s: f64 = 0.5,
+        /// norm (window score = sqrt of the summed per-joint variances, above its mean) or any (per joint, union)
+        pub combine: Combine = Combine::Norm,
+        /// boundaries closer than this to the previous one or to the motion's end are dropped (s)
+        pub min_segment_s: f64 = 0.2,
     }
 }
 
 impl Params for ChangePointParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("window_s", "window of the second-derivative standard deviation (s), > 0; the thesis uses 0.5"),
-        (
-            "combine",
-            "norm (window score = sqrt of the summed per-joint variances, above its mean) or any (per joint, union)",
-        ),
-        ("min_segment_s", "boundaries closer than this to the previous one or to the motion's end are dropped (s)"),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::positive("window_s", self.window_s)?;
         check::non_negative("min_segment_s", self.min_segment_s)
@@ -42,6 +27,7 @@ impl Params for ChangePointParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use alfd_framework::params::ParamDocs;
 
     #[test]
     fn defaults_are_valid_and_documented() {

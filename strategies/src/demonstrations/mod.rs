@@ -31,20 +31,16 @@ pub enum InstanceChoice {
     Target,
 }
 
-/// Parameters of [`WholeDemonstrations`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(default, deny_unknown_fields)]
-pub struct DemonstrationsParams {
-    /// `cycle` or `target`.
-    pub instances: InstanceChoice,
+alfd_framework::params! {
+    /// Parameters of [`WholeDemonstrations`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct DemonstrationsParams {
+        /// cycle (instances 0, 1, ... in turn, after the demonstrations held) or target (the executed instance)
+        pub instances: InstanceChoice = Default::default(),
+    }
 }
 
-impl Params for DemonstrationsParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[(
-        "instances",
-        "cycle (instances 0, 1, ... in turn, after the demonstrations held) or target (the executed instance)",
-    )];
-}
+impl Params for DemonstrationsParams {}
 
 /// Whole demonstrations of chosen task instances.
 #[derive(Debug, Clone, Default)]

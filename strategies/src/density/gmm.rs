@@ -4,74 +4,40 @@
 use super::error::DensityError;
 use super::kmeans::{self, CHUNK, LloydReport, SoaPoints};
 use super::pca::Pca;
-use super::prep::{self, ROWS};
+use super::prep::{self, PcaPrepParams, ROWS};
 use alfd_framework::prelude::*;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// Registry name of [`GmmDensity`].
 pub const KIND: &str = "gmm";
 
-/// Parameters of [`GmmDensity`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct GmmParams {
-    /// PCA target dimension.
-    pub dims: usize,
-    /// Scale every PCA coordinate to unit variance before fitting.
-    pub whiten: bool,
-    /// Mixture components (K-means centres seed their means).
-    pub components: usize,
-    /// Lloyd iterations of the seeding K-means (0 = the k-means++ seeds as they are).
-    pub kmeans_iter: usize,
-    /// EM iterations after the seeding.
-    pub em_iter: usize,
-    /// Variance floor of every component and coordinate, relative to the mean
-    /// per-coordinate variance of the reduced fit data.
-    pub reg_covar: f64,
-    /// Fit on a seeded uniform subsample of this many vectors when there are
-    /// more (0 = fit on all); scoring always covers every vector.
-    pub fit_sample: usize,
-}
-
-impl Default for GmmParams {
-    fn default() -> Self {
-        Self {
-            dims: 3,
-            whiten: false,
-            components: 16,
-            kmeans_iter: 20,
-            em_iter: 10,
-            reg_covar: 1e-6,
-            fit_sample: 200_000,
-        }
+alfd_framework::params! {
+    /// Parameters of [`GmmDensity`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct GmmParams {
+        #[flatten]
+        /// the fit subsample and the PCA (keys `dims`, `whiten`, `fit_sample`)
+        pub pca: PcaPrepParams = PcaPrepParams::default(),
+        /// mixture components (K-means centres seed their means), at least 1
+        /// (needs that many distinct fit vectors)
+        pub components: usize = 16,
+        /// Lloyd iterations of the K-means that seeds the means (0 = the k-means++ seeds as they are)
+        pub kmeans_iter: usize = 20,
+        /// EM iterations after the seeding, at least 1
+        pub em_iter: usize = 10,
+        /// variance floor of every component and coordinate, relative to the mean
+        /// per-coordinate variance of the reduced fit data; > 0
+        pub reg_covar: f64 = 1e-6,
     }
 }
 
 impl Params for GmmParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("dims", "PCA target dimension, at least 1 and at most the feature dimension"),
-        ("whiten", "scale each PCA coordinate to unit variance before fitting"),
-        ("components", "mixture components, at least 1 (needs that many distinct fit vectors)"),
-        ("kmeans_iter", "Lloyd iterations of the K-means that seeds the means (0 = k-means++ seeds only)"),
-        ("em_iter", "EM iterations, at least 1"),
-        ("reg_covar", "variance floor, relative to the mean variance of the reduced data; > 0"),
-        ("fit_sample", "fit on a seeded uniform subsample of this many vectors (0 = all; else >= components)"),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
-        check::at_least("dims", self.dims, 1)?;
+        check::at_least("dims", self.pca.dims, 1)?;
         check::at_least("components", self.components, 1)?;
         check::at_least("em_iter", self.em_iter, 1)?;
         check::positive("reg_covar", self.reg_covar)?;
-        if self.fit_sample != 0 && self.fit_sample < self.components {
-            return Err(ParamError::new(
-                "fit_sample",
-                self.fit_sample,
-                format!("0 (all) or at least components ({})", self.components),
-            ));
-        }
-        Ok(())
+        self.pca.validate_for("components", self.components)
     }
 }
 
@@ -222,9 +188,9 @@ impl GmmDensity {
     pub fn try_fit(&mut self, samples: Samples<'_>, rng: &mut StreamRng) -> Result<(), DensityError> {
         let p = &self.params;
         self.fitted = None;
-        let reduced = prep::reduce(samples, p.dims, p.whiten, p.fit_sample, "components", p.components, rng)?;
+        let reduced = prep::reduce(samples, &p.pca, "components", p.components, rng)?;
         let points = &reduced.points;
-        let (k, d, n) = (p.components, p.dims, points.len());
+        let (k, d, n) = (p.components, p.pca.dims, points.len());
         let scale = points.mean_variance();
         let floor = (p.reg_covar * scale).max(f64::MIN_POSITIVE);
         let mut centres = kmeans::kmeans_plus_plus(points, k, rng);
@@ -393,7 +359,7 @@ impl DensityModel for GmmDensity {
 
     /// The component means in the reduced space (empty before fitting).
     fn centres(&self) -> Vec<Vec<f64>> {
-        self.means().chunks_exact(self.params.dims).map(<[f64]>::to_vec).collect()
+        self.means().chunks_exact(self.params.pca.dims).map(<[f64]>::to_vec).collect()
     }
 
     /// Novelty of `x`; NaN if unfitted, wrong length or non-finite input.
@@ -521,7 +487,11 @@ mod tests {
         let x = blob_samples(&[shifted(d, 0, 0.0), shifted(d, 3, 4.0)], 3000, 1.0, 6);
         let run = |threads: usize| {
             rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
-                let mut m = model(GmmParams { components: 5, whiten: true, ..Default::default() });
+                let mut m = model(GmmParams {
+                    pca: PcaPrepParams { whiten: true, ..Default::default() },
+                    components: 5,
+                    ..Default::default()
+                });
                 m.fit(Samples::new(&x, d), &mut stream(3, "fit", 0)).unwrap();
                 let mut out = vec![0.0; x.len() / d];
                 m.try_score_many(Samples::new(&x, d), &mut out).unwrap();
@@ -547,7 +517,11 @@ mod tests {
             Err(DensityError::TooManyClusters { field: "components", clusters: 16, distinct: 10 })
         );
         assert!(matches!(m.fit(Samples::new(&x, d), &mut stream(1, "f", 0)), Err(PluginError::Precondition { .. })));
-        let mut m = model(GmmParams { dims: 7, components: 2, ..Default::default() });
+        let mut m = model(GmmParams {
+            pca: PcaPrepParams { dims: 7, ..Default::default() },
+            components: 2,
+            ..Default::default()
+        });
         assert_eq!(
             m.try_fit(Samples::new(&x, d), &mut stream(1, "f", 0)),
             Err(DensityError::TooManyDims { dims: 7, input_dim: 4 })
@@ -563,7 +537,12 @@ mod tests {
 
     #[test]
     fn rejects_zero_dims() {
-        assert_eq!(GmmDensity::new(GmmParams { dims: 0, ..Default::default() }).unwrap_err().field, "dims");
+        assert_eq!(
+            GmmDensity::new(GmmParams { pca: PcaPrepParams { dims: 0, ..Default::default() }, ..Default::default() })
+                .unwrap_err()
+                .field,
+            "dims"
+        );
     }
 
     #[test]
@@ -588,7 +567,11 @@ mod tests {
 
     #[test]
     fn rejects_fit_sample_below_components() {
-        let e = GmmDensity::new(GmmParams { fit_sample: 15, ..Default::default() }).unwrap_err();
+        let e = GmmDensity::new(GmmParams {
+            pca: PcaPrepParams { fit_sample: 15, ..Default::default() },
+            ..Default::default()
+        })
+        .unwrap_err();
         assert_eq!(e.field, "fit_sample");
     }
 

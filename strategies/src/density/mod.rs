@@ -34,13 +34,13 @@
 //!
 //! ```
 //! use alfd_framework::prelude::*;
-//! use alfd_strategies::density::{PcaKMeansDensity, PcaKMeansParams};
+//! use alfd_strategies::density::{PcaKMeansDensity, PcaKMeansParams, PcaPrepParams};
 //! // Two clusters of 4-D vectors seen in training ...
 //! let fit: Vec<f32> = (0..400).flat_map(|i| {
 //!     let c = if i % 2 == 0 { 0.0 } else { 5.0 };
 //!     [c + (i % 7) as f32 * 0.1, c, 1.0 + (i % 5) as f32 * 0.1, c]
 //! }).collect();
-//! let mut m = PcaKMeansDensity::new(PcaKMeansParams { dims: 2, clusters: 4, ..Default::default() }).unwrap();
+//! let mut m = PcaKMeansDensity::new(PcaKMeansParams { pca: PcaPrepParams { dims: 2, ..Default::default() }, clusters: 4, ..Default::default() }).unwrap();
 //! m.fit(Samples::new(&fit, 4), &mut stream(1, "density", 0)).unwrap();
 //! // ... a vector far from both is novel, one inside them is not.
 //! assert!(m.score(&[20.0, 20.0, 1.0, 20.0]) > 10.0 * m.score(&[0.3, 0.0, 1.2, 0.0]));
@@ -59,6 +59,7 @@ pub use gmm::{GmmDensity, GmmParams, GmmReport};
 pub use kmeans::{LloydReport, SoaPoints};
 pub use pca::Pca;
 pub use pca_kmeans::{PcaKMeansDensity, PcaKMeansParams, PcaKMeansReport};
+pub use prep::PcaPrepParams;
 
 use alfd_framework::error::{ConfigError, RegistryError};
 use alfd_framework::registry::Registry;

@@ -4,67 +4,38 @@
 use super::error::DensityError;
 use super::kmeans::{self, CHUNK, LloydReport, PAD, SoaPoints};
 use super::pca::Pca;
-use super::prep::{self, ROWS};
+use super::prep::{self, PcaPrepParams, ROWS};
 use alfd_framework::prelude::*;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// Registry name of [`PcaKMeansDensity`].
 pub const KIND: &str = "pca-kmeans";
 
-/// Parameters of [`PcaKMeansDensity`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PcaKMeansParams {
-    /// PCA target dimension (the paper: 3).
-    pub dims: usize,
-    /// Number of K-means centres (the paper: 30–50).
-    pub clusters: usize,
-    /// Scale every PCA coordinate to unit variance before clustering.
-    pub whiten: bool,
-    /// Maximum Lloyd iterations.
-    pub max_iter: usize,
-    /// Stop when the summed squared centre shift is at most `tolerance` times
-    /// the mean per-coordinate variance of the reduced fit data (0 = run all
-    /// `max_iter` iterations unless a fixed point is reached).
-    pub tolerance: f64,
-    /// Fit on a seeded uniform subsample of this many vectors when there are
-    /// more (0 = fit on all); scoring always covers every vector.
-    pub fit_sample: usize,
-}
-
-impl Default for PcaKMeansParams {
-    fn default() -> Self {
-        Self { dims: 3, clusters: 40, whiten: false, max_iter: 100, tolerance: 1e-4, fit_sample: 200_000 }
+alfd_framework::params! {
+    /// Parameters of [`PcaKMeansDensity`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct PcaKMeansParams {
+        #[flatten]
+        /// the fit subsample and the PCA (keys `dims`, `whiten`, `fit_sample`)
+        pub pca: PcaPrepParams = PcaPrepParams::default(),
+        /// number of K-means centres (the paper: 30–50), at least 1 (needs that many distinct fit vectors)
+        pub clusters: usize = 40,
+        /// maximum Lloyd iterations, at least 1
+        pub max_iter: usize = 100,
+        /// stop when the summed squared centre shift is at most `tolerance` times
+        /// the mean per-coordinate variance of the reduced fit data; >= 0 (0 = run
+        /// all `max_iter` iterations unless a fixed point is reached)
+        pub tolerance: f64 = 1e-4,
     }
 }
 
 impl Params for PcaKMeansParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("dims", "PCA target dimension, at least 1 and at most the feature dimension"),
-        ("clusters", "number of K-means centres, at least 1 (needs that many distinct fit vectors)"),
-        ("whiten", "scale each PCA coordinate to unit variance before clustering"),
-        ("max_iter", "maximum Lloyd iterations, at least 1"),
-        (
-            "tolerance",
-            "stop when the summed squared centre shift <= tolerance x mean variance of the reduced data; >= 0 (0 = run all iterations)",
-        ),
-        ("fit_sample", "fit on a seeded uniform subsample of this many vectors (0 = all; else >= clusters)"),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
-        check::at_least("dims", self.dims, 1)?;
+        check::at_least("dims", self.pca.dims, 1)?;
         check::at_least("clusters", self.clusters, 1)?;
         check::at_least("max_iter", self.max_iter, 1)?;
         check::non_negative("tolerance", self.tolerance)?;
-        if self.fit_sample != 0 && self.fit_sample < self.clusters {
-            return Err(ParamError::new(
-                "fit_sample",
-                self.fit_sample,
-                format!("0 (all) or at least clusters ({})", self.clusters),
-            ));
-        }
-        Ok(())
+        self.pca.validate_for("clusters", self.clusters)
     }
 }
 
@@ -116,7 +87,7 @@ impl PcaKMeansDensity {
     pub fn try_fit(&mut self, samples: Samples<'_>, rng: &mut StreamRng) -> Result<(), DensityError> {
         let p = &self.params;
         self.fitted = None;
-        let reduced = prep::reduce(samples, p.dims, p.whiten, p.fit_sample, "clusters", p.clusters, rng)?;
+        let reduced = prep::reduce(samples, &p.pca, "clusters", p.clusters, rng)?;
         let points = &reduced.points;
         let mut centres = kmeans::kmeans_plus_plus(points, p.clusters, rng);
         let tol_abs = p.tolerance * points.mean_variance();
@@ -144,7 +115,7 @@ impl PcaKMeansDensity {
     /// # Panics
     /// If the model is not fitted or `k >= clusters`.
     pub fn centre(&self, k: usize) -> &[f64] {
-        let d = self.params.dims;
+        let d = self.params.pca.dims;
         &self.centres()[k * d..(k + 1) * d]
     }
     /// What the last fit did.
@@ -161,7 +132,7 @@ impl PcaKMeansDensity {
         let f = self.fitted.as_ref()?;
         let y = self.project(x)?;
         let mut best = (0, f64::INFINITY);
-        for (k, c) in f.centres.chunks_exact(self.params.dims).enumerate() {
+        for (k, c) in f.centres.chunks_exact(self.params.pca.dims).enumerate() {
             let d: f64 = y.iter().zip(c).map(|(&a, &b)| (f64::from(a) - b).powi(2)).sum();
             if d < best.1 {
                 best = (k, d);
@@ -196,7 +167,7 @@ impl DensityModel for PcaKMeansDensity {
 
     /// The K-means centres in the reduced space (empty before fitting).
     fn centres(&self) -> Vec<Vec<f64>> {
-        PcaKMeansDensity::centres(self).chunks_exact(self.params.dims).map(<[f64]>::to_vec).collect()
+        PcaKMeansDensity::centres(self).chunks_exact(self.params.pca.dims).map(<[f64]>::to_vec).collect()
     }
 
     /// Novelty of `x`; NaN if the model is unfitted, `x` has the wrong
@@ -275,7 +246,11 @@ mod tests {
     fn score_many_matches_score_and_nearest() {
         let d = 6;
         let x = blob_samples(&[shifted(d, 1, 0.0), shifted(d, 2, 3.0), shifted(d, 3, -3.0)], 700, 1.0, 4);
-        let mut m = model(PcaKMeansParams { clusters: 12, whiten: true, ..Default::default() });
+        let mut m = model(PcaKMeansParams {
+            pca: PcaPrepParams { whiten: true, ..Default::default() },
+            clusters: 12,
+            ..Default::default()
+        });
         m.fit(Samples::new(&x, d), &mut stream(2, "fit", 0)).unwrap();
         let mut out = vec![0.0; x.len() / d];
         m.try_score_many(Samples::new(&x, d), &mut out).unwrap();
@@ -296,8 +271,11 @@ mod tests {
         let d = 6;
         let x = blob_samples(&[shifted(d, 1, 0.0), shifted(d, 2, 4.0)], 500, 1.0, 9);
         for whiten in [false, true] {
-            let mut m: Box<dyn DensityModel> =
-                Box::new(model(PcaKMeansParams { clusters: 7, whiten, ..Default::default() }));
+            let mut m: Box<dyn DensityModel> = Box::new(model(PcaKMeansParams {
+                pca: PcaPrepParams { whiten, ..Default::default() },
+                clusters: 7,
+                ..Default::default()
+            }));
             assert!(m.project(&x[..d]).is_none() && m.centres().is_empty());
             m.fit(Samples::new(&x, d), &mut stream(3, "fit", 0)).unwrap();
             let centres = m.centres();
@@ -321,7 +299,11 @@ mod tests {
         let x = blob_samples(&[shifted(d, 0, 0.0), shifted(d, 4, 2.0)], 6000, 1.0, 5);
         let run = |threads: usize, seed: u64| {
             rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
-                let mut m = model(PcaKMeansParams { clusters: 15, fit_sample: 5000, ..Default::default() });
+                let mut m = model(PcaKMeansParams {
+                    pca: PcaPrepParams { fit_sample: 5000, ..Default::default() },
+                    clusters: 15,
+                    ..Default::default()
+                });
                 m.fit(Samples::new(&x, d), &mut stream(seed, "fit", 0)).unwrap();
                 let mut out = vec![0.0; x.len() / d];
                 m.score_many(Samples::new(&x, d), &mut out);
@@ -354,7 +336,11 @@ mod tests {
             Err(DensityError::TooManyClusters { field: "clusters", clusters: 40, distinct: 3 })
         );
         // dims > input dimension
-        let mut m = model(PcaKMeansParams { dims: 5, clusters: 2, ..Default::default() });
+        let mut m = model(PcaKMeansParams {
+            pca: PcaPrepParams { dims: 5, ..Default::default() },
+            clusters: 2,
+            ..Default::default()
+        });
         assert_eq!(
             m.try_fit(Samples::new(&x, d), &mut stream(1, "f", 0)),
             Err(DensityError::TooManyDims { dims: 5, input_dim: 4 })
@@ -390,7 +376,11 @@ mod tests {
     fn scoring_input_is_checked() {
         let d = 3;
         let x = blob_samples(&[shifted(d, 0, 0.0)], 100, 1.0, 6);
-        let mut m = model(PcaKMeansParams { clusters: 3, dims: 2, ..Default::default() });
+        let mut m = model(PcaKMeansParams {
+            pca: PcaPrepParams { dims: 2, ..Default::default() },
+            clusters: 3,
+            ..Default::default()
+        });
         let mut out = vec![0.0; 100];
         assert_eq!(m.try_score_many(Samples::new(&x, d), &mut out), Err(DensityError::NotFitted));
         m.fit(Samples::new(&x, d), &mut stream(1, "f", 0)).unwrap();
@@ -424,7 +414,11 @@ mod tests {
 
     #[test]
     fn rejects_zero_dims() {
-        let e = PcaKMeansDensity::new(PcaKMeansParams { dims: 0, ..Default::default() }).unwrap_err();
+        let e = PcaKMeansDensity::new(PcaKMeansParams {
+            pca: PcaPrepParams { dims: 0, ..Default::default() },
+            ..Default::default()
+        })
+        .unwrap_err();
         assert_eq!(e.field, "dims");
     }
 
@@ -451,10 +445,26 @@ mod tests {
 
     #[test]
     fn rejects_fit_sample_below_clusters() {
-        let e = PcaKMeansDensity::new(PcaKMeansParams { fit_sample: 39, ..Default::default() }).unwrap_err();
+        let e = PcaKMeansDensity::new(PcaKMeansParams {
+            pca: PcaPrepParams { fit_sample: 39, ..Default::default() },
+            ..Default::default()
+        })
+        .unwrap_err();
         assert_eq!(e.field, "fit_sample");
-        assert!(PcaKMeansDensity::new(PcaKMeansParams { fit_sample: 0, ..Default::default() }).is_ok());
-        assert!(PcaKMeansDensity::new(PcaKMeansParams { fit_sample: 40, ..Default::default() }).is_ok());
+        assert!(
+            PcaKMeansDensity::new(PcaKMeansParams {
+                pca: PcaPrepParams { fit_sample: 0, ..Default::default() },
+                ..Default::default()
+            })
+            .is_ok()
+        );
+        assert!(
+            PcaKMeansDensity::new(PcaKMeansParams {
+                pca: PcaPrepParams { fit_sample: 40, ..Default::default() },
+                ..Default::default()
+            })
+            .is_ok()
+        );
     }
 
     #[test]

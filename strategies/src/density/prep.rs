@@ -5,10 +5,49 @@ use super::error::DensityError;
 use super::kmeans::SoaPoints;
 use super::pca::Pca;
 use alfd_framework::density::Samples;
+use alfd_framework::error::ParamError;
+use alfd_framework::params::{Params, check};
 use alfd_framework::rng::StreamRng;
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::collections::HashSet;
+
+alfd_framework::params! {
+    /// The preparation every density model here runs before it fits: a
+    /// seeded fit subsample and a PCA (keys at the top of the model's table).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct PcaPrepParams {
+        /// PCA target dimension (the paper: 3), at least 1 and at most the feature dimension
+        pub dims: usize = 3,
+        /// scale each PCA coordinate to unit variance before fitting
+        pub whiten: bool = false,
+        /// fit on a seeded uniform subsample of this many vectors when there
+        /// are more (0 = fit on all; else at least the model's cluster count);
+        /// scoring always covers every vector
+        pub fit_sample: usize = 200_000,
+    }
+}
+
+impl Params for PcaPrepParams {
+    fn validate(&self) -> Result<(), ParamError> {
+        check::at_least("dims", self.dims, 1)
+    }
+}
+
+impl PcaPrepParams {
+    /// Checks `fit_sample` against the model's cluster count (`field`).
+    pub fn validate_for(&self, field: &str, clusters: usize) -> Result<(), ParamError> {
+        self.validate()?;
+        if self.fit_sample != 0 && self.fit_sample < clusters {
+            return Err(ParamError::new(
+                "fit_sample",
+                self.fit_sample,
+                format!("0 (all) or at least {field} ({clusters})"),
+            ));
+        }
+        Ok(())
+    }
+}
 
 /// Rows per parallel work item of the checks and of scoring.
 pub(crate) const ROWS: usize = 4096;
@@ -68,13 +107,12 @@ pub(crate) struct Reduced {
 /// `field` names the cluster-count parameter in errors.
 pub(crate) fn reduce(
     samples: Samples<'_>,
-    dims: usize,
-    whiten: bool,
-    fit_sample: usize,
+    prep: &PcaPrepParams,
     field: &'static str,
     clusters: usize,
     rng: &mut StreamRng,
 ) -> Result<Reduced, DensityError> {
+    let dims = prep.dims;
     if dims > samples.dim {
         return Err(DensityError::TooManyDims { dims, input_dim: samples.dim });
     }
@@ -82,13 +120,13 @@ pub(crate) fn reduce(
         return Err(DensityError::TooManyClusters { field, clusters, distinct: samples.len() });
     }
     check_finite(samples)?;
-    let rows = fit_rows(samples, fit_sample, rng);
+    let rows = fit_rows(samples, prep.fit_sample, rng);
     let fit = Samples::new(&rows, samples.dim);
     let distinct = count_distinct(fit, clusters);
     if distinct < clusters {
         return Err(DensityError::TooManyClusters { field, clusters, distinct });
     }
-    let pca = Pca::fit(fit, dims, whiten)?;
+    let pca = Pca::fit(fit, dims, prep.whiten)?;
     let points = pca.project_soa(fit);
     Ok(Reduced { pca, points })
 }

@@ -5,30 +5,35 @@ use alfd_framework::error::ParamError;
 use alfd_framework::params::{Params, check};
 use serde::{Deserialize, Serialize};
 
-/// Parameters of the expert-choice baseline.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ExpertChoiceParams {
-    /// Number of familiar landmarks the routes run between (≥ 2).
-    pub landmarks: usize,
-    /// Consecutive variations of one route before moving to the next (≥ 1).
-    pub repeats: usize,
-    /// Maximum endpoint variation, in cells (Chebyshev).
-    pub jitter: u32,
-    /// Share of candidate cells considered familiar, in (0, 1].
-    pub familiar_fraction: f64,
-    /// Random cells the familiarity density is fitted on.
-    pub fit_cells: usize,
-    /// Random candidate cells landmarks are chosen from.
-    pub candidates: usize,
-    /// The density model judging familiarity.
-    pub familiarity: PluginSpec,
-    /// Terrain the expert avoids, as seen in the imagery: a cell is avoided
-    /// when it meets every rule (empty: nothing is avoided).
-    pub avoid: Vec<BandRule>,
-    /// Half-width, in cells, of the corridor around a route's straight line
-    /// that must be free of avoided cells (used when `avoid` is not empty).
-    pub clearance: u32,
+alfd_framework::params! {
+    /// Parameters of the expert-choice baseline.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct ExpertChoiceParams {
+        /// number of familiar landmarks routes run between (>= 2)
+        pub landmarks: usize = 4,
+        /// consecutive variations of one route before the next (>= 1)
+        pub repeats: usize = 1,
+        /// maximum endpoint variation in cells (Chebyshev)
+        pub jitter: u32 = 6,
+        /// share of candidate cells counted as familiar, in (0, 1]
+        pub familiar_fraction: f64 = 0.5,
+        /// random cells the familiarity density is fitted on
+        pub fit_cells: usize = 20_000,
+        /// random candidate cells landmarks are chosen from (>= landmarks)
+        pub candidates: usize = 4_000,
+        /// density model judging familiarity (a density plugin table)
+        pub familiarity: PluginSpec = {
+            let mut familiarity = PluginSpec::of_kind("pca-kmeans").table().clone();
+            familiarity.insert("clusters".into(), toml::Value::Integer(8));
+            PluginSpec::from_table(familiarity)
+        },
+        /// terrain the expert avoids, as seen in the imagery: list of { band = "name", below = x, above = y }
+        /// rules; a cell is avoided when it meets all of them ([] = none)
+        pub avoid: Vec<BandRule> = Vec::new(),
+        /// half-width in cells of the corridor around each route's straight line that must be free of avoided
+        /// cells (used when `avoid` is not empty)
+        pub clearance: u32 = 8,
+    }
 }
 
 /// One condition on a feature band: `above < value < below` (either bound may be left out).
@@ -53,40 +58,7 @@ impl BandRule {
     }
 }
 
-impl Default for ExpertChoiceParams {
-    fn default() -> Self {
-        let mut familiarity = PluginSpec::of_kind("pca-kmeans").table().clone();
-        familiarity.insert("clusters".into(), toml::Value::Integer(8));
-        Self {
-            landmarks: 4,
-            repeats: 1,
-            jitter: 6,
-            familiar_fraction: 0.5,
-            fit_cells: 20_000,
-            candidates: 4_000,
-            familiarity: PluginSpec::from_table(familiarity),
-            avoid: Vec::new(),
-            clearance: 8,
-        }
-    }
-}
-
 impl Params for ExpertChoiceParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("landmarks", "number of familiar landmarks routes run between (>= 2)"),
-        ("repeats", "consecutive variations of one route before the next (>= 1)"),
-        ("jitter", "maximum endpoint variation in cells"),
-        ("familiar_fraction", "share of candidate cells counted as familiar, in (0, 1]"),
-        ("fit_cells", "random cells the familiarity density is fitted on"),
-        ("candidates", "random candidate cells landmarks are chosen from"),
-        ("familiarity", "density model judging familiarity (a density plugin table)"),
-        (
-            "avoid",
-            "terrain the expert avoids: list of { band = \"name\", below = x, above = y } rules, all must hold ([] = none)",
-        ),
-        ("clearance", "half-width in cells of the corridor around each route that must be free of avoided cells"),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::at_least("landmarks", self.landmarks, 2)?;
         check::at_least("repeats", self.repeats, 1)?;

@@ -26,7 +26,6 @@
 mod params;
 
 pub use params::NoveltyParams;
-pub(crate) use params::check_candidates;
 
 use crate::candidates::{self, Scored};
 use crate::maps;
@@ -176,10 +175,10 @@ impl QueryStrategy<Navigation> for Novelty {
         rng: &mut StreamRng,
     ) -> Result<Vec<PathQuery>, PluginError> {
         let (novelty, fit) = self.novelty_map(ctx.view, ctx.model, rng)?;
-        let spec = self.params.candidate_spec();
-        let pool = candidates::draw(ctx.view, &spec, rng);
-        let Scored { queries, scores, plans } = candidates::score(ctx.view, ctx.model, pool, &novelty, &spec);
-        let chosen = alfd_framework::query::choose(self.params.selection, &scores, budget, rng);
+        let pool = candidates::draw(ctx.view, &self.params.pool, rng);
+        let Scored { queries, scores, plans } =
+            candidates::score(ctx.view, ctx.model, pool, &novelty, &self.params.along);
+        let chosen = alfd_framework::query::choose(self.params.pool.selection, &scores, budget, rng);
         let chosen_paths: Vec<Vec<Cell>> =
             chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect();
         let scaling = self.scaling(ctx.view);
@@ -228,7 +227,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::candidates::Hypothesis;
+    use crate::candidates::{AlongPlans, Candidates, Hypothesis};
     use alfd_framework::test_utils::{ConstantLearner, PlanningOracle, two_terrain_cost, two_terrain_scene};
 
     /// Novelty = squared distance to the nearest fitted vector's first two
@@ -265,10 +264,8 @@ pub(crate) mod tests {
         let ctx =
             QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         let params = NoveltyParams {
-            candidates: 60,
-            starts: 6,
-            hypotheses: vec![Hypothesis::Current],
-            selection: SelectionRule::Greedy,
+            pool: Candidates { candidates: 60, starts: 6, selection: SelectionRule::Greedy, ..Default::default() },
+            along: AlongPlans { hypotheses: vec![Hypothesis::Current], ..Default::default() },
             ..Default::default()
         };
         let mut s = Novelty::new(params, Box::new(NearestValue(Vec::new()))).unwrap();
@@ -293,7 +290,8 @@ pub(crate) mod tests {
         let ctx =
             QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         let run = |seed| {
-            let p = NoveltyParams { candidates: 20, starts: 4, seed_cells: 50, ..Default::default() };
+            let pool = Candidates { candidates: 20, starts: 4, ..Default::default() };
+            let p = NoveltyParams { pool, seed_cells: 50, ..Default::default() };
             Novelty::new(p, Box::new(NearestValue(Vec::new())))
                 .unwrap()
                 .select(&ctx, 4, &mut stream(seed, "s", 0))

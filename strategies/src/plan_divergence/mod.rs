@@ -131,8 +131,7 @@ impl QueryStrategy<Navigation> for PlanDivergence {
     ) -> Result<Vec<PathQuery>, PluginError> {
         let committee = Committee::train(ctx, self.params.bags, rng)?;
         let (lo, hi) = self.bounds(&committee)?;
-        let spec = self.params.candidate_spec();
-        let pool = candidates::draw(ctx.view, &spec, rng);
+        let pool = candidates::draw(ctx.view, &self.params.pool, rng);
         let plans_lo = ctx.view.planner.plan_many(&lo, &pool);
         let plans_hi = ctx.view.planner.plan_many(&hi, &pool);
         let scores: Vec<f64> = plans_lo
@@ -143,7 +142,7 @@ impl QueryStrategy<Navigation> for PlanDivergence {
                 _ => 0.0,
             })
             .collect();
-        let chosen = alfd_framework::query::choose(self.params.selection, &scores, budget, rng);
+        let chosen = alfd_framework::query::choose(self.params.pool.selection, &scores, budget, rng);
         let pick = |plans: &[Option<alfd_framework::planner::Plan>]| -> Vec<Vec<Cell>> {
             chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect()
         };
@@ -228,12 +227,13 @@ mod tests {
         let ctx =
             QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         for score in [DivergenceScore::Path, DivergenceScore::Cost] {
-            let p = PlanDivergenceParams { bags: 3, candidates: 12, starts: 3, score, ..Default::default() };
+            let pool = crate::candidates::Candidates { candidates: 12, starts: 3, ..Default::default() };
+            let p = PlanDivergenceParams { bags: 3, pool, score, ..Default::default() };
             let mut s = PlanDivergence::new(p).unwrap();
             let committee = Committee::train(&ctx, 3, &mut stream(1, "c", 0)).unwrap();
             let (lo, hi) = s.bounds(&committee).unwrap();
             assert_eq!(lo, hi);
-            let pool = candidates::draw(ctx.view, &s.params.candidate_spec(), &mut stream(2, "d", 0));
+            let pool = candidates::draw(ctx.view, &s.params.pool, &mut stream(2, "d", 0));
             for q in &pool {
                 let a = ctx.view.planner.plan(&lo, q.start, q.goal).unwrap();
                 let b = ctx.view.planner.plan(&hi, q.start, q.goal).unwrap();

@@ -62,10 +62,9 @@ impl QueryStrategy<Navigation> for QueryByBagging {
         rng: &mut StreamRng,
     ) -> Result<Vec<PathQuery>, PluginError> {
         let var = self.uncertainty(ctx, rng)?;
-        let spec = self.params.candidate_spec();
-        let pool = candidates::draw(ctx.view, &spec, rng);
-        let Scored { queries, scores, plans } = candidates::score(ctx.view, ctx.model, pool, &var, &spec);
-        let chosen = alfd_framework::query::choose(self.params.selection, &scores, budget, rng);
+        let pool = candidates::draw(ctx.view, &self.params.pool, rng);
+        let Scored { queries, scores, plans } = candidates::score(ctx.view, ctx.model, pool, &var, &self.params.along);
+        let chosen = alfd_framework::query::choose(self.params.pool.selection, &scores, budget, rng);
         let paths: Vec<Vec<Cell>> = chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect();
         let imagery = maps::paths_over_imagery(
             "qbb_queries",

@@ -6,20 +6,17 @@
 //! demonstration is a real route rather than a few cells.
 
 use alfd_framework::prelude::*;
-use serde::{Deserialize, Serialize};
 
-/// Parameters of [`RandomPairs`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(default, deny_unknown_fields)]
-pub struct RandomParams {
-    /// Minimum start–goal distance in cells; 0 uses the world's `min_separation`.
-    pub min_separation: u32,
+alfd_framework::params! {
+    /// Parameters of [`RandomPairs`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct RandomParams {
+        /// minimum start-goal distance in cells (Chebyshev); 0 = the world's min_separation
+        pub min_separation: u32 = 0,
+    }
 }
 
-impl Params for RandomParams {
-    const DOCS: &'static [(&'static str, &'static str)] =
-        &[("min_separation", "minimum start-goal distance in cells (Chebyshev); 0 = the world's min_separation")];
-}
+impl Params for RandomParams {}
 
 /// Uniform random start/goal pairs.
 #[derive(Debug, Clone)]

@@ -12,33 +12,21 @@ use crate::change_point::change_points;
 use crate::segment_loop::{FigureNames, PointFinder, QueryPoints, SegmentQueries};
 use alfd_framework::prelude::*;
 use rand::Rng;
-use serde::{Deserialize, Serialize};
 
-/// Parameters of [`RandomPoints`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RandomPointsParams {
-    /// Instants to draw; 0 = as many as the change-point detector finds with `window_s`.
-    pub n_points: usize,
-    /// Window of the change-point detector, for the default `n_points` (s).
-    pub window_s: f64,
-    /// Segment boundaries closer than this to the previous one or to the end are dropped (s).
-    pub min_segment_s: f64,
-}
-
-impl Default for RandomPointsParams {
-    fn default() -> Self {
-        Self { n_points: 0, window_s: 0.5, min_segment_s: 0.2 }
+alfd_framework::params! {
+    /// Parameters of [`RandomPoints`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct RandomPointsParams {
+        /// instants to draw uniformly over the motion; 0 = as many as change-point finds with window_s
+        pub n_points: usize = 0,
+        /// window of the change-point detector, used for the default n_points (s), > 0
+        pub window_s: f64 = 0.5,
+        /// boundaries closer than this to the previous one or to the motion's end are dropped (s)
+        pub min_segment_s: f64 = 0.2,
     }
 }
 
 impl Params for RandomPointsParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("n_points", "instants to draw uniformly over the motion; 0 = as many as change-point finds with window_s"),
-        ("window_s", "window of the change-point detector, used for the default n_points (s), > 0"),
-        ("min_segment_s", "boundaries closer than this to the previous one or to the motion's end are dropped (s)"),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::count_in("n_points", self.n_points, 0, 10_000)?;
         check::positive("window_s", self.window_s)?;
@@ -102,6 +90,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 mod tests {
     use super::*;
     use crate::skill_test_utils::sampled;
+    use alfd_framework::params::ParamDocs;
 
     #[test]
     fn draws_sorted_instants_inside_the_motion_reproducibly() {

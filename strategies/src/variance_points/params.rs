@@ -2,36 +2,23 @@
 
 use alfd_framework::error::ParamError;
 use alfd_framework::params::{Params, check};
-use serde::{Deserialize, Serialize};
 
-/// Parameters of [`super::VariancePoints`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct VariancePointsParams {
-    /// Windows the variance is averaged over (s).
-    pub window_s: f64,
-    /// Windows to pick; 0 = as many as the change-point detector finds with `window_s`.
-    pub n_points: usize,
-    /// Sakoe–Chiba band of the alignments: 0 = none; in (0, 1) a fraction; ≥ 1 a radius in samples.
-    pub band: f64,
-    /// Segment boundaries closer than this to the previous one or to the end are dropped (s).
-    pub min_segment_s: f64,
-}
-
-impl Default for VariancePointsParams {
-    fn default() -> Self {
-        Self { window_s: 0.5, n_points: 0, band: 0.0, min_segment_s: 0.2 }
+alfd_framework::params! {
+    /// Parameters of [`super::VariancePoints`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct VariancePointsParams {
+        /// windows the across-demonstration variance is averaged over (s), > 0
+        pub window_s: f64 = 0.5,
+        /// windows to pick (highest variance); 0 = as many as change-point finds with window_s
+        pub n_points: usize = 0,
+        /// Sakoe-Chiba band of the DTW alignments: 0 = none; in (0, 1) a fraction; >= 1 a radius in samples
+        pub band: f64 = 0.0,
+        /// boundaries closer than this to the previous one or to the motion's end are dropped (s)
+        pub min_segment_s: f64 = 0.2,
     }
 }
 
 impl Params for VariancePointsParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("window_s", "windows the across-demonstration variance is averaged over (s), > 0"),
-        ("n_points", "windows to pick (highest variance); 0 = as many as change-point finds with window_s"),
-        ("band", "Sakoe-Chiba band of the DTW alignments: 0 = none; in (0, 1) a fraction; >= 1 a radius in samples"),
-        ("min_segment_s", "boundaries closer than this to the previous one or to the motion's end are dropped (s)"),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::positive("window_s", self.window_s)?;
         check::count_in("n_points", self.n_points, 0, 10_000)?;
@@ -43,6 +30,7 @@ impl Params for VariancePointsParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use alfd_framework::params::ParamDocs;
 
     #[test]
     fn defaults_are_valid_and_documented() {

@@ -56,45 +56,38 @@ pub const DEFAULT_CLASS_COSTS: [(&str, f64); 10] = [
     ("building", 400.0),
 ];
 
-/// Parameters of `optimal-expert`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct OptimalExpertParams {
-    /// Where the true cost comes from: `"classes"`, `"raster"` or `"auto"`.
-    pub source: String,
-    /// Base cost per terrain class name (> 0); entries replace the built-in defaults.
-    pub class_costs: BTreeMap<String, f64>,
-    /// Relative cost increase per degree of slope (0 = slope does not matter).
-    pub slope_weight: f64,
-    /// Standard deviation of the per-demonstration log cost multiplier (0 = perfect expert).
-    pub noise: f64,
-    /// Correlation length of the cost noise field, in metres.
-    pub noise_scale_m: f64,
+/// Where the expert's true cost comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CostSource {
+    /// The world's true-cost raster when it has one, else the class table.
+    #[default]
+    Auto,
+    /// The class table and the slope.
+    Classes,
+    /// The world's true-cost raster.
+    Raster,
 }
 
-impl Default for OptimalExpertParams {
-    fn default() -> Self {
-        Self {
-            source: "auto".into(),
-            class_costs: DEFAULT_CLASS_COSTS.iter().map(|&(k, v)| (k.to_string(), v)).collect(),
-            slope_weight: 0.03,
-            noise: 0.0,
-            noise_scale_m: 150.0,
-        }
+alfd_framework::params! {
+    /// Parameters of `optimal-expert`.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct OptimalExpertParams {
+        /// true cost from "classes" (class table + slope), "raster" (the world's true cost) or "auto"
+        pub source: CostSource = CostSource::Auto,
+        /// table class name -> base cost (> 0); given entries replace the defaults, names must exist
+        pub class_costs: BTreeMap<String, f64> = DEFAULT_CLASS_COSTS.iter().map(|&(k, v)| (k.to_string(), v)).collect(),
+        /// cost factor per degree of slope: cost = class_cost * (1 + slope_weight * slope_deg), >= 0
+        pub slope_weight: f64 = 0.03,
+        /// std of the smooth log-normal cost multiplier drawn per demonstration, 0..=5 (0 = perfect)
+        pub noise: f64 = 0.0,
+        /// correlation length of the cost noise field in metres (> 0)
+        pub noise_scale_m: f64 = 150.0,
     }
 }
 
 impl Params for OptimalExpertParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("source", "true cost from \"classes\" (class table + slope), \"raster\" (the world's true cost) or \"auto\""),
-        ("class_costs", "table class name -> base cost (> 0); given entries replace the defaults, names must exist"),
-        ("slope_weight", "cost factor per degree of slope: cost = class_cost * (1 + slope_weight * slope_deg), >= 0"),
-        ("noise", "std of the smooth log-normal cost multiplier drawn per demonstration, 0..=5 (0 = perfect)"),
-        ("noise_scale_m", "correlation length of the cost noise field in metres (> 0)"),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
-        check::one_of("source", &self.source, &["auto", "classes", "raster"])?;
         for (k, &v) in &self.class_costs {
             check::positive(&format!("class_costs.{k}"), v)?;
         }
@@ -125,10 +118,10 @@ impl OracleFactory<Navigation> for OptimalExpertFactory {
 
 /// The hidden true cost of `truth` under `params` (see the module docs).
 pub fn true_cost(truth: &NavTruth, shape: Shape, params: &OptimalExpertParams) -> Result<CostGrid, Error> {
-    let from_raster = match params.source.as_str() {
-        "raster" => true,
-        "classes" => false,
-        _ => truth.true_cost.is_some(),
+    let from_raster = match params.source {
+        CostSource::Raster => true,
+        CostSource::Classes => false,
+        CostSource::Auto => truth.true_cost.is_some(),
     };
     if from_raster {
         let t = truth.true_cost.as_ref().ok_or_else(|| {
@@ -351,7 +344,7 @@ mod tests {
         assert!(
             matches!(e, Error::Config(ConfigError::InvalidValue { ref key, .. }) if key == "oracle.class_costs.gras")
         );
-        let p = OptimalExpertParams { source: "raster".into(), ..Default::default() };
+        let p = OptimalExpertParams { source: CostSource::Raster, ..Default::default() };
         let e = true_cost(&scene.truth, scene.view.shape(), &p).unwrap_err();
         assert!(matches!(e, Error::Plugin(PluginError::Precondition { .. })));
         let bare = NavTruth::default();
@@ -366,7 +359,7 @@ mod tests {
         let c = true_cost(&truth, two.view.shape(), &OptimalExpertParams::default()).unwrap();
         assert_eq!(c, given);
         let classes =
-            OptimalExpertParams { source: "classes".into(), class_costs: BTreeMap::new(), ..Default::default() };
+            OptimalExpertParams { source: CostSource::Classes, class_costs: BTreeMap::new(), ..Default::default() };
         // the two-terrain classes (road, grass) have no default for "grass"
         assert!(true_cost(&truth, two.view.shape(), &classes).is_err());
     }
@@ -427,7 +420,8 @@ mod tests {
         assert!(expert.answer(&q, &mut stream(0, "x", 0)).is_err());
         let d = OptimalExpertParams::default;
         let bad = |p: OptimalExpertParams| p.validate().unwrap_err().field;
-        assert_eq!(bad(OptimalExpertParams { source: "file".into(), ..d() }), "source");
+        let e = toml::from_str::<OptimalExpertParams>("source = \"file\"").unwrap_err();
+        assert_eq!(e.message(), "source: unknown variant `file`, expected one of `auto`, `classes`, `raster`");
         assert_eq!(bad(OptimalExpertParams { noise: f64::NAN, ..d() }), "noise");
         assert_eq!(bad(OptimalExpertParams { slope_weight: -1.0, ..d() }), "slope_weight");
         assert_eq!(bad(OptimalExpertParams { noise_scale_m: 0.0, ..d() }), "noise_scale_m");

@@ -46,54 +46,29 @@ use alfd_framework::rng::{StreamRng, stream};
 use alfd_framework::world::Scene;
 use rand::Rng;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::sync::Arc;
 
-/// Parameters of `navigation-metrics`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct NavigationMetricsParams {
-    /// Number of validation start/goal pairs (the paper uses 250).
-    pub validation_pairs: usize,
-    /// Minimum start–goal separation of validation pairs in cells; 0 = the world's.
-    pub min_separation: u32,
-    /// A planned cell agrees when it is within this many cells (Chebyshev) of the expert's path.
-    pub agreement_radius: u32,
-    /// Also draw the validation paths on the learned-cost maps.
-    pub draw_validation: bool,
-    /// Number of distinct start cells the validation pairs share (round
-    /// robin), so one early-stopped search per start serves all its goals;
-    /// 0 = every pair drawn independently. At most `validation_pairs`.
-    pub validation_starts: usize,
-}
-
-impl Default for NavigationMetricsParams {
-    fn default() -> Self {
-        Self {
-            validation_pairs: 50,
-            min_separation: 0,
-            agreement_radius: 2,
-            draw_validation: false,
-            validation_starts: 0,
-        }
+alfd_framework::params! {
+    /// Parameters of `navigation-metrics`.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct NavigationMetricsParams {
+        /// number of validation start/goal pairs, 1..=100000 (paper: 250)
+        pub validation_pairs: usize = 50,
+        /// minimum start-goal distance of validation pairs in cells; 0 = the world's
+        pub min_separation: u32 = 0,
+        /// planned cells within this many cells (Chebyshev) of the expert path agree, 0..=100
+        pub agreement_radius: u32 = 2,
+        /// also draw the validation expert paths on learned-cost maps
+        pub draw_validation: bool = false,
+        /// validation pairs share this many random start cells (round robin), so each model needs one early-stopped
+        /// search per start instead of one per pair (exact scores; the pairs cluster at the starts); 0 = every pair
+        /// independent; at most validation_pairs
+        pub validation_starts: usize = 0,
     }
 }
 
 impl Params for NavigationMetricsParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("validation_pairs", "number of validation start/goal pairs, 1..=100000 (paper: 250)"),
-        ("min_separation", "minimum start-goal distance of validation pairs in cells; 0 = the world's"),
-        ("agreement_radius", "planned cells within this many cells (Chebyshev) of the expert path agree, 0..=100"),
-        ("draw_validation", "also draw the validation expert paths on learned-cost maps"),
-        (
-            "validation_starts",
-            "validation pairs share this many random start cells (round robin), so each model needs one \
-             early-stopped search per start instead of one per pair (exact scores; the pairs cluster at the \
-             starts); 0 = every pair independent; at most validation_pairs",
-        ),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::count_in("validation_pairs", self.validation_pairs, 1, 100_000)?;
         check::count_in("agreement_radius", self.agreement_radius as usize, 0, 100)?;

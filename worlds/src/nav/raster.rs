@@ -26,59 +26,32 @@ use alfd_framework::params::{Params, check};
 use alfd_framework::planner::Planner;
 use alfd_framework::rng::StreamRng;
 use alfd_framework::world::{Scene, World};
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
-/// Parameters of the `raster` world.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RasterParams {
-    /// Path of an H×W×C (or H×W) `.npy` of feature bands; "" = none.
-    pub features: String,
-    /// Paths of single-band files (H×W `.npy`, or 8/16-bit greyscale `.png`), appended after `features`.
-    pub bands: Vec<String>,
-    /// Names of all bands (`features` first, then `bands`); empty = `band_0`, … for
-    /// `features` and the file stems for `bands`.
-    pub band_names: Vec<String>,
-    /// Name of the elevation band (metres) to derive `slope` and `roughness` from; "" = none.
-    pub elevation_band: String,
-    /// Ground size of a cell, in metres (for the slope).
-    pub cell_size_m: f64,
-    /// Path of an H×W `.npy` of true costs (finite, > 0) for a simulated expert; "" = none.
-    pub true_cost: String,
-    /// Minimum start–goal separation of random queries, in cells; 0 = max(rows, cols) / 8.
-    pub min_separation: u32,
-}
-
-impl Default for RasterParams {
-    fn default() -> Self {
-        Self {
-            features: String::new(),
-            bands: Vec::new(),
-            band_names: Vec::new(),
-            elevation_band: String::new(),
-            cell_size_m: 3.0,
-            true_cost: String::new(),
-            min_separation: 0,
-        }
+alfd_framework::params! {
+    /// Parameters of the `raster` world.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct RasterParams {
+        /// path of an HxWxC (or HxW) float .npy of feature bands; "" = none
+        pub features: String = String::new(),
+        /// paths of single-band files (HxW .npy or 8/16-bit greyscale .png), appended after `features`
+        pub bands: Vec<String> = Vec::new(),
+        /// names of all bands in order; empty = band_0.. for `features` and file stems for `bands`
+        pub band_names: Vec<String> = Vec::new(),
+        /// band (metres) to derive `slope` (degrees) and `roughness` (3x3 std of detrended elevation) from; "" =
+        /// none
+        pub elevation_band: String = String::new(),
+        /// ground size of a cell in metres (> 0), used for the slope
+        pub cell_size_m: f64 = 3.0,
+        /// path of an HxW .npy of true costs (finite, > 0) for a simulated expert; "" = none
+        pub true_cost: String = String::new(),
+        /// minimum start-goal distance of random queries in cells; 0 = max(rows, cols) / 8
+        pub min_separation: u32 = 0,
     }
 }
 
 impl Params for RasterParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("features", "path of an HxWxC (or HxW) float .npy of feature bands; \"\" = none"),
-        ("bands", "paths of single-band files (HxW .npy or 8/16-bit greyscale .png), appended after `features`"),
-        ("band_names", "names of all bands in order; empty = band_0.. for `features` and file stems for `bands`"),
-        (
-            "elevation_band",
-            "band (metres) to derive `slope` (degrees) and `roughness` (3x3 std of detrended elevation) from; \"\" = none",
-        ),
-        ("cell_size_m", "ground size of a cell in metres (> 0), used for the slope"),
-        ("true_cost", "path of an HxW .npy of true costs (finite, > 0) for a simulated expert; \"\" = none"),
-        ("min_separation", "minimum start-goal distance of random queries in cells; 0 = max(rows, cols) / 8"),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         if self.features.is_empty() && self.bands.is_empty() {
             return Err(ParamError::new("features", "\"\"", "a .npy path, or a non-empty `bands` list"));

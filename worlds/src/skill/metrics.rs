@@ -45,30 +45,20 @@ use alfd_framework::skill::{
     KeyState, Kinematics, Skill, SkillDataset, SkillModel, SkillTruth, Trajectory, WritingSurface,
 };
 use alfd_framework::world::Scene;
-use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// Parameters of [`SkillMetrics`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SkillMetricsParams {
-    /// Key-state tolerance of pick/place tasks (m).
-    pub tolerance_m: f64,
-    /// Stroke tolerance of writing tasks (m).
-    pub stroke_tolerance_m: f64,
-}
-
-impl Default for SkillMetricsParams {
-    fn default() -> Self {
-        Self { tolerance_m: 0.015, stroke_tolerance_m: 0.01 }
+alfd_framework::params! {
+    /// Parameters of [`SkillMetrics`].
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct SkillMetricsParams {
+        /// success: every key state reached in order within this distance (m), > 0
+        pub tolerance_m: f64 = 0.015,
+        /// success of writing: key states and ink within this distance (m), > 0
+        pub stroke_tolerance_m: f64 = 0.01,
     }
 }
 
 impl Params for SkillMetricsParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("tolerance_m", "success: every key state reached in order within this distance (m), > 0"),
-        ("stroke_tolerance_m", "success of writing: key states and ink within this distance (m), > 0"),
-    ];
     fn validate(&self) -> Result<(), ParamError> {
         check::positive("tolerance_m", self.tolerance_m)?;
         check::positive("stroke_tolerance_m", self.stroke_tolerance_m)

@@ -43,19 +43,34 @@ use alfd_framework::registry::{BuildContext, Registry};
 use alfd_framework::rng::StreamRng;
 use alfd_framework::skill::{Kinematics, Skill, SkillTruth, SkillView, WritingSurface};
 use alfd_framework::world::{Scene, World};
-use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-const ARM_DOCS: [(&str, &str); 5] = [
-    ("rate_hz", "sampling rate of motions (Hz), > 0"),
-    ("end_effector", "end-effector frame: gripper (right_gripper, URDF endpoint) or hand (right_hand flange)"),
-    ("orientation", "down (tool z axis pointing down, fixed yaw) or free (position-only IK)"),
-    ("tool_yaw_rad", "yaw of the downward tool about the vertical (rad)"),
-    (
-        "ik",
-        "inverse kinematics table: damping, max_iter, tol_m, tol_rad, rot_weight_m, max_step_rad, limit_gain, limit_margin_rad",
-    ),
-];
+alfd_framework::params! {
+    /// The arm keys every Baxter task world shares (flattened into its table).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct ArmParams {
+        /// sampling rate of motions (Hz), 1 to 10000
+        pub rate_hz: f64 = 100.0,
+        /// end-effector frame: gripper (right_gripper, URDF endpoint; the pen tip when writing) or hand (right_hand flange)
+        pub end_effector: EndEffector = EndEffector::Gripper,
+        /// down (tool z axis pointing down, fixed yaw) or free (position-only IK)
+        pub orientation: Orientation = Orientation::Down,
+        /// yaw of the downward tool about the vertical (rad)
+        pub tool_yaw_rad: f64 = 0.0,
+        /// inverse kinematics table: damping, max_iter, tol_m, tol_rad, rot_weight_m, max_step_rad, limit_gain, limit_margin_rad
+        pub ik: IkParams = IkParams::default(),
+    }
+}
+
+impl Params for ArmParams {
+    fn validate(&self) -> Result<(), ParamError> {
+        pcheck::in_range("rate_hz", self.rate_hz, 1.0, 10_000.0)?;
+        if !self.tool_yaw_rad.is_finite() {
+            return Err(ParamError::new("tool_yaw_rad", self.tool_yaw_rad, "a finite angle (rad)"));
+        }
+        self.ik.validate("ik")
+    }
+}
 
 fn finite3(field: &str, v: [f64; 3]) -> Result<(), ParamError> {
     if v.iter().all(|x| x.is_finite()) {
@@ -65,105 +80,45 @@ fn finite3(field: &str, v: [f64; 3]) -> Result<(), ParamError> {
     }
 }
 
-fn check_arm(rate_hz: f64, yaw: f64, ik: &IkParams) -> Result<(), ParamError> {
-    pcheck::in_range("rate_hz", rate_hz, 1.0, 10_000.0)?;
-    if !yaw.is_finite() {
-        return Err(ParamError::new("tool_yaw_rad", yaw, "a finite angle (rad)"));
-    }
-    ik.validate("ik")
-}
-
 macro_rules! pick_place_params {
     ($(#[$doc:meta])* $name:ident, $step:expr) => {
-$(#[$doc])*
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct $name {
-    /// Where the motion starts (m).
-    pub start_m: [f64; 3],
-    /// Grasp point of the box in instance 0 (m).
-    pub box_start_m: [f64; 3],
-    /// Where the box is placed (m).
-    pub box_end_m: [f64; 3],
-    /// Box start moves by this much per instance (m).
-    pub box_step_m: [f64; 3],
-    /// Task instances demonstrations can be asked for.
-    pub instances: usize,
-    /// Instance the learned motion is executed on (may be beyond `instances`: an unseen box position).
-    pub target_instance: usize,
-    /// Approach height above the box (m).
-    pub approach_height_m: f64,
-    /// Carry height above the box (m).
-    pub carry_height_m: f64,
-    /// Dwell while the gripper closes (s).
-    pub grasp_dwell_s: f64,
-    /// Dwell while the gripper opens (s).
-    pub release_dwell_s: f64,
-    /// Nominal speed of free moves (m/s).
-    pub speed_m_s: f64,
-    /// Nominal speed near the box (m/s).
-    pub fine_speed_m_s: f64,
-    /// Minimum duration of a move (s).
-    pub min_move_s: f64,
-    /// Sampling rate (Hz).
-    pub rate_hz: f64,
-    /// End-effector frame.
-    pub end_effector: EndEffector,
-    /// Tool orientation along the task.
-    pub orientation: Orientation,
-    /// Yaw of the downward tool about the vertical (rad).
-    pub tool_yaw_rad: f64,
-    /// Inverse kinematics.
-    pub ik: IkParams,
-}
-
-impl Default for $name {
-    fn default() -> Self {
-        Self {
-            start_m: [0.55, -0.55, 0.10],
-            box_start_m: [0.55, -0.30, -0.10],
-            box_end_m: [0.60, -0.70, -0.10],
-            box_step_m: $step,
-            instances: 4,
-            target_instance: 0,
-            approach_height_m: 0.10,
-            carry_height_m: 0.15,
-            grasp_dwell_s: 1.0,
-            release_dwell_s: 1.0,
-            speed_m_s: 0.15,
-            fine_speed_m_s: 0.08,
-            min_move_s: 1.0,
-            rate_hz: 100.0,
-            end_effector: EndEffector::Gripper,
-            orientation: Orientation::Down,
-            tool_yaw_rad: 0.0,
-            ik: IkParams::default(),
-        }
+alfd_framework::params! {
+    $(#[$doc])*
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct $name {
+        #[flatten]
+        /// Sampling rate, end effector, orientation and IK.
+        pub arm: ArmParams = ArmParams::default(),
+        /// where the motion starts (m, base frame)
+        pub start_m: [f64; 3] = [0.55, -0.55, 0.10],
+        /// grasp point of the box in instance 0 (m, base frame)
+        pub box_start_m: [f64; 3] = [0.55, -0.30, -0.10],
+        /// where the box is placed (m, base frame)
+        pub box_end_m: [f64; 3] = [0.60, -0.70, -0.10],
+        /// box start moves by this much per instance (m; baxter-pick-place: 0, -varying: +0.05 in x)
+        pub box_step_m: [f64; 3] = $step,
+        /// task instances demonstrations can be asked for, >= 1
+        pub instances: usize = 4,
+        /// instance the learned motion is executed on (may exceed instances - 1: an unseen box)
+        pub target_instance: usize = 0,
+        /// approach height above pick and place (m), > 0
+        pub approach_height_m: f64 = 0.10,
+        /// carry height above pick and place (m), >= approach_height_m
+        pub carry_height_m: f64 = 0.15,
+        /// dwell while the gripper closes (s), >= 0
+        pub grasp_dwell_s: f64 = 1.0,
+        /// dwell while the gripper opens (s), >= 0
+        pub release_dwell_s: f64 = 1.0,
+        /// nominal speed of free moves (m/s), > 0
+        pub speed_m_s: f64 = 0.15,
+        /// nominal speed near the box (m/s), > 0
+        pub fine_speed_m_s: f64 = 0.08,
+        /// minimum duration of a move (s), > 0
+        pub min_move_s: f64 = 1.0,
     }
 }
 
 impl Params for $name {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("start_m", "where the motion starts (m, base frame)"),
-        ("box_start_m", "grasp point of the box in instance 0 (m, base frame)"),
-        ("box_end_m", "where the box is placed (m, base frame)"),
-        ("box_step_m", "box start moves by this much per instance (m; baxter-pick-place: 0, -varying: +0.05 in x)"),
-        ("instances", "task instances demonstrations can be asked for, >= 1"),
-        ("target_instance", "instance the learned motion is executed on (may exceed instances - 1: an unseen box)"),
-        ("approach_height_m", "approach height above pick and place (m), > 0"),
-        ("carry_height_m", "carry height above pick and place (m), >= approach_height_m"),
-        ("grasp_dwell_s", "dwell while the gripper closes (s), >= 0"),
-        ("release_dwell_s", "dwell while the gripper opens (s), >= 0"),
-        ("speed_m_s", "nominal speed of free moves (m/s), > 0"),
-        ("fine_speed_m_s", "nominal speed near the box (m/s), > 0"),
-        ("min_move_s", "minimum duration of a move (s), > 0"),
-        ARM_DOCS[0],
-        ARM_DOCS[1],
-        ARM_DOCS[2],
-        ARM_DOCS[3],
-        ARM_DOCS[4],
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         finite3("start_m", self.start_m)?;
         finite3("box_start_m", self.box_start_m)?;
@@ -178,7 +133,7 @@ impl Params for $name {
         pcheck::positive("speed_m_s", self.speed_m_s)?;
         pcheck::positive("fine_speed_m_s", self.fine_speed_m_s)?;
         pcheck::positive("min_move_s", self.min_move_s)?;
-        check_arm(self.rate_hz, self.tool_yaw_rad, &self.ik)
+        self.arm.validate()
     }
 }
 
@@ -198,7 +153,7 @@ impl $name {
             speed: self.speed_m_s,
             fine_speed: self.fine_speed_m_s,
             min_move_s: self.min_move_s,
-            rotation: rotation(self.orientation, self.tool_yaw_rad),
+            rotation: rotation(self.arm.orientation, self.arm.tool_yaw_rad),
         })
     }
 }
@@ -226,73 +181,52 @@ fn rotation(o: Orientation, yaw: f64) -> Option<[[f64; 3]; 3]> {
     }
 }
 
-/// Parameters of `baxter-write`. Positions in metres in the base frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct WriteParams {
-    /// The digits to write (0–9).
-    pub text: String,
-    /// Page origin: lower-left corner of the first digit (m).
-    pub page_origin_m: [f64; 3],
-    /// The page's "right" direction (normalised).
-    pub page_right: [f64; 3],
-    /// The page's "up" direction (normalised; must be orthogonal to `page_right`).
-    pub page_up: [f64; 3],
-    /// Where the motion starts (m).
-    pub start_m: [f64; 3],
-    /// Digit height (m); digits are 0.6 of it wide.
-    pub digit_height_m: f64,
-    /// Gap between digits (m).
-    pub spacing_m: f64,
-    /// Pen-up height above the page (m).
-    pub pen_lift_m: f64,
-    /// Pen speed while writing (m/s).
-    pub pen_speed_m_s: f64,
-    /// Speed of pen-up moves (m/s).
-    pub travel_speed_m_s: f64,
-    /// The pen inks when at most this far above the page (m).
-    pub contact_m: f64,
-    /// Minimum duration of a move (s).
-    pub min_move_s: f64,
-    /// Task instances (all write the same text).
-    pub instances: usize,
-    /// Instance the learned motion is executed on.
-    pub target_instance: usize,
-    /// Sampling rate (Hz).
-    pub rate_hz: f64,
-    /// End-effector frame (the pen tip).
-    pub end_effector: EndEffector,
-    /// Tool orientation.
-    pub orientation: Orientation,
-    /// Yaw of the downward tool (rad).
-    pub tool_yaw_rad: f64,
-    /// Inverse kinematics.
-    pub ik: IkParams,
-}
-
-impl Default for WriteParams {
-    fn default() -> Self {
-        Self {
-            text: "412".into(),
-            page_origin_m: [0.55, -0.35, -0.10],
-            page_right: [0.0, -1.0, 0.0],
-            page_up: [1.0, 0.0, 0.0],
-            start_m: [0.50, -0.40, 0.05],
-            digit_height_m: 0.08,
-            spacing_m: 0.025,
-            pen_lift_m: 0.03,
-            pen_speed_m_s: 0.05,
-            travel_speed_m_s: 0.10,
-            contact_m: 0.005,
-            min_move_s: 0.5,
-            instances: 4,
-            target_instance: 0,
-            rate_hz: 100.0,
-            end_effector: EndEffector::Gripper,
-            orientation: Orientation::Down,
-            tool_yaw_rad: 0.0,
-            ik: IkParams::default(),
-        }
+alfd_framework::params! {
+    /// Parameters of `baxter-write`. Positions in metres in the base frame.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct WriteParams {
+        #[flatten]
+        /// Sampling rate, end effector (gripper: the pen tip), orientation and IK.
+        pub arm: ArmParams = ArmParams::default(),
+        /// the digits to write (characters 0-9, at least one)
+        pub text: String = "412".into(),
+        /// page origin: lower-left corner of the first digit (m, base frame)
+        pub page_origin_m: [f64; 3] = [0.55, -0.35, -0.10],
+        /// the page's right direction (base frame; normalised)
+        pub page_right: [f64; 3] = [0.0, -1.0, 0.0],
+        /// the page's up direction (base frame; normalised; orthogonal to page_right); the pen lifts along right x
+        /// up
+        pub page_up: [f64; 3] = [1.0, 0.0, 0.0],
+        /// where the motion starts (m, base frame)
+        pub start_m: [f64; 3] = [0.50, -0.40, 0.05],
+        /// digit height (m), > 0; digits are 0.6 of it wide
+        pub digit_height_m: f64 = 0.08,
+        /// gap between digits (m), >= 0
+        pub spacing_m: f64 = 0.025,
+        /// pen-up height above the page (m), > contact_m
+        pub pen_lift_m: f64 = 0.03,
+        /// pen speed while writing (m/s), > 0
+        pub pen_speed_m_s: f64 = 0.05,
+        /// speed of pen-up moves (m/s), > 0
+        pub travel_speed_m_s: f64 = 0.10,
+        /// the pen inks when at most this far above the page (m), >= 0
+        pub contact_m: f64 = 0.005,
+        /// minimum duration of a move (s), > 0
+        pub min_move_s: f64 = 0.5,
+        /// task instances (all write the same text), >= 1
+        pub instances: usize = 4,
+        /// instance the learned motion is executed on
+        pub target_instance: usize = 0,
+        /// Sampling rate (Hz).
+        pub rate_hz: f64 = 100.0,
+        /// End-effector frame (the pen tip).
+        pub end_effector: EndEffector = EndEffector::Gripper,
+        /// Tool orientation.
+        pub orientation: Orientation = Orientation::Down,
+        /// Yaw of the downward tool (rad).
+        pub tool_yaw_rad: f64 = 0.0,
+        /// Inverse kinematics.
+        pub ik: IkParams = IkParams::default(),
     }
 }
 
@@ -302,31 +236,6 @@ fn normalised(v: [f64; 3]) -> [f64; 3] {
 }
 
 impl Params for WriteParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("text", "the digits to write (characters 0-9, at least one)"),
-        ("page_origin_m", "page origin: lower-left corner of the first digit (m, base frame)"),
-        ("page_right", "the page's right direction (base frame; normalised)"),
-        (
-            "page_up",
-            "the page's up direction (base frame; normalised; orthogonal to page_right); the pen lifts along right x up",
-        ),
-        ("start_m", "where the motion starts (m, base frame)"),
-        ("digit_height_m", "digit height (m), > 0; digits are 0.6 of it wide"),
-        ("spacing_m", "gap between digits (m), >= 0"),
-        ("pen_lift_m", "pen-up height above the page (m), > contact_m"),
-        ("pen_speed_m_s", "pen speed while writing (m/s), > 0"),
-        ("travel_speed_m_s", "speed of pen-up moves (m/s), > 0"),
-        ("contact_m", "the pen inks when at most this far above the page (m), >= 0"),
-        ("min_move_s", "minimum duration of a move (s), > 0"),
-        ("instances", "task instances (all write the same text), >= 1"),
-        ("target_instance", "instance the learned motion is executed on"),
-        ARM_DOCS[0],
-        ARM_DOCS[1],
-        ARM_DOCS[2],
-        ARM_DOCS[3],
-        ARM_DOCS[4],
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         if self.text.is_empty() || !self.text.chars().all(|c| c.is_ascii_digit()) {
             return Err(ParamError::new("text", format!("\"{}\"", self.text), "one or more digits 0-9"));
@@ -363,7 +272,7 @@ impl Params for WriteParams {
         pcheck::positive("min_move_s", self.min_move_s)?;
         pcheck::at_least("instances", self.instances, 1)?;
         pcheck::count_in("target_instance", self.target_instance, 0, 1000)?;
-        check_arm(self.rate_hz, self.tool_yaw_rad, &self.ik)
+        self.arm.validate()
     }
 }
 
@@ -389,7 +298,7 @@ impl WriteParams {
             pen_speed: self.pen_speed_m_s,
             travel_speed: self.travel_speed_m_s,
             min_move_s: self.min_move_s,
-            rotation: rotation(self.orientation, self.tool_yaw_rad),
+            rotation: rotation(self.arm.orientation, self.arm.tool_yaw_rad),
         })
     }
 }
@@ -475,10 +384,10 @@ macro_rules! plan_instances {
                 self.plan(instance)
             }
             fn counts(&self) -> (usize, usize, f64, EndEffector) {
-                (self.instances, self.target_instance, self.rate_hz, self.end_effector)
+                (self.instances, self.target_instance, self.arm.rate_hz, self.arm.end_effector)
             }
             fn ik(&self) -> &IkParams {
-                &self.ik
+                &self.arm.ik
             }
         }
     };
@@ -516,12 +425,12 @@ pub fn write_world(p: &WriteParams) -> Result<BaxterTaskWorld, WorldBuildError> 
     BaxterTaskWorld::build(
         "baxter-write",
         "write",
-        BaxterArm::right(p.end_effector),
+        BaxterArm::right(p.arm.end_effector),
         vec![plan; n],
         p.instances,
         p.target_instance,
-        p.rate_hz,
-        &p.ik,
+        p.arm.rate_hz,
+        &p.arm.ik,
         Some(p.surface()),
     )
     .map_err(WorldBuildError::Unreachable)

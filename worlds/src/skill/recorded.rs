@@ -21,7 +21,6 @@ use alfd_framework::params::{Params, check};
 use alfd_framework::rng::StreamRng;
 use alfd_framework::skill::{Skill, SkillAnswer, SkillQuery, SkillTruth, SkillView, Trajectory};
 use alfd_framework::world::{Scene, World};
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -169,36 +168,24 @@ pub fn read_all(paths: &[PathBuf]) -> Result<Vec<Trajectory>, DataError> {
     Ok(out)
 }
 
-/// Parameters of the `recorded` world.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RecordedParams {
-    /// Demonstration files, in instance order (paths relative to the working directory).
-    pub files: Vec<String>,
-    /// A folder whose `*.csv` files (sorted by name) are added after `files`.
-    pub dir: String,
-    /// An optional reference motion (M_Std) for the metrics; empty = none.
-    pub reference: String,
-    /// Instance the learned motion is compared on (its recorded demonstration's timing).
-    pub target_instance: usize,
-    /// Sampling rate (Hz); 0 = from the median time step of the first file.
-    pub rate_hz: f64,
-}
-
-impl Default for RecordedParams {
-    fn default() -> Self {
-        Self { files: Vec::new(), dir: String::new(), reference: String::new(), target_instance: 0, rate_hz: 0.0 }
+alfd_framework::params! {
+    /// Parameters of the `recorded` world.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct RecordedParams {
+        /// demonstration CSV files (header t,<name>,...), in instance order
+        pub files: Vec<String> = Vec::new(),
+        /// folder whose *.csv files (sorted by name) are added after files; empty = none
+        pub dir: String = String::new(),
+        /// optional reference motion CSV (M_Std) for the metrics; empty = none
+        pub reference: String = String::new(),
+        /// instance the learned motion is executed on
+        pub target_instance: usize = 0,
+        /// sampling rate (Hz), >= 0; 0 = from the median time step of the first file
+        pub rate_hz: f64 = 0.0,
     }
 }
 
 impl Params for RecordedParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("files", "demonstration CSV files (header t,<name>,...), in instance order"),
-        ("dir", "folder whose *.csv files (sorted by name) are added after files; empty = none"),
-        ("reference", "optional reference motion CSV (M_Std) for the metrics; empty = none"),
-        ("target_instance", "instance the learned motion is executed on"),
-        ("rate_hz", "sampling rate (Hz), >= 0; 0 = from the median time step of the first file"),
-    ];
     fn validate(&self) -> Result<(), alfd_framework::error::ParamError> {
         check::non_negative("rate_hz", self.rate_hz)?;
         if self.files.is_empty() && self.dir.is_empty() {

@@ -117,88 +117,46 @@ impl Style {
     }
 }
 
-/// Parameters of [`SimulatedTeacher`]. Unset variability fields take the
-/// `style` preset.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct TeacherParams {
-    /// `kinesthetic` or `keyboard`.
-    pub style: Style,
-    /// Overrides [`Variability::slowdown`].
-    pub slowdown: Option<f64>,
-    /// Overrides [`Variability::speed_spread`].
-    pub speed_spread: Option<f64>,
-    /// Overrides [`Variability::warp_sigma`].
-    pub warp_sigma: Option<f64>,
-    /// Overrides [`Variability::warp_knot_s`].
-    pub warp_knot_s: Option<f64>,
-    /// Overrides [`Variability::pauses_per_s`].
-    pub pauses_per_s: Option<f64>,
-    /// Overrides [`Variability::noise_rad`].
-    pub noise_rad: Option<f64>,
-    /// Overrides [`Variability::noise_knot_s`].
-    pub noise_knot_s: Option<f64>,
-    /// Overrides [`Variability::offset_rad`].
-    pub offset_rad: Option<f64>,
-    /// Overrides [`Variability::precision`].
-    pub precision: Option<f64>,
-    /// Half-width of the careful window around each key state (s of ideal time).
-    pub precision_window_s: f64,
-    /// Label answers: key-state tolerance (m) of pick/place tasks.
-    pub tolerance_m: f64,
-    /// Label answers: stroke deviation tolerance (m) of writing tasks.
-    pub stroke_tolerance_m: f64,
-    /// Corrections blend from the executed state over this long (s).
-    pub blend_s: f64,
-    /// Segment ends are mapped to the ideal motion by phase, then moved to the
-    /// nearest ideal end-effector state within ± this (s); 0 = phase only.
-    pub align_window_s: f64,
-}
-
-impl Default for TeacherParams {
-    fn default() -> Self {
-        Self {
-            style: Style::Kinesthetic,
-            slowdown: None,
-            speed_spread: None,
-            warp_sigma: None,
-            warp_knot_s: None,
-            pauses_per_s: None,
-            noise_rad: None,
-            noise_knot_s: None,
-            offset_rad: None,
-            precision: None,
-            precision_window_s: 0.4,
-            tolerance_m: 0.015,
-            stroke_tolerance_m: 0.01,
-            blend_s: 0.5,
-            align_window_s: 1.5,
-        }
+alfd_framework::params! {
+    /// Parameters of [`SimulatedTeacher`]. Unset variability fields take the
+    /// `style` preset.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct TeacherParams {
+        /// kinesthetic (by hand: smooth, posture offsets) or keyboard (teleoperation: slower, stop-and-go)
+        pub style: Style = Style::Kinesthetic,
+        /// mean duration factor of a demonstration, > 0 (default from style: 1.0 / 1.4)
+        pub slowdown: Option<f64> = None,
+        /// duration factor spread s: slowdown * U(1-s, 1+s), in [0, 0.9] (style: 0.15 / 0.2)
+        pub speed_spread: Option<f64> = None,
+        /// std of the log speed of the smooth time warp, >= 0 (style: 0.3 / 0.2)
+        pub warp_sigma: Option<f64> = None,
+        /// correlation time of the time warp (s), > 0 (style: 1.5 / 1.0)
+        pub warp_knot_s: Option<f64> = None,
+        /// stop-and-go pauses per second of demonstration, >= 0 (style: 0 / 0.25)
+        pub pauses_per_s: Option<f64> = None,
+        /// std of the smooth joint noise (rad), >= 0 (style: 0.02 / 0.015)
+        pub noise_rad: Option<f64> = None,
+        /// correlation time of the joint noise (s), > 0 (style: 1.0 / 1.0)
+        pub noise_knot_s: Option<f64> = None,
+        /// std of the per-demonstration joint offset (rad), >= 0 (style: 0.03 / 0.02)
+        pub offset_rad: Option<f64> = None,
+        /// factor of offset and noise near key states and on strokes, in (0, 1] (style: 0.05 / 0.08)
+        pub precision: Option<f64> = None,
+        /// half-width of the careful window around each key state (s of ideal time), >= 0
+        pub precision_window_s: f64 = 0.4,
+        /// label answers: a key state is reached within this distance (m), > 0
+        pub tolerance_m: f64 = 0.015,
+        /// label answers of writing: ink and stroke key states within this distance (m), > 0
+        pub stroke_tolerance_m: f64 = 0.01,
+        /// a correction blends from the executed state over this long (s), >= 0
+        pub blend_s: f64 = 0.5,
+        /// segment ends map to ideal time by phase, then to the nearest ideal end-effector state within +- this
+        /// (s); 0 = phase only
+        pub align_window_s: f64 = 1.5,
     }
 }
 
 impl Params for TeacherParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("style", "kinesthetic (by hand: smooth, posture offsets) or keyboard (teleoperation: slower, stop-and-go)"),
-        ("slowdown", "mean duration factor of a demonstration, > 0 (default from style: 1.0 / 1.4)"),
-        ("speed_spread", "duration factor spread s: slowdown * U(1-s, 1+s), in [0, 0.9] (style: 0.15 / 0.2)"),
-        ("warp_sigma", "std of the log speed of the smooth time warp, >= 0 (style: 0.3 / 0.2)"),
-        ("warp_knot_s", "correlation time of the time warp (s), > 0 (style: 1.5 / 1.0)"),
-        ("pauses_per_s", "stop-and-go pauses per second of demonstration, >= 0 (style: 0 / 0.25)"),
-        ("noise_rad", "std of the smooth joint noise (rad), >= 0 (style: 0.02 / 0.015)"),
-        ("noise_knot_s", "correlation time of the joint noise (s), > 0 (style: 1.0 / 1.0)"),
-        ("offset_rad", "std of the per-demonstration joint offset (rad), >= 0 (style: 0.03 / 0.02)"),
-        ("precision", "factor of offset and noise near key states and on strokes, in (0, 1] (style: 0.05 / 0.08)"),
-        ("precision_window_s", "half-width of the careful window around each key state (s of ideal time), >= 0"),
-        ("tolerance_m", "label answers: a key state is reached within this distance (m), > 0"),
-        ("stroke_tolerance_m", "label answers of writing: ink and stroke key states within this distance (m), > 0"),
-        ("blend_s", "a correction blends from the executed state over this long (s), >= 0"),
-        (
-            "align_window_s",
-            "segment ends map to ideal time by phase, then to the nearest ideal end-effector state within +- this (s); 0 = phase only",
-        ),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         let v = self.variability();
         check::positive("slowdown", v.slowdown)?;

@@ -16,7 +16,7 @@ fn pick_place_scene() -> &'static Scene<Skill> {
     S.get_or_init(|| {
         let p = PickPlaceVaryingParams::default();
         let plans = (0..p.instances).map(|i| p.plan(i)).collect();
-        BaxterTaskWorld::build("t", "pick-place-varying", BaxterArm::default(), plans, 4, 0, 100.0, &p.ik, None)
+        BaxterTaskWorld::build("t", "pick-place-varying", BaxterArm::default(), plans, 4, 0, 100.0, &p.arm.ik, None)
             .unwrap()
             .scene()
     })

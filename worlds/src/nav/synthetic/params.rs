@@ -3,47 +3,32 @@
 use alfd_framework::error::ParamError;
 use alfd_framework::grid::Shape;
 use alfd_framework::params::{Params, check};
-use serde::{Deserialize, Serialize};
 
 /// Largest side accepted, in cells.
 pub const MAX_SIDE: usize = 8192;
 /// Largest number of cells accepted (4096²; the feature raster then takes 2 GB).
 pub const MAX_CELLS: usize = 4096 * 4096;
 
-/// Parameters of the `synthetic-terrain` world.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SyntheticTerrainParams {
-    /// Side of the square grid, in cells (used for rows and columns unless they are given).
-    pub size: usize,
-    /// Number of rows; 0 uses `size`.
-    pub rows: usize,
-    /// Number of columns; 0 uses `size`.
-    pub cols: usize,
-    /// Ground size of a cell, in metres.
-    pub cell_size_m: f64,
-    /// Minimum start–goal separation of random queries, in cells (Chebyshev); 0 = max(rows, cols) / 8.
-    pub min_separation: u32,
-    /// Approximate elevation range of the rolling hills, in metres.
-    pub relief_m: f64,
-    /// Share of the map covered by forest before burns, buildings and water, in [0, 0.7].
-    pub forest_cover: f64,
-    /// Multiplier of all within-class variation and sensor noise in the imagery (0 = clean class signatures).
-    pub noise: f64,
-}
-
-impl Default for SyntheticTerrainParams {
-    fn default() -> Self {
-        Self {
-            size: 512,
-            rows: 0,
-            cols: 0,
-            cell_size_m: 3.0,
-            min_separation: 0,
-            relief_m: 40.0,
-            forest_cover: 0.24,
-            noise: 1.0,
-        }
+alfd_framework::params! {
+    /// Parameters of the `synthetic-terrain` world.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct SyntheticTerrainParams {
+        /// side of the square grid in cells, 32..=8192 (rows and cols override it)
+        pub size: usize = 512,
+        /// number of rows; 0 = size
+        pub rows: usize = 0,
+        /// number of columns; 0 = size
+        pub cols: usize = 0,
+        /// ground size of a cell in metres (> 0); object sizes are set in metres
+        pub cell_size_m: f64 = 3.0,
+        /// minimum start-goal distance of random queries in cells; 0 = max(rows, cols) / 8
+        pub min_separation: u32 = 0,
+        /// approximate elevation range of the rolling hills in metres, 0..=1000
+        pub relief_m: f64 = 40.0,
+        /// share of the map that is forest before burns, buildings and water, 0..=0.7
+        pub forest_cover: f64 = 0.24,
+        /// multiplier of within-class variation and sensor noise, 0..=10 (0 = clean signatures)
+        pub noise: f64 = 1.0,
     }
 }
 
@@ -67,17 +52,6 @@ impl SyntheticTerrainParams {
 }
 
 impl Params for SyntheticTerrainParams {
-    const DOCS: &'static [(&'static str, &'static str)] = &[
-        ("size", "side of the square grid in cells, 32..=8192 (rows and cols override it)"),
-        ("rows", "number of rows; 0 = size"),
-        ("cols", "number of columns; 0 = size"),
-        ("cell_size_m", "ground size of a cell in metres (> 0); object sizes are set in metres"),
-        ("min_separation", "minimum start-goal distance of random queries in cells; 0 = max(rows, cols) / 8"),
-        ("relief_m", "approximate elevation range of the rolling hills in metres, 0..=1000"),
-        ("forest_cover", "share of the map that is forest before burns, buildings and water, 0..=0.7"),
-        ("noise", "multiplier of within-class variation and sensor noise, 0..=10 (0 = clean signatures)"),
-    ];
-
     fn validate(&self) -> Result<(), ParamError> {
         check::count_in("size", self.size, 32, MAX_SIDE)?;
         if self.rows != 0 {

@@ -5,6 +5,7 @@ use super::layout::{Ctx, river_centreline};
 use super::*;
 use crate::nav::noise;
 use alfd_framework::grid::Shape;
+use alfd_framework::params::ParamDocs;
 use alfd_framework::rng::stream;
 use alfd_framework::test_utils::SimpleDijkstra;
 
