@@ -172,7 +172,7 @@ alfd_framework::params! {
     /// Parameters of the `recorded` world.
     #[derive(Debug, Clone, PartialEq)]
     pub struct RecordedParams {
-        /// demonstration CSV files (header t,<name>,...), in instance order
+        /// demonstration CSV files (header `t,<name>,...`), in instance order
         pub files: Vec<String> = Vec::new(),
         /// folder whose *.csv files (sorted by name) are added after files; empty = none
         pub dir: String = String::new(),
