@@ -101,6 +101,11 @@ pub enum Command {
         #[arg(long, value_name = "METRICS")]
         compare: Option<String>,
     },
+    /// Print a shell completion script, e.g. `alfd completions bash > ~/.local/share/bash-completion/completions/alfd`.
+    Completions {
+        /// The shell: bash, zsh, fish, elvish or powershell.
+        shell: clap_complete::Shell,
+    },
 }
 
 /// Runs the command line in `std::env::args_os()` with `registry`.
@@ -265,6 +270,10 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Failure> {
             message(&format!("wrote {} ({} finished units)", outcome.dir.display(), outcome.finished));
             Ok(())
         }
+        Command::Completions { shell } => {
+            print!("{}", completions(shell));
+            Ok(())
+        }
         Command::Report { dir, compare, .. } => {
             let compare = compare_option(compare.as_deref())?;
             let summary = if suite::is_suite_dir(&dir) {
@@ -275,6 +284,14 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Failure> {
             print_out(&format!("{summary}\n"))
         }
     }
+}
+
+/// The completion script of `alfd` for `shell`.
+pub fn completions(shell: clap_complete::Shell) -> String {
+    use clap::CommandFactory;
+    let mut out = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "alfd", &mut out);
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 /// `--compare`'s value; an empty list is refused (`none` says that).
@@ -335,6 +352,14 @@ fn value_text(v: &toml::Value) -> String {
     }
 }
 
+/// Documented keys without a default value (optional ones, `None` by default).
+fn unset<'a>(
+    docs: &'a [(&'static str, &'static str)],
+    defaults: &'a toml::Table,
+) -> impl Iterator<Item = (&'static str, &'static str)> + 'a {
+    docs.iter().filter(|(k, _)| !defaults.contains_key(*k)).copied()
+}
+
 /// The text `alfd plugins` prints.
 pub fn plugins_text(registry: &Registry) -> String {
     let mut s = String::new();
@@ -348,6 +373,9 @@ pub fn plugins_text(registry: &Registry) -> String {
             for (k, v) in defaults {
                 let doc = docs.iter().find(|(n, _)| n == k).map_or("", |(_, d)| d);
                 s.push_str(&format!("      {k} = {}    # {doc}\n", value_text(v)));
+            }
+            for (k, doc) in unset(docs, defaults) {
+                s.push_str(&format!("      {k} (unset)    # {doc}\n"));
             }
         }
         s.push('\n');
@@ -378,6 +406,9 @@ pub fn plugins_markdown(registry: &Registry) -> String {
                     value_text(v).replace('|', "\\|"),
                     doc.replace('|', "\\|")
                 ));
+            }
+            for (k, doc) in unset(docs, defaults) {
+                s.push_str(&format!("| `{k}` | unset | {} |\n", doc.replace('|', "\\|")));
             }
         }
     }

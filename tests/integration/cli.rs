@@ -172,3 +172,23 @@ fn compare_selects_the_tested_metrics_and_names_unknown_ones() {
     assert_eq!(code, 0, "{err}");
     assert_eq!(std::fs::read_to_string(run_all.join("summary.md")).unwrap().trim_end(), all.trim_end());
 }
+
+#[test]
+fn completions_cover_every_subcommand() {
+    let (code, bash, err) = outcome(&alfd(&["completions", "bash"]));
+    assert_eq!(code, 0, "{err}");
+    assert!(bash.contains("complete") && bash.contains("alfd"), "{bash}");
+    for sub in ["run", "validate", "plugins", "report", "completions"] {
+        assert!(bash.contains(sub), "bash completions lack `{sub}`");
+    }
+    // flags of the subcommands are completed too
+    assert!(bash.contains("--resume") && bash.contains("--interim"), "{bash}");
+    for shell in ["zsh", "fish"] {
+        let (code, script, err) = outcome(&alfd(&["completions", shell]));
+        assert_eq!(code, 0, "{shell}: {err}");
+        assert!(script.contains("validate") && script.contains("--scale"), "{shell}: {script}");
+    }
+    let (code, _, err) = outcome(&alfd(&["completions", "tcsh"]));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("tcsh") && err.contains("bash"), "{err}");
+}
