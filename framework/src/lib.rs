@@ -23,6 +23,7 @@ pub mod error;
 pub mod evaluator;
 pub mod experiment;
 pub mod figure;
+pub mod geotiff;
 pub mod grid;
 pub mod learner;
 pub mod metrics;
