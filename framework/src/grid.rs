@@ -2,8 +2,9 @@
 //!
 //! All grids are row-major: cell `(row, col)` has index `row * cols + col`.
 
+use crate::geotiff::GeoRef;
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// One grid cell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -342,6 +343,19 @@ impl CostGrid {
 
 /// Per-cell feature vectors: `bands` `f32` values per cell, cell-interleaved.
 ///
+/// Cost of a nodata cell, as a multiple of the largest cost of the cells with data.
+pub const NODATA_WALL: f64 = 100.0;
+
+/// Sets the costs of the cells flagged in `mask` to [`NODATA_WALL`] × the
+/// largest cost of the others (what [`FeatureRaster::mask_costs`] does).
+pub fn wall_costs(costs: &mut [f64], mask: &[bool]) {
+    let max = costs.iter().zip(mask).filter(|(_, m)| !**m).map(|(c, _)| *c).fold(0.0f64, f64::max);
+    let wall = if max > 0.0 { max * NODATA_WALL } else { NODATA_WALL };
+    for (c, _) in costs.iter_mut().zip(mask).filter(|(_, m)| **m) {
+        *c = wall;
+    }
+}
+
 /// The learner's whole view of the terrain. Band names say what each is
 /// (`ms_red`, `elevation`, `slope`, `texture_nir_5`, ...).
 #[derive(Debug, Clone, PartialEq)]
@@ -350,6 +364,10 @@ pub struct FeatureRaster {
     bands: usize,
     names: Vec<String>,
     data: Vec<f32>,
+    /// Cells without data (a nodata value in some input band), if any.
+    nodata: Option<Arc<[bool]>>,
+    /// Where the raster lies on the Earth, when its files said so.
+    georef: Option<Arc<GeoRef>>,
 }
 
 /// Why a feature raster was rejected.
@@ -415,7 +433,51 @@ impl FeatureRaster {
                 value: data[i],
             });
         }
-        Ok(Self { shape, bands, names, data })
+        Ok(Self { shape, bands, names, data, nodata: None, georef: None })
+    }
+
+    /// The raster with cells marked as having no data (`mask[i]` for cell
+    /// `i`). Their feature values are placeholders: queries never start or
+    /// end there, and costs there are [`FeatureRaster::mask_costs`]'s wall, so
+    /// nothing is learned from them. A mask without a masked cell is dropped.
+    ///
+    /// # Panics
+    /// If `mask.len()` is not the number of cells.
+    pub fn with_nodata(mut self, mask: Vec<bool>) -> Self {
+        assert_eq!(mask.len(), self.shape.len(), "one nodata flag per cell");
+        self.nodata = mask.iter().any(|&m| m).then(|| mask.into());
+        self
+    }
+
+    /// The raster with the georeferencing of the files it came from.
+    pub fn with_georef(mut self, georef: GeoRef) -> Self {
+        self.georef = Some(Arc::new(georef));
+        self
+    }
+
+    /// The nodata mask (one flag per cell, true = no data), if any cell has none.
+    pub fn nodata(&self) -> Option<&[bool]> {
+        self.nodata.as_deref()
+    }
+
+    /// True when cell index `cell` has no data.
+    #[inline]
+    pub fn is_nodata(&self, cell: usize) -> bool {
+        self.nodata.as_ref().is_some_and(|m| m[cell])
+    }
+
+    /// The georeferencing, if the raster came from georeferenced files.
+    pub fn georef(&self) -> Option<&GeoRef> {
+        self.georef.as_deref()
+    }
+
+    /// Prices the nodata cells of a row-major cost array as walls:
+    /// [`NODATA_WALL`] × the largest cost elsewhere, so a path crosses
+    /// them only where there is no way around. No-op without a mask.
+    pub fn mask_costs(&self, costs: &mut [f64]) {
+        if let Some(mask) = &self.nodata {
+            wall_costs(costs, mask);
+        }
     }
 
     /// A raster from separate band grids of one shape.

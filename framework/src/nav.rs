@@ -92,6 +92,9 @@ impl NavView {
         let s = self.shape();
         loop {
             let a = Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
+            if self.features.is_nodata(s.index(a)) {
+                continue;
+            }
             if let Some(q) = self.random_goal_once(a, min_separation, rng) {
                 return q;
             }
@@ -117,7 +120,8 @@ impl NavView {
         let cap = (s.rows.max(s.cols) as u32).saturating_sub(1) / 2;
         let sep = want.min(cap).max(1);
         let b = Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
-        (start.chebyshev(b) >= sep).then(|| PathQuery::new(start, b))
+        // nodata cells are never goals (no mask: the same draws as before)
+        (start.chebyshev(b) >= sep && !self.features.is_nodata(s.index(b))).then(|| PathQuery::new(start, b))
     }
 
     /// An RGB composite of the imagery for figures: bands named

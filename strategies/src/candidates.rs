@@ -133,7 +133,8 @@ pub fn draw(view: &NavView, spec: &Candidates, rng: &mut StreamRng) -> Vec<PathQ
                 let goal = Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
                 let want = if spec.min_separation == 0 { view.min_separation } else { spec.min_separation };
                 let cap = (s.rows.max(s.cols) as u32).saturating_sub(1) / 2;
-                if goal != first.start && goal.chebyshev(first.start) >= want.min(cap) {
+                let ok = goal != first.start && goal.chebyshev(first.start) >= want.min(cap);
+                if ok && !view.features.is_nodata(s.index(goal)) {
                     break PathQuery::new(first.start, goal);
                 }
             };

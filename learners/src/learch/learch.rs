@@ -229,7 +229,9 @@ impl LearchCostmap {
         let mut by_work: Vec<usize> = (0..demos.len()).collect();
         by_work.sort_by(|&a, &b| demos[b].start.octile(demos[b].goal).total_cmp(&demos[a].start.octile(demos[a].goal)));
         let f0 = self.params.initial_cost.ln();
-        let initial = Arc::new(CostGrid::constant(shape, self.params.initial_cost)?);
+        let mut initial = vec![self.params.initial_cost; shape.len()];
+        view.features.mask_costs(&mut initial);
+        let initial = Arc::new(CostGrid::new(shape, initial)?);
         // under a constant cost the optimal path is as long as the octile distance
         let ratios: Vec<f64> = data
             .demos
@@ -334,6 +336,7 @@ impl LearchState<'_> {
             let f0 = p.initial_cost.ln();
             let mut cost = vec![0.0f64; self.f.len()];
             raw.step_map(&self.view.features, eta, (f0 - p.max_log_cost, f0 + p.max_log_cost), &mut self.f, &mut cost);
+            self.view.features.mask_costs(&mut cost);
             self.cost = Arc::new(CostGrid::new(self.view.shape(), cost)?);
         }
         let cost_map = t2.elapsed();

@@ -1,7 +1,7 @@
 //! The navigation domain's worlds, expert and metrics (DESIGN §3):
 //!
 //! * [`synthetic`] — `synthetic-terrain`, the seeded simulated site;
-//! * [`raster`] — `raster`, real feature bands from `.npy`/PNG files, with an
+//! * [`raster`] — `raster`, real feature bands from `.npy`/PNG/GeoTIFF files, with an
 //!   optional true-cost raster ([`npy`], re-exported from the framework, is
 //!   the NPY reader/writer);
 //! * [`expert`] — `optimal-expert`, the simulated teacher: optimal paths
@@ -34,7 +34,7 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     )?;
     nav.worlds.add(
         "raster",
-        "real data: feature bands from .npy or PNG files, derived slope/roughness, optional true-cost raster",
+        "real data: feature bands from .npy, PNG or GeoTIFF files (georeferenced, nodata masked), derived DEM features, optional true cost",
         |p: raster::RasterParams, _| Ok(Box::new(raster::RasterWorld::new(p))),
     )?;
     nav.oracles.add(

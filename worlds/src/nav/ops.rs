@@ -209,10 +209,16 @@ pub fn distance_to(site: &[bool], shape: Shape) -> Vec<f32> {
 /// Surface gradient `(dz/dx, dz/dy)` of every cell by Horn's 3×3 method
 /// (x grows with columns, y with rows), edges using clamped neighbours.
 pub fn gradient(elev: &[f32], shape: Shape, cell_m: f64) -> (Vec<f32>, Vec<f32>) {
+    gradient_xy(elev, shape, [cell_m, cell_m])
+}
+
+/// [`gradient`] on cells `[dy, dx]` metres (rows × columns), which need
+/// not be square: `dz/dx` is divided by `8 dx`, `dz/dy` by `8 dy`.
+pub fn gradient_xy(elev: &[f32], shape: Shape, [dy, dx]: [f64; 2]) -> (Vec<f32>, Vec<f32>) {
     let (rows, cols) = (shape.rows, shape.cols);
     let mut gx = vec![0.0f32; shape.len()];
     let mut gy = vec![0.0f32; shape.len()];
-    let k = (1.0 / (8.0 * cell_m)) as f32;
+    let (kx, ky) = ((1.0 / (8.0 * dx)) as f32, (1.0 / (8.0 * dy)) as f32);
     gx.par_chunks_mut(cols).zip(gy.par_chunks_mut(cols)).enumerate().for_each(|(r, (ox, oy))| {
         let up = &elev[r.saturating_sub(1) * cols..][..cols];
         let mid = &elev[r * cols..][..cols];
@@ -221,8 +227,8 @@ pub fn gradient(elev: &[f32], shape: Shape, cell_m: f64) -> (Vec<f32>, Vec<f32>)
             let (l, rr) = (c.saturating_sub(1), (c + 1).min(cols - 1));
             let dzdx = (up[rr] + 2.0 * mid[rr] + dn[rr]) - (up[l] + 2.0 * mid[l] + dn[l]);
             let dzdy = (dn[l] + 2.0 * dn[c] + dn[rr]) - (up[l] + 2.0 * up[c] + up[rr]);
-            ox[c] = dzdx * k;
-            oy[c] = dzdy * k;
+            ox[c] = dzdx * kx;
+            oy[c] = dzdy * ky;
         }
     });
     (gx, gy)
@@ -238,6 +244,73 @@ pub fn slope_from(gx: &[f32], gy: &[f32]) -> Vec<f32> {
 pub fn slope_deg(elev: &[f32], shape: Shape, cell_m: f64) -> Vec<f32> {
     let (gx, gy) = gradient(elev, shape, cell_m);
     slope_from(&gx, &gy)
+}
+
+/// Curvature (1/m) of a surface on cells `[dy, dx]` metres at a step of
+/// `k` cells: `−(∂²z/∂x² + ∂²z/∂y²)` by central differences `k` cells
+/// apart (edges clamped), so ridges and hilltops are positive, valleys and
+/// hollows negative (ArcGIS's sign, without its factor 100).
+pub fn curvature(z: &[f32], shape: Shape, [dy, dx]: [f64; 2], k: usize) -> Vec<f32> {
+    let (rows, cols) = (shape.rows, shape.cols);
+    let k = k.max(1);
+    let (hx, hy) = ((k as f64 * dx).powi(2), (k as f64 * dy).powi(2));
+    let mut out = vec![0.0f32; shape.len()];
+    out.par_chunks_mut(cols).enumerate().for_each(|(r, o)| {
+        let up = &z[r.saturating_sub(k) * cols..][..cols];
+        let mid = &z[r * cols..][..cols];
+        let dn = &z[(r + k).min(rows - 1) * cols..][..cols];
+        for c in 0..cols {
+            let (l, rr) = (c.saturating_sub(k), (c + k).min(cols - 1));
+            let centre = f64::from(mid[c]);
+            let zxx = (f64::from(mid[l]) + f64::from(mid[rr]) - 2.0 * centre) / hx;
+            let zyy = (f64::from(up[c]) + f64::from(dn[c]) - 2.0 * centre) / hy;
+            o[c] = (-(zxx + zyy)) as f32;
+        }
+    });
+    out
+}
+
+/// Roughness at a window of `w` cells: the standard deviation over `w × w`
+/// of the surface's departure from its `w × w` mean ([`roughness`] is `w = 3`).
+pub fn roughness_at(surface: &[f32], shape: Shape, w: usize) -> Vec<f32> {
+    let m = box_mean(surface, shape, w);
+    let resid: Vec<f32> = surface.par_iter().zip(m.par_iter()).map(|(a, b)| a - b).collect();
+    box_std(&resid, shape, w)
+}
+
+/// Fills every masked cell with the value of its nearest unmasked cell
+/// (breadth-first over 4-neighbours from all unmasked cells at once, in a
+/// fixed order), so placeholders never carry a nodata sentinel into
+/// filters. Returns false when every cell is masked.
+pub fn fill_masked(values: &mut [f32], mask: &[bool], shape: Shape) -> bool {
+    let mut queue: std::collections::VecDeque<usize> = (0..shape.len()).filter(|&i| !mask[i]).collect();
+    if queue.is_empty() {
+        return false;
+    }
+    let mut done: Vec<bool> = mask.iter().map(|m| !m).collect();
+    while let Some(i) = queue.pop_front() {
+        let (r, c) = (i / shape.cols, i % shape.cols);
+        let mut visit = |j: usize| {
+            if !done[j] {
+                done[j] = true;
+                values[j] = values[i];
+                queue.push_back(j);
+            }
+        };
+        if r > 0 {
+            visit(i - shape.cols);
+        }
+        if c > 0 {
+            visit(i - 1);
+        }
+        if c + 1 < shape.cols {
+            visit(i + 1);
+        }
+        if r + 1 < shape.rows {
+            visit(i + shape.cols);
+        }
+    }
+    true
 }
 
 /// Hillshade in `[0, 1]` from a [`gradient`]: cosine of the angle between
@@ -341,6 +414,44 @@ mod tests {
             assert!((f64::from(di) - best).abs() < 1e-4, "cell {i}: {di} vs {best}");
         }
         assert!(distance_to(&vec![false; s.len()], s).iter().all(|v| v.is_infinite()));
+    }
+
+    #[test]
+    fn anisotropic_gradient_and_curvature_of_known_surfaces() {
+        // z = 0.5 x + 0.25 y on 20 m (rows) x 10 m (columns) cells
+        let s = Shape::new(7, 8);
+        let (dy, dx) = (20.0, 10.0);
+        let z: Vec<f32> =
+            (0..s.len()).map(|i| (0.5 * (i % 8) as f64 * dx + 0.25 * (i / 8) as f64 * dy) as f32).collect();
+        let (gx, gy) = gradient_xy(&z, s, [dy, dx]);
+        assert!((gx[3 * 8 + 4] - 0.5).abs() < 1e-5 && (gy[3 * 8 + 4] - 0.25).abs() < 1e-5);
+        assert!(curvature(&z, s, [dy, dx], 1)[3 * 8 + 4].abs() < 1e-6, "a plane has no curvature");
+        // a dome z = -(x^2 + 2 y^2) / 2: -(z_xx + z_yy) = 3 everywhere inside
+        let dome: Vec<f32> = (0..s.len())
+            .map(|i| {
+                let (x, y) = ((i % 8) as f64 * dx, (i / 8) as f64 * dy);
+                (-(x * x + 2.0 * y * y) / 2.0) as f32
+            })
+            .collect();
+        for k in [1, 2] {
+            let cv = curvature(&dome, s, [dy, dx], k);
+            assert!((cv[3 * 8 + 4] - 3.0).abs() < 1e-3, "k {k}: {}", cv[3 * 8 + 4]);
+        }
+        assert!(roughness_at(&z, s, 5)[3 * 8 + 4] < 1e-3);
+    }
+
+    #[test]
+    fn fill_takes_the_nearest_unmasked_value() {
+        let s = Shape::new(3, 4);
+        let mut v: Vec<f32> = (0..12).map(|i| i as f32).collect();
+        let mut mask = vec![false; 12];
+        for i in [0, 1, 5, 11] {
+            mask[i] = true;
+            v[i] = -32768.0;
+        }
+        assert!(fill_masked(&mut v, &mask, s));
+        assert_eq!(v, vec![4.0, 2.0, 2.0, 3.0, 4.0, 4.0, 6.0, 7.0, 8.0, 9.0, 10.0, 7.0]);
+        assert!(!fill_masked(&mut v, &[true; 12], s));
     }
 
     #[test]

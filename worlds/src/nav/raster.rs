@@ -1,14 +1,44 @@
 //! `raster`: a navigation world loaded from files (DESIGN §3 "World").
 //!
-//! Feature bands come from one H×W×C `.npy` (`features`; an H×W array is one
-//! band) and/or a list of single-band files (`bands`: H×W `.npy`, or 8/16-bit
-//! greyscale PNG whose grey levels are used as they are). All bands must
-//! share one H×W. With `elevation_band` set, `slope` (degrees, Horn's method
-//! with `cell_size_m`) and `roughness` (metres: 3×3 standard deviation of
-//! the elevation's departure from its local mean) are derived and appended, and the slope is also put in
-//! the hidden truth. An optional `true_cost` `.npy` (H×W, finite and > 0) is
-//! the hidden true cost a simulated expert (`optimal-expert` with
-//! `source = "raster"` or `"auto"`) plans on.
+//! Feature bands come from one H×W×C `.npy` or multi-band GeoTIFF
+//! (`features`; an H×W array is one band) and/or a list of band files
+//! (`bands`: H×W `.npy`, 8/16-bit greyscale PNG whose grey levels are used as
+//! they are, or GeoTIFF, one band or several). All bands must share one H×W.
+//!
+//! GeoTIFFs are read by [`alfd_framework::geotiff`]: integer or float
+//! samples, interleaved or planar, with their georeferencing. With
+//! `cell_size_m = "auto"` (the default) the cell size comes from the first
+//! georeferenced file — `[dy, dx]` metres, not square for latitude/longitude
+//! rasters away from the equator — or is 3 m when no file is georeferenced;
+//! a number sets square cells, `[dy, dx]` rectangular ones. Files
+//! georeferenced differently from the first are refused.
+//!
+//! **Nodata.** A cell is masked when any band holds its file's GDAL nodata
+//! value (tag 42113; `nan` masks NaN) or the config's `nodata` value. Masked
+//! cells are not learned: their band values are placeholders (the nearest
+//! unmasked cell's, so no sentinel leaks into filters or densities), no query
+//! starts or ends there, and both the true cost and every learned cost price
+//! them as walls ([`FeatureRaster::mask_costs`]). Otherwise a NaN or infinity
+//! is an error naming its row, column and band.
+//!
+//! **DEM features.** With `elevation_band` set, the raster world derives at
+//! each scale `s` of `dem_scales` (a window of `s` cells; the elevation is
+//! first box-smoothed over `s × s` when `s > 1`): `slope` (degrees, Horn's
+//! method on the `[dy, dx]` cells), `roughness` (metres: standard deviation
+//! over `max(s, 3)²` of the departure from the local mean) and `curvature`
+//! (1/m, `−∇²z` at a step of `max(1, s / 2)` cells; ridges positive). Scale 1
+//! bands are called `slope`, `roughness`, `curvature`; others get `_{s}`
+//! (`slope_15`). The scale-1 slope is also put in the hidden truth.
+//!
+//! **True cost** (for a simulated expert, `optimal-expert` with
+//! `source = "raster"` or `"auto"`): a `true_cost` `.npy` (H×W, finite and
+//! positive outside masked cells), or `slope_cost = { threshold_deg, below,
+//! above }`: `below` where the scale-1 slope is under the threshold, `above`
+//! where it is not (a cost that jumps).
+//!
+//! Planning treats cells as equal steps (1 and √2 per cell, scaled by the
+//! costs); only the derived features and the expert's noise scale use the
+//! metric cell size.
 //!
 //! Relative paths are resolved against the working directory of the run.
 //! Files are read on the first repetition and shared by later ones. Every
@@ -17,35 +47,71 @@
 //! says what was expected and found, an unreadable file or bad header says so.
 
 use super::npy::{self, fmt_shape};
-use super::ops::{roughness, slope_deg};
+use super::ops::{box_mean, curvature, fill_masked, gradient_xy, roughness, roughness_at, slope_from};
 use super::synthetic::interleave;
 use alfd_framework::error::{ConfigError, DataError, Error, ParamError};
-use alfd_framework::grid::{CostGrid, FeatureRaster, Grid, Shape};
+use alfd_framework::geotiff::{self, GeoRef};
+use alfd_framework::grid::{CostGrid, FeatureRaster, Grid, Shape, wall_costs};
 use alfd_framework::nav::{NavTruth, NavView, Navigation};
 use alfd_framework::params::{Params, check};
 use alfd_framework::planner::Planner;
 use alfd_framework::rng::StreamRng;
 use alfd_framework::world::{Scene, World};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
+
+/// Ground size of a cell: square, `[dy, dx]`, or from the files' georeferencing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum CellSize {
+    /// Square cells this many metres on a side.
+    Square(f64),
+    /// Cells `[dy, dx]` metres: height (between rows), width (between columns).
+    Rect([f64; 2]),
+    /// `"auto"`: from the first georeferenced file, else 3 m.
+    Named(String),
+}
+
+impl CellSize {
+    /// Cell size when `"auto"` finds no georeferenced file.
+    pub const FALLBACK_M: f64 = 3.0;
+}
+
+/// A true cost that jumps where the slope passes a threshold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlopeCost {
+    /// Slope (degrees, scale 1) from which `above` applies.
+    pub threshold_deg: f64,
+    /// Cost of a cell flatter than the threshold (> 0).
+    pub below: f64,
+    /// Cost of a cell at least as steep as the threshold (> 0).
+    pub above: f64,
+}
 
 alfd_framework::params! {
     /// Parameters of the `raster` world.
     #[derive(Debug, Clone, PartialEq)]
     pub struct RasterParams {
-        /// path of an HxWxC (or HxW) float .npy of feature bands; "" = none
+        /// path of an HxWxC (or HxW) float .npy, or a (multi-band) GeoTIFF, of feature bands; "" = none
         pub features: String = String::new(),
-        /// paths of single-band files (HxW .npy or 8/16-bit greyscale .png), appended after `features`
+        /// paths of band files (HxW .npy, 8/16-bit greyscale .png, GeoTIFF of one or more bands), appended after `features`
         pub bands: Vec<String> = Vec::new(),
-        /// names of all bands in order; empty = band_0.. for `features` and file stems for `bands`
+        /// names of all bands in order; empty = band_0.. for `features` and file stems (stem_1.. for multi-band files) for `bands`
         pub band_names: Vec<String> = Vec::new(),
-        /// band (metres) to derive `slope` (degrees) and `roughness` (3x3 std of detrended elevation) from; "" =
-        /// none
+        /// band (metres) to derive `slope` (degrees), `roughness` (m) and `curvature` (1/m) from at each of `dem_scales`; "" = none
         pub elevation_band: String = String::new(),
-        /// ground size of a cell in metres (> 0), used for the slope
-        pub cell_size_m: f64 = 3.0,
+        /// window sizes in cells (>= 1) of the DEM features; scale s > 1 names them slope_s, roughness_s, curvature_s
+        pub dem_scales: Vec<usize> = vec![1, 5, 15],
+        /// ground size of a cell in metres: a number (square), [dy, dx], or "auto" (from GeoTIFF georeferencing, else 3)
+        pub cell_size_m: CellSize = CellSize::Named("auto".into()),
+        /// value marking cells without data in any band (GeoTIFF nodata tags are used too); unset = none
+        pub nodata: Option<f64> = None,
         /// path of an HxW .npy of true costs (finite, > 0) for a simulated expert; "" = none
         pub true_cost: String = String::new(),
+        /// true cost from the slope instead: { threshold_deg, below, above } (cost `below` under the threshold, `above` from it)
+        pub slope_cost: Option<SlopeCost> = None,
         /// minimum start-goal distance of random queries in cells; 0 = max(rows, cols) / 8
         pub min_separation: u32 = 0,
     }
@@ -54,7 +120,7 @@ alfd_framework::params! {
 impl Params for RasterParams {
     fn validate(&self) -> Result<(), ParamError> {
         if self.features.is_empty() && self.bands.is_empty() {
-            return Err(ParamError::new("features", "\"\"", "a .npy path, or a non-empty `bands` list"));
+            return Err(ParamError::new("features", "\"\"", "a .npy or GeoTIFF path, or a non-empty `bands` list"));
         }
         if let Some(b) = self.bands.iter().find(|b| b.is_empty()) {
             return Err(ParamError::new("bands", format!("\"{b}\""), "a list of non-empty paths"));
@@ -67,7 +133,43 @@ impl Params for RasterParams {
                 return Err(ParamError::new("band_names", format!("\"{n}\" twice"), "unique names"));
             }
         }
-        check::positive("cell_size_m", self.cell_size_m)
+        if self.dem_scales.is_empty() || self.dem_scales.contains(&0) {
+            return Err(ParamError::new(
+                "dem_scales",
+                format!("{:?}", self.dem_scales),
+                "a non-empty list of window sizes >= 1",
+            ));
+        }
+        if let Some((i, s)) = self.dem_scales.iter().enumerate().find(|(i, s)| self.dem_scales[..*i].contains(s)) {
+            return Err(ParamError::new("dem_scales", format!("{s} twice (entry {})", i + 1), "distinct window sizes"));
+        }
+        match &self.cell_size_m {
+            CellSize::Square(c) => check::positive("cell_size_m", *c)?,
+            CellSize::Rect([dy, dx]) => {
+                if !(*dy > 0.0 && dy.is_finite() && *dx > 0.0 && dx.is_finite()) {
+                    return Err(ParamError::new(
+                        "cell_size_m",
+                        format!("[{dy}, {dx}]"),
+                        "[dy, dx], both finite and > 0",
+                    ));
+                }
+            }
+            CellSize::Named(n) if n == "auto" => {}
+            CellSize::Named(n) => {
+                return Err(ParamError::new("cell_size_m", format!("\"{n}\""), "a number > 0, [dy, dx], or \"auto\""));
+            }
+        }
+        if let Some(sc) = &self.slope_cost {
+            if !(sc.threshold_deg > 0.0 && sc.threshold_deg < 90.0) {
+                return Err(ParamError::new("slope_cost.threshold_deg", sc.threshold_deg, "degrees in (0, 90)"));
+            }
+            check::positive("slope_cost.below", sc.below)?;
+            check::positive("slope_cost.above", sc.above)?;
+            if !self.true_cost.is_empty() {
+                return Err(ParamError::new("slope_cost", "a table", "either `true_cost` or `slope_cost`, not both"));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -75,6 +177,8 @@ impl Params for RasterParams {
 struct Loaded {
     features: Arc<FeatureRaster>,
     truth: Arc<NavTruth>,
+    /// Cell size `[dy, dx]` in metres.
+    cell: [f64; 2],
 }
 
 /// The `raster` world.
@@ -108,12 +212,10 @@ impl RasterWorld {
         } else {
             (s.rows.max(s.cols) / 8).max(1) as u32
         };
-        let view = NavView {
-            features: Arc::clone(&loaded.features),
-            planner,
-            cell_size_m: self.params.cell_size_m,
-            min_separation,
-        };
+        let [dy, dx] = loaded.cell;
+        // one length for the view: the side of a square of the same area
+        let cell_size_m = if dy == dx { dy } else { (dy * dx).sqrt() };
+        let view = NavView { features: Arc::clone(&loaded.features), planner, cell_size_m, min_separation };
         Ok(Scene { view: Arc::new(view), truth: Arc::clone(&loaded.truth) })
     }
 }
@@ -136,6 +238,15 @@ struct Stack {
     file: PathBuf,
     shape: Shape,
     bands: Vec<Vec<f32>>,
+    /// The file's own nodata value (GeoTIFF tag 42113).
+    nodata: Option<f32>,
+    georef: Option<GeoRef>,
+}
+
+impl Stack {
+    fn plain(file: &Path, shape: Shape, bands: Vec<Vec<f32>>) -> Self {
+        Self { file: file.to_path_buf(), shape, bands, nodata: None, georef: None }
+    }
 }
 
 /// Splits an H×W×C (or H×W) array into C row-major bands.
@@ -168,7 +279,7 @@ fn split_bands(file: &Path, a: npy::NpyArray<f32>, max_dims: usize) -> Result<St
     } else {
         (0..nb).map(|b| a.data.iter().skip(b).step_by(nb).copied().collect()).collect()
     };
-    Ok(Stack { file: file.to_path_buf(), shape: Shape::new(rows, cols), bands })
+    Ok(Stack::plain(file, Shape::new(rows, cols), bands))
 }
 
 fn read_png(file: &Path) -> Result<Stack, DataError> {
@@ -193,7 +304,20 @@ fn read_png(file: &Path) -> Result<Stack, DataError> {
     if w == 0 || h == 0 {
         return Err(shape_err(file, "expected a non-empty image".into()));
     }
-    Ok(Stack { file: file.to_path_buf(), shape: Shape::new(h, w), bands: vec![data] })
+    Ok(Stack::plain(file, Shape::new(h, w), vec![data]))
+}
+
+fn read_tif(file: &Path) -> Result<Stack, DataError> {
+    let t = geotiff::read(file)?;
+    if t.shape.is_empty() {
+        return Err(shape_err(file, "expected a non-empty raster".into()));
+    }
+    Ok(Stack { file: file.to_path_buf(), shape: t.shape, bands: t.bands, nodata: t.nodata, georef: t.georef })
+}
+
+fn is_tif(file: &Path) -> bool {
+    let ext = file.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    matches!(ext.as_deref(), Some("tif" | "tiff"))
 }
 
 fn read_band_file(file: &Path) -> Result<Stack, DataError> {
@@ -201,33 +325,64 @@ fn read_band_file(file: &Path) -> Result<Stack, DataError> {
     match ext.as_deref() {
         Some("png") => read_png(file),
         Some("npy") => split_bands(file, npy::read::<f32>(file)?, 2),
+        Some("tif" | "tiff") => read_tif(file),
         _ => Err(DataError::Read {
             file: file.to_path_buf(),
-            message: "unknown band file type; use .npy or .png".into(),
+            message: "unknown band file type; use .npy, .png, .tif or .tiff".into(),
         }),
     }
 }
 
-/// The first non-finite value of a band, as a [`DataError::BadValue`].
-fn check_finite(file: &Path, shape: Shape, band: &[f32], index: usize, of: usize, name: &str) -> Result<(), DataError> {
-    if let Some(i) = band.iter().position(|v| !v.is_finite()) {
+/// The first non-finite value of a band outside `mask`, as a [`DataError::BadValue`].
+fn check_finite(
+    file: &Path,
+    shape: Shape,
+    band: &[f32],
+    mask: &[bool],
+    (index, of): (usize, usize),
+    name: &str,
+) -> Result<(), DataError> {
+    if let Some(i) = band.iter().zip(mask).position(|(v, m)| !v.is_finite() && !m) {
         let (r, c) = (i / shape.cols, i % shape.cols);
         let np = if of > 1 { format!("[{r}, {c}, {index}]") } else { format!("[{r}, {c}]") };
         return Err(DataError::BadValue {
             file: file.to_path_buf(),
             row: r + 1,
             column: format!("{}, band {} ({name})", c + 1, index + 1),
-            message: format!("value is {}; features must be finite (numpy index {np})", band[i]),
+            message: format!(
+                "value is {}; features must be finite (numpy index {np}); set `nodata` or the file's nodata tag to mask such cells",
+                band[i]
+            ),
         });
     }
     Ok(())
+}
+
+/// True when `v` is `nodata` (a NaN nodata matches NaN).
+fn matches_nodata(v: f32, nodata: f32) -> bool {
+    if nodata.is_nan() { v.is_nan() } else { v == nodata }
+}
+
+/// The DEM features of `elev` at every scale of `scales`, named as the module docs say.
+pub fn dem_features(elev: &[f32], shape: Shape, cell: [f64; 2], scales: &[usize]) -> Vec<(String, Vec<f32>)> {
+    let mut out = Vec::with_capacity(3 * scales.len());
+    for &s in scales {
+        let suffix = if s == 1 { String::new() } else { format!("_{s}") };
+        let smooth = if s > 1 { box_mean(elev, shape, s) } else { elev.to_vec() };
+        let (gx, gy) = gradient_xy(&smooth, shape, cell);
+        out.push((format!("slope{suffix}"), slope_from(&gx, &gy)));
+        let rough = if s <= 3 { roughness(elev, shape) } else { roughness_at(elev, shape, s) };
+        out.push((format!("roughness{suffix}"), rough));
+        out.push((format!("curvature{suffix}"), curvature(&smooth, shape, cell, (s / 2).max(1))));
+    }
+    out
 }
 
 fn load(p: &RasterParams) -> Result<Loaded, Error> {
     let mut stacks: Vec<Stack> = Vec::new();
     if !p.features.is_empty() {
         let f = Path::new(&p.features);
-        stacks.push(split_bands(f, npy::read::<f32>(f)?, 3)?);
+        stacks.push(if is_tif(f) { read_tif(f)? } else { split_bands(f, npy::read::<f32>(f)?, 3)? });
     }
     for b in &p.bands {
         stacks.push(read_band_file(Path::new(b))?);
@@ -250,6 +405,30 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
             .into());
         }
     }
+    // one georeferencing for all files: the first file's that has one
+    let georef = stacks.iter().find_map(|s| s.georef.as_ref().map(|g| (g, &s.file)));
+    if let Some((g, gf)) = georef {
+        for s in &stacks {
+            if let Some(o) = &s.georef
+                && (o.pixel_scale != g.pixel_scale || o.tiepoint != g.tiepoint)
+            {
+                return Err(shape_err(
+                    &s.file,
+                    format!(
+                        "georeferenced differently from {} (pixel scale {:?} vs {:?}, tie point {:?} vs {:?}); \
+                         resample the files onto one grid first",
+                        gf.display(),
+                        o.pixel_scale,
+                        g.pixel_scale,
+                        o.tiepoint,
+                        g.tiepoint
+                    ),
+                )
+                .into());
+            }
+        }
+    }
+    let georef: Option<(GeoRef, PathBuf)> = georef.map(|(g, f)| (g.clone(), f.clone()));
     let total: usize = stacks.iter().map(|s| s.bands.len()).sum();
     let names: Vec<String> = if p.band_names.is_empty() {
         let mut v = Vec::new();
@@ -258,7 +437,11 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
                 v.extend((0..s.bands.len()).map(|b| format!("band_{b}")));
             } else {
                 let stem = s.file.file_stem().and_then(|x| x.to_str()).unwrap_or("band").to_string();
-                v.push(stem);
+                if s.bands.len() == 1 {
+                    v.push(stem);
+                } else {
+                    v.extend((1..=s.bands.len()).map(|b| format!("{stem}_{b}")));
+                }
             }
         }
         v
@@ -281,16 +464,47 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
         }
         .into());
     }
-    let mut bands: Vec<(String, Vec<f32>)> = Vec::with_capacity(total + 2);
+    // nodata: a cell is masked when any band holds its file's or the config's nodata value
+    let config_nodata = p.nodata.map(|v| v as f32);
+    let mut mask = vec![false; shape.len()];
+    for s in &stacks {
+        for n in [s.nodata, config_nodata].into_iter().flatten() {
+            for band in &s.bands {
+                for (m, &v) in mask.iter_mut().zip(band) {
+                    *m |= matches_nodata(v, n);
+                }
+            }
+        }
+    }
+    let masked = mask.iter().any(|&m| m);
+    if masked && mask.iter().all(|&m| m) {
+        return Err(shape_err(&first.file, "every cell is nodata in some band; nothing to learn from".into()).into());
+    }
+    let mut bands: Vec<(String, Vec<f32>)> = Vec::with_capacity(total + 3 * p.dem_scales.len());
     let mut k = 0;
     for s in stacks {
         let of = s.bands.len();
-        for (b, data) in s.bands.into_iter().enumerate() {
-            check_finite(&s.file, shape, &data, b, of, &names[k])?;
+        for (b, mut data) in s.bands.into_iter().enumerate() {
+            check_finite(&s.file, shape, &data, &mask, (b, of), &names[k])?;
+            if masked {
+                fill_masked(&mut data, &mask, shape);
+            }
             bands.push((names[k].clone(), data));
             k += 1;
         }
     }
+
+    let cell = match &p.cell_size_m {
+        CellSize::Square(c) => [*c, *c],
+        CellSize::Rect(r) => *r,
+        CellSize::Named(_) => match &georef {
+            Some((g, f)) => g.cell_size_m(shape).map_err(|m| DataError::Read {
+                file: f.clone(),
+                message: format!("cannot derive the cell size from the georeferencing: {m}; set `cell_size_m`"),
+            })?,
+            None => [CellSize::FALLBACK_M; 2],
+        },
+    };
 
     let mut slope_truth = None;
     if !p.elevation_band.is_empty() {
@@ -302,28 +516,44 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
             }
             .into());
         };
-        for derived in ["slope", "roughness"] {
-            if names.iter().any(|n| n == derived) {
-                return Err(ConfigError::InvalidValue {
-                    key: "world.band_names".into(),
-                    value: format!("\"{derived}\""),
-                    allowed: "names other than `slope` and `roughness` when `elevation_band` derives them".into(),
-                }
-                .into());
+        let derived = dem_features(&bands[e].1, shape, cell, &p.dem_scales);
+        if let Some((n, _)) = derived.iter().find(|(n, _)| names.contains(n)) {
+            return Err(ConfigError::InvalidValue {
+                key: "world.band_names".into(),
+                value: format!("\"{n}\""),
+                allowed:
+                    "names other than the DEM features `elevation_band` derives (slope, roughness, curvature, ...)"
+                        .into(),
             }
+            .into());
         }
-        let slope = slope_deg(&bands[e].1, shape, p.cell_size_m);
-        let rough = roughness(&bands[e].1, shape);
-        slope_truth = Some(Arc::new(Grid::from_vec(shape, slope.clone())));
-        bands.push(("slope".into(), slope));
-        bands.push(("roughness".into(), rough));
+        slope_truth = Some(Arc::new(Grid::from_vec(shape, derived[0].1.clone())));
+        bands.extend(derived);
     }
 
-    let true_cost = if p.true_cost.is_empty() {
+    let true_cost = if let Some(sc) = &p.slope_cost {
+        let Some(slope) = &slope_truth else {
+            return Err(ConfigError::InvalidValue {
+                key: "world.slope_cost".into(),
+                value: "a table".into(),
+                allowed: "a slope cost only with `elevation_band` set (the slope is derived from it)".into(),
+            }
+            .into());
+        };
+        let mut c: Vec<f64> = slope
+            .as_slice()
+            .iter()
+            .map(|&s| if f64::from(s) < sc.threshold_deg { sc.below } else { sc.above })
+            .collect();
+        if masked {
+            wall_costs(&mut c, &mask);
+        }
+        Some(Arc::new(CostGrid::new(shape, c).map_err(|e| shape_err(&first_file(p), e.to_string()))?))
+    } else if p.true_cost.is_empty() {
         None
     } else {
         let f = Path::new(&p.true_cost);
-        let a = npy::read::<f64>(f)?;
+        let mut a = npy::read::<f64>(f)?;
         let ok = matches!(a.shape.as_slice(), [r, c] | [r, c, 1] if *r == shape.rows && *c == shape.cols);
         if !ok {
             return Err(shape_err(
@@ -337,7 +567,7 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
             )
             .into());
         }
-        if let Some(i) = a.data.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+        if let Some(i) = a.data.iter().zip(&mask).position(|(v, m)| !(*m || v.is_finite() && *v > 0.0)) {
             return Err(DataError::BadValue {
                 file: f.to_path_buf(),
                 row: i / shape.cols + 1,
@@ -351,6 +581,9 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
             }
             .into());
         }
+        if masked {
+            wall_costs(&mut a.data, &mask);
+        }
         let grid = CostGrid::new(shape, a.data).map_err(|e| shape_err(f, e.to_string()))?;
         Some(Arc::new(grid))
     };
@@ -358,12 +591,20 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
     let (names, data): (Vec<String>, Vec<Vec<f32>>) = bands.into_iter().unzip();
     let interleaved = interleave(shape.cols, &data);
     drop(data);
-    let features = FeatureRaster::new(shape, names, interleaved).map_err(|e| DataError::Shape {
-        file: PathBuf::from(if p.features.is_empty() { &p.bands[0] } else { &p.features }),
-        message: e.to_string(),
-    })?;
+    let mut features = FeatureRaster::new(shape, names, interleaved)
+        .map_err(|e| DataError::Shape { file: first_file(p), message: e.to_string() })?;
+    if masked {
+        features = features.with_nodata(mask);
+    }
+    if let Some((g, _)) = georef {
+        features = features.with_georef(g);
+    }
     let truth = NavTruth { classes: None, slope_deg: slope_truth, true_cost };
-    Ok(Loaded { features: Arc::new(features), truth: Arc::new(truth) })
+    Ok(Loaded { features: Arc::new(features), truth: Arc::new(truth), cell })
+}
+
+fn first_file(p: &RasterParams) -> PathBuf {
+    PathBuf::from(if p.features.is_empty() { &p.bands[0] } else { &p.features })
 }
 
 #[cfg(test)]
@@ -405,14 +646,17 @@ mod tests {
             features: path(&dir, "f.npy"),
             bands: vec![path(&dir, "dem.npy")],
             elevation_band: "dem".into(),
-            cell_size_m: 2.0,
+            cell_size_m: CellSize::Square(2.0),
             true_cost: path(&dir, "cost.npy"),
             ..Default::default()
         })
         .unwrap();
         let f = &scene.view.features;
         assert_eq!(f.shape(), Shape::new(h, w));
-        assert_eq!(f.names(), &["band_0", "band_1", "band_2", "dem", "slope", "roughness"]);
+        let derived = ["slope", "roughness", "curvature", "slope_5", "roughness_5", "curvature_5"];
+        let derived = derived.iter().chain(&["slope_15", "roughness_15", "curvature_15"]);
+        let want: Vec<&str> = ["band_0", "band_1", "band_2", "dem"].iter().chain(derived).copied().collect();
+        assert_eq!(f.names(), want.as_slice());
         // cell (1, 2), band 1 of the stack = stack[(1 * w + 2) * c + 1]
         let cell = w + 2; // (1, 2)
         assert_eq!(f.at(cell)[1], stack[cell * c + 1]);
@@ -525,7 +769,159 @@ mod tests {
         assert_eq!(RasterParams::default().validate().unwrap_err().field, "features");
         let dup = RasterParams { band_names: vec!["a".into(), "a".into()], ..base() };
         assert_eq!(dup.validate().unwrap_err().field, "band_names");
-        assert_eq!(RasterParams { cell_size_m: f64::NAN, ..base() }.validate().unwrap_err().field, "cell_size_m");
+        assert_eq!(
+            RasterParams { cell_size_m: CellSize::Square(f64::NAN), ..base() }.validate().unwrap_err().field,
+            "cell_size_m"
+        );
+    }
+
+    fn tif<C>(
+        dir: &tempfile::TempDir,
+        name: &str,
+        shape: Shape,
+        data: &[C::Inner],
+        g: Option<&GeoRef>,
+        nodata: Option<f64>,
+    ) -> String
+    where
+        C: tiff::encoder::colortype::ColorType,
+        [C::Inner]: tiff::encoder::TiffValue,
+    {
+        let p = path(dir, name);
+        let mut f = std::fs::File::create(&p).unwrap();
+        geotiff::encode::<C, _>(&mut f, shape, data, g, nodata).unwrap();
+        p
+    }
+
+    #[test]
+    fn geotiff_dem_with_nodata_on_non_square_cells() {
+        use tiff::encoder::colortype::{Gray32Float, GrayI16};
+        let dir = tempfile::tempdir().unwrap();
+        let s = Shape::new(12, 10);
+        let (dy, dx) = (20.0, 10.0);
+        // z = 0.5 m per metre eastwards + 0.1 m per metre southwards, in whole metres
+        let mut z: Vec<i16> =
+            (0..s.len()).map(|i| ((i % 10) as f64 * dx * 0.5 + (i / 10) as f64 * dy * 0.1) as i16).collect();
+        let hole = 5 * 10 + 6;
+        z[hole] = -32768;
+        let g = GeoRef::projected_m(400_000.0, 4_000_000.0, dx, dy, 32616);
+        let dem = tif::<GrayI16>(&dir, "dem.tif", s, &z, Some(&g), Some(-32768.0));
+        let other: Vec<f32> = (0..s.len()).map(|i| i as f32).collect();
+        let b = tif::<Gray32Float>(&dir, "other.tif", s, &other, Some(&g), None);
+        let p = RasterParams {
+            bands: vec![dem, b],
+            elevation_band: "dem".into(),
+            dem_scales: vec![1],
+            slope_cost: Some(SlopeCost { threshold_deg: 20.0, below: 1.0, above: 5.0 }),
+            ..Default::default()
+        };
+        let scene = world(p).unwrap();
+        let f = &scene.view.features;
+        assert_eq!(f.names(), &["dem", "other", "slope", "roughness", "curvature"]);
+        assert_eq!(f.georef(), Some(&g));
+        assert!((scene.view.cell_size_m - (dy * dx).sqrt()).abs() < 1e-12);
+        // the hole is masked and filled from a neighbour, never the sentinel
+        assert!(f.is_nodata(hole) && f.nodata().unwrap().iter().filter(|&&m| m).count() == 1);
+        assert!(f.at(hole)[0] > 0.0, "{}", f.at(hole)[0]);
+        assert_eq!(f.at(hole)[1], hole as f32, "other bands keep their values");
+        // slope on the rectangular cells: atan(hypot(0.5, 0.1)) away from the hole and the edges
+        let want = 0.5f32.hypot(0.1).atan().to_degrees();
+        let cell = 2 * 10 + 3;
+        assert!((f.at(cell)[2] - want).abs() < 0.05, "slope {} vs {want}", f.at(cell)[2]);
+        // with square 10 m cells the same DEM would be steeper across rows: the cell size matters
+        let sq = world(RasterParams {
+            bands: vec![path(&dir, "dem.tif")],
+            elevation_band: "dem".into(),
+            dem_scales: vec![1],
+            cell_size_m: CellSize::Square(10.0),
+            ..Default::default()
+        })
+        .unwrap();
+        assert!(sq.view.features.at(cell)[1] > want + 1.0);
+        // the slope cost jumps at 20 degrees (the corner's clamped slope is ~14); the hole is a wall
+        let t = scene.truth.true_cost.as_ref().unwrap();
+        assert_eq!((t.as_slice()[cell], t.as_slice()[0]), (5.0, 1.0));
+        assert_eq!(t.as_slice()[hole], 5.0 * alfd_framework::grid::NODATA_WALL);
+        // no query starts or ends in the hole
+        let mut rng = alfd_framework::rng::stream(3, "test", 0);
+        for _ in 0..2000 {
+            let q = scene.view.random_query(1, &mut rng);
+            assert!(s.index(q.start) != hole && s.index(q.goal) != hole);
+        }
+    }
+
+    #[test]
+    fn multi_band_geotiff_features_and_georeferencing_checks() {
+        use tiff::encoder::colortype::{Gray32Float, RGB32Float};
+        let dir = tempfile::tempdir().unwrap();
+        let s = Shape::new(4, 6);
+        let v: Vec<f32> = (0..s.len() * 3).map(|i| i as f32 * 0.5).collect();
+        let g = GeoRef::geographic_deg(-84.4, 36.7, 1.0 / 1200.0, 1.0 / 1200.0);
+        let stack = tif::<RGB32Float>(&dir, "stack.tif", s, &v, Some(&g), None);
+        let scene = world(RasterParams { features: stack.clone(), ..Default::default() }).unwrap();
+        let f = &scene.view.features;
+        assert_eq!(f.names(), &["band_0", "band_1", "band_2"]);
+        assert_eq!(f.at(5), &v[15..18]);
+        assert!(f.nodata().is_none());
+        // geographic pixels of 3 arc-seconds at 36.7 N: about 92.5 m x 74.5 m
+        assert!((scene.view.cell_size_m - (92.48f64 * 74.47).sqrt()).abs() < 0.1, "{}", scene.view.cell_size_m);
+        let in_bands = world(RasterParams { bands: vec![stack.clone()], ..Default::default() }).unwrap();
+        assert_eq!(in_bands.view.features.names(), &["stack_1", "stack_2", "stack_3"]);
+        // a band placed elsewhere is refused, naming it
+        let moved = GeoRef::geographic_deg(-84.3, 36.7, 1.0 / 1200.0, 1.0 / 1200.0);
+        let other = tif::<Gray32Float>(&dir, "moved.tif", s, &v[..s.len()], Some(&moved), None);
+        match fail(RasterParams { features: stack.clone(), bands: vec![other.clone()], ..Default::default() }) {
+            Error::Data(DataError::Shape { file, message }) => {
+                assert_eq!(file, PathBuf::from(&other));
+                assert!(message.contains("georeferenced differently"), "{message}");
+            }
+            e => panic!("{e:?}"),
+        }
+        // an unsupported unit is a data error naming the file and the key; an explicit size works
+        let mut feet = GeoRef::projected_m(0.0, 0.0, 1.0, 1.0, 2000);
+        feet.geo_keys[19] = 9036;
+        let f = tif::<Gray32Float>(&dir, "km.tif", s, &v[..s.len()], Some(&feet), None);
+        let e = fail(RasterParams { bands: vec![f.clone()], ..Default::default() });
+        assert!(
+            matches!(&e, Error::Data(DataError::Read { file, message }) if file.as_path() == Path::new(&f) && message.contains("3076")),
+            "{e}"
+        );
+        assert!(
+            world(RasterParams { bands: vec![f], cell_size_m: CellSize::Rect([2.0, 1.0]), ..Default::default() })
+                .is_ok()
+        );
+        // NaN without a nodata value is an error; with `nodata = nan` it is masked
+        let mut nan = v[..s.len()].to_vec();
+        nan[7] = f32::NAN;
+        let f = tif::<Gray32Float>(&dir, "nan.tif", s, &nan, None, None);
+        let e = fail(RasterParams { bands: vec![f.clone()], ..Default::default() });
+        assert!(matches!(e, Error::Data(DataError::BadValue { row: 2, .. })), "{e}");
+        let ok = world(RasterParams { bands: vec![f], nodata: Some(f64::NAN), ..Default::default() }).unwrap();
+        assert!(ok.view.features.is_nodata(7) && ok.view.features.at(7)[0].is_finite());
+    }
+
+    #[test]
+    fn cell_size_and_scale_mistakes_name_the_key() {
+        let base = || RasterParams { features: "a.npy".into(), ..Default::default() };
+        let bad = |p: RasterParams| p.validate().unwrap_err().field;
+        assert_eq!(bad(RasterParams { cell_size_m: CellSize::Named("metres".into()), ..base() }), "cell_size_m");
+        assert_eq!(bad(RasterParams { cell_size_m: CellSize::Rect([0.0, 3.0]), ..base() }), "cell_size_m");
+        assert_eq!(bad(RasterParams { dem_scales: vec![], ..base() }), "dem_scales");
+        assert_eq!(bad(RasterParams { dem_scales: vec![1, 0], ..base() }), "dem_scales");
+        assert_eq!(bad(RasterParams { dem_scales: vec![3, 3], ..base() }), "dem_scales");
+        let sc = |t: f64| Some(SlopeCost { threshold_deg: t, below: 1.0, above: 2.0 });
+        assert_eq!(bad(RasterParams { slope_cost: sc(95.0), ..base() }), "slope_cost.threshold_deg");
+        assert_eq!(bad(RasterParams { slope_cost: sc(10.0), true_cost: "t.npy".into(), ..base() }), "slope_cost");
+        // TOML spellings of the cell size
+        for (text, want) in [
+            ("cell_size_m = 2.5", CellSize::Square(2.5)),
+            ("cell_size_m = [92.5, 74.5]", CellSize::Rect([92.5, 74.5])),
+            ("cell_size_m = \"auto\"", CellSize::Named("auto".into())),
+        ] {
+            let p: RasterParams = toml::from_str(&format!("features = \"a.npy\"\n{text}")).unwrap();
+            assert_eq!(p.cell_size_m, want, "{text}");
+            p.validate().unwrap();
+        }
     }
 
     #[test]
