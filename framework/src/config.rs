@@ -162,11 +162,13 @@ pub struct OutputConfig {
     #[serde(skip_serializing_if = "CompareMetrics::is_default")]
     pub compare: CompareMetrics,
     /// Also save every scalar map (learned cost, true cost, novelty,
-    /// uncertainty, cost bounds) as a float64 `.npy` array beside its PNG,
-    /// for analysis outside alfd. Left out of the recorded config while
-    /// false, so runs started before this key existed still resume.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub rasters: bool,
+    /// uncertainty, cost bounds) beside its PNG, for analysis outside alfd:
+    /// `true` or `"npy"` as a float64 `.npy` array, `"geotiff"` as a float64
+    /// GeoTIFF with the input's georeferencing (nodata cells NaN), `"both"`.
+    /// Left out of the recorded config while false, so runs started before
+    /// this key existed still resume.
+    #[serde(skip_serializing_if = "Rasters::is_off")]
+    pub rasters: Rasters,
 }
 
 impl Default for OutputConfig {
@@ -176,8 +178,35 @@ impl Default for OutputConfig {
             map_repetitions: 1,
             plots: true,
             compare: CompareMetrics::default(),
-            rasters: false,
+            rasters: Rasters::Flag(false),
         }
+    }
+}
+
+/// `output.rasters`: which files scalar maps are saved as besides their PNG.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Rasters {
+    /// `false`: none; `true`: `.npy`.
+    Flag(bool),
+    /// `"npy"`, `"geotiff"` or `"both"`.
+    Format(String),
+}
+
+impl Rasters {
+    /// The words a string value may be.
+    pub const WORDS: [&'static str; 3] = ["npy", "geotiff", "both"];
+    /// True when no raster files are written.
+    pub fn is_off(&self) -> bool {
+        matches!(self, Rasters::Flag(false))
+    }
+    /// True when `.npy` files are written.
+    pub fn npy(&self) -> bool {
+        matches!(self, Rasters::Flag(true)) || matches!(self, Rasters::Format(f) if f == "npy" || f == "both")
+    }
+    /// True when GeoTIFF files are written.
+    pub fn geotiff(&self) -> bool {
+        matches!(self, Rasters::Format(f) if f == "geotiff" || f == "both")
     }
 }
 
@@ -536,6 +565,15 @@ impl ExperimentConfig {
                 "output.maps".into(),
                 format!("\"{s}\""),
                 "\"none\", \"final\", \"all\" or a list of rounds",
+            ));
+        }
+        if let Rasters::Format(f) = &self.output.rasters
+            && !Rasters::WORDS.contains(&f.as_str())
+        {
+            return Err(invalid(
+                "output.rasters".into(),
+                format!("\"{f}\""),
+                "true, false, \"npy\", \"geotiff\" or \"both\"",
             ));
         }
         // Metric names are checked against the evaluator's once its world is

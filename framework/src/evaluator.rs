@@ -3,6 +3,7 @@
 use crate::domain::Domain;
 use crate::error::{Error, PluginError};
 use crate::figure::Figure;
+pub use crate::geotiff::Placement;
 use crate::metrics::{MetricInfo, MetricValue};
 use crate::oracle::Oracle;
 use crate::report::table::ResultTable;
@@ -33,6 +34,11 @@ pub trait Evaluator<D: Domain>: Send + Sync {
     /// Default: none.
     fn result_tables(&self) -> Vec<ResultTable> {
         Vec::new()
+    }
+    /// Where the scalar maps lie on the Earth, and which of their cells
+    /// have no data, for `output.rasters = "geotiff"`. Default: not placed.
+    fn placement(&self) -> Placement<'_> {
+        Placement::default()
     }
 }
 

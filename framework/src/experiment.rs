@@ -17,7 +17,7 @@ use crate::config::{
 };
 use crate::domain::{Answer, Dataset, Domain, Effort};
 use crate::error::{ConfigError, DataError, Error, PluginError};
-use crate::evaluator::Evaluator;
+use crate::evaluator::{Evaluator, Placement};
 use crate::figure::Figure;
 use crate::learner::Learner;
 use crate::metrics::{Measurement, MetricInfo, MetricValue};
@@ -344,7 +344,7 @@ fn run_domain<D: Domain>(
         };
         if env.figures && !(fixed && rep > 0) {
             for f in env.evaluator.scene_figures() {
-                write_figure(&dir, &cfg.output, &format!("maps/rep{rep}"), &f)?;
+                write_figure(&dir, &cfg.output, env.evaluator.placement(), &format!("maps/rep{rep}"), &f)?;
             }
         }
         bar.set_message(format!("repetition {}/{}: seed set", rep + 1, cfg.repetitions));
@@ -1041,7 +1041,7 @@ fn run_arm<D: Domain>(
         }
     }
     for (stem, fig) in figures {
-        write_figure(env.dir, &env.config.output, &figure_dir, &fig.renamed(stem))?;
+        write_figure(env.dir, &env.config.output, env.evaluator.placement(), &figure_dir, &fig.renamed(stem))?;
     }
     Ok(ArmResult { rows, queries: log, training })
 }
@@ -1161,6 +1161,7 @@ fn fit_subset<D: Domain>(
             write_figure(
                 env.dir,
                 &env.config.output,
+                env.evaluator.placement(),
                 &format!("maps/rep{}/{}", env.rep, arm.name),
                 &fig.renamed(name),
             )?;
@@ -1173,17 +1174,34 @@ fn fit_subset<D: Domain>(
 }
 
 /// Draws `fig` into `sub/` and, with `output.rasters`, saves a scalar map's
-/// values as `sub/NAME.npy` (float64, rows × cols, C order).
-fn write_figure(dir: &RunDir, output: &OutputConfig, sub: &str, fig: &Figure) -> Result<(), Error> {
+/// values as `sub/NAME.npy` (float64, rows × cols, C order) and/or
+/// `sub/NAME.tif` (float64 GeoTIFF placed by `place`).
+fn write_figure(
+    dir: &RunDir,
+    output: &OutputConfig,
+    place: Placement<'_>,
+    sub: &str,
+    fig: &Figure,
+) -> Result<(), Error> {
     for (ext, bytes) in crate::report::render::render(fig)? {
         dir.write(&format!("{sub}/{}.{ext}", fig.name()), &bytes)?;
     }
-    if let Some(values) = fig.raster().filter(|_| output.rasters) {
+    if let Some(values) = fig.raster() {
         let shape = values.shape();
-        dir.write(
-            &format!("{sub}/{}.npy", fig.name()),
-            &crate::npy::encode(&[shape.rows, shape.cols], values.as_slice()),
-        )?;
+        if output.rasters.npy() {
+            dir.write(
+                &format!("{sub}/{}.npy", fig.name()),
+                &crate::npy::encode(&[shape.rows, shape.cols], values.as_slice()),
+            )?;
+        }
+        if output.rasters.geotiff() {
+            let name = format!("{sub}/{}.tif", fig.name());
+            let bytes = place.encode(values).map_err(|e| crate::error::DataError::Read {
+                file: name.clone().into(),
+                message: format!("cannot encode the GeoTIFF: {e}"),
+            })?;
+            dir.write(&name, &bytes)?;
+        }
     }
     Ok(())
 }

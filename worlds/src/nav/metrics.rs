@@ -35,7 +35,7 @@
 //! for each model.
 
 use alfd_framework::error::{Error, ParamError, PluginError};
-use alfd_framework::evaluator::{Evaluator, EvaluatorFactory};
+use alfd_framework::evaluator::{Evaluator, EvaluatorFactory, Placement};
 use alfd_framework::figure::{ColorMap, Figure, MapFigure, MapLayer, PALETTE, PathOverlay, Rgb};
 use alfd_framework::grid::{Cell, CostGrid, Grid};
 use alfd_framework::metrics::{MetricInfo, MetricValue};
@@ -186,8 +186,17 @@ fn validation_queries(view: &NavView, params: &NavigationMetricsParams, rng: &mu
         return (0..n).map(|_| view.random_query(params.min_separation, rng)).collect();
     }
     let s = view.shape();
-    let starts: Vec<Cell> =
-        (0..k).map(|_| Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32))).collect();
+    // nodata cells are never starts (no mask: the same draws as before)
+    let starts: Vec<Cell> = (0..k)
+        .map(|_| {
+            loop {
+                let c = Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
+                if !view.features.is_nodata(s.index(c)) {
+                    break c;
+                }
+            }
+        })
+        .collect();
     // `random_goal` applies `random_query`'s separation rule, which any start can meet.
     (0..n).map(|i| view.random_goal(starts[i % k], params.min_separation, rng)).collect()
 }
@@ -243,6 +252,10 @@ fn cost_map(name: &str, title: &str, cost: &CostGrid, paths: Vec<PathOverlay>) -
 }
 
 impl Evaluator<Navigation> for NavigationMetrics {
+    fn placement(&self) -> Placement<'_> {
+        Placement { georef: self.view.features.georef(), nodata: self.view.features.nodata() }
+    }
+
     fn metrics(&self) -> Vec<MetricInfo> {
         let mut v = vec![
             MetricInfo::new(
