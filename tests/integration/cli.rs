@@ -186,7 +186,10 @@ fn completions_cover_every_subcommand() {
     for shell in ["zsh", "fish"] {
         let (code, script, err) = outcome(&alfd(&["completions", shell]));
         assert_eq!(code, 0, "{shell}: {err}");
-        assert!(script.contains("validate") && script.contains("--scale"), "{shell}: {script}");
+        assert!(
+            script.contains("validate") && script.contains("scale") && script.contains("resume"),
+            "{shell}: {script}"
+        );
     }
     let (code, _, err) = outcome(&alfd(&["completions", "tcsh"]));
     assert_eq!(code, 2, "{err}");

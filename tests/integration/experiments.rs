@@ -354,3 +354,65 @@ fn rasters_saves_every_scalar_map_as_npy_and_changes_nothing_else() {
         assert!((cost - best).abs() <= 1e-9 * best, "demonstration costs {cost} on the saved raster, optimum {best}");
     }
 }
+
+#[test]
+fn raster_dem_learns_on_the_bundled_dem_and_writes_placed_geotiffs() {
+    use alfd_framework::geotiff;
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("dem");
+    let (code, _, err) = outcome(&alfd(&[
+        "run",
+        "configs/raster_dem.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        "repetitions=1",
+        "--set",
+        "arms[0].rounds=1",
+        "--set",
+        "arms[1].rounds=1",
+        "--set",
+        "output.rasters=\"both\"",
+    ]));
+    assert_eq!(code, 0, "{err}");
+    let dem = geotiff::read(&root().join("configs/data/dem/jacksboro_dem.tif")).unwrap();
+    assert_eq!(dem.shape, Shape::new(160, 200));
+    assert_eq!(dem.nodata, Some(-32768.0));
+    let place = dem.georef.clone().expect("the bundled DEM is georeferenced");
+    let [dy, dx] = place.cell_size_m(dem.shape).unwrap();
+    assert!((dy - 92.5).abs() < 0.2 && (dx - 74.5).abs() < 0.3, "{dy} x {dx}");
+    // every scalar map comes as a GeoTIFF placed like the DEM, with the .npy's values
+    let tifs: Vec<String> = files(&out).into_iter().map(|f| f.0).filter(|n| n.ends_with(".tif")).collect();
+    for stem in ["maps/rep0/true_cost", "maps/rep0/random/round1_learned_cost", "maps/rep0/novelty/round0_novelty_map"]
+    {
+        assert!(tifs.iter().any(|n| *n == format!("{stem}.tif")), "no {stem}.tif in {tifs:?}");
+    }
+    for n in &tifs {
+        let t = geotiff::read(&out.join(n)).unwrap();
+        assert_eq!(t.georef.as_ref(), Some(&place), "{n}");
+        assert_eq!(t.shape, dem.shape, "{n}");
+        let npy = alfd_framework::npy::read::<f64>(&out.join(n.replace(".tif", ".npy"))).unwrap();
+        let want: Vec<f32> = npy.data.iter().map(|&v| v as f32).collect();
+        assert_eq!(t.bands[0], want, "{n}");
+    }
+    // the true cost is the slope threshold: 10 on slopes of 15 degrees or more, else 1
+    let truth = geotiff::read(&out.join("maps/rep0/true_cost.tif")).unwrap();
+    let steep = truth.bands[0].iter().filter(|&&v| v == 10.0).count();
+    assert_eq!(steep + truth.bands[0].iter().filter(|&&v| v == 1.0).count(), dem.shape.len());
+    assert!(steep > dem.shape.len() / 5 && steep < dem.shape.len() * 4 / 5, "{steep} steep cells");
+    let dem_path = root().join("configs/data/dem/jacksboro_dem.tif");
+    let params = format!(
+        "bands = [{:?}]\nband_names = [\"elevation\"]\nelevation_band = \"elevation\"",
+        dem_path.to_string_lossy()
+    );
+    let world = alfd_worlds::nav::raster::RasterWorld::new(toml::from_str(&params).unwrap());
+    let scene = world.scene(std::sync::Arc::new(alfd_framework::test_utils::SimpleDijkstra));
+    let f = &scene.unwrap().view.features;
+    let slope = f.band_index("slope").unwrap();
+    for (i, &c) in truth.bands[0].iter().enumerate() {
+        assert_eq!(c == 10.0, f.at(i)[slope] >= 15.0, "cell {i}");
+    }
+    let rows = metric_rows(&out);
+    assert!(rows.iter().any(|r| r.4 == "regret_mean" && r.5 >= 1.0), "{rows:?}");
+}

@@ -135,7 +135,8 @@ impl ExpertChoice {
         let cand_n = p.candidates.min(s.len()).max(p.landmarks);
         let cand: Vec<usize> = (0..cand_n).map(|_| rng.gen_range(0..s.len())).collect();
         let avoided = avoided_cells(f, &p.avoid)?;
-        let is_avoided = |i: usize| avoided.get(i).copied().unwrap_or(false);
+        // nodata cells are never landmarks (no mask: nothing filtered)
+        let is_avoided = |i: usize| avoided.get(i).copied().unwrap_or(false) || f.is_nodata(i);
         let cand: Vec<usize> = cand.into_iter().filter(|&i| !is_avoided(i)).collect();
         if cand.is_empty() {
             return Err(PluginError::precondition(

@@ -437,7 +437,13 @@ mod tests {
             let cv = curvature(&dome, s, [dy, dx], k);
             assert!((cv[3 * 8 + 4] - 3.0).abs() < 1e-3, "k {k}: {}", cv[3 * 8 + 4]);
         }
-        assert!(roughness_at(&z, s, 5)[3 * 8 + 4] < 1e-3);
+        // an incline is not rough at any window (away from the clipped edges)
+        let big = Shape::new(15, 15);
+        let plane: Vec<f32> =
+            (0..big.len()).map(|i| (0.5 * (i % 15) as f64 * dx + 0.25 * (i / 15) as f64 * dy) as f32).collect();
+        assert!(roughness_at(&plane, big, 5)[7 * 15 + 7] < 1e-3);
+        let bumpy: Vec<f32> = plane.iter().enumerate().map(|(i, v)| v + if i % 2 == 0 { 3.0 } else { 0.0 }).collect();
+        assert!(roughness_at(&bumpy, big, 5)[7 * 15 + 7] > 1.0);
     }
 
     #[test]

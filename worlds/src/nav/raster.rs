@@ -823,7 +823,10 @@ mod tests {
         // the hole is masked and filled from a neighbour, never the sentinel
         assert!(f.is_nodata(hole) && f.nodata().unwrap().iter().filter(|&&m| m).count() == 1);
         assert!(f.at(hole)[0] > 0.0, "{}", f.at(hole)[0]);
-        assert_eq!(f.at(hole)[1], hole as f32, "other bands keep their values");
+        // every band of a masked cell is a placeholder: the same neighbour's values
+        let from = [hole - 10, hole - 1, hole + 1, hole + 10];
+        assert!(from.iter().any(|&n| f.at(hole)[..2] == f.at(n)[..2]), "{:?}", f.at(hole));
+        assert_eq!(f.at(hole + 1)[1], (hole + 1) as f32, "cells with data keep their values");
         // slope on the rectangular cells: atan(hypot(0.5, 0.1)) away from the hole and the edges
         let want = 0.5f32.hypot(0.1).atan().to_degrees();
         let cell = 2 * 10 + 3;
