@@ -111,7 +111,7 @@ impl Params for NoParams {}
 /// names its key) and [`ParamDocs`] from the docs. Fields marked
 /// `#[flatten]` (written first) hold a params struct of their own whose
 /// keys sit at the same level. The calling crate needs `serde` (for
-/// `Serialize`). See the [module docs](crate::params) for examples.
+/// `Serialize`). See the [module docs](mod@crate::params) for examples.
 #[macro_export]
 macro_rules! params {
     (
