@@ -28,12 +28,13 @@ use alfd_framework::registry::Registry;
 pub use alfd_framework as framework;
 
 /// Every built-in plugin: learners and planners, strategies and density
-/// models, worlds, oracles and evaluators.
+/// models, worlds, simulated and external oracles, and evaluators.
 pub fn builtin_registry() -> Result<Registry, RegistryError> {
     let mut registry = Registry::new();
     alfd_learners::register(&mut registry)?;
     alfd_strategies::register(&mut registry)?;
     alfd_worlds::register(&mut registry)?;
+    alfd_teach::register(&mut registry)?;
     Ok(registry)
 }
 

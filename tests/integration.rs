@@ -32,3 +32,6 @@ mod safety;
 // Issue 15: mutated shipped configs and data through every input reader: no panic, no hang, errors name their source.
 #[path = "integration/fuzz.rs"]
 mod fuzz;
+// Teachers from outside the process: answers.jsonl recording, replay, file exchange.
+#[path = "integration/teach.rs"]
+mod teach;

@@ -169,6 +169,12 @@ pub struct OutputConfig {
     /// this key existed still resume.
     #[serde(skip_serializing_if = "Rasters::is_off")]
     pub rasters: Rasters,
+    /// Also write `answers.jsonl` (every answer, replayable with the
+    /// `replay` oracle) for a simulated oracle; an external one (a person,
+    /// a file exchange) always records. Left out of the recorded config
+    /// while false, so runs started before this key existed still resume.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub answers: bool,
 }
 
 impl Default for OutputConfig {
@@ -179,6 +185,7 @@ impl Default for OutputConfig {
             plots: true,
             compare: CompareMetrics::default(),
             rasters: Rasters::Flag(false),
+            answers: false,
         }
     }
 }

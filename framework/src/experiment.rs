@@ -11,6 +11,7 @@
 //! run is bit-identical on any number of threads, and adding an arm does not
 //! change the numbers of the others.
 
+use crate::answers::{self, AnswerRecord, Asking};
 use crate::config::{
     ArmConfig, CompareMetrics, DesignConfig, ExperimentConfig, MapRounds, OutputConfig, PluginSpec, SeedSetConfig,
     SubsetsDesign,
@@ -22,7 +23,7 @@ use crate::figure::Figure;
 use crate::learner::Learner;
 use crate::metrics::{Measurement, MetricInfo, MetricValue};
 use crate::nav::Navigation;
-use crate::oracle::Oracle;
+use crate::oracle::{Asked, Oracle, Part};
 use crate::output::{DirOptions, PartialRun, RunDir};
 use crate::query::{QueryContext, QueryStrategy};
 use crate::registry::Registry;
@@ -208,36 +209,65 @@ struct RepEnv<'a, D: Domain> {
     config: &'a ExperimentConfig,
     dir: &'a RunDir,
     figures: bool,
+    /// Record every answer for `answers.jsonl`.
+    record: bool,
 }
 
-/// A training set, the (query, answer) pairs it was built from, and what it cost.
+/// A training set, the (query, answer) pairs it was built from, the
+/// teacher's seconds of each (when known), and what it cost.
 struct Answered<D: Domain> {
     data: D::Dataset,
     pairs: Vec<(D::Query, D::Answer)>,
+    seconds: Vec<Option<f64>>,
     effort: Effort,
 }
 
 impl<D: Domain> Clone for Answered<D> {
     fn clone(&self) -> Self {
-        Self { data: self.data.clone(), pairs: self.pairs.clone(), effort: self.effort.clone() }
+        Self {
+            data: self.data.clone(),
+            pairs: self.pairs.clone(),
+            seconds: self.seconds.clone(),
+            effort: self.effort.clone(),
+        }
     }
 }
 
 impl<D: Domain> Answered<D> {
     fn empty() -> Self {
-        Self { data: D::Dataset::default(), pairs: Vec::new(), effort: Effort::default() }
+        Self { data: D::Dataset::default(), pairs: Vec::new(), seconds: Vec::new(), effort: Effort::default() }
     }
-    fn from_pairs(pairs: Vec<(D::Query, D::Answer)>) -> Self {
+    fn from_saved(saved: Vec<SavedExample<D::Query, D::Answer>>) -> Self {
         let mut out = Self::empty();
-        for (q, a) in pairs {
-            out.push(q, a);
+        for e in saved {
+            out.push(e.query, e.answer, e.teacher_seconds);
         }
         out
     }
-    fn push(&mut self, q: D::Query, a: D::Answer) {
+    /// The examples at `positions`, in that order.
+    fn pick(&self, positions: impl IntoIterator<Item = usize>) -> Self {
+        let mut out = Self::empty();
+        for i in positions {
+            let (q, a) = self.pairs[i].clone();
+            out.push(q, a, self.seconds[i]);
+        }
+        out
+    }
+    fn push(&mut self, q: D::Query, a: D::Answer, teacher_seconds: Option<f64>) {
         self.effort.add(&a.effort());
+        if let Some(s) = teacher_seconds {
+            self.effort.add(&Effort(vec![("teacher_seconds", s)]));
+        }
         self.pairs.push((q.clone(), a.clone()));
+        self.seconds.push(teacher_seconds);
         self.data.push(q, a);
+    }
+    fn saved(&self) -> Vec<SavedExample<&D::Query, &D::Answer>> {
+        self.pairs
+            .iter()
+            .zip(&self.seconds)
+            .map(|((q, a), &s)| SavedExample { query: q, answer: a, teacher_seconds: s })
+            .collect()
     }
     fn queries(&self) -> usize {
         self.pairs.len()
@@ -249,6 +279,9 @@ impl<D: Domain> Answered<D> {
 struct SavedExample<Q, A> {
     query: Q,
     answer: A,
+    /// The teacher's seconds (a person's answers); absent for a simulated teacher.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    teacher_seconds: Option<f64>,
 }
 
 /// A world with its oracle and evaluator.
@@ -256,20 +289,28 @@ struct BuiltWorld<D: Domain> {
     scene: Scene<D>,
     oracle: Arc<dyn Oracle<D>>,
     evaluator: Arc<dyn Evaluator<D>>,
+    /// The validation set's answer records (when recording).
+    validation: Vec<AnswerRecord>,
 }
 
 impl<D: Domain> Clone for BuiltWorld<D> {
     fn clone(&self) -> Self {
-        Self { scene: self.scene.clone(), oracle: Arc::clone(&self.oracle), evaluator: Arc::clone(&self.evaluator) }
+        Self {
+            scene: self.scene.clone(),
+            oracle: Arc::clone(&self.oracle),
+            evaluator: Arc::clone(&self.evaluator),
+            validation: self.validation.clone(),
+        }
     }
 }
 
-/// The world, oracle and evaluator of one world seed.
+/// The world, oracle and evaluator of one world seed, built in repetition `rep`.
 fn build_world<D: Domain>(
     cfg: &ExperimentConfig,
     registry: &Registry,
     tools: &D::Tools,
     world_seed: u64,
+    rep: usize,
 ) -> Result<BuiltWorld<D>, Error> {
     let p = D::plugins(registry);
     let world = p.worlds.build(&cfg.world, registry, "world")?;
@@ -278,9 +319,12 @@ fn build_world<D: Domain>(
         p.evaluators.build(cfg.evaluation.as_ref().unwrap_or(&PluginSpec::default()), registry, "evaluation")?;
     let scene = world.generate(tools, &mut stream(world_seed, "world", 0))?;
     let oracle: Arc<dyn Oracle<D>> = Arc::from(oracle_factory.make(&scene)?);
+    let at = Asked { repetition: rep, part: Part::Validation, arm: None, round: 0, index: 0 };
+    let asking = Asking::new(oracle.as_ref(), at, cfg.output.answers || oracle.external());
     let evaluator: Arc<dyn Evaluator<D>> =
-        Arc::from(eval_factory.make(&scene, oracle.as_ref(), &mut stream(world_seed, "evaluation", 0))?);
-    Ok(BuiltWorld { scene, oracle, evaluator })
+        Arc::from(eval_factory.make(&scene, &asking, &mut stream(world_seed, "evaluation", 0))?);
+    let validation = asking.into_records();
+    Ok(BuiltWorld { scene, oracle, evaluator, validation })
 }
 
 fn run_domain<D: Domain>(
@@ -304,6 +348,8 @@ fn run_domain<D: Domain>(
     let bar = progress_bar(options.progress, per_rep * cfg.repetitions as u64, &cfg.name);
     let mut rows: Vec<Measurement> = Vec::new();
     let mut query_log: Vec<QueryRecord> = Vec::new();
+    let mut answer_log: Vec<AnswerRecord> = Vec::new();
+    let mut recording = cfg.output.answers;
     let mut metric_infos: Vec<MetricInfo> = Vec::new();
     let mut tables = Vec::new();
     // The augment design keeps one world (and its expert pool) for every repetition.
@@ -314,17 +360,20 @@ fn run_domain<D: Domain>(
         let seed = derive_seed(cfg.seed, "repetition", rep as u64);
         let fixed = matches!(cfg.design, DesignConfig::Augment(_));
         bar.set_message(format!("repetition {}/{}: world", rep + 1, cfg.repetitions));
-        let BuiltWorld { scene, oracle, evaluator } = match (&fixed_world, fixed) {
-            (Some(w), true) => w.clone(),
+        let BuiltWorld { scene, oracle, evaluator, validation } = match (&fixed_world, fixed) {
+            (Some(w), true) => BuiltWorld { validation: Vec::new(), ..w.clone() },
             _ => {
                 let world_seed = if fixed { derive_seed(cfg.seed, "world", 0) } else { seed };
-                let built = build_world::<D>(cfg, registry, &tools, world_seed)?;
+                let built = build_world::<D>(cfg, registry, &tools, world_seed, rep)?;
                 if fixed {
                     fixed_world = Some(built.clone());
                 }
                 built
             }
         };
+        let record = cfg.output.answers || oracle.external();
+        recording |= record;
+        answer_log.extend(validation);
         if metric_infos.is_empty() {
             metric_infos = evaluator.metrics();
             tables = evaluator.result_tables();
@@ -341,6 +390,7 @@ fn run_domain<D: Domain>(
             config: cfg,
             dir: &dir,
             figures: rep < cfg.output.map_repetitions && !cfg.output.maps.is_none(),
+            record,
         };
         if env.figures && !(fixed && rep > 0) {
             for f in env.evaluator.scene_figures() {
@@ -353,19 +403,26 @@ fn run_domain<D: Domain>(
                 if fixed_pool.is_none() {
                     let spec = SeedSetConfig { size: d.pool_size, strategy: d.pool_strategy.clone() };
                     let world_seed = derive_seed(cfg.seed, "world", 0);
-                    fixed_pool =
-                        Some(answer_seed_set(&env, &spec, "design.pool_strategy", world_seed, "augment/pool")?);
+                    let at = Asked { repetition: rep, part: Part::Pool, arm: None, round: 0, index: 0 };
+                    let (pool, records) =
+                        answer_seed_set(&env, &spec, "design.pool_strategy", world_seed, "augment/pool", at)?;
+                    answer_log.extend(records);
+                    fixed_pool = Some(pool);
                 }
-                let all = fixed_pool.as_ref().map(|p| p.pairs.clone()).unwrap_or_default();
-                let mut order: Vec<usize> = (0..all.len()).collect();
+                let Some(all) = fixed_pool.as_ref() else { unreachable!("the pool was answered above") };
+                let mut order: Vec<usize> = (0..all.queries()).collect();
                 order.shuffle(&mut stream(seed, "augment/base", 0));
-                let base =
-                    Answered::from_pairs(order[..d.base_size.min(all.len())].iter().map(|&i| all[i].clone()).collect());
+                let base = all.pick(order[..d.base_size.min(all.queries())].iter().copied());
                 let rest: Vec<D::Query> =
-                    order[d.base_size.min(all.len())..].iter().map(|&i| all[i].0.clone()).collect();
+                    order[d.base_size.min(all.queries())..].iter().map(|&i| all.pairs[i].0.clone()).collect();
                 (base, rest)
             }
-            _ => (answer_seed_set(&env, &cfg.seed_set, "seed_set.strategy", seed, "seed-set")?, Vec::new()),
+            _ => {
+                let at = Asked { repetition: rep, part: Part::SeedSet, arm: None, round: 0, index: 0 };
+                let (seeds, records) = answer_seed_set(&env, &cfg.seed_set, "seed_set.strategy", seed, "seed-set", at)?;
+                answer_log.extend(records);
+                (seeds, Vec::new())
+            }
         };
         bar.set_message(format!("repetition {}/{}: arms", rep + 1, cfg.repetitions));
         let evaluate_rounds = !matches!(cfg.design, DesignConfig::Subsets(_));
@@ -395,8 +452,9 @@ fn run_domain<D: Domain>(
                         }
                         return Ok(saved.into_result());
                     }
-                    let start = arm_start(&env, arm, &shared_seed, &finished)?;
-                    let result = run_arm(&env, arm, start, &pool, evaluate_rounds, &bar)?;
+                    let (start, seed_answers) = arm_start(&env, arm, &shared_seed, &finished)?;
+                    let mut result = run_arm(&env, arm, start, &pool, evaluate_rounds, &bar)?;
+                    result.answers.splice(0..0, seed_answers);
                     save_unit(&dir, &key, &SavedArm::of(&result))?;
                     Ok(result)
                 })
@@ -411,13 +469,12 @@ fn run_domain<D: Domain>(
             rows.extend(evaluate_subsets(&env, d, &finished, &bar)?);
         }
         for (arm, r) in cfg.arms.iter().zip(finished) {
-            let saved: Vec<SavedExample<&D::Query, &D::Answer>> =
-                r.training.pairs.iter().map(|(q, a)| SavedExample { query: q, answer: a }).collect();
-            let json = serde_json::to_string(&saved)
+            let json = serde_json::to_string(&r.training.saved())
                 .map_err(|e| Error::Render { name: "training set".into(), message: e.to_string() })?;
             dir.write(&format!("training_sets/{}/rep{rep}.json", arm.name), json.as_bytes())?;
             rows.extend(r.rows);
             query_log.extend(r.queries);
+            answer_log.extend(r.answers);
         }
     }
     bar.finish_and_clear();
@@ -429,6 +486,9 @@ fn run_domain<D: Domain>(
     let queries_json = serde_json::to_string(&query_log)
         .map_err(|e| Error::Render { name: "queries.json".into(), message: e.to_string() })?;
     dir.write("queries.json", queries_json.as_bytes())?;
+    if recording {
+        dir.write(answers::FILE, &answers::to_jsonl(&answer_log))?;
+    }
     let summary = report::write_report(&dir, &meta, &rows, cfg.output.plots)?;
     let resumed = dir.resumed();
     let out = dir.commit()?;
@@ -575,7 +635,7 @@ fn interim_domain<D: Domain>(
         DesignConfig::Augment(_) => derive_seed(cfg.seed, "world", 0),
         _ => derive_seed(cfg.seed, "repetition", 0),
     };
-    let world = build_world::<D>(cfg, registry, &tools, world_seed)?;
+    let world = build_world::<D>(cfg, registry, &tools, world_seed, 0)?;
 
     let mut rows = Vec::new();
     let mut finished = 0;
@@ -716,6 +776,9 @@ struct SavedArm<Q, A> {
     rows: Vec<SavedRow>,
     queries: Vec<QueryRecord>,
     training: Vec<SavedExample<Q, A>>,
+    /// The arm's answer records (empty unless recording); a unit saved
+    /// before this field existed does not decode and is computed again.
+    answers: Vec<AnswerRecord>,
 }
 
 impl<Q: Clone, A: Clone> SavedArm<Q, A> {
@@ -725,17 +788,23 @@ impl<Q: Clone, A: Clone> SavedArm<Q, A> {
             queries: r.queries.clone(),
             training: r
                 .training
-                .pairs
-                .iter()
-                .map(|(q, a)| SavedExample { query: q.clone(), answer: a.clone() })
+                .saved()
+                .into_iter()
+                .map(|e| SavedExample {
+                    query: e.query.clone(),
+                    answer: e.answer.clone(),
+                    teacher_seconds: e.teacher_seconds,
+                })
                 .collect(),
+            answers: r.answers.clone(),
         }
     }
     fn into_result<D: Domain<Query = Q, Answer = A>>(self) -> ArmResult<D> {
         ArmResult {
             rows: loaded_rows(self.rows),
             queries: self.queries,
-            training: Answered::from_pairs(self.training.into_iter().map(|e| (e.query, e.answer)).collect()),
+            training: Answered::from_saved(self.training),
+            answers: self.answers,
         }
     }
 }
@@ -777,17 +846,18 @@ fn subset_draws(design: &SubsetsDesign, n: usize, len: usize) -> usize {
     }
 }
 
-/// The training set an arm starts from: another arm's, a saved file, its own seed set, or the shared one.
+/// The training set an arm starts from: another arm's, a saved file, its own
+/// seed set, or the shared one; with the answer records of its own seed set.
 fn arm_start<D: Domain>(
     env: &RepEnv<'_, D>,
     arm: &ArmConfig,
     shared: &Answered<D>,
     finished: &[Option<ArmResult<D>>],
-) -> Result<Answered<D>, Error> {
+) -> Result<(Answered<D>, Vec<AnswerRecord>), Error> {
     let index = env.config.arms.iter().position(|a| a.name == arm.name).unwrap_or(0);
-    let take = |pairs: &[(D::Query, D::Answer)], count: usize| {
-        let n = if count == 0 { pairs.len() } else { count.min(pairs.len()) };
-        Answered::from_pairs(pairs[..n].to_vec())
+    let take = |set: &Answered<D>, count: usize| {
+        let n = if count == 0 { set.queries() } else { count.min(set.queries()) };
+        (set.pick(0..n), Vec::new())
     };
     if let Some(from) = &arm.seed_from {
         if let Some(other) = &from.arm {
@@ -795,7 +865,7 @@ fn arm_start<D: Domain>(
             let done = j.and_then(|j| finished[j].as_ref()).ok_or_else(|| {
                 Error::Config(ConfigError::Usage(format!("arms[{index}].seed_from.arm: {other} has not run")))
             })?;
-            return Ok(take(&done.training.pairs, from.count));
+            return Ok(take(&done.training, from.count));
         }
         if let Some(file) = &from.file {
             let path = PathBuf::from(file.replace("{rep}", &env.rep.to_string()));
@@ -808,8 +878,7 @@ fn arm_start<D: Domain>(
                     message: format!("not a saved training set: {e}"),
                 })
             })?;
-            let pairs: Vec<_> = saved.into_iter().map(|s| (s.query, s.answer)).collect();
-            return Ok(take(&pairs, from.count));
+            return Ok(take(&Answered::from_saved(saved), from.count));
         }
     }
     match &arm.seed_set {
@@ -819,8 +888,9 @@ fn arm_start<D: Domain>(
             &format!("arms[{index}].seed_set.strategy"),
             env.seed,
             &format!("arm/{}/seed-set", arm.name),
+            Asked { repetition: env.rep, part: Part::SeedSet, arm: Some(arm.name.clone()), round: 0, index: 0 },
         ),
-        None => Ok(shared.clone()),
+        None => Ok((shared.clone(), Vec::new())),
     }
 }
 
@@ -839,17 +909,20 @@ fn progress_bar(show: bool, steps: u64, name: &str) -> indicatif::ProgressBar {
 }
 
 /// Asks `s.size` queries chosen by `s.strategy` under the learner's prior model,
-/// drawing from streams of `seed` named `stream_name/...`.
+/// drawing from streams of `seed` named `stream_name/...`, at `at` (the
+/// first query's index; the others follow); with their answer records.
 fn answer_seed_set<D: Domain>(
     env: &RepEnv<'_, D>,
     s: &SeedSetConfig,
     key: &str,
     seed: u64,
     stream_name: &str,
-) -> Result<Answered<D>, Error> {
+    mut at: Asked,
+) -> Result<(Answered<D>, Vec<AnswerRecord>), Error> {
     let mut out = Answered::empty();
+    let mut records = Vec::new();
     if s.size == 0 {
-        return Ok(out);
+        return Ok((out, records));
     }
     let p = D::plugins(env.registry);
     let learner = build_learner(env, None)?;
@@ -867,13 +940,14 @@ fn answer_seed_set<D: Domain>(
     let mut rng = stream(seed, &format!("{stream_name}/oracle"), 0);
     let mut answered = Vec::with_capacity(queries.len());
     for q in queries {
-        let a = env.oracle.answer(&q, &mut rng)?;
-        answered.push((q, a));
+        let given = answers::ask(env.oracle.as_ref(), &at, &q, &mut rng, env.record, &mut records)?;
+        at.index += 1;
+        answered.push((q, given));
     }
-    for (q, a) in answered {
-        out.push(q, a);
+    for (q, g) in answered {
+        out.push(q, g.answer, g.teacher_seconds);
     }
-    Ok(out)
+    Ok((out, records))
 }
 
 fn build_learner<D: Domain>(
@@ -901,6 +975,8 @@ struct ArmResult<D: Domain> {
     rows: Vec<Measurement>,
     queries: Vec<QueryRecord>,
     training: Answered<D>,
+    /// Answer records of the arm's own seed set and rounds (when recording).
+    answers: Vec<AnswerRecord>,
 }
 
 fn push_rows(
@@ -940,6 +1016,7 @@ fn run_arm<D: Domain>(
     let mut training = start;
     let mut rows = Vec::new();
     let mut log = Vec::new();
+    let mut records = Vec::new();
     let view: &D::View = &env.scene.view;
     let limit = if arm.max_queries == 0 { usize::MAX } else { arm.max_queries };
     let figure_dir = format!("maps/rep{}/{}", env.rep, name);
@@ -1018,13 +1095,16 @@ fn run_arm<D: Domain>(
         let mut rng = stream(env.seed, &format!("arm/{name}/oracle"), round as u64);
         let mut answered = Vec::new();
         let mut asked = training.queries();
+        let mut at =
+            Asked { repetition: env.rep, part: Part::Round, arm: Some(name.clone()), round: round + 1, index: 0 };
         for q in queries {
             let mut next = Some(q);
             while let Some(q) = next.take() {
                 if asked >= limit {
                     break;
                 }
-                let a = env.oracle.answer(&q, &mut rng)?;
+                let given = answers::ask(env.oracle.as_ref(), &at, &q, &mut rng, env.record, &mut records)?;
+                at.index += 1;
                 asked += 1;
                 log.push(QueryRecord {
                     arm: name.clone(),
@@ -1032,18 +1112,18 @@ fn run_arm<D: Domain>(
                     round: round + 1,
                     query: serde_json::to_value(&q).unwrap_or(serde_json::Value::Null),
                 });
-                next = strategy.follow_up(&ctx, &q, &a);
-                answered.push((q, a));
+                next = strategy.follow_up(&ctx, &q, &given.answer);
+                answered.push((q, given));
             }
         }
-        for (q, a) in answered {
-            training.push(q, a);
+        for (q, g) in answered {
+            training.push(q, g.answer, g.teacher_seconds);
         }
     }
     for (stem, fig) in figures {
         write_figure(env.dir, &env.config.output, env.evaluator.placement(), &figure_dir, &fig.renamed(stem))?;
     }
-    Ok(ArmResult { rows, queries: log, training })
+    Ok(ArmResult { rows, queries: log, training, answers: records })
 }
 
 /// The `subsets` design: every arm's final training set, evaluated on `subsets`
@@ -1067,19 +1147,19 @@ fn evaluate_subsets<D: Domain>(
     let rows = run_in_order(&execution_order(&jobs), |j| {
         let (a, k, n, r) = jobs[j];
         let arm = &env.config.arms[a];
-        let pairs = &arms[a].training.pairs;
+        let training = &arms[a].training;
         let key = subset_key(env.rep, &arm.name, n, r);
         let out = match load_unit::<Vec<SavedRow>>(env.dir, &key) {
             Some(saved) => loaded_rows(saved),
             None => {
-                let out = fit_subset(env, design, (a, arm), pairs, (k, n, r))?;
+                let out = fit_subset(env, design, (a, arm), training, (k, n, r))?;
                 save_unit(env.dir, &key, &saved_rows(&out))?;
                 out
             }
         };
         let mut d = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         d.insert((a, k, r));
-        if (0..subset_draws(design, n, pairs.len())).all(|rr| d.contains(&(a, k, rr))) {
+        if (0..subset_draws(design, n, training.queries())).all(|rr| d.contains(&(a, k, rr))) {
             bar.inc(1);
         }
         Ok(out)
@@ -1141,21 +1221,21 @@ fn fit_subset<D: Domain>(
     env: &RepEnv<'_, D>,
     design: &SubsetsDesign,
     (a, arm): (usize, &ArmConfig),
-    pairs: &[(D::Query, D::Answer)],
+    training: &Answered<D>,
     (k, n, r): (usize, usize, usize),
 ) -> Result<Vec<Measurement>, Error> {
-    let mut idx: Vec<usize> = (0..pairs.len()).collect();
+    let mut idx: Vec<usize> = (0..training.queries()).collect();
     idx.shuffle(&mut stream(env.seed, &format!("subsets/n{n}"), r as u64));
     idx.truncate(n);
     idx.sort_unstable();
-    let subset = Answered::<D>::from_pairs(idx.iter().map(|&i| pairs[i].clone()).collect());
+    let subset = training.pick(idx.iter().copied());
     let learner = build_learner(env, Some((a, arm)))?;
     let model =
         learner.fit(&env.scene.view, &subset.data, &mut stream(env.seed, &format!("subsets/n{n}/fit"), r as u64))?;
     let values = env.evaluator.evaluate(&model, &subset.data)?;
     // The whole set (like the paper's Figs. 1a and 6a): its learned cost
     // with its demonstrations, when the arm's final round gets maps.
-    if n == pairs.len() && env.figures && env.config.output.maps.includes(arm.rounds, arm.rounds) {
+    if n == training.queries() && env.figures && env.config.output.maps.includes(arm.rounds, arm.rounds) {
         for fig in env.evaluator.model_figures(&model, &subset.data) {
             let name = format!("full_set_{}", fig.name());
             write_figure(

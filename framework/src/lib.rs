@@ -16,6 +16,7 @@
 //! Plugins live in `alfd-learners`, `alfd-strategies` and `alfd-worlds`; the
 //! `alfd` crate wires them into the command line.
 
+pub mod answers;
 pub mod config;
 pub mod density;
 pub mod domain;
@@ -55,7 +56,7 @@ pub mod prelude {
     pub use crate::learner::Learner;
     pub use crate::metrics::{MetricInfo, MetricValue};
     pub use crate::nav::{Demonstration, NavDataset, NavModel, NavTruth, NavView, Navigation, PathQuery};
-    pub use crate::oracle::{Oracle, OracleFactory};
+    pub use crate::oracle::{Asked, Given, Oracle, OracleFactory, Part};
     pub use crate::params::{NoParams, ParamDocs, Params, check};
     pub use crate::planner::{DistanceField, Plan, Planner};
     pub use crate::query::{QueryContext, QueryStrategy, SelectionRule};
