@@ -1,0 +1,213 @@
+//! One arm of one repetition: fit → evaluate → select → ask → record, for
+//! `rounds` rounds or until the query budget is spent or the strategy has
+//! nothing left to ask. Everything else (progress, maps, files) is an
+//! [`Observer`] called at fixed moments.
+
+use super::observe::{Moment, Observer, Round};
+use super::runner::Rep;
+use crate::answers::{self, AnswerRecord};
+use crate::domain::{Answer, Dataset, Domain, Effort};
+use crate::error::Error;
+use crate::metrics::{Measurement, MetricValue};
+use crate::oracle::{Asked, Part};
+use crate::query::QueryContext;
+use crate::rng::stream;
+use serde::{Deserialize, Serialize};
+
+/// A training set, the (query, answer) pairs it was built from, the
+/// teacher's seconds of each (when known), and what it cost.
+pub(crate) struct Answered<D: Domain> {
+    pub data: D::Dataset,
+    pub pairs: Vec<(D::Query, D::Answer)>,
+    pub seconds: Vec<Option<f64>>,
+    pub effort: Effort,
+}
+
+impl<D: Domain> Clone for Answered<D> {
+    fn clone(&self) -> Self {
+        Self {
+            data: self.data.clone(),
+            pairs: self.pairs.clone(),
+            seconds: self.seconds.clone(),
+            effort: self.effort.clone(),
+        }
+    }
+}
+
+impl<D: Domain> Answered<D> {
+    pub fn empty() -> Self {
+        Self { data: D::Dataset::default(), pairs: Vec::new(), seconds: Vec::new(), effort: Effort::default() }
+    }
+    pub fn from_saved(saved: Vec<SavedExample<D::Query, D::Answer>>) -> Self {
+        let mut out = Self::empty();
+        for e in saved {
+            out.push(e.query, e.answer, e.teacher_seconds);
+        }
+        out
+    }
+    /// The examples at `positions`, in that order.
+    pub fn pick(&self, positions: impl IntoIterator<Item = usize>) -> Self {
+        let mut out = Self::empty();
+        for i in positions {
+            let (q, a) = self.pairs[i].clone();
+            out.push(q, a, self.seconds[i]);
+        }
+        out
+    }
+    pub fn push(&mut self, q: D::Query, a: D::Answer, teacher_seconds: Option<f64>) {
+        self.effort.add(&a.effort());
+        if let Some(s) = teacher_seconds {
+            self.effort.add(&Effort(vec![("teacher_seconds", s)]));
+        }
+        self.pairs.push((q.clone(), a.clone()));
+        self.seconds.push(teacher_seconds);
+        self.data.push(q, a);
+    }
+    /// The examples as saved (training-set files and checkpoint units).
+    pub fn saved(&self) -> Vec<SavedExample<&D::Query, &D::Answer>> {
+        self.pairs
+            .iter()
+            .zip(&self.seconds)
+            .map(|((query, answer), &teacher_seconds)| SavedExample { query, answer, teacher_seconds })
+            .collect()
+    }
+    pub fn queries(&self) -> usize {
+        self.pairs.len()
+    }
+}
+
+/// One saved example of a training set (`training_sets/<arm>/rep<r>.json`).
+#[derive(Serialize, Deserialize)]
+pub(crate) struct SavedExample<Q, A> {
+    pub query: Q,
+    pub answer: A,
+    /// The teacher's seconds (a person's answers); absent for a simulated teacher.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_seconds: Option<f64>,
+}
+
+/// One asked query, for `queries.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct QueryRecord {
+    arm: String,
+    repetition: usize,
+    round: usize,
+    query: serde_json::Value,
+}
+
+/// What one arm of one repetition produced (a checkpoint unit).
+pub(crate) struct ArmResult<D: Domain> {
+    pub rows: Vec<Measurement>,
+    pub queries: Vec<QueryRecord>,
+    pub training: Answered<D>,
+    /// Answer records of the arm's own seed set and rounds (when recording).
+    pub answers: Vec<AnswerRecord>,
+}
+
+/// The rows of one evaluation: every metric, every kind of effort so far, and the queries asked.
+pub(crate) fn push_rows(
+    rows: &mut Vec<Measurement>,
+    key: (&str, usize, usize, usize),
+    values: &[MetricValue],
+    effort: &Effort,
+    asked: usize,
+) {
+    let (arm, repetition, round, examples) = key;
+    let mut push = |metric: &str, value: f64| {
+        rows.push(Measurement { arm: arm.into(), repetition, round, examples, metric: metric.into(), value });
+    };
+    for v in values {
+        push(&v.name, v.value);
+    }
+    for &(k, v) in &effort.0 {
+        push(k, v);
+    }
+    push("queries", asked as f64);
+}
+
+/// Runs arm `index` of `rep` from `start` (a training set and the answer
+/// records of its own seed set), offering its strategy `pool`.
+/// With `evaluate` off (the subsets design) rounds are not measured and
+/// the arm stops before fitting its final set: only that set matters.
+pub(crate) fn run_arm<D: Domain>(
+    rep: &Rep<'_, D>,
+    index: usize,
+    (start, mut records): (Answered<D>, Vec<AnswerRecord>),
+    pool: &[D::Query],
+    evaluate: bool,
+) -> Result<ArmResult<D>, Error> {
+    let run = rep.run;
+    let obs: &dyn Observer<D> = run.observer;
+    let arm = &run.cfg.arms[index];
+    let name = &arm.name;
+    let learner = run.parts.learner(Some(index))?;
+    let mut strategy = run.parts.strategy(&arm.strategy, &format!("arms[{index}].strategy"))?;
+    let stream_of = |what: &str, round: usize| stream(rep.seed, &format!("arm/{name}/{what}"), round as u64);
+    let view: &D::View = &rep.world.scene.view;
+    let limit = if arm.max_queries == 0 { usize::MAX } else { arm.max_queries };
+    let mut training = start;
+    let mut rows = Vec::new();
+    let mut log = Vec::new();
+
+    for round in 0..=arm.rounds {
+        let last = round == arm.rounds || training.queries() >= limit;
+        let at =
+            Round { rep: rep.index, arm, round, last, evaluated: evaluate, data: &training.data, world: &rep.world };
+        if !evaluate && last {
+            obs.observe(&Moment::Ended(&at, None, strategy.as_ref()))?;
+            break;
+        }
+        let model = learner.fit(view, &training.data, &mut stream_of("fit", round))?;
+        if evaluate {
+            let values = rep.world.evaluator.evaluate(&model, &training.data)?;
+            let key = (name.as_str(), rep.index, round, training.data.len());
+            push_rows(&mut rows, key, &values, &training.effort, training.queries());
+            obs.observe(&Moment::Steps(1))?;
+        }
+        obs.observe(&Moment::Fitted(&at, &model))?;
+        if last {
+            obs.observe(&Moment::Ended(&at, Some(&model), strategy.as_ref()))?;
+            break;
+        }
+        let ctx = QueryContext {
+            view,
+            data: &training.data,
+            model: &model,
+            learner: learner.as_ref(),
+            round: round + 1,
+            pool,
+        };
+        let budget = arm.batch.min(limit - training.queries());
+        let queries = strategy.select(&ctx, budget, &mut stream_of("select", round))?;
+        obs.observe(&Moment::Selected(&at, strategy.as_ref()))?;
+        if queries.is_empty() {
+            obs.observe(&Moment::Ended(&at, Some(&model), strategy.as_ref()))?;
+            if evaluate {
+                obs.observe(&Moment::Steps((arm.rounds - round) as u64))?;
+            }
+            break;
+        }
+        let mut rng = stream_of("oracle", round);
+        let mut answered = Vec::new();
+        let mut asked =
+            Asked { repetition: rep.index, part: Part::Round, arm: Some(name.clone()), round: round + 1, index: 0 };
+        for q in queries {
+            let mut next = Some(q);
+            while let Some(q) = next.take() {
+                if training.queries() + answered.len() >= limit {
+                    break;
+                }
+                let given = answers::ask(rep.world.oracle.as_ref(), &asked, &q, &mut rng, rep.record, &mut records)?;
+                asked.index += 1;
+                let query = serde_json::to_value(&q).unwrap_or(serde_json::Value::Null);
+                log.push(QueryRecord { arm: name.clone(), repetition: rep.index, round: round + 1, query });
+                next = strategy.follow_up(&ctx, &q, &given.answer);
+                answered.push((q, given));
+            }
+        }
+        for (q, g) in answered {
+            training.push(q, g.answer, g.teacher_seconds);
+        }
+    }
+    Ok(ArmResult { rows, queries: log, training, answers: records })
+}

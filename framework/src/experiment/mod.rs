@@ -1,0 +1,449 @@
+//! The experiment loop and its designs (`sequential`, `subsets`, `augment`).
+//!
+//! For every repetition: generate the world, build its oracle and evaluator
+//! (the validation set is shared by all arms of the repetition), answer the
+//! shared seed set; then, per arm (in parallel): fit → evaluate → select →
+//! ask the oracle → add the answers → repeat for `rounds`.
+//!
+//! The pieces, one file each: `runner` (repetitions and the waves of arms,
+//! plugins from a `Parts`: the registry here, plain values in the tests),
+//! `arm` (the arm loop), `design` (one trait, one file per design), `store`
+//! (checkpoint units behind `get_or_compute`), `observe` (progress bar, maps,
+//! training-set files, the query log and `answers.jsonl`, called at fixed moments),
+//! `interim` (`report --interim`) and `schedule` (the subsets design's job
+//! order). This file holds the entry points and the registry's side.
+//!
+//! Randomness: repetition `r` has seed `derive_seed(seed, "repetition", r)`;
+//! every draw below comes from a stream of it named after its purpose and,
+//! for arm-specific draws, the arm's name (`arm/<name>/select`, round). So a
+//! run is bit-identical on any number of threads, and adding an arm does not
+//! change the numbers of the others.
+
+mod arm;
+mod design;
+mod interim;
+mod observe;
+mod runner;
+mod schedule;
+mod store;
+
+use crate::answers::{self, Asking};
+use crate::config::{CompareMetrics, DesignConfig, ExperimentConfig, PluginSpec, SeedSetConfig};
+use crate::domain::Domain;
+use crate::error::{ConfigError, DataError, Error, PluginError};
+use crate::evaluator::Evaluator;
+use crate::learner::Learner;
+use crate::metrics::{Measurement, MetricInfo};
+use crate::nav::Navigation;
+use crate::oracle::{Asked, Oracle, Part};
+use crate::output::{DirOptions, PartialRun, RunDir};
+use crate::query::QueryStrategy;
+use crate::registry::Registry;
+use crate::report::{self, RunMeta};
+use crate::rng::stream;
+use crate::skill::Skill;
+use design::design_of;
+use interim::interim_domain;
+use observe::{AnswerLog, Maps, Observers, Progress, QueryLog, TrainingSets};
+use runner::{BuiltWorld, Parts, Runner};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// How to run (from the command line, not the config).
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// The run folder to create.
+    pub out: PathBuf,
+    /// Replace an existing run folder (or discard an interrupted one).
+    pub force: bool,
+    /// Continue an interrupted run of the same configuration from the units
+    /// it finished (see [`crate::output`]); the output is the same.
+    pub resume: bool,
+    /// Draw progress bars on stderr.
+    pub progress: bool,
+}
+
+/// What a finished run produced.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The run folder.
+    pub dir: PathBuf,
+    /// The text of `summary.md`.
+    pub summary: String,
+    /// Every measurement (also in `metrics.csv`).
+    pub measurements: Vec<Measurement>,
+    /// Finished units reloaded from an interrupted run (0 for a fresh run).
+    pub resumed: usize,
+}
+
+/// A config with every plugin table resolved (defaults filled in, validated).
+#[derive(Debug, Clone, Serialize)]
+pub struct ResolvedConfig {
+    /// The domain the world belongs to.
+    pub domain: String,
+    /// The config with every plugin table complete.
+    pub config: ExperimentConfig,
+}
+
+/// The domain of a config (from its world kind).
+pub fn domain_of(config: &ExperimentConfig, registry: &Registry) -> Result<&'static str, ConfigError> {
+    let known = registry.all_world_kinds().join(", ");
+    let kind = config.world.kind().ok_or_else(|| ConfigError::MissingKind {
+        key: "world".into(),
+        role: "world".into(),
+        known: known.clone(),
+    })?;
+    registry.domain_of_world(kind).ok_or_else(|| ConfigError::UnknownKind {
+        key: "world".into(),
+        role: "world".into(),
+        kind: kind.into(),
+        known,
+    })
+}
+
+/// Checks a config completely without running it: every plugin is built once.
+pub fn validate(config: &ExperimentConfig, registry: &Registry) -> Result<ResolvedConfig, ConfigError> {
+    match domain_of(config, registry)? {
+        Navigation::NAME => resolve::<Navigation>(config, registry),
+        _ => resolve::<Skill>(config, registry),
+    }
+}
+
+/// Runs an experiment and writes its run folder.
+pub fn run(config: &ExperimentConfig, registry: &Registry, options: &RunOptions) -> Result<RunOutcome, Error> {
+    let threads = config.threads;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Plugin(PluginError::failed("threads", e.to_string())))?;
+    pool.install(|| match domain_of(config, registry)? {
+        Navigation::NAME => run_domain::<Navigation>(config, registry, options),
+        _ => run_domain::<Skill>(config, registry, options),
+    })
+}
+
+fn or_default(spec: &Option<PluginSpec>, kind: &str) -> PluginSpec {
+    spec.clone().unwrap_or_else(|| PluginSpec::of_kind(kind))
+}
+
+fn resolve<D: Domain>(config: &ExperimentConfig, registry: &Registry) -> Result<ResolvedConfig, ConfigError> {
+    let p = D::plugins(registry);
+    let mut c = config.clone();
+    c.world = p.worlds.resolve(&config.world, "world")?;
+    p.worlds.build(&c.world, registry, "world")?;
+    let oracle = p.oracles.resolve(&or_default(&config.oracle, p.defaults.oracle), "oracle")?;
+    p.oracles.build(&oracle, registry, "oracle")?;
+    c.oracle = Some(oracle);
+    let learner = p.learners.resolve(&or_default(&config.learner, p.defaults.learner), "learner")?;
+    p.learners.build(&learner, registry, "learner")?;
+    c.learner = Some(learner);
+    let eval = p.evaluators.resolve(&or_default(&config.evaluation, p.defaults.evaluator), "evaluation")?;
+    p.evaluators.build(&eval, registry, "evaluation")?;
+    c.evaluation = Some(eval);
+    if D::NAME == Navigation::NAME {
+        let planner = registry.planners.resolve(&or_default(&config.planner, "dijkstra"), "planner")?;
+        registry.planners.build(&planner, registry, "planner")?;
+        c.planner = Some(planner);
+    } else if config.planner.is_some() {
+        return Err(ConfigError::Schema {
+            key: "planner".into(),
+            message: format!("the {} domain has no planner", D::NAME),
+        });
+    }
+    D::tools(&c, registry)?;
+    let resolve_seed = |s: &SeedSetConfig, key: &str| -> Result<SeedSetConfig, ConfigError> {
+        let k = format!("{key}.strategy");
+        let strategy = p.strategies.resolve(&s.strategy, &k)?;
+        p.strategies.build(&strategy, registry, &k)?;
+        Ok(SeedSetConfig { size: s.size, strategy })
+    };
+    c.seed_set = resolve_seed(&config.seed_set, "seed_set")?;
+    let mut shared_seed_size = c.seed_set.size;
+    let mut shared_seed_key = "seed_set.size".to_string();
+    if let DesignConfig::Augment(d) = &mut c.design {
+        d.pool_strategy = p.strategies.resolve(&d.pool_strategy, "design.pool_strategy")?;
+        p.strategies.build(&d.pool_strategy, registry, "design.pool_strategy")?;
+        if c.seed_set.size > 0 {
+            return Err(ConfigError::Schema {
+                key: "seed_set".into(),
+                message:
+                    "the augment design starts every repetition from design.base_size pool examples; remove [seed_set]"
+                        .into(),
+            });
+        }
+        shared_seed_size = d.base_size;
+        shared_seed_key = "design.base_size".into();
+    }
+    for (i, arm) in c.arms.iter_mut().enumerate() {
+        let key = format!("arms[{i}]");
+        arm.strategy = p.strategies.resolve(&arm.strategy, &format!("{key}.strategy"))?;
+        let strategy = p.strategies.build(&arm.strategy, registry, &format!("{key}.strategy"))?;
+        let need = strategy.min_training_set();
+        let (have, seed_key) = match (&arm.seed_set, &arm.seed_from) {
+            // a saved or another arm's set: its size is known only when running
+            (_, Some(f)) if f.count == 0 => (need, String::new()),
+            (_, Some(f)) => (f.count, format!("{key}.seed_from.count")),
+            (Some(s), None) => (s.size, format!("{key}.seed_set.size")),
+            (None, None) => (shared_seed_size, shared_seed_key.clone()),
+        };
+        if have < need {
+            return Err(ConfigError::InvalidValue {
+                key: seed_key,
+                value: have.to_string(),
+                allowed: format!(
+                    "at least {need}: arm \"{}\" uses strategy {}, which needs a training set to start from",
+                    arm.name,
+                    strategy.name()
+                ),
+            });
+        }
+        if let Some(l) = &arm.learner {
+            let l = p.learners.resolve(l, &format!("{key}.learner"))?;
+            p.learners.build(&l, registry, &format!("{key}.learner"))?;
+            arm.learner = Some(l);
+        }
+        if let Some(s) = &arm.seed_set {
+            arm.seed_set = Some(resolve_seed(s, &format!("{key}.seed_set"))?);
+        }
+    }
+    Ok(ResolvedConfig { domain: D::NAME.into(), config: c })
+}
+
+/// The plugins of a resolved config, built from the registry.
+struct Plugins<'a, D: Domain> {
+    cfg: &'a ExperimentConfig,
+    registry: &'a Registry,
+    tools: D::Tools,
+}
+
+impl<D: Domain> Parts<D> for Plugins<'_, D> {
+    fn world(&self, world_seed: u64, rep: usize) -> Result<BuiltWorld<D>, Error> {
+        let (cfg, registry) = (self.cfg, self.registry);
+        let p = D::plugins(registry);
+        let world = p.worlds.build(&cfg.world, registry, "world")?;
+        let oracle_factory =
+            p.oracles.build(cfg.oracle.as_ref().unwrap_or(&PluginSpec::default()), registry, "oracle")?;
+        let eval_factory =
+            p.evaluators.build(cfg.evaluation.as_ref().unwrap_or(&PluginSpec::default()), registry, "evaluation")?;
+        let scene = world.generate(&self.tools, &mut stream(world_seed, "world", 0))?;
+        let oracle: Arc<dyn Oracle<D>> = Arc::from(oracle_factory.make(&scene)?);
+        let at = Asked { repetition: rep, part: Part::Validation, arm: None, round: 0, index: 0 };
+        let asking = Asking::new(oracle.as_ref(), at, cfg.output.answers || oracle.external());
+        let evaluator: Arc<dyn Evaluator<D>> =
+            Arc::from(eval_factory.make(&scene, &asking, &mut stream(world_seed, "evaluation", 0))?);
+        let validation = asking.into_records();
+        Ok(BuiltWorld { scene, oracle, evaluator, validation })
+    }
+    fn learner(&self, arm: Option<usize>) -> Result<Box<dyn Learner<D>>, Error> {
+        let (spec, key) = match arm {
+            Some(i) if self.cfg.arms[i].learner.is_some() => {
+                (self.cfg.arms[i].learner.clone().unwrap_or_default(), format!("arms[{i}].learner"))
+            }
+            _ => (self.cfg.learner.clone().unwrap_or_default(), "learner".to_string()),
+        };
+        Ok(D::plugins(self.registry).learners.build(&spec, self.registry, &key)?)
+    }
+    fn strategy(&self, spec: &PluginSpec, key: &str) -> Result<Box<dyn QueryStrategy<D>>, Error> {
+        Ok(D::plugins(self.registry).strategies.build(spec, self.registry, key)?)
+    }
+}
+
+fn run_domain<D: Domain>(
+    config: &ExperimentConfig,
+    registry: &Registry,
+    options: &RunOptions,
+) -> Result<RunOutcome, Error> {
+    let resolved = resolve::<D>(config, registry)?;
+    let cfg = &resolved.config;
+    let fingerprint = fingerprint(&resolved)?;
+    let dir = RunDir::create(
+        &options.out,
+        &DirOptions { force: options.force, resume: options.resume, fingerprint: &fingerprint },
+    )?;
+    let parts = Plugins::<D> { cfg, registry, tools: D::tools(cfg, registry)? };
+    let design = design_of::<D>(&cfg.design);
+    let progress = Progress::new(options.progress, design.steps(cfg) * cfg.repetitions as u64, cfg);
+    let (log, answer_log) = (QueryLog::default(), AnswerLog::new(cfg));
+    let (maps, training_sets) = (Maps { dir: &dir, cfg }, TrainingSets { dir: &dir, cfg });
+    let observer = Observers(vec![&progress, &maps, &training_sets, &log, &answer_log]);
+    let runner = Runner { cfg, design: design.as_ref(), parts: &parts, store: &dir, observer: &observer };
+    let ran = runner.run()?;
+    progress.finish();
+
+    let mut meta = run_meta::<D>(cfg, cfg.description.clone(), ran.metrics, ran.tables)?;
+    meta.counters = Some(report::check::counter_names(&meta, &ran.rows));
+    write_manifest::<D>(&dir, cfg, registry, &meta)?;
+    dir.write("metrics.csv", &crate::metrics::write_csv(&ran.rows)?)?;
+    dir.write("queries.json", log.json()?.as_bytes())?;
+    if let Some(jsonl) = answer_log.jsonl() {
+        dir.write(answers::FILE, &jsonl)?;
+    }
+    let summary = report::write_report(&dir, &meta, &ran.rows, cfg.output.plots)?;
+    let resumed = dir.resumed();
+    let out = dir.commit()?;
+    Ok(RunOutcome { dir: out, summary, measurements: ran.rows, resumed })
+}
+
+/// The report's view of a run of `cfg`.
+fn run_meta<D: Domain>(
+    cfg: &ExperimentConfig,
+    description: String,
+    metrics: Vec<MetricInfo>,
+    tables: Vec<report::table::ResultTable>,
+) -> Result<RunMeta, ConfigError> {
+    let compare = Some(compared_metrics(cfg, &metrics)?);
+    let design = design_of::<D>(&cfg.design);
+    Ok(RunMeta {
+        name: cfg.name.clone(),
+        description,
+        domain: D::NAME.into(),
+        arms: cfg.arms.iter().map(|a| a.name.clone()).collect(),
+        metrics,
+        repetitions: design.reported_repetitions(cfg),
+        tables,
+        compare,
+        design: design.name().into(),
+        counters: None,
+    })
+}
+
+/// `output.compare` resolved against the evaluator's `metrics`.
+fn compared_metrics(cfg: &ExperimentConfig, metrics: &[MetricInfo]) -> Result<Vec<String>, ConfigError> {
+    let names: Vec<String> = metrics.iter().map(|m| m.name.clone()).collect();
+    cfg.output.compare.resolve(&names).map_err(|message| ConfigError::Schema { key: "output.compare".into(), message })
+}
+
+fn write_manifest<D: Domain>(
+    dir: &RunDir,
+    cfg: &ExperimentConfig,
+    registry: &Registry,
+    meta: &RunMeta,
+) -> Result<(), Error> {
+    let manifest = Manifest {
+        alfd_version: env!("CARGO_PKG_VERSION").into(),
+        domain: D::NAME.into(),
+        seed: cfg.seed,
+        config: cfg,
+        plugins: PluginList::of(registry),
+        report: meta,
+    };
+    let json = serde_json::to_string_pretty(&manifest)
+        .map_err(|e| Error::Render { name: "manifest.json".into(), message: e.to_string() })?;
+    dir.write("manifest.json", json.as_bytes())
+}
+
+/// Where and how to write an interim report (from the command line).
+#[derive(Debug, Clone)]
+pub struct InterimOptions {
+    /// The folder to write it to.
+    pub out: PathBuf,
+    /// Replace an existing `out`.
+    pub force: bool,
+    /// Metrics to test instead of the recorded config's `output.compare`.
+    pub compare: Option<CompareMetrics>,
+}
+
+/// What an interim report found.
+#[derive(Debug, Clone)]
+pub struct InterimOutcome {
+    /// The folder the interim report was written to.
+    pub dir: PathBuf,
+    /// The text of its `summary.md`.
+    pub summary: String,
+    /// Units the unfinished run has finished.
+    pub finished: usize,
+    /// The process still writing the run, if one is.
+    pub writer: Option<u32>,
+}
+
+/// An interim report of the unfinished run of `target` (interrupted, or still
+/// running in another process): `metrics.csv`, `summary.md`, the plots and a
+/// manifest, written to `options.out` from the units the run
+/// has finished so far. Its config is the one recorded in the partial folder.
+/// Nothing of the run itself is touched, and the numbers are the ones the
+/// finished run will report for the same units.
+///
+/// Included: every finished arm (its rounds, in the `sequential` and
+/// `augment` designs) and, in the `subsets` design, every size whose draws
+/// are finished for every arm of the repetition (so that the paired tests
+/// compare the same draws). The summary's first lines say what is missing.
+pub fn interim_report(target: &Path, options: &InterimOptions, registry: &Registry) -> Result<InterimOutcome, Error> {
+    let partial = PartialRun::open(target)?;
+    let fingerprint = partial.fingerprint()?;
+    let bad =
+        |m: String| Error::Data(DataError::Read { file: partial.path().join(".checkpoint/fingerprint"), message: m });
+    if fingerprint.lines().filter(|l| l.starts_with("alfd ")).count() > 1 {
+        // a suite records every member's configuration
+        return Err(Error::Config(ConfigError::Usage(format!(
+            "{} is a suite; report on its unfinished member with `alfd report {}/MEMBER --interim` \
+             (finished members are complete run folders in {0})",
+            target.display(),
+            partial.path().display()
+        ))));
+    }
+    let (version, json) = fingerprint.split_once('\n').ok_or_else(|| bad("no version line".into()))?;
+    let ours = format!("alfd {}", env!("CARGO_PKG_VERSION"));
+    if version != ours {
+        return Err(bad(format!("the run was started by {version}; this is {ours}")));
+    }
+    let config: ExperimentConfig = serde_json::from_str(json).map_err(|e| bad(e.to_string()))?;
+    match domain_of(&config, registry)? {
+        Navigation::NAME => interim_domain::<Navigation>(&config, registry, &partial, &fingerprint, target, options),
+        _ => interim_domain::<Skill>(&config, registry, &partial, &fingerprint, target, options),
+    }
+}
+
+/// What a run's output is a function of: the alfd version and the resolved
+/// configuration, less the thread count (the output does not depend on it).
+pub fn fingerprint(resolved: &ResolvedConfig) -> Result<String, Error> {
+    let mut config = resolved.config.clone();
+    config.threads = 0;
+    let json = serde_json::to_string_pretty(&config)
+        .map_err(|e| Error::Render { name: "config fingerprint".into(), message: e.to_string() })?;
+    Ok(format!("alfd {}\n{json}\n", env!("CARGO_PKG_VERSION")))
+}
+
+/// Names of every registered plugin, by role, for the manifest.
+#[derive(Debug, Clone, Serialize)]
+pub struct PluginList {
+    /// `role → kinds`, navigation roles prefixed `navigation.`, skill ones `skill.`.
+    pub roles: Vec<(String, Vec<String>)>,
+}
+
+impl PluginList {
+    /// The list of `registry`.
+    pub fn of(registry: &Registry) -> Self {
+        fn kinds<T: ?Sized + 'static>(t: &crate::registry::PluginTable<T>) -> Vec<String> {
+            t.kinds().into_iter().map(String::from).collect()
+        }
+        let n = &registry.navigation;
+        let s = &registry.skill;
+        Self {
+            roles: vec![
+                ("navigation.world".into(), kinds(&n.worlds)),
+                ("navigation.oracle".into(), kinds(&n.oracles)),
+                ("navigation.learner".into(), kinds(&n.learners)),
+                ("navigation.strategy".into(), kinds(&n.strategies)),
+                ("navigation.evaluator".into(), kinds(&n.evaluators)),
+                ("skill.world".into(), kinds(&s.worlds)),
+                ("skill.oracle".into(), kinds(&s.oracles)),
+                ("skill.learner".into(), kinds(&s.learners)),
+                ("skill.strategy".into(), kinds(&s.strategies)),
+                ("skill.evaluator".into(), kinds(&s.evaluators)),
+                ("planner".into(), kinds(&registry.planners)),
+                ("density".into(), kinds(&registry.densities)),
+            ],
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct Manifest<'a> {
+    alfd_version: String,
+    domain: String,
+    seed: u64,
+    config: &'a ExperimentConfig,
+    plugins: PluginList,
+    report: &'a RunMeta,
+}

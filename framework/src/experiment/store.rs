@@ -1,0 +1,161 @@
+//! Checkpoints: every unit of work (one arm of a repetition, one subset
+//! draw) sits behind a [`UnitStore`]. The loop asks `get_or_compute(key, ..)`
+//! and never knows whether the unit came from an interrupted run's folder,
+//! from memory (tests) or was computed now; a unit that does not decode
+//! (never written by this version) is simply computed again.
+
+use super::arm::{Answered, ArmResult, QueryRecord, SavedExample};
+use crate::answers::AnswerRecord;
+use crate::domain::Domain;
+use crate::error::{ConfigError, Error};
+use crate::metrics::Measurement;
+use crate::output::{PartialRun, RunDir};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// Where finished units are kept, by key (`rep0/arm/novelty`).
+pub(crate) trait UnitStore: Sync {
+    /// The bytes of unit `key`, if it is finished.
+    fn load(&self, key: &str) -> Option<Vec<u8>>;
+    /// Keeps the finished unit `key`.
+    fn save(&self, key: &str, bytes: &[u8]) -> Result<(), Error>;
+}
+
+impl dyn UnitStore + '_ {
+    /// The finished unit `key`, if there is one that decodes.
+    pub(crate) fn get<T: DeserializeOwned>(&self, key: &str) -> Option<T> {
+        serde_json::from_slice(&self.load(key)?).ok()
+    }
+
+    /// The finished unit `key`, or `compute()` saved under `key`.
+    pub(crate) fn get_or_compute<T: Serialize + DeserializeOwned>(
+        &self,
+        key: &str,
+        compute: impl FnOnce() -> Result<T, Error>,
+    ) -> Result<T, Error> {
+        if let Some(done) = self.get(key) {
+            return Ok(done);
+        }
+        let value = compute()?;
+        let json = serde_json::to_vec(&value)
+            .map_err(|e| Error::Render { name: format!("checkpoint unit {key}"), message: e.to_string() })?;
+        self.save(key, &json)?;
+        Ok(value)
+    }
+}
+
+/// The checkpoint units of a run folder (`.checkpoint/units/`).
+impl UnitStore for RunDir {
+    fn load(&self, key: &str) -> Option<Vec<u8>> {
+        self.unit(key)
+    }
+    fn save(&self, key: &str, bytes: &[u8]) -> Result<(), Error> {
+        self.save_unit(key, bytes)
+    }
+}
+
+/// The units an unfinished run has finished, read-only (interim reports).
+impl UnitStore for PartialRun {
+    fn load(&self, key: &str) -> Option<Vec<u8>> {
+        self.unit(key)
+    }
+    fn save(&self, key: &str, _bytes: &[u8]) -> Result<(), Error> {
+        Err(Error::Config(ConfigError::Usage(format!(
+            "{}: an interim report writes no unit ({key})",
+            self.path().display()
+        ))))
+    }
+}
+
+/// Checkpoint key of one arm of repetition `rep`.
+pub(crate) fn arm_key(rep: usize, arm: &str) -> String {
+    format!("rep{rep}/arm/{arm}")
+}
+
+/// Checkpoint key of subset draw `r` of size `n` of an arm's set.
+pub(crate) fn subset_key(rep: usize, arm: &str, n: usize, r: usize) -> String {
+    format!("rep{rep}/subsets/{arm}/n{n}-r{r}")
+}
+
+/// A measurement as saved in a checkpoint unit, its value as bits so that
+/// every value (NaN and infinities included) comes back exactly.
+#[derive(Serialize, Deserialize)]
+struct SavedRow {
+    arm: String,
+    repetition: usize,
+    round: usize,
+    examples: usize,
+    metric: String,
+    bits: u64,
+}
+
+fn saved_rows(rows: &[Measurement]) -> Vec<SavedRow> {
+    rows.iter()
+        .map(|m| SavedRow {
+            arm: m.arm.clone(),
+            repetition: m.repetition,
+            round: m.round,
+            examples: m.examples,
+            metric: m.metric.clone(),
+            bits: m.value.to_bits(),
+        })
+        .collect()
+}
+
+fn loaded_rows(rows: Vec<SavedRow>) -> Vec<Measurement> {
+    rows.into_iter()
+        .map(|r| Measurement {
+            arm: r.arm,
+            repetition: r.repetition,
+            round: r.round,
+            examples: r.examples,
+            metric: r.metric,
+            value: f64::from_bits(r.bits),
+        })
+        .collect()
+}
+
+/// Measurements as one unit (a subset draw's rows).
+pub(crate) struct Rows(pub Vec<Measurement>);
+
+impl Serialize for Rows {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        saved_rows(&self.0).serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Rows {
+    fn deserialize<De: Deserializer<'de>>(d: De) -> Result<Self, De::Error> {
+        Ok(Rows(loaded_rows(Vec::deserialize(d)?)))
+    }
+}
+
+/// One finished arm as a unit: its rows, its queries, its training set and
+/// its answer records (empty unless recording; a unit saved before that
+/// field existed does not decode and is computed again).
+#[derive(Serialize, Deserialize)]
+struct SavedArm<L, E, R> {
+    rows: Vec<SavedRow>,
+    queries: L,
+    training: Vec<E>,
+    answers: R,
+}
+
+impl<D: Domain> Serialize for ArmResult<D> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let (rows, queries, answers) = (saved_rows(&self.rows), &self.queries, &self.answers);
+        SavedArm { rows, queries, training: self.training.saved(), answers }.serialize(s)
+    }
+}
+
+impl<'de, D: Domain> Deserialize<'de> for ArmResult<D> {
+    fn deserialize<De: Deserializer<'de>>(d: De) -> Result<Self, De::Error> {
+        let saved = SavedArm::<Vec<QueryRecord>, SavedExample<D::Query, D::Answer>, Vec<AnswerRecord>>::deserialize(d)?;
+        Ok(ArmResult {
+            rows: loaded_rows(saved.rows),
+            queries: saved.queries,
+            training: Answered::from_saved(saved.training),
+            answers: saved.answers,
+        })
+    }
+}
