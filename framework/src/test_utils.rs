@@ -1,6 +1,6 @@
 //! Small, fully known pieces for tests and doc examples: a two-terrain
 //! world, a plain reference Dijkstra, an oracle that demonstrates optimal
-//! paths under a given cost, a constant learner and a scripted strategy.
+//! paths under a given cost and a constant learner.
 //!
 //! ```
 //! use alfd_framework::test_utils::*;
@@ -20,7 +20,6 @@ use crate::learner::Learner;
 use crate::nav::{ClassMap, Demonstration, NavModel, NavTruth, NavView, Navigation, PathQuery};
 use crate::oracle::Oracle;
 use crate::planner::{DistanceField, NEIGHBOURS, NO_PRED, Plan, Planner};
-use crate::query::{QueryContext, QueryStrategy};
 use crate::rng::StreamRng;
 use crate::world::Scene;
 use std::cmp::Reverse;
@@ -187,28 +186,6 @@ impl Learner<Navigation> for ConstantLearner {
         let encountered =
             data.demos.iter().flat_map(|d| d.path.iter().map(|&c| view.shape().index(c) as u32)).collect();
         Ok(NavModel { initial: Arc::clone(&cost), cost, encountered: Arc::new(encountered), diagnostics: Vec::new() })
-    }
-}
-
-/// Returns the scripted queries, `budget` at a time, then nothing.
-#[derive(Debug, Clone, Default)]
-pub struct ScriptedStrategy {
-    /// Queries still to hand out.
-    pub queue: Vec<PathQuery>,
-}
-
-impl QueryStrategy<Navigation> for ScriptedStrategy {
-    fn name(&self) -> &'static str {
-        "scripted"
-    }
-    fn select(
-        &mut self,
-        _ctx: &QueryContext<'_, Navigation>,
-        budget: usize,
-        _rng: &mut StreamRng,
-    ) -> Result<Vec<PathQuery>, PluginError> {
-        let n = budget.min(self.queue.len());
-        Ok(self.queue.drain(..n).collect())
     }
 }
 

@@ -26,6 +26,8 @@ mod observe;
 mod runner;
 mod schedule;
 mod store;
+#[cfg(test)]
+mod tests;
 
 use crate::answers::{self, Asking};
 use crate::config::{CompareMetrics, DesignConfig, ExperimentConfig, PluginSpec, SeedSetConfig};

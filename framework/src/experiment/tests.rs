@@ -1,0 +1,417 @@
+//! The loop run in memory (no TOML, no registry, no folder) on a toy domain:
+//! find a threshold on [0, 1) from points labelled above or below it, with
+//! scripted strategies, a counting learner and a counting teacher.
+
+use super::design::design_of;
+use super::observe::{Moment, Observer, Observers, QueryLog, Round};
+use super::runner::{BuiltWorld, Parts, Ran, Runner};
+use super::store::{MemoryStore, UnitStore};
+use crate::config::{
+    ArmConfig, AugmentDesign, DesignConfig, ExperimentConfig, PluginSpec, SeedFrom, SeedSetConfig, SubsetsDesign,
+};
+use crate::domain::{Answer, Dataset, Domain, Effort};
+use crate::error::{ConfigError, Error, PluginError};
+use crate::evaluator::Evaluator;
+use crate::learner::Learner;
+use crate::metrics::{Measurement, MetricInfo, MetricValue};
+use crate::oracle::Oracle;
+use crate::query::{QueryContext, QueryStrategy};
+use crate::registry::{DomainPlugins, Registry};
+use crate::rng::{StreamRng, stream};
+use crate::world::Scene;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
+use std::sync::{Arc, Mutex};
+
+/// Queries are points, answers say whether the point is above the hidden threshold.
+struct Toy;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Label {
+    x: f64,
+    above: bool,
+}
+
+impl Answer for Label {
+    fn effort(&self) -> Effort {
+        Effort(vec![("labels", 1.0)])
+    }
+}
+
+#[derive(Debug, Clone, Default)]
+struct Labels(Vec<Label>);
+
+impl Dataset<Toy> for Labels {
+    fn push(&mut self, _query: f64, answer: Label) {
+        self.0.push(answer);
+    }
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn select(&self, indices: &[usize]) -> Self {
+        Labels(indices.iter().map(|&i| self.0[i].clone()).collect())
+    }
+}
+
+impl Domain for Toy {
+    const NAME: &'static str = "toy";
+    type Tools = ();
+    type View = ();
+    type Truth = f64;
+    type Reference = ();
+    type Query = f64;
+    type Answer = Label;
+    type Dataset = Labels;
+    /// The estimated threshold.
+    type Model = f64;
+
+    fn plugins(_: &Registry) -> &DomainPlugins<Self> {
+        unreachable!("the toy domain runs without a registry")
+    }
+    fn plugins_mut(_: &mut Registry) -> &mut DomainPlugins<Self> {
+        unreachable!("the toy domain runs without a registry")
+    }
+    fn tools(_: &ExperimentConfig, _: &Registry) -> Result<(), ConfigError> {
+        Ok(())
+    }
+}
+
+/// The midpoint between the highest point below and the lowest above.
+struct Midpoint(Arc<AtomicUsize>);
+
+impl Learner<Toy> for Midpoint {
+    fn name(&self) -> &'static str {
+        "midpoint"
+    }
+    fn fit(&self, _: &(), data: &Labels, _: &mut StreamRng) -> Result<f64, PluginError> {
+        self.0.fetch_add(1, SeqCst);
+        let below = data.0.iter().filter(|l| !l.above).map(|l| l.x).fold(0.0, f64::max);
+        let above = data.0.iter().filter(|l| l.above).map(|l| l.x).fold(1.0, f64::min);
+        Ok((below + above) / 2.0)
+    }
+}
+
+struct Teacher {
+    threshold: f64,
+    answers: Arc<AtomicUsize>,
+}
+
+impl Oracle<Toy> for Teacher {
+    fn name(&self) -> &'static str {
+        "teacher"
+    }
+    fn answer(&self, &x: &f64, _: &mut StreamRng) -> Result<Label, PluginError> {
+        self.answers.fetch_add(1, SeqCst);
+        Ok(Label { x, above: x >= self.threshold })
+    }
+}
+
+/// The distance of the estimate to the threshold.
+struct Distance(f64);
+
+impl Evaluator<Toy> for Distance {
+    fn metrics(&self) -> Vec<MetricInfo> {
+        vec![MetricInfo::new("error", "distance to the threshold", false)]
+    }
+    fn evaluate(&self, model: &f64, _: &Labels) -> Result<Vec<MetricValue>, PluginError> {
+        Ok(vec![MetricValue::new("error", (model - self.0).abs())])
+    }
+}
+
+/// Hands out its batches in turn, then nothing; a query listed in
+/// `follow` is followed by the query it maps to.
+#[derive(Clone, Default)]
+struct Scripted {
+    batches: Vec<Vec<f64>>,
+    follow: Vec<(f64, f64)>,
+    /// The pool each selection was offered, shared with the test.
+    pools: Arc<Mutex<Vec<Vec<f64>>>>,
+}
+
+impl QueryStrategy<Toy> for Scripted {
+    fn name(&self) -> &'static str {
+        "scripted"
+    }
+    fn select(
+        &mut self,
+        ctx: &QueryContext<'_, Toy>,
+        budget: usize,
+        _: &mut StreamRng,
+    ) -> Result<Vec<f64>, PluginError> {
+        self.pools.lock().unwrap().push(ctx.pool.to_vec());
+        if self.batches.is_empty() {
+            return Ok(Vec::new());
+        }
+        Ok(self.batches.remove(0).into_iter().take(budget).collect())
+    }
+    fn follow_up(&mut self, _: &QueryContext<'_, Toy>, &q: &f64, _: &Label) -> Option<f64> {
+        self.follow.iter().find(|(from, _)| *from == q).map(|&(_, to)| to)
+    }
+}
+
+/// Plugins by config key, and counters of their work.
+#[derive(Default)]
+struct ToyParts {
+    strategies: BTreeMap<String, Scripted>,
+    fits: Arc<AtomicUsize>,
+    answers: Arc<AtomicUsize>,
+    worlds: AtomicUsize,
+}
+
+impl ToyParts {
+    fn with(mut self, key: &str, strategy: Scripted) -> Self {
+        self.strategies.insert(key.into(), strategy);
+        self
+    }
+}
+
+impl Parts<Toy> for ToyParts {
+    fn world(&self, seed: u64, _rep: usize) -> Result<BuiltWorld<Toy>, Error> {
+        self.worlds.fetch_add(1, SeqCst);
+        let threshold = stream(seed, "world", 0).gen_range(0.2..0.8);
+        Ok(BuiltWorld {
+            scene: Scene { view: Arc::new(()), truth: Arc::new(threshold) },
+            oracle: Arc::new(Teacher { threshold, answers: Arc::clone(&self.answers) }),
+            evaluator: Arc::new(Distance(threshold)),
+            validation: Vec::new(),
+        })
+    }
+    fn learner(&self, _arm: Option<usize>) -> Result<Box<dyn Learner<Toy>>, Error> {
+        Ok(Box::new(Midpoint(Arc::clone(&self.fits))))
+    }
+    fn strategy(&self, _spec: &PluginSpec, key: &str) -> Result<Box<dyn QueryStrategy<Toy>>, Error> {
+        let s = self.strategies.get(key).ok_or_else(|| PluginError::failed("toy", format!("no strategy at {key}")))?;
+        Ok(Box::new(s.clone()))
+    }
+}
+
+fn scripted(batches: &[&[f64]]) -> Scripted {
+    Scripted { batches: batches.iter().map(|b| b.to_vec()).collect(), ..Scripted::default() }
+}
+
+fn arm(name: &str, rounds: usize, batch: usize) -> ArmConfig {
+    ArmConfig { name: name.into(), rounds, batch, ..ArmConfig::default() }
+}
+
+fn config(arms: Vec<ArmConfig>, seed_set: usize) -> ExperimentConfig {
+    let seed_set = SeedSetConfig { size: seed_set, ..SeedSetConfig::default() };
+    ExperimentConfig { seed: 7, repetitions: 2, seed_set, arms, ..ExperimentConfig::default() }
+}
+
+fn run(cfg: &ExperimentConfig, parts: &ToyParts, store: &dyn UnitStore, observer: &dyn Observer<Toy>) -> Ran {
+    let design = design_of::<Toy>(&cfg.design);
+    Runner { cfg, design: design.as_ref(), parts, store, observer }.run().unwrap()
+}
+
+/// `metric`'s values of arm `arm`, repetition `rep`, by round.
+fn values(rows: &[Measurement], arm: &str, rep: usize, metric: &str) -> Vec<f64> {
+    rows.iter().filter(|m| m.arm == arm && m.repetition == rep && m.metric == metric).map(|m| m.value).collect()
+}
+
+/// `(round, query)` of every logged query of `arm` in repetition `rep`.
+fn logged(log: QueryLog, arm: &str, rep: usize) -> Vec<(u64, f64)> {
+    let all: Vec<serde_json::Value> = serde_json::from_str(&log.json().unwrap()).unwrap();
+    all.iter()
+        .filter(|q| q["arm"] == arm && q["repetition"] == rep)
+        .map(|q| (q["round"].as_u64().unwrap(), q["query"].as_f64().unwrap()))
+        .collect()
+}
+
+#[test]
+fn seed_set_and_rounds_give_the_expected_queries_and_rows() {
+    let parts = ToyParts::default()
+        .with("seed_set.strategy", scripted(&[&[0.05, 0.95, 0.5]]))
+        .with("arms[0].strategy", scripted(&[&[0.1, 0.9], &[0.3, 0.7], &[0.4, 0.6]]));
+    let cfg = config(vec![arm("a", 3, 2)], 2);
+    let log = QueryLog::default();
+    let ran = run(&cfg, &parts, &MemoryStore::default(), &log);
+    // per round: the metric, the labels and the queries so far
+    assert_eq!(ran.rows.len(), 2 * 4 * 3);
+    for rep in 0..2 {
+        assert_eq!(values(&ran.rows, "a", rep, "queries"), [2.0, 4.0, 6.0, 8.0]);
+        assert_eq!(values(&ran.rows, "a", rep, "labels"), [2.0, 4.0, 6.0, 8.0]);
+        let examples: Vec<usize> =
+            ran.rows.iter().filter(|m| m.repetition == rep && m.metric == "error").map(|m| m.examples).collect();
+        assert_eq!(examples, [2, 4, 6, 8]);
+    }
+    // seed-set queries are not logged; the rounds' are, by round
+    let want = [(1, 0.1), (1, 0.9), (2, 0.3), (2, 0.7), (3, 0.4), (3, 0.6)];
+    assert_eq!(logged(log, "a", 1), want);
+    // per repetition: the prior for the seed set, then one fit per round
+    assert_eq!(parts.fits.load(SeqCst), 2 * (1 + 4));
+    assert_eq!(parts.answers.load(SeqCst), 2 * 8);
+    assert_eq!(ran.metrics[0].name, "error");
+}
+
+#[test]
+fn follow_up_queries_are_asked_and_counted() {
+    let mut s = scripted(&[&[0.1], &[0.2]]);
+    s.follow = vec![(0.1, 0.15), (0.15, 0.12)];
+    let parts = ToyParts::default().with("arms[0].strategy", s);
+    let log = QueryLog::default();
+    let ran = run(&config(vec![arm("a", 2, 1)], 0), &parts, &MemoryStore::default(), &log);
+    assert_eq!(values(&ran.rows, "a", 0, "queries"), [0.0, 3.0, 4.0]);
+    assert_eq!(logged(log, "a", 0), [(1, 0.1), (1, 0.15), (1, 0.12), (2, 0.2)]);
+}
+
+#[test]
+fn a_strategy_with_nothing_to_ask_stops_its_arm() {
+    let parts = ToyParts::default().with("arms[0].strategy", scripted(&[&[0.5]]));
+    let ran = run(&config(vec![arm("a", 5, 1)], 0), &parts, &MemoryStore::default(), &Observers(Vec::new()));
+    assert_eq!(values(&ran.rows, "a", 0, "queries"), [0.0, 1.0], "rounds 0 and 1, then nothing to ask");
+    assert_eq!(parts.fits.load(SeqCst), 2 * 2);
+}
+
+#[test]
+fn the_query_budget_holds_with_follow_ups() {
+    let mut s = scripted(&[&[0.1, 0.2], &[0.3, 0.4], &[0.5, 0.6]]);
+    s.follow = vec![(0.1, 0.11)];
+    let parts = ToyParts::default().with("arms[0].strategy", s);
+    let log = QueryLog::default();
+    let cfg = config(vec![ArmConfig { max_queries: 2, ..arm("a", 10, 2) }], 0);
+    let ran = run(&cfg, &parts, &MemoryStore::default(), &log);
+    // the follow-up takes the budget's second query: 0.2 is never asked, and
+    // the arm ends at round 1, measured with its 2 queries
+    assert_eq!(values(&ran.rows, "a", 0, "queries"), [0.0, 2.0]);
+    assert_eq!(logged(log, "a", 0), [(1, 0.1), (1, 0.11)]);
+}
+
+#[test]
+fn a_filled_unit_store_is_read_instead_of_fitting_again() {
+    let subsets = DesignConfig::Subsets(SubsetsDesign { sizes: vec![1, 2], subsets: 3 });
+    for design in [DesignConfig::Sequential {}, subsets] {
+        let parts = || {
+            ToyParts::default()
+                .with("arms[0].strategy", scripted(&[&[0.1], &[0.9]]))
+                .with("arms[1].strategy", scripted(&[&[0.4, 0.6]]))
+        };
+        let cfg = ExperimentConfig { design, ..config(vec![arm("a", 2, 1), arm("b", 2, 2)], 0) };
+        let store = MemoryStore::default();
+        let (first, second) = (parts(), parts());
+        let a = run(&cfg, &first, &store, &Observers(Vec::new()));
+        assert!(first.fits.load(SeqCst) > 0);
+        let b = run(&cfg, &second, &store, &Observers(Vec::new()));
+        assert_eq!((second.fits.load(SeqCst), second.answers.load(SeqCst)), (0, 0), "{:?}", cfg.design);
+        assert_eq!(a.rows, b.rows);
+        assert!(!a.rows.is_empty());
+    }
+}
+
+/// Every moment of the loop, as text.
+#[derive(Default)]
+struct Recorder(Mutex<Vec<String>>);
+
+impl Recorder {
+    fn push(&self, event: String) {
+        self.0.lock().unwrap().push(event);
+    }
+    fn count(&self, prefix: &str) -> usize {
+        self.0.lock().unwrap().iter().filter(|e| e.starts_with(prefix)).count()
+    }
+}
+
+impl Observer<Toy> for Recorder {
+    fn observe(&self, moment: &Moment<'_, Toy>) -> Result<(), Error> {
+        let at = |what: &str, r: &Round<'_, Toy>| format!("{what} {} {} {}", r.rep, r.arm.name, r.round);
+        match *moment {
+            Moment::World(rep, _) => self.push(format!("world {rep}")),
+            Moment::Fitted(r, _) => self.push(at("fitted", r)),
+            Moment::Selected(r, _) => self.push(at("selected", r)),
+            Moment::Ended(r, _, _) => self.push(format!("{} {}", at("ended", r), r.last)),
+            Moment::Repetition(rep, arms) => self.push(format!("repetition {rep} {}", arms.len())),
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn observers_see_every_round() {
+    let parts = ToyParts::default()
+        .with("arms[0].strategy", scripted(&[&[0.1], &[0.2], &[0.3]]))
+        .with("arms[1].strategy", scripted(&[&[0.5]]));
+    let recorder = Recorder::default();
+    let ran = run(&config(vec![arm("full", 3, 1), arm("stops", 3, 1)], 0), &parts, &MemoryStore::default(), &recorder);
+    for rep in 0..2 {
+        for (name, rounds) in [("full", 4), ("stops", 2)] {
+            for round in 0..rounds {
+                assert_eq!(recorder.count(&format!("fitted {rep} {name} {round}")), 1);
+            }
+            assert_eq!(recorder.count(&format!("fitted {rep} {name} ")), rounds);
+            assert_eq!(values(&ran.rows, name, rep, "error").len(), rounds);
+        }
+        assert_eq!(recorder.count(&format!("selected {rep} full ")), 3, "none at the last round");
+        assert_eq!(recorder.count(&format!("ended {rep} full 3 true")), 1);
+        assert_eq!(recorder.count(&format!("selected {rep} stops ")), 2);
+        assert_eq!(recorder.count(&format!("ended {rep} stops 1 false")), 1, "stopped by its strategy");
+        assert_eq!(recorder.count(&format!("repetition {rep} 2")), 1);
+    }
+    assert_eq!((recorder.count("ended"), recorder.count("world")), (4, 2), "a new world every repetition");
+}
+
+#[test]
+fn thread_count_and_arm_order_of_waves_do_not_change_the_rows() {
+    let parts = || {
+        ToyParts::default()
+            .with("seed_set.strategy", scripted(&[&[0.5]]))
+            .with("arms[0].strategy", scripted(&[&[0.25], &[0.75]]))
+            .with("arms[1].strategy", scripted(&[&[0.1, 0.9], &[0.3]]))
+            .with("arms[2].strategy", scripted(&[&[0.6]]))
+    };
+    // arm "after" starts from arm "first"'s final set, so it runs in a second wave
+    let from = SeedFrom { arm: Some("first".into()), ..SeedFrom::default() };
+    let arms = vec![arm("first", 2, 1), arm("second", 2, 2), ArmConfig { seed_from: Some(from), ..arm("after", 1, 1) }];
+    let cfg = config(arms, 1);
+    let on = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| run(&cfg, &parts(), &MemoryStore::default(), &Observers(Vec::new())).rows)
+    };
+    let one = on(1);
+    assert_eq!(one, on(4));
+    assert_eq!(values(&one, "after", 0, "queries"), [3.0, 4.0], "first's 3 queries, then its own");
+}
+
+#[test]
+fn augment_offers_each_repetition_the_rest_of_one_pool() {
+    let pool = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
+    let strategy = scripted(&[&[]]);
+    let parts =
+        ToyParts::default().with("design.pool_strategy", scripted(&[&pool])).with("arms[0].strategy", strategy.clone());
+    let design = DesignConfig::Augment(AugmentDesign { pool_size: 6, base_size: 2, ..AugmentDesign::default() });
+    let cfg = ExperimentConfig { design, repetitions: 3, ..config(vec![arm("a", 1, 1)], 0) };
+    let ran = run(&cfg, &parts, &MemoryStore::default(), &Observers(Vec::new()));
+    assert_eq!(parts.worlds.load(SeqCst), 1, "one world for every repetition");
+    assert_eq!(parts.answers.load(SeqCst), 6, "the pool is answered once");
+    let offered = strategy.pools.lock().unwrap().clone();
+    assert_eq!(offered.len(), 3);
+    for (rep, rest) in offered.iter().enumerate() {
+        assert_eq!(rest.len(), 4, "the pool less the base");
+        assert_eq!(values(&ran.rows, "a", rep, "queries"), [2.0], "the base; then nothing to ask");
+    }
+    assert!(offered.iter().any(|p| p != &offered[0]), "each repetition draws its own base: {offered:?}");
+}
+
+#[test]
+fn subsets_measure_paired_draws_of_every_size() {
+    let parts = ToyParts::default()
+        .with("seed_set.strategy", scripted(&[&[0.5]]))
+        .with("arms[0].strategy", scripted(&[&[0.25], &[0.75]]))
+        .with("arms[1].strategy", scripted(&[&[0.25], &[0.75]]));
+    let design = DesignConfig::Subsets(SubsetsDesign { sizes: vec![1, 3, 4], subsets: 2 });
+    let cfg = ExperimentConfig { design, ..config(vec![arm("a", 2, 1), arm("b", 2, 1)], 1) };
+    let ran = run(&cfg, &parts, &MemoryStore::default(), &Observers(Vec::new()));
+    for name in ["a", "b"] {
+        let draws =
+            |n: usize| ran.rows.iter().filter(|m| m.arm == name && m.examples == n && m.metric == "error").count();
+        // per repetition: 2 draws of size 1, the whole set of 3 once, none of 4
+        assert_eq!((draws(1), draws(3), draws(4)), (2 * 2, 2, 0));
+    }
+    let of = |name: &str| -> Vec<(usize, usize, f64)> {
+        ran.rows.iter().filter(|m| m.arm == name).map(|m| (m.repetition, m.round, m.value)).collect()
+    };
+    assert_eq!(of("a"), of("b"), "equal sets, the same draws");
+    let reps: std::collections::BTreeSet<usize> = ran.rows.iter().map(|m| m.repetition).collect();
+    assert_eq!(reps.into_iter().collect::<Vec<_>>(), [0, 1, 2, 3], "repetition r, draw d is reported as 2r + d");
+}
