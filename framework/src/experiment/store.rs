@@ -67,22 +67,6 @@ impl UnitStore for PartialRun {
     }
 }
 
-/// Units in memory: for running the loop in tests.
-#[cfg(test)]
-#[derive(Debug, Default)]
-pub(crate) struct MemoryStore(pub std::sync::Mutex<std::collections::BTreeMap<String, Vec<u8>>>);
-
-#[cfg(test)]
-impl UnitStore for MemoryStore {
-    fn load(&self, key: &str) -> Option<Vec<u8>> {
-        self.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner).get(key).cloned()
-    }
-    fn save(&self, key: &str, bytes: &[u8]) -> Result<(), Error> {
-        self.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner).insert(key.into(), bytes.to_vec());
-        Ok(())
-    }
-}
-
 /// Checkpoint key of one arm of repetition `rep`.
 pub(crate) fn arm_key(rep: usize, arm: &str) -> String {
     format!("rep{rep}/arm/{arm}")

@@ -3,9 +3,9 @@
 //! scripted strategies, a counting learner and a counting teacher.
 
 use super::design::design_of;
-use super::observe::{Moment, Observer, Observers, QueryLog, Round};
+use super::observe::{AnswerLog, Moment, Observer, Observers, QueryLog, Round};
 use super::runner::{BuiltWorld, Parts, Ran, Runner};
-use super::store::{MemoryStore, UnitStore};
+use super::store::UnitStore;
 use crate::config::{
     ArmConfig, AugmentDesign, DesignConfig, ExperimentConfig, PluginSpec, SeedFrom, SeedSetConfig, SubsetsDesign,
 };
@@ -14,7 +14,7 @@ use crate::error::{ConfigError, Error, PluginError};
 use crate::evaluator::Evaluator;
 use crate::learner::Learner;
 use crate::metrics::{Measurement, MetricInfo, MetricValue};
-use crate::oracle::Oracle;
+use crate::oracle::{Asked, Given, Oracle};
 use crate::query::{QueryContext, QueryStrategy};
 use crate::registry::{DomainPlugins, Registry};
 use crate::rng::{StreamRng, stream};
@@ -108,6 +108,24 @@ impl Oracle<Toy> for Teacher {
     }
 }
 
+/// A person: an external teacher who takes `x` seconds to label `x`.
+struct Person(Teacher);
+
+impl Oracle<Toy> for Person {
+    fn name(&self) -> &'static str {
+        "person"
+    }
+    fn answer(&self, x: &f64, rng: &mut StreamRng) -> Result<Label, PluginError> {
+        self.0.answer(x, rng)
+    }
+    fn answer_at(&self, _: &Asked, x: &f64, rng: &mut StreamRng) -> Result<Given<Label>, PluginError> {
+        Ok(Given { answer: self.answer(x, rng)?, teacher_seconds: Some(*x) })
+    }
+    fn external(&self) -> bool {
+        true
+    }
+}
+
 /// The distance of the estimate to the threshold.
 struct Distance(f64);
 
@@ -158,6 +176,8 @@ struct ToyParts {
     fits: Arc<AtomicUsize>,
     answers: Arc<AtomicUsize>,
     worlds: AtomicUsize,
+    /// Ask a [`Person`] instead of a simulated teacher.
+    person: bool,
 }
 
 impl ToyParts {
@@ -173,7 +193,10 @@ impl Parts<Toy> for ToyParts {
         let threshold = stream(seed, "world", 0).gen_range(0.2..0.8);
         Ok(BuiltWorld {
             scene: Scene { view: Arc::new(()), truth: Arc::new(threshold) },
-            oracle: Arc::new(Teacher { threshold, answers: Arc::clone(&self.answers) }),
+            oracle: {
+                let teacher = Teacher { threshold, answers: Arc::clone(&self.answers) };
+                if self.person { Arc::new(Person(teacher)) } else { Arc::new(teacher) }
+            },
             evaluator: Arc::new(Distance(threshold)),
             validation: Vec::new(),
         })
@@ -184,6 +207,20 @@ impl Parts<Toy> for ToyParts {
     fn strategy(&self, _spec: &PluginSpec, key: &str) -> Result<Box<dyn QueryStrategy<Toy>>, Error> {
         let s = self.strategies.get(key).ok_or_else(|| PluginError::failed("toy", format!("no strategy at {key}")))?;
         Ok(Box::new(s.clone()))
+    }
+}
+
+/// Units in memory.
+#[derive(Debug, Default)]
+struct MemoryStore(Mutex<BTreeMap<String, Vec<u8>>>);
+
+impl UnitStore for MemoryStore {
+    fn load(&self, key: &str) -> Option<Vec<u8>> {
+        self.0.lock().unwrap().get(key).cloned()
+    }
+    fn save(&self, key: &str, bytes: &[u8]) -> Result<(), Error> {
+        self.0.lock().unwrap().insert(key.into(), bytes.to_vec());
+        Ok(())
     }
 }
 
@@ -414,4 +451,53 @@ fn subsets_measure_paired_draws_of_every_size() {
     assert_eq!(of("a"), of("b"), "equal sets, the same draws");
     let reps: std::collections::BTreeSet<usize> = ran.rows.iter().map(|m| m.repetition).collect();
     assert_eq!(reps.into_iter().collect::<Vec<_>>(), [0, 1, 2, 3], "repetition r, draw d is reported as 2r + d");
+}
+
+#[test]
+fn a_persons_answers_are_recorded_in_order_and_come_back_with_resumed_arms() {
+    let parts = || ToyParts {
+        person: true,
+        ..ToyParts::default()
+            .with("seed_set.strategy", scripted(&[&[0.5]]))
+            .with("arms[0].strategy", scripted(&[&[0.25, 0.75], &[0.3]]))
+            .with("arms[1].seed_set.strategy", scripted(&[&[0.125]]))
+            .with("arms[1].strategy", scripted(&[&[0.625]]))
+    };
+    let own = SeedSetConfig { size: 1, ..SeedSetConfig::default() };
+    let cfg = config(vec![arm("a", 2, 2), ArmConfig { seed_set: Some(own), ..arm("b", 1, 1) }], 1);
+    let store = MemoryStore::default();
+    let recorded = |parts: &ToyParts| {
+        let log = AnswerLog::new(&cfg);
+        let ran = run(&cfg, parts, &store, &log);
+        (ran.rows, String::from_utf8(log.jsonl().expect("a person's answers are always written")).unwrap())
+    };
+    let (first, fresh) = (parts(), parts());
+    let (rows, jsonl) = recorded(&first);
+    let (again, resumed) = recorded(&fresh);
+    assert_eq!(fresh.answers.load(SeqCst), 2, "only the shared seed sets are asked again");
+    assert_eq!(resumed, jsonl, "resumed arms bring their answers back");
+    assert!(again == rows, "the same rows");
+    let lines: Vec<serde_json::Value> = jsonl.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let at = |l: &serde_json::Value| {
+        let arm = l["arm"].as_str().unwrap_or("-").to_string();
+        (l["repetition"].as_u64().unwrap(), arm, l["part"].as_str().unwrap().to_string(), l["round"].as_u64().unwrap())
+    };
+    let rep0: Vec<_> =
+        lines.iter().filter(|l| l["repetition"] == 0).map(|l| (at(l), l["index"].as_u64().unwrap())).collect();
+    let want = |arm: &str, part: &str, round, index| ((0, arm.to_string(), part.to_string(), round), index);
+    assert_eq!(
+        rep0,
+        [
+            want("-", "seed-set", 0, 0),
+            want("a", "round", 1, 0),
+            want("a", "round", 1, 1),
+            want("a", "round", 2, 0),
+            want("b", "seed-set", 0, 0),
+            want("b", "round", 1, 0),
+        ]
+    );
+    assert_eq!(lines.len(), 2 * 6);
+    // the teacher's seconds are effort: a's seed 0.5, then 0.25 + 0.75, then 0.3
+    assert_eq!(values(&rows, "a", 1, "teacher_seconds"), [0.5, 1.5, 1.8]);
+    assert_eq!(values(&rows, "b", 1, "teacher_seconds"), [0.125, 0.75]);
 }
