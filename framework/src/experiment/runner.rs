@@ -238,13 +238,10 @@ impl<D: Domain> Rep<'_, D> {
         let ctx = QueryContext { view, data: &out.data, model: &model, learner: learner.as_ref(), round: 0, pool: &[] };
         let queries = strategy.select(&ctx, s.size, &mut stream(seed, &format!("{stream_name}/select"), 0))?;
         let mut rng = stream(seed, &format!("{stream_name}/oracle"), 0);
-        let mut given = Vec::with_capacity(queries.len());
-        for q in &queries {
-            given.push(answers::ask(self.world.oracle.as_ref(), &at, q, &mut rng, self.record, &mut records)?);
+        for q in queries {
+            let given = answers::ask(self.world.oracle.as_ref(), &at, &q, &mut rng, self.record, &mut records)?;
             at.index += 1;
-        }
-        for (q, g) in queries.into_iter().zip(given) {
-            out.push(q, g.answer, g.teacher_seconds);
+            out.push(q, given.answer, given.teacher_seconds);
         }
         Ok((out, records))
     }
