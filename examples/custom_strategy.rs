@@ -19,6 +19,7 @@ alfd::framework::params! {
     #[derive(Debug, Clone, PartialEq)]
     pub struct LongestPlanParams {
         /// random candidate pairs scored per round
+        #[max = 100_000]
         pub candidates: usize = 64,
     }
 }

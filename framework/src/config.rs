@@ -594,7 +594,7 @@ impl ExperimentConfig {
             }
             _ => {}
         }
-        Ok(())
+        crate::bounds::check_experiment(self)
     }
 }
 

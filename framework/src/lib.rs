@@ -17,6 +17,7 @@
 //! `alfd` crate wires them into the command line.
 
 pub mod answers;
+pub mod bounds;
 pub mod config;
 pub mod density;
 pub mod domain;

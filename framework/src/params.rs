@@ -16,6 +16,7 @@
 //!     #[derive(Debug, Clone, PartialEq)]
 //!     pub struct CommitteeParams {
 //!         /// Bootstrap models in the committee (B), at least 2.
+//!         #[max = 1_000]
 //!         pub bags: usize = 8,
 //!         /// Measure disagreement on log-costs instead of costs.
 //!         pub log_cost: bool = false,
@@ -33,7 +34,17 @@
 //! assert!(e.message().contains("unknown field `bag`, expected one of `bags`, `log_cost`"), "{e}");
 //! let e = toml::from_str::<CommitteeParams>("bags = \"x\"").unwrap_err();
 //! assert!(e.message().starts_with("bags: invalid type"), "{e}");
+//! // `#[max = N]` bounds a count: `check` refuses more before `validate` runs
+//! assert_eq!(CommitteeParams::MAXIMA, [("bags", 1_000)]);
+//! let e = CommitteeParams { bags: 1_000_000_000, log_cost: false }.check().unwrap_err();
+//! assert_eq!((e.field.as_str(), e.value.as_str(), e.allowed.as_str()), ("bags", "1000000000", "at most 1000"));
 //! ```
+//!
+//! Every integer parameter carries a `#[max = N]` (a test of the registry
+//! sets each one far beyond its maximum and expects the key in the error),
+//! so no count in a config can exhaust memory or time; the maxima are shown
+//! in `alfd plugins` and the guide ([`crate::bounds`] bounds the experiment
+//! table's own counts).
 //!
 //! A group of keys several plugins share (the candidate pool of the
 //! navigation strategies, the PCA step of the density models) is a params
@@ -79,11 +90,21 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 /// The documentation of every key of a params struct, written by
-/// [`params!`](crate::params!) from the fields' `///` docs.
+/// [`params!`](crate::params!) from the fields' `///` docs and `#[max]`s.
 pub trait ParamDocs {
     /// One entry per TOML key: `(key, meaning with units and allowed values)`.
     /// The registry test checks that every serialised field is documented.
     const DOCS: &'static [(&'static str, &'static str)];
+
+    /// The declared maximum of every bounded field, `(key, maximum)`, flattened
+    /// structs' included (for a list, of each element). Default: none.
+    const MAXIMA: &'static [(&'static str, u64)] = &[];
+
+    /// Refuses a field above its maximum in [`MAXIMA`](Self::MAXIMA), naming
+    /// the key, the value and the maximum. Default: everything is within.
+    fn check_maxima(&self) -> Result<(), ParamError> {
+        Ok(())
+    }
 }
 
 /// Typed, validated parameters of one plugin.
@@ -93,6 +114,14 @@ pub trait Params:
     /// Rejects values the plugin cannot work with. Default: everything is valid.
     fn validate(&self) -> Result<(), ParamError> {
         Ok(())
+    }
+
+    /// The declared maxima ([`ParamDocs::check_maxima`]), then
+    /// [`validate`](Self::validate) (which may then rely on bounded counts):
+    /// what the registry and the plugins' constructors call.
+    fn check(&self) -> Result<(), ParamError> {
+        self.check_maxima()?;
+        self.validate()
     }
 }
 
@@ -105,12 +134,14 @@ crate::params! {
 impl Params for NoParams {}
 
 /// Declares a params struct: each field once, with its `///` doc and its
-/// default (`pub name: Type = default,`). It emits the struct, its
-/// `Default`, `Serialize` and `Deserialize` (missing keys take the default;
-/// an unknown key is refused by name, listing the known ones; a bad value
-/// names its key) and [`ParamDocs`] from the docs. Fields marked
-/// `#[flatten]` (written first) hold a params struct of their own whose
-/// keys sit at the same level. The calling crate needs `serde` (for
+/// default (`pub name: Type = default,`), and for a count its maximum
+/// (`#[max = N]` after the doc, on an integer, an `Option` or a list of
+/// integers). It emits the struct, its `Default`, `Serialize` and
+/// `Deserialize` (missing keys take the default; an unknown key is refused
+/// by name, listing the known ones; a bad value names its key) and
+/// [`ParamDocs`] from the docs and maxima. Fields marked `#[flatten]`
+/// (written first) hold a params struct of their own whose keys sit at the
+/// same level. The calling crate needs `serde` (for
 /// `Serialize`). See the [module docs](mod@crate::params) for examples.
 #[macro_export]
 macro_rules! params {
@@ -124,6 +155,7 @@ macro_rules! params {
             )*
             $(
                 $(#[doc = $doc:literal])*
+                $(#[max = $max:expr])?
                 $ovis:vis $field:ident : $ty:ty = $default:expr
             ),* $(,)?
         }
@@ -152,10 +184,22 @@ macro_rules! params {
             const DOCS: &'static [(&'static str, &'static str)] = {
                 const OWN: &[(&str, &str)] = &[$((stringify!($field), concat!($($doc),*).trim_ascii())),*];
                 const PARTS: &[&[(&str, &str)]] = &[$(<$fty as $crate::params::ParamDocs>::DOCS,)* OWN];
-                const ALL: [(&str, &str); $crate::params::__private::docs_len(PARTS)] =
-                    $crate::params::__private::docs_concat(PARTS);
+                const ALL: [(&str, &str); $crate::params::__private::parts_len(PARTS)] =
+                    $crate::params::__private::parts_concat(PARTS, ("", ""));
                 &ALL
             };
+            const MAXIMA: &'static [(&'static str, u64)] = {
+                const OWN: &[(&str, u64)] = &[$($((stringify!($field), $max as u64),)?)*];
+                const PARTS: &[&[(&str, u64)]] = &[$(<$fty as $crate::params::ParamDocs>::MAXIMA,)* OWN];
+                const ALL: [(&str, u64); $crate::params::__private::parts_len(PARTS)] =
+                    $crate::params::__private::parts_concat(PARTS, ("", 0));
+                &ALL
+            };
+            fn check_maxima(&self) -> ::core::result::Result<(), $crate::error::ParamError> {
+                $(<$fty as $crate::params::ParamDocs>::check_maxima(&self.$ffield)?;)*
+                $($($crate::params::__private::at_most(stringify!($field), &self.$field, $max as u64)?;)?)*
+                Ok(())
+            }
         }
 
         impl<'de> $crate::params::__private::serde::Deserialize<'de> for $name {
@@ -184,7 +228,7 @@ pub mod __private {
     use serde::{Deserialize, Serialize};
 
     /// Total number of entries of `parts`.
-    pub const fn docs_len(parts: &[&[(&'static str, &'static str)]]) -> usize {
+    pub const fn parts_len<T>(parts: &[&[T]]) -> usize {
         let mut n = 0;
         let mut i = 0;
         while i < parts.len() {
@@ -194,11 +238,10 @@ pub mod __private {
         n
     }
 
-    /// The entries of `parts`, one after another (`N` = [`docs_len`]).
-    pub const fn docs_concat<const N: usize>(
-        parts: &[&[(&'static str, &'static str)]],
-    ) -> [(&'static str, &'static str); N] {
-        let mut out = [("", ""); N];
+    /// The entries of `parts`, one after another (`N` = [`parts_len`];
+    /// `fill` is overwritten).
+    pub const fn parts_concat<T: Copy, const N: usize>(parts: &[&[T]], fill: T) -> [T; N] {
+        let mut out = [fill; N];
         let (mut i, mut k) = (0, 0);
         while i < parts.len() {
             let mut j = 0;
@@ -210,6 +253,60 @@ pub mod __private {
             i += 1;
         }
         out
+    }
+
+    /// The values of a bounded field: an integer, or each of a list's or an
+    /// `Option`'s.
+    pub trait Count {
+        /// Every integer held.
+        fn counts(&self) -> Vec<u64>;
+    }
+
+    macro_rules! count_small {
+        ($($t:ty),*) => {$(
+            impl Count for $t {
+                fn counts(&self) -> Vec<u64> {
+                    vec![u64::from(*self)]
+                }
+            }
+        )*};
+    }
+    count_small!(u8, u16, u32);
+    impl Count for u64 {
+        fn counts(&self) -> Vec<u64> {
+            vec![*self]
+        }
+    }
+    impl Count for usize {
+        fn counts(&self) -> Vec<u64> {
+            // usize is at most 64 bits on every supported target
+            vec![u64::try_from(*self).unwrap_or(u64::MAX)]
+        }
+    }
+
+    impl<T: Count> Count for Option<T> {
+        fn counts(&self) -> Vec<u64> {
+            self.as_ref().map_or_else(Vec::new, Count::counts)
+        }
+    }
+    impl<T: Count> Count for Vec<T> {
+        fn counts(&self) -> Vec<u64> {
+            self.iter().flat_map(Count::counts).collect()
+        }
+    }
+    impl<T: Count, const N: usize> Count for [T; N] {
+        fn counts(&self) -> Vec<u64> {
+            self.iter().flat_map(Count::counts).collect()
+        }
+    }
+
+    /// Refuses a value of `field` above `max`, naming the field, the value
+    /// and the maximum.
+    pub fn at_most<T: Count>(field: &str, value: &T, max: u64) -> Result<(), crate::error::ParamError> {
+        match value.counts().into_iter().find(|&v| v > max) {
+            Some(v) => Err(crate::error::ParamError::new(field, v, format!("at most {max}"))),
+            None => Ok(()),
+        }
     }
 
     /// The params table.

@@ -76,6 +76,7 @@ pub struct Entry<T: ?Sized> {
     kind: &'static str,
     summary: &'static str,
     docs: &'static [(&'static str, &'static str)],
+    maxima: &'static [(&'static str, u64)],
     defaults: toml::Table,
     resolve: Box<ResolveFn>,
     build: Box<BuildFn<T>>,
@@ -96,17 +97,22 @@ impl<T: ?Sized + 'static> Entry<T> {
         let parse = |table: &toml::Table, key: &str| -> Result<P, ConfigError> {
             let mut t = table.clone();
             t.remove("kind");
-            let p: P = t.try_into().map_err(|e: toml::de::Error| ConfigError::Schema {
-                key: key.to_string(),
-                message: e.message().trim().to_string(),
+            let p: P = t.clone().try_into().map_err(|e: toml::de::Error| {
+                // the params! serde impls start a bad value's message with its
+                // key; the key goes into the key path instead
+                let field = culprit::<P>(&t);
+                let message = e.message().trim();
+                let message = message.strip_prefix(&format!("{field}: ")).unwrap_or(message).to_string();
+                ConfigError::Schema { key: crate::error::join_key(key, &field), message }
             })?;
-            p.validate().map_err(|e| ConfigError::from_param(key, e))?;
+            p.check().map_err(|e| ConfigError::from_param(key, e))?;
             Ok(p)
         };
         Self {
             kind,
             summary,
             docs: P::DOCS,
+            maxima: P::MAXIMA,
             defaults,
             resolve: Box::new(move |table, key| {
                 let p = parse(table, key)?;
@@ -137,6 +143,24 @@ impl<T: ?Sized + 'static> Entry<T> {
     pub fn defaults(&self) -> &toml::Table {
         &self.defaults
     }
+    /// The declared maximum of each bounded parameter ([`ParamDocs::MAXIMA`](crate::params::ParamDocs::MAXIMA)).
+    pub fn maxima(&self) -> &'static [(&'static str, u64)] {
+        self.maxima
+    }
+}
+
+/// The key of `table` that `P` does not accept: the first (in key order)
+/// whose table of its own fails to deserialise (the params have defaults, so
+/// a table of one valid key does). Empty when no single key fails.
+fn culprit<P: Params>(table: &toml::Table) -> String {
+    for (k, v) in table {
+        let mut one = toml::Table::new();
+        one.insert(k.clone(), v.clone());
+        if one.try_into::<P>().is_err() {
+            return k.clone();
+        }
+    }
+    String::new()
 }
 
 /// All registered kinds of one role (strategies, learners, ...).
@@ -342,6 +366,7 @@ mod tests {
         #[derive(Debug, Clone, PartialEq)]
         struct P {
             /// Count.
+            #[max = 1000]
             n: usize = 8,
             /// Fraction.
             f: f64 = 1.0,
@@ -389,7 +414,7 @@ mod tests {
         let reg = Registry::new();
         match table().build(&spec("kind = 'a-thing'\nm = 3"), &reg, "k") {
             Err(ConfigError::Schema { key, message }) => {
-                assert_eq!(key, "k");
+                assert_eq!(key, "k.m");
                 assert!(message.contains('m'), "{message}");
             }
             other => panic!("{other:?}"),
@@ -401,6 +426,38 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn issue_15_type_error_inside_a_plugin_table_names_the_key() {
+        let reg = Registry::new();
+        for (text, field) in [("n = [1, 2]", "n"), ("f = 'x'\nn = 3", "f"), ("n = -1", "n")] {
+            match table().build(&spec(&format!("kind = 'a-thing'\n{text}")), &reg, "learner") {
+                Err(ConfigError::Schema { key, message }) => {
+                    assert_eq!(key, format!("learner.{field}"), "{text}: {message}");
+                    assert!(
+                        ConfigError::Schema { key, message }.to_string().starts_with(&format!("learner.{field}: "))
+                    );
+                }
+                other => panic!("{text}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn issue_15_plugin_count_above_its_maximum_is_a_config_error() {
+        let reg = Registry::new();
+        match table().build(&spec("kind = 'a-thing'\nn = 1000000000"), &reg, "arms[0].strategy") {
+            Err(ConfigError::InvalidValue { key, value, allowed }) => {
+                assert_eq!(
+                    (key.as_str(), value.as_str(), allowed.as_str()),
+                    ("arms[0].strategy.n", "1000000000", "at most 1000")
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(table().build(&spec("kind = 'a-thing'\nn = 1000"), &reg, "k").is_ok());
+        assert!(table().resolve(&spec("kind = 'a-thing'\nn = 1001"), "k").is_err(), "validate resolves too");
     }
 
     #[test]

@@ -26,10 +26,13 @@ alfd_framework::params! {
     #[derive(Debug, Clone, PartialEq)]
     pub struct Candidates {
         /// random candidate start/goal pairs scored per round, at least 1
+        #[max = 100_000]
         pub candidates: usize = 500,
         /// distinct start cells the candidates share (one one-to-all search each), 1 to `candidates`
+        #[max = 100_000]
         pub starts: usize = 25,
         /// minimum start-goal distance in cells (Chebyshev); 0 = the world's `min_separation`
+        #[max = 100_000]
         pub min_separation: u32 = 0,
         /// how the batch is drawn from the scored candidates: "proportional" (random,
         /// probability proportional to score) or "greedy" (top scores)

@@ -20,6 +20,37 @@ fn config_text() -> String {
     text
 }
 
+/// The integer-valued keys of a params table (nested tables as `a.b`; lists
+/// of integers too), leaving out nested plugin tables (they hold a `kind`
+/// and are checked as plugins of their own).
+fn integer_fields(t: &toml::Table, prefix: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (k, v) in t {
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Integer(_) => out.push(key),
+            toml::Value::Array(a) if a.iter().any(toml::Value::is_integer) => out.push(key),
+            toml::Value::Table(inner) if !inner.contains_key("kind") => out.extend(integer_fields(inner, &key)),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Far beyond every maximum, yet a valid `u32`.
+const HUGE: i64 = 3_000_000_000;
+
+/// Sets the integer (or each integer of the list) at `path` (`a.b`) to [`HUGE`].
+fn set_huge(t: &mut toml::Table, path: &str) {
+    let (head, rest) = path.split_once('.').map_or((path, None), |(h, r)| (h, Some(r)));
+    match (t.get_mut(head), rest) {
+        (Some(toml::Value::Table(inner)), Some(rest)) => set_huge(inner, rest),
+        (Some(toml::Value::Array(a)), None) => a.iter_mut().for_each(|v| *v = toml::Value::Integer(HUGE)),
+        (Some(v), None) => *v = toml::Value::Integer(HUGE),
+        _ => panic!("no integer at {path}"),
+    }
+}
+
 fn check_table<T: ?Sized + 'static>(
     t: &PluginTable<T>,
     registry: &Registry,
@@ -34,6 +65,20 @@ fn check_table<T: ?Sized + 'static>(
         for field in e.defaults().keys() {
             if !e.docs().iter().any(|(n, d)| n == field && !d.trim().is_empty()) {
                 problems.push(format!("{} {kind}: parameter `{field}` has no DOCS entry", t.role()));
+            }
+        }
+        // issue 15: every count is bounded. Each integer key set far beyond
+        // any maximum (3e9 still fits a u32) must be refused under its own key.
+        for field in integer_fields(e.defaults(), "") {
+            let mut table = e.defaults().clone();
+            set_huge(&mut table, &field);
+            table.insert("kind".into(), toml::Value::String(kind.into()));
+            match t.resolve(&PluginSpec::from_table(table), "test") {
+                Ok(_) => problems.push(format!("{} {kind}: `{field}` = {HUGE} is accepted (no maximum)", t.role())),
+                Err(err) if !err.to_string().starts_with(&format!("test.{field}: ")) => {
+                    problems.push(format!("{} {kind}: `{field}` = {HUGE} is refused without naming it: {err}", t.role()))
+                }
+                Err(_) => {}
             }
         }
         let mut table = e.defaults().clone();

@@ -71,7 +71,7 @@ impl DbaSkill {
     /// # Errors
     /// The first parameter that fails [`DbaParams::validate`].
     pub fn new(params: DbaParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         let band =
             Band::from_param(params.band).map_err(|_| ParamError::new("band", params.band, "a finite number >= 0"))?;
         Ok(Self { params, band })

@@ -14,6 +14,7 @@ alfd_framework::params! {
         /// initial average: medoid (least summed squared DTW to the others), first, or longest
         pub init: DbaInit = DbaInit::Medoid,
         /// maximum DBA iterations (align all, then move each average sample to its barycentre), >= 1
+        #[max = 10_000]
         pub max_iter: usize = 20,
         /// stop when the summed squared DTW falls by at most this fraction in an iteration; 0 = never
         pub tolerance: f64 = 1e-4,
@@ -44,7 +45,7 @@ mod tests {
     use alfd_framework::params::ParamDocs;
 
     fn field_of(p: DbaParams) -> String {
-        p.validate().unwrap_err().field
+        p.check().unwrap_err().field
     }
 
     #[test]

@@ -169,7 +169,7 @@ struct Planned {
 impl LearchCostmap {
     /// A learner with validated `params`.
     pub fn new(params: LearchParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         let regressor = params.regressor;
         Ok(Self { params, regressor })
     }

@@ -33,6 +33,7 @@ alfd_framework::params! {
     #[derive(Debug, Clone, PartialEq)]
     pub struct LearchParams {
         /// functional gradient iterations (at least 1)
+        #[max = 10_000]
         pub iterations: usize = 30,
         /// step size of the first iteration, log-cost per unit of the fitted hypothesis (> 0)
         pub step: f64 = 0.5,
@@ -49,6 +50,7 @@ alfd_framework::params! {
         /// ridge penalty of the linear regressor, relative to the unit total target weight (> 0)
         pub ridge: f64 = 1e-3,
         /// depth of the tree regressor, 1 to 8
+        #[max = 8]
         pub tree_depth: usize = 3,
         /// smallest share of the total target weight in a tree leaf, in (0, 0.5]
         pub tree_min_leaf: f64 = 0.01,
@@ -59,6 +61,7 @@ alfd_framework::params! {
         /// plan the demonstrations under the final cost to report training_cost_ratio_last
         pub diagnostics: bool = true,
         /// landmark fields per iteration for ALT-guided loss-augmented searches (exact), 0 = off, at most 8
+        #[max = Landmarks::MAX]
         pub landmarks: usize = 0,
         /// use landmarks only with at least landmark_threshold x landmarks distinct demonstrations, in [0, 1e6]
         pub landmark_threshold: f64 = 4.0,
@@ -75,10 +78,9 @@ impl Params for LearchParams {
         check::in_range("loss_scale", self.loss_scale, 0.0, MAX_LOSS_SCALE)?;
         check::in_half_open("loss_radius", self.loss_radius, 0.0, MAX_LOSS_RADIUS)?;
         check::positive("ridge", self.ridge)?;
-        check::count_in("tree_depth", self.tree_depth, 1, 8)?;
+        check::at_least("tree_depth", self.tree_depth, 1)?;
         check::in_half_open("tree_min_leaf", self.tree_min_leaf, 0.0, 0.5)?;
         check::in_half_open("max_log_cost", self.max_log_cost, 0.0, MAX_LOG_COST)?;
-        check::count_in("landmarks", self.landmarks, 0, Landmarks::MAX)?;
         check::in_range("landmark_threshold", self.landmark_threshold, 0.0, 1e6)?;
         // the largest cost must stay finite
         let top = self.initial_cost.ln() + self.max_log_cost;
@@ -99,7 +101,7 @@ mod tests {
     use alfd_framework::params::ParamDocs;
 
     fn field_of(p: LearchParams) -> String {
-        p.validate().expect_err("must be rejected").field
+        p.check().expect_err("must be rejected").field
     }
 
     #[test]

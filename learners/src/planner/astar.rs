@@ -39,7 +39,7 @@ impl Default for AStarPlanner {
 impl AStarPlanner {
     /// A planner with validated `params`.
     pub fn new(params: AStarParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         Ok(Self { queue: params.queue, pool: WorkspacePool::default() })
     }
 

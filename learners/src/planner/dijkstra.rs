@@ -38,7 +38,7 @@ pub struct DijkstraPlanner {
 impl DijkstraPlanner {
     /// A planner with validated `params`.
     pub fn new(params: DijkstraParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         Ok(Self { queue: params.queue, pair: params.pair, pool: WorkspacePool::default(), bi_pool: BiPool::default() })
     }
 

@@ -70,7 +70,7 @@ impl ChangePointQueries {
     /// # Errors
     /// The first parameter that fails [`ChangePointParams::validate`].
     pub fn new(params: ChangePointParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         let names = FigureNames {
             points: "change_points",
             points_title: "Change points of M_LfD: windows whose second-derivative std is above the mean",

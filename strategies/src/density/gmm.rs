@@ -20,10 +20,13 @@ alfd_framework::params! {
         pub pca: PcaPrepParams = PcaPrepParams::default(),
         /// mixture components (K-means centres seed their means), at least 1
         /// (needs that many distinct fit vectors)
+        #[max = 10_000]
         pub components: usize = 16,
         /// Lloyd iterations of the K-means that seeds the means (0 = the k-means++ seeds as they are)
+        #[max = 10_000]
         pub kmeans_iter: usize = 20,
         /// EM iterations after the seeding, at least 1
+        #[max = 10_000]
         pub em_iter: usize = 10,
         /// variance floor of every component and coordinate, relative to the mean
         /// per-coordinate variance of the reduced fit data; > 0
@@ -173,7 +176,7 @@ pub struct GmmDensity {
 impl GmmDensity {
     /// An unfitted model; the params are validated first.
     pub fn new(params: GmmParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         Ok(Self { params, fitted: None })
     }
 

@@ -19,8 +19,10 @@ alfd_framework::params! {
         /// the fit subsample and the PCA (keys `dims`, `whiten`, `fit_sample`)
         pub pca: PcaPrepParams = PcaPrepParams::default(),
         /// number of K-means centres (the paper: 30–50), at least 1 (needs that many distinct fit vectors)
+        #[max = 10_000]
         pub clusters: usize = 40,
         /// maximum Lloyd iterations, at least 1
+        #[max = 10_000]
         pub max_iter: usize = 100,
         /// stop when the summed squared centre shift is at most `tolerance` times
         /// the mean per-coordinate variance of the reduced fit data; >= 0 (0 = run
@@ -71,7 +73,7 @@ pub struct PcaKMeansDensity {
 impl PcaKMeansDensity {
     /// An unfitted model; the params are validated first.
     pub fn new(params: PcaKMeansParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         Ok(Self { params, fitted: None })
     }
 

@@ -18,12 +18,14 @@ alfd_framework::params! {
     #[derive(Debug, Clone, PartialEq)]
     pub struct PcaPrepParams {
         /// PCA target dimension (the paper: 3), at least 1 and at most the feature dimension
+        #[max = 1_000]
         pub dims: usize = 3,
         /// scale each PCA coordinate to unit variance before fitting
         pub whiten: bool = false,
         /// fit on a seeded uniform subsample of this many vectors when there
         /// are more (0 = fit on all; else at least the model's cluster count);
         /// scoring always covers every vector
+        #[max = 10_000_000]
         pub fit_sample: usize = 200_000,
     }
 }
@@ -37,7 +39,7 @@ impl Params for PcaPrepParams {
 impl PcaPrepParams {
     /// Checks `fit_sample` against the model's cluster count (`field`).
     pub fn validate_for(&self, field: &str, clusters: usize) -> Result<(), ParamError> {
-        self.validate()?;
+        self.check()?;
         if self.fit_sample != 0 && self.fit_sample < clusters {
             return Err(ParamError::new(
                 "fit_sample",

@@ -112,7 +112,7 @@ pub fn corridor_hits(mask: &[bool], shape: Shape, a: Cell, b: Cell, radius: u32)
 impl ExpertChoice {
     /// An expert with the given params and familiarity density model.
     pub fn new(params: ExpertChoiceParams, density: Box<dyn DensityModel>) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         Ok(Self { params, density, plan: None, asked: 0 })
     }
 

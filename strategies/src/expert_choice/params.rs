@@ -10,16 +10,21 @@ alfd_framework::params! {
     #[derive(Debug, Clone, PartialEq)]
     pub struct ExpertChoiceParams {
         /// number of familiar landmarks routes run between (>= 2)
+        #[max = 1_000]
         pub landmarks: usize = 4,
         /// consecutive variations of one route before the next (>= 1)
+        #[max = 1_000]
         pub repeats: usize = 1,
         /// maximum endpoint variation in cells (Chebyshev)
+        #[max = 100_000]
         pub jitter: u32 = 6,
         /// share of candidate cells counted as familiar, in (0, 1]
         pub familiar_fraction: f64 = 0.5,
         /// random cells the familiarity density is fitted on
+        #[max = 10_000_000]
         pub fit_cells: usize = 20_000,
         /// random candidate cells landmarks are chosen from (>= landmarks)
+        #[max = 10_000_000]
         pub candidates: usize = 4_000,
         /// density model judging familiarity (a density plugin table)
         pub familiarity: PluginSpec = {
@@ -32,6 +37,7 @@ alfd_framework::params! {
         pub avoid: Vec<BandRule> = Vec::new(),
         /// half-width in cells of the corridor around each route's straight line that must be free of avoided
         /// cells (used when `avoid` is not empty)
+        #[max = 10_000]
         pub clearance: u32 = 8,
     }
 }

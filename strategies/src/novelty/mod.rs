@@ -58,7 +58,7 @@ struct LastRound {
 impl Novelty {
     /// A novelty strategy with its (unfitted) density model.
     pub fn new(params: NoveltyParams, density: Box<dyn DensityModel>) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         Ok(Self { params, density, scaling: None, last: None })
     }
 

@@ -18,8 +18,10 @@ alfd_framework::params! {
         /// density model fitted on the features the learner met in training (a density plugin table)
         pub density: PluginSpec = PluginSpec::of_kind("pca-kmeans"),
         /// random map cells the density is fitted on when the training set is empty, at least 10
+        #[max = 10_000_000]
         pub seed_cells: usize = 20_000,
         /// cap on the encountered feature vectors passed to the density (random subsample), at least 10
+        #[max = 10_000_000]
         pub max_fit_vectors: usize = 200_000,
         /// standardise each band with the map's mean and std before the density (the bands come in unlike units)
         pub standardize: bool = true,

@@ -87,7 +87,7 @@ pub fn divergence(
 impl PlanDivergence {
     /// A plan-divergence strategy.
     pub fn new(params: PlanDivergenceParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         Ok(Self { params, last: None })
     }
 

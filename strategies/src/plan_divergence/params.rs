@@ -38,6 +38,7 @@ alfd_framework::params! {
         /// the candidate pairs and how the batch is drawn from them (default: greedy, the top divergence)
         pub pool: Candidates = Candidates { selection: SelectionRule::Greedy, ..Candidates::default() },
         /// bootstrap learners in the committee (B), at least 2
+        #[max = 1_000]
         pub bags: usize = 10,
         /// "std": exp(mean +- k std) of the committee's log-costs; "min-max": observed extremes
         pub bounds: Bounds = Bounds::Std,
@@ -46,6 +47,7 @@ alfd_framework::params! {
         /// "path": share of cells farther than `tolerance` from the other plan; "cost": relative extra cost
         pub score: DivergenceScore = DivergenceScore::Path,
         /// cells a plan may stray from the other before it counts as different
+        #[max = 100_000]
         pub tolerance: u32 = 2,
     }
 }

@@ -36,7 +36,7 @@ struct LastRound {
 impl QueryByBagging {
     /// A query-by-bagging strategy.
     pub fn new(params: QbbParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         Ok(Self { params, last: None })
     }
 

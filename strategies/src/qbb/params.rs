@@ -15,6 +15,7 @@ alfd_framework::params! {
         /// how uncertainty is planned and aggregated along each candidate
         pub along: AlongPlans = AlongPlans::default(),
         /// bootstrap learners in the committee (B), at least 2
+        #[max = 1_000]
         pub bags: usize = 10,
         /// measure the committee's variance on log-costs instead of costs
         pub log_cost: bool = false,

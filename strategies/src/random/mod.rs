@@ -12,6 +12,7 @@ alfd_framework::params! {
     #[derive(Debug, Clone, PartialEq)]
     pub struct RandomParams {
         /// minimum start-goal distance in cells (Chebyshev); 0 = the world's min_separation
+        #[max = 100_000]
         pub min_separation: u32 = 0,
     }
 }

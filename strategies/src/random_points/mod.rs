@@ -18,6 +18,7 @@ alfd_framework::params! {
     #[derive(Debug, Clone, PartialEq)]
     pub struct RandomPointsParams {
         /// instants to draw uniformly over the motion; 0 = as many as change-point finds with window_s
+        #[max = 10_000]
         pub n_points: usize = 0,
         /// window of the change-point detector, used for the default n_points (s), > 0
         pub window_s: f64 = 0.5,
@@ -28,7 +29,6 @@ alfd_framework::params! {
 
 impl Params for RandomPointsParams {
     fn validate(&self) -> Result<(), ParamError> {
-        check::count_in("n_points", self.n_points, 0, 10_000)?;
         check::positive("window_s", self.window_s)?;
         check::non_negative("min_segment_s", self.min_segment_s)
     }
@@ -61,7 +61,7 @@ impl RandomPoints {
     /// # Errors
     /// The first parameter that fails [`RandomPointsParams::validate`].
     pub fn new(params: RandomPointsParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         let names = FigureNames { points: "random_points", points_title: "Query points of M_LfD: random instants" };
         Ok(Self::from_finder(RandomInstants { params: params.clone() }, params.min_segment_s, names))
     }
@@ -124,7 +124,7 @@ mod tests {
     #[test]
     fn each_rule_rejects() {
         let d = RandomPointsParams::default;
-        let field = |p: RandomPointsParams| p.validate().unwrap_err().field;
+        let field = |p: RandomPointsParams| p.check().unwrap_err().field;
         assert_eq!(field(RandomPointsParams { n_points: 20_000, ..d() }), "n_points");
         assert_eq!(field(RandomPointsParams { window_s: f64::NAN, ..d() }), "window_s");
         assert_eq!(field(RandomPointsParams { min_segment_s: -1.0, ..d() }), "min_segment_s");

@@ -152,7 +152,7 @@ impl VariancePoints {
     /// # Errors
     /// The first parameter that fails [`VariancePointsParams::validate`].
     pub fn new(params: VariancePointsParams) -> Result<Self, ParamError> {
-        params.validate()?;
+        params.check()?;
         let band =
             Band::from_param(params.band).map_err(|_| ParamError::new("band", params.band, "a finite number >= 0"))?;
         let names = FigureNames {

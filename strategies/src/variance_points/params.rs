@@ -10,6 +10,7 @@ alfd_framework::params! {
         /// windows the across-demonstration variance is averaged over (s), > 0
         pub window_s: f64 = 0.5,
         /// windows to pick (highest variance); 0 = as many as change-point finds with window_s
+        #[max = 10_000]
         pub n_points: usize = 0,
         /// Sakoe-Chiba band of the DTW alignments: 0 = none; in (0, 1) a fraction; >= 1 a radius in samples
         pub band: f64 = 0.0,
@@ -21,7 +22,6 @@ alfd_framework::params! {
 impl Params for VariancePointsParams {
     fn validate(&self) -> Result<(), ParamError> {
         check::positive("window_s", self.window_s)?;
-        check::count_in("n_points", self.n_points, 0, 10_000)?;
         check::non_negative("band", self.band)?;
         check::non_negative("min_segment_s", self.min_segment_s)
     }
@@ -42,7 +42,7 @@ mod tests {
     #[test]
     fn each_rule_rejects() {
         let d = VariancePointsParams::default;
-        let field = |p: VariancePointsParams| p.validate().unwrap_err().field;
+        let field = |p: VariancePointsParams| p.check().unwrap_err().field;
         assert_eq!(field(VariancePointsParams { window_s: 0.0, ..d() }), "window_s");
         assert_eq!(field(VariancePointsParams { window_s: f64::NAN, ..d() }), "window_s");
         assert_eq!(field(VariancePointsParams { n_points: 20_000, ..d() }), "n_points");

@@ -54,24 +54,27 @@ alfd_framework::params! {
     #[derive(Debug, Clone, PartialEq)]
     pub struct NavigationMetricsParams {
         /// number of validation start/goal pairs, 1..=100000 (paper: 250)
+        #[max = 100_000]
         pub validation_pairs: usize = 50,
         /// minimum start-goal distance of validation pairs in cells; 0 = the world's
+        #[max = 100_000]
         pub min_separation: u32 = 0,
         /// planned cells within this many cells (Chebyshev) of the expert path agree, 0..=100
+        #[max = 100]
         pub agreement_radius: u32 = 2,
         /// also draw the validation expert paths on learned-cost maps
         pub draw_validation: bool = false,
         /// validation pairs share this many random start cells (round robin), so each model needs one early-stopped
         /// search per start instead of one per pair (exact scores; the pairs cluster at the starts); 0 = every pair
         /// independent; at most validation_pairs
+        #[max = 100_000]
         pub validation_starts: usize = 0,
     }
 }
 
 impl Params for NavigationMetricsParams {
     fn validate(&self) -> Result<(), ParamError> {
-        check::count_in("validation_pairs", self.validation_pairs, 1, 100_000)?;
-        check::count_in("agreement_radius", self.agreement_radius as usize, 0, 100)?;
+        check::at_least("validation_pairs", self.validation_pairs, 1)?;
         check::count_in("validation_starts", self.validation_starts, 0, self.validation_pairs)
     }
 }

@@ -90,6 +90,9 @@ pub struct SlopeCost {
     pub above: f64,
 }
 
+/// Most window sizes in `dem_scales` (each adds three feature bands).
+pub const MAX_DEM_SCALES: usize = 16;
+
 alfd_framework::params! {
     /// Parameters of the `raster` world.
     #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +105,8 @@ alfd_framework::params! {
         pub band_names: Vec<String> = Vec::new(),
         /// band (metres) to derive `slope` (degrees), `roughness` (m) and `curvature` (1/m) from at each of `dem_scales`; "" = none
         pub elevation_band: String = String::new(),
-        /// window sizes in cells (>= 1) of the DEM features; scale s > 1 names them slope_s, roughness_s, curvature_s
+        /// window sizes in cells (>= 1, at most 16 sizes) of the DEM features; scale s > 1 names them slope_s, roughness_s, curvature_s
+        #[max = 1_000]
         pub dem_scales: Vec<usize> = vec![1, 5, 15],
         /// ground size of a cell in metres: a number (square), [dy, dx], or "auto" (from GeoTIFF georeferencing, else 3)
         pub cell_size_m: CellSize = CellSize::Named("auto".into()),
@@ -113,6 +117,7 @@ alfd_framework::params! {
         /// true cost from the slope instead: { threshold_deg, below, above } (cost `below` under the threshold, `above` from it)
         pub slope_cost: Option<SlopeCost> = None,
         /// minimum start-goal distance of random queries in cells; 0 = max(rows, cols) / 8
+        #[max = 100_000]
         pub min_separation: u32 = 0,
     }
 }
@@ -138,6 +143,13 @@ impl Params for RasterParams {
                 "dem_scales",
                 format!("{:?}", self.dem_scales),
                 "a non-empty list of window sizes >= 1",
+            ));
+        }
+        if self.dem_scales.len() > MAX_DEM_SCALES {
+            return Err(ParamError::new(
+                "dem_scales",
+                format!("{} window sizes", self.dem_scales.len()),
+                format!("at most {MAX_DEM_SCALES} (each adds three bands)"),
             ));
         }
         if let Some((i, s)) = self.dem_scales.iter().enumerate().find(|(i, s)| self.dem_scales[..*i].contains(s)) {

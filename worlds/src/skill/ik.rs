@@ -60,7 +60,7 @@ impl IkParams {
     /// Field docs, for the params of the worlds that embed these.
     pub const DOCS: &'static [(&'static str, &'static str)] = &[
         ("damping", "DLS damping lambda (m), > 0"),
-        ("max_iter", "maximum iterations per IK solve, >= 1"),
+        ("max_iter", "maximum iterations per IK solve, 1 to 100000"),
         ("tol_m", "IK position tolerance (m), > 0"),
         ("tol_rad", "IK orientation tolerance (rad), > 0"),
         ("rot_weight_m", "metres per radian of orientation error, > 0"),
@@ -73,7 +73,7 @@ impl IkParams {
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         let f = |n: &str| format!("{prefix}.{n}");
         check::positive(&f("damping"), self.damping)?;
-        check::at_least(&f("max_iter"), self.max_iter, 1)?;
+        check::count_in(&f("max_iter"), self.max_iter, 1, 100_000)?;
         check::positive(&f("tol_m"), self.tol_m)?;
         check::positive(&f("tol_rad"), self.tol_rad)?;
         check::positive(&f("rot_weight_m"), self.rot_weight_m)?;

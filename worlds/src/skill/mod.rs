@@ -98,8 +98,10 @@ alfd_framework::params! {
         /// box start moves by this much per instance (m; baxter-pick-place: 0, -varying: +0.05 in x)
         pub box_step_m: [f64; 3] = $step,
         /// task instances demonstrations can be asked for, >= 1
+        #[max = 10_000]
         pub instances: usize = 4,
         /// instance the learned motion is executed on (may exceed instances - 1: an unseen box)
+        #[max = 1_000]
         pub target_instance: usize = 0,
         /// approach height above pick and place (m), > 0
         pub approach_height_m: f64 = 0.10,
@@ -125,7 +127,6 @@ impl Params for $name {
         finite3("box_end_m", self.box_end_m)?;
         finite3("box_step_m", self.box_step_m)?;
         pcheck::at_least("instances", self.instances, 1)?;
-        pcheck::count_in("target_instance", self.target_instance, 0, 1000)?;
         pcheck::positive("approach_height_m", self.approach_height_m)?;
         pcheck::in_range("carry_height_m", self.carry_height_m, self.approach_height_m, 1.0)?;
         pcheck::non_negative("grasp_dwell_s", self.grasp_dwell_s)?;
@@ -214,8 +215,10 @@ alfd_framework::params! {
         /// minimum duration of a move (s), > 0
         pub min_move_s: f64 = 0.5,
         /// task instances (all write the same text), >= 1
+        #[max = 10_000]
         pub instances: usize = 4,
         /// instance the learned motion is executed on
+        #[max = 1_000]
         pub target_instance: usize = 0,
         /// Sampling rate (Hz).
         pub rate_hz: f64 = 100.0,
@@ -271,7 +274,6 @@ impl Params for WriteParams {
         pcheck::positive("travel_speed_m_s", self.travel_speed_m_s)?;
         pcheck::positive("min_move_s", self.min_move_s)?;
         pcheck::at_least("instances", self.instances, 1)?;
-        pcheck::count_in("target_instance", self.target_instance, 0, 1000)?;
         self.arm.validate()
     }
 }

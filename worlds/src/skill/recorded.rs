@@ -179,6 +179,7 @@ alfd_framework::params! {
         /// optional reference motion CSV (M_Std) for the metrics; empty = none
         pub reference: String = String::new(),
         /// instance the learned motion is executed on
+        #[max = 1_000]
         pub target_instance: usize = 0,
         /// sampling rate (Hz), >= 0; 0 = from the median time step of the first file
         pub rate_hz: f64 = 0.0,

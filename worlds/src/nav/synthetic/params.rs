@@ -8,20 +8,29 @@ use alfd_framework::params::{Params, check};
 pub const MAX_SIDE: usize = 8192;
 /// Largest number of cells accepted (4096²; the feature raster then takes 2 GB).
 pub const MAX_CELLS: usize = 4096 * 4096;
+/// Estimated bytes a run holds per cell: 30 `f32` feature bands (120), the
+/// hidden truth (classes, elevation, slope, true cost: 25), the learned and
+/// bagged cost maps and the planners' per-thread buffers (~110). Checked
+/// against the machine's memory ([`alfd_framework::bounds::check_memory`]).
+pub const BYTES_PER_CELL: u64 = 256;
 
 alfd_framework::params! {
     /// Parameters of the `synthetic-terrain` world.
     #[derive(Debug, Clone, PartialEq)]
     pub struct SyntheticTerrainParams {
         /// side of the square grid in cells, 32..=8192 (rows and cols override it)
+        #[max = MAX_SIDE]
         pub size: usize = 512,
         /// number of rows; 0 = size
+        #[max = MAX_SIDE]
         pub rows: usize = 0,
         /// number of columns; 0 = size
+        #[max = MAX_SIDE]
         pub cols: usize = 0,
         /// ground size of a cell in metres (> 0); object sizes are set in metres
         pub cell_size_m: f64 = 3.0,
         /// minimum start-goal distance of random queries in cells; 0 = max(rows, cols) / 8
+        #[max = 100_000]
         pub min_separation: u32 = 0,
         /// approximate elevation range of the rolling hills in metres, 0..=1000
         pub relief_m: f64 = 40.0,
@@ -53,12 +62,13 @@ impl SyntheticTerrainParams {
 
 impl Params for SyntheticTerrainParams {
     fn validate(&self) -> Result<(), ParamError> {
-        check::count_in("size", self.size, 32, MAX_SIDE)?;
+        // the maxima (MAX_SIDE) are declared on the fields
+        check::at_least("size", self.size, 32)?;
         if self.rows != 0 {
-            check::count_in("rows", self.rows, 32, MAX_SIDE)?;
+            check::at_least("rows", self.rows, 32)?;
         }
         if self.cols != 0 {
-            check::count_in("cols", self.cols, 32, MAX_SIDE)?;
+            check::at_least("cols", self.cols, 32)?;
         }
         let s = self.shape();
         if s.len() > MAX_CELLS {
@@ -68,6 +78,12 @@ impl Params for SyntheticTerrainParams {
                 format!("at most {MAX_CELLS} cells (rows * cols)"),
             ));
         }
+        alfd_framework::bounds::check_memory(
+            "size",
+            format!("{}x{}", s.rows, s.cols),
+            s.len() as u64 * BYTES_PER_CELL,
+            &format!("rows x cols x {BYTES_PER_CELL} bytes (features, hidden truth, cost maps, planner buffers)"),
+        )?;
         check::positive("cell_size_m", self.cell_size_m)?;
         check::in_range("cell_size_m", self.cell_size_m, 0.05, 1000.0)?;
         check::in_range("relief_m", self.relief_m, 0.0, 1000.0)?;
