@@ -67,6 +67,32 @@ impl Dataset<Navigation> for NavDataset {
     }
 }
 
+/// Rejection draws a random query makes before it draws exactly over the
+/// qualifying cells: random draws never loop without end (issue 15).
+pub const DRAW_TRIES: usize = 1_000;
+
+/// A uniformly random cell of `shape` with data (`nodata`: one flag per
+/// cell, true = no data) at Chebyshev distance at least `sep` from `start`,
+/// drawn over the cells that qualify (one pass over the grid: the bounded
+/// fallback of rejection draws); `None` when no cell does.
+pub fn exact_goal(shape: Shape, nodata: Option<&[bool]>, start: Cell, sep: u32, rng: &mut StreamRng) -> Option<Cell> {
+    let ok: Vec<usize> = (0..shape.len())
+        .filter(|&i| nodata.is_none_or(|m| !m[i]) && start.chebyshev(shape.cell(i)) >= sep)
+        .collect();
+    (!ok.is_empty()).then(|| shape.cell(ok[rng.gen_range(0..ok.len())]))
+}
+
+/// The cells with data and, for each, the largest Chebyshev distance to
+/// another cell with data (from their bounding box: its extreme rows and
+/// columns are held by cells with data).
+fn reaches(shape: Shape, nodata: Option<&[bool]>) -> Vec<(Cell, u32)> {
+    let cells: Vec<Cell> = (0..shape.len()).filter(|&i| nodata.is_none_or(|m| !m[i])).map(|i| shape.cell(i)).collect();
+    let (r0, r1) = (cells.iter().map(|c| c.row).min(), cells.iter().map(|c| c.row).max());
+    let (c0, c1) = (cells.iter().map(|c| c.col).min(), cells.iter().map(|c| c.col).max());
+    let (Some(r0), Some(r1), Some(c0), Some(c1)) = (r0, r1, c0, c1) else { return Vec::new() };
+    cells.into_iter().map(|c| (c, (c.row - r0).max(r1 - c.row).max(c.col - c0).max(c1 - c.col))).collect()
+}
+
 /// What the learner sees: the feature raster and the planner.
 pub struct NavView {
     /// Per-cell features (imagery, elevation, derived bands).
@@ -87,10 +113,18 @@ impl NavView {
 
     /// A uniformly random query whose start and goal are at least
     /// `min_separation` cells apart (Chebyshev), or `self.min_separation`
-    /// when `min_separation` is 0. The separation is capped at what the grid allows.
+    /// when `min_separation` is 0, both on cells with data. The separation is
+    /// capped at what the grid allows.
+    ///
+    /// Bounded: after [`DRAW_TRIES`] rejected draws the start is drawn over
+    /// the cells with data that have a goal far enough, and the goal over
+    /// those goals ([`exact_goal`]); when no cell has one (data only in a
+    /// small part of the grid), the separation is the largest the cells with
+    /// data allow. A world with fewer than 2 cells with data has no pair
+    /// (worlds refuse to load one); there the query is a cell to itself.
     pub fn random_query(&self, min_separation: u32, rng: &mut StreamRng) -> PathQuery {
         let s = self.shape();
-        loop {
+        for _ in 0..DRAW_TRIES {
             let a = Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
             if self.features.is_nodata(s.index(a)) {
                 continue;
@@ -99,26 +133,59 @@ impl NavView {
                 return q;
             }
         }
+        let cells = reaches(s, self.features.nodata());
+        let sep = self.separation(min_separation);
+        let mut starts: Vec<(Cell, u32)> = cells.iter().copied().filter(|&(_, r)| r >= sep).collect();
+        if starts.is_empty() {
+            // no pair this far apart: the farthest pairs the data allows
+            let most = cells.iter().map(|&(_, r)| r).max().unwrap_or(0);
+            starts = cells.into_iter().filter(|&(_, r)| r == most).collect();
+        }
+        let Some(&(a, reach)) = (!starts.is_empty()).then(|| &starts[rng.gen_range(0..starts.len())]) else {
+            return PathQuery::new(Cell::new(0, 0), Cell::new(0, 0));
+        };
+        let goal = exact_goal(s, self.features.nodata(), a, sep.min(reach), rng).unwrap_or(a);
+        PathQuery::new(a, goal)
     }
 
-    /// A query from `start` to a uniformly random goal at least
+    /// A query from `start` to a uniformly random goal with data at least
     /// `min_separation` cells away (Chebyshev; 0 = the world's
     /// `min_separation`, capped at half the grid's longer side so that every
-    /// start has such goals).
+    /// start has such goals when every cell has data).
+    /// Bounded like [`NavView::random_query`]: when no cell with data is that
+    /// far, the goal is among the farthest.
     pub fn random_goal(&self, start: Cell, min_separation: u32, rng: &mut StreamRng) -> PathQuery {
-        loop {
+        for _ in 0..DRAW_TRIES {
             if let Some(q) = self.random_goal_once(start, min_separation, rng) {
                 return q;
             }
         }
+        let (s, nodata) = (self.shape(), self.features.nodata());
+        let sep = self.separation(min_separation);
+        let goal = exact_goal(s, nodata, start, sep, rng).or_else(|| {
+            let most = (0..s.len())
+                .filter(|&i| nodata.is_none_or(|m| !m[i]))
+                .map(|i| start.chebyshev(s.cell(i)))
+                .max()
+                .unwrap_or(0);
+            exact_goal(s, nodata, start, most.max(1), rng)
+        });
+        PathQuery::new(start, goal.unwrap_or(start))
     }
 
-    /// One draw of a goal for `start`; `None` when it is too close.
-    fn random_goal_once(&self, start: Cell, min_separation: u32, rng: &mut StreamRng) -> Option<PathQuery> {
+    /// The separation random queries use: `min_separation` (0 = the
+    /// world's), capped at half the grid's longer side, at least 1.
+    fn separation(&self, min_separation: u32) -> u32 {
         let s = self.shape();
         let want = if min_separation == 0 { self.min_separation } else { min_separation };
         let cap = (s.rows.max(s.cols) as u32).saturating_sub(1) / 2;
-        let sep = want.min(cap).max(1);
+        want.min(cap).max(1)
+    }
+
+    /// One draw of a goal for `start`; `None` when it is too close or has no data.
+    fn random_goal_once(&self, start: Cell, min_separation: u32, rng: &mut StreamRng) -> Option<PathQuery> {
+        let s = self.shape();
+        let sep = self.separation(min_separation);
         let b = Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
         // nodata cells are never goals (no mask: the same draws as before)
         (start.chebyshev(b) >= sep && !self.features.is_nodata(s.index(b))).then(|| PathQuery::new(start, b))
@@ -212,5 +279,69 @@ impl Domain for Navigation {
         let spec = config.planner.clone().unwrap_or_else(|| crate::config::PluginSpec::of_kind("dijkstra"));
         let planner = registry.planners.build(&spec, registry, "planner")?;
         Ok(Arc::from(planner))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::stream;
+    use crate::test_utils::two_terrain_scene;
+
+    #[test]
+    fn issue_15_random_draws_end_on_worlds_too_small_for_a_pair() {
+        // a 1x1 world used to spin forever; 1x2 and 2x1 hold exactly one pair
+        let one = two_terrain_scene(Shape::new(1, 1));
+        let mut rng = stream(1, "t", 0);
+        let q = one.view.random_query(0, &mut rng);
+        assert_eq!((q.start, q.goal), (Cell::new(0, 0), Cell::new(0, 0)));
+        assert_eq!(one.view.random_goal(Cell::new(0, 0), 5, &mut rng).goal, Cell::new(0, 0));
+        for shape in [Shape::new(1, 2), Shape::new(2, 1), Shape::new(5, 3)] {
+            let scene = two_terrain_scene(shape);
+            for i in 0..50 {
+                let q = scene.view.random_query(1000, &mut stream(2, "t", i));
+                assert!(q.start.chebyshev(q.goal) >= 1, "{shape:?}: {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn exact_goal_draws_every_qualifying_cell_and_no_other() {
+        let shape = Shape::new(4, 5);
+        let start = Cell::new(1, 1);
+        let mut rng = stream(3, "t", 0);
+        let mut seen = std::collections::BTreeSet::new();
+        for _ in 0..2000 {
+            let g = exact_goal(shape, None, start, 2, &mut rng).unwrap();
+            assert!(start.chebyshev(g) >= 2, "{g:?}");
+            seen.insert(shape.index(g));
+        }
+        let qualifying = (0..shape.len()).filter(|&i| start.chebyshev(shape.cell(i)) >= 2).count();
+        assert_eq!(seen.len(), qualifying);
+        assert_eq!(exact_goal(shape, None, start, 9, &mut rng), None);
+        // cells without data are never drawn
+        let mut mask = vec![false; shape.len()];
+        mask[shape.index(Cell::new(3, 4))] = true;
+        for _ in 0..200 {
+            assert_ne!(exact_goal(shape, Some(&mask), start, 3, &mut rng), Some(Cell::new(3, 4)));
+        }
+    }
+
+    #[test]
+    fn issue_15_random_draws_end_when_the_data_is_too_small_for_the_separation() {
+        // 20x20 grid, data only in two adjacent cells: rejection draws almost
+        // never hit them and they are 1 apart, not the 9 asked for
+        let shape = Shape::new(20, 20);
+        let mut scene = two_terrain_scene(shape);
+        let mut mask = vec![true; shape.len()];
+        let (a, b) = (Cell::new(7, 3), Cell::new(8, 4));
+        mask[shape.index(a)] = false;
+        mask[shape.index(b)] = false;
+        scene.view.features = Arc::new((*scene.view.features).clone().with_nodata(mask));
+        for i in 0..20 {
+            let q = scene.view.random_query(9, &mut stream(4, "t", i));
+            assert!((q.start, q.goal) == (a, b) || (q.start, q.goal) == (b, a), "{q:?}");
+            assert_eq!(scene.view.random_goal(a, 9, &mut stream(5, "t", i)).goal, b);
+        }
     }
 }

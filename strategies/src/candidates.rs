@@ -17,7 +17,6 @@
 
 use alfd_framework::planner::Plan;
 use alfd_framework::prelude::*;
-use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 alfd_framework::params! {
@@ -122,7 +121,6 @@ pub struct Scored {
 
 /// Draws `spec.candidates` pairs in `spec.starts` groups sharing a start.
 pub fn draw(view: &NavView, spec: &Candidates, rng: &mut StreamRng) -> Vec<PathQuery> {
-    let s = view.shape();
     let groups = spec.starts.clamp(1, spec.candidates.max(1));
     let mut out = Vec::with_capacity(spec.candidates);
     for g in 0..groups {
@@ -131,17 +129,10 @@ pub fn draw(view: &NavView, spec: &Candidates, rng: &mut StreamRng) -> Vec<PathQ
         let first = view.random_query(spec.min_separation, rng);
         out.push(first);
         for _ in 1..n {
-            // same start, new goal at the required separation
-            let q = loop {
-                let goal = Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
-                let want = if spec.min_separation == 0 { view.min_separation } else { spec.min_separation };
-                let cap = (s.rows.max(s.cols) as u32).saturating_sub(1) / 2;
-                let ok = goal != first.start && goal.chebyshev(first.start) >= want.min(cap);
-                if ok && !view.features.is_nodata(s.index(goal)) {
-                    break PathQuery::new(first.start, goal);
-                }
-            };
-            out.push(q);
+            // same start, new goal at the required separation (the same
+            // draws as the rejection loop this replaced: nodata goals are
+            // rejected too; but bounded)
+            out.push(view.random_goal(first.start, spec.min_separation, rng));
         }
     }
     out
@@ -222,6 +213,7 @@ pub fn score(
 mod tests {
     use super::*;
     use alfd_framework::test_utils::{ConstantLearner, two_terrain_scene};
+    use rand::Rng;
 
     fn spec() -> Candidates {
         Candidates { candidates: 23, starts: 4, min_separation: 5, ..Default::default() }

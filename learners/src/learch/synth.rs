@@ -102,15 +102,16 @@ pub fn optimal_demos(planner: &dyn Planner, cost: &CostGrid, n: usize, min_separ
     let sep = min_separation.min((s.rows.max(s.cols) as u32).saturating_sub(1) / 2).max(1);
     let queries: Vec<PathQuery> = (0..n)
         .map(|_| {
-            loop {
-                let a =
-                    alfd_framework::grid::Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
-                let b =
-                    alfd_framework::grid::Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
+            let mut cell =
+                || alfd_framework::grid::Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
+            for _ in 0..alfd_framework::nav::DRAW_TRIES {
+                let (a, b) = (cell(), cell());
                 if a.chebyshev(b) >= sep {
-                    break PathQuery::new(a, b);
+                    return PathQuery::new(a, b);
                 }
             }
+            let a = cell();
+            PathQuery::new(a, alfd_framework::nav::exact_goal(s, None, a, sep, &mut rng).unwrap_or(a))
         })
         .collect();
     let plans = planner.plan_many(cost, &queries);

@@ -401,6 +401,17 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
     }
     let first = &stacks[0];
     let shape = first.shape;
+    if shape.len() < 2 {
+        // issue 15: random queries need a start and a goal at distance >= 1
+        return Err(shape_err(
+            &first.file,
+            format!(
+                "a {}x{} raster holds no start/goal pair; a navigation world needs at least 2 cells",
+                shape.rows, shape.cols
+            ),
+        )
+        .into());
+    }
     for s in &stacks[1..] {
         if s.shape != shape {
             return Err(shape_err(
@@ -491,6 +502,15 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
     let masked = mask.iter().any(|&m| m);
     if masked && mask.iter().all(|&m| m) {
         return Err(shape_err(&first.file, "every cell is nodata in some band; nothing to learn from".into()).into());
+    }
+    if mask.iter().filter(|&&m| !m).count() < 2 {
+        // issue 15: random queries need a start and a goal at distance >= 1
+        return Err(shape_err(
+            &first.file,
+            "a single cell has data; a navigation world needs at least 2 cells with data for a start/goal pair"
+                .into(),
+        )
+        .into());
     }
     let mut bands: Vec<(String, Vec<f32>)> = Vec::with_capacity(total + 3 * p.dem_scales.len());
     let mut k = 0;
@@ -642,6 +662,31 @@ mod tests {
 
     fn ramp(n: usize, k: f32) -> Vec<f32> {
         (0..n).map(|i| i as f32 * k).collect()
+    }
+
+    #[test]
+    fn issue_15_one_cell_raster_is_a_data_error() {
+        let dir = tempfile::tempdir().unwrap();
+        npy::write_f32(Path::new(&path(&dir, "f.npy")), &[1, 1, 3], &[0.5, 1.0, 2.0]).unwrap();
+        match fail(RasterParams { features: path(&dir, "f.npy"), ..Default::default() }) {
+            Error::Data(DataError::Shape { file, message }) => {
+                assert_eq!(file, Path::new(&path(&dir, "f.npy")));
+                assert!(message.contains("1x1") && message.contains("at least 2 cells"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // two cells hold a pair
+        npy::write_f32(Path::new(&path(&dir, "g.npy")), &[1, 2, 1], &[0.5, 1.0]).unwrap();
+        assert!(world(RasterParams { features: path(&dir, "g.npy"), ..Default::default() }).is_ok());
+        // a single cell with data holds no pair either
+        npy::write_f32(Path::new(&path(&dir, "h.npy")), &[1, 3, 1], &[0.5, -1.0, -1.0]).unwrap();
+        let masked = |file: &str| RasterParams { features: path(&dir, file), nodata: Some(-1.0), ..Default::default() };
+        match fail(masked("h.npy")) {
+            Error::Data(DataError::Shape { message, .. }) => assert!(message.contains("at least 2 cells"), "{message}"),
+            other => panic!("{other:?}"),
+        }
+        npy::write_f32(Path::new(&path(&dir, "k.npy")), &[1, 3, 1], &[0.5, -1.0, 2.0]).unwrap();
+        assert!(world(masked("k.npy")).is_ok());
     }
 
     #[test]
