@@ -465,7 +465,7 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     s.worlds.add(
         "recorded",
         "demonstrations loaded from CSV files (header t,<name>,...)",
-        |p: RecordedParams, _| Ok(Box::new(RecordedWorld::new(p)) as Box<dyn World<Skill>>),
+        |p: RecordedParams, ctx| Ok(Box::new(RecordedWorld::checked(p, ctx.key)?) as Box<dyn World<Skill>>),
     )?;
     s.oracles.add(
         "simulated-teacher",

@@ -10,12 +10,13 @@
 //! row 1) and the column (`"<1-based index> (<name>)"`):
 //! ragged row → `BadValue` at the first missing or extra field; NaN,
 //! infinite or unparsable value → `BadValue` at that field; non-increasing
-//! time → `BadValue` in column `1 (t)`; header differing from the first
+//! time → `BadValue` in column `1 (t)`; a magnitude above
+//! [`MAX_ABS_VALUE`] (1e100) → `BadValue` at that field; header differing from the first
 //! file's → `BadValue` at row 1, first differing column; a bad header (not
 //! starting with `t`, fewer than 2 columns, empty or duplicate names) →
 //! `BadValue` at row 1; fewer than 2 samples → `Shape`; unreadable file → `Read`.
 
-use alfd_framework::error::{DataError, Error, PluginError};
+use alfd_framework::error::{ConfigError, DataError, Error, PluginError};
 use alfd_framework::oracle::{Oracle, OracleFactory};
 use alfd_framework::params::{Params, check};
 use alfd_framework::rng::StreamRng;
@@ -23,6 +24,11 @@ use alfd_framework::skill::{Skill, SkillAnswer, SkillQuery, SkillTruth, SkillVie
 use alfd_framework::world::{Scene, World};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+/// The largest magnitude a recorded value may have: squares and sums of
+/// differences of such values (DBA, DTW, RMSE) stay finite (issue 15: one
+/// finite `1e308` cell made the RMSE `inf` without a word).
+pub const MAX_ABS_VALUE: f64 = 1e100;
 
 fn col(i: usize, names: &[String]) -> String {
     match names.get(i) {
@@ -81,6 +87,14 @@ pub fn parse_csv(text: &str, file: &Path) -> Result<Trajectory, DataError> {
             let v: f64 = f.parse().map_err(|_| bad(file, row, col(j, &header), format!("`{f}` is not a number")))?;
             if !v.is_finite() {
                 return Err(bad(file, row, col(j, &header), format!("`{f}` is not a finite number")));
+            }
+            if v.abs() > MAX_ABS_VALUE {
+                return Err(bad(
+                    file,
+                    row,
+                    col(j, &header),
+                    format!("`{f}` is outside ±{MAX_ABS_VALUE:e}, the range in which squared errors stay finite"),
+                ));
             }
             if j == 0 {
                 if let Some(&prev) = t.last()
@@ -179,7 +193,7 @@ alfd_framework::params! {
         /// optional reference motion CSV (M_Std) for the metrics; empty = none
         pub reference: String = String::new(),
         /// instance the learned motion is executed on
-        #[max = 1_000]
+        #[max = 100_000]
         pub target_instance: usize = 0,
         /// sampling rate (Hz), >= 0; 0 = from the median time step of the first file
         pub rate_hz: f64 = 0.0,
@@ -205,6 +219,28 @@ impl RecordedWorld {
     /// A world over `params`' files.
     pub fn new(params: RecordedParams) -> Self {
         Self { params }
+    }
+
+    /// A world over `params`' files whose `target_instance` names one of
+    /// them: a config error under `key` otherwise (issue 15: a target past
+    /// the files used to drop the RMSE metrics silently). A file list that
+    /// cannot be read is left to [`RecordedWorld::load`], which names the file.
+    pub fn checked(params: RecordedParams, key: &str) -> Result<Self, ConfigError> {
+        let world = Self::new(params);
+        if let Ok(paths) = world.paths()
+            && world.params.target_instance >= paths.len()
+        {
+            return Err(ConfigError::InvalidValue {
+                key: alfd_framework::error::join_key(key, "target_instance"),
+                value: world.params.target_instance.to_string(),
+                allowed: format!(
+                    "less than the number of demonstration files, {} (instances 0..={})",
+                    paths.len(),
+                    paths.len() - 1
+                ),
+            });
+        }
+        Ok(world)
     }
 
     /// The file list: `files`, then the folder's `*.csv` sorted by name.
@@ -422,5 +458,30 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert!(oracle.answer(&SkillQuery::Demonstration { instance: 5 }, &mut rng).is_err());
+    }
+
+    #[test]
+    fn issue_15_target_instance_past_the_files_is_a_config_error() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["a.csv", "b.csv"] {
+            std::fs::write(dir.path().join(name), "t,x\n0,0\n0.1,1\n").unwrap();
+        }
+        let params =
+            |t| RecordedParams { dir: dir.path().display().to_string(), target_instance: t, ..Default::default() };
+        match RecordedWorld::checked(params(2), "world") {
+            Err(ConfigError::InvalidValue { key, value, allowed }) => {
+                assert_eq!((key.as_str(), value.as_str()), ("world.target_instance", "2"));
+                assert!(allowed.contains("number of demonstration files, 2"), "{allowed}");
+            }
+            other => panic!("{:?}", other.map(|_| ())),
+        }
+        assert!(RecordedWorld::checked(params(1), "world").is_ok());
+    }
+
+    #[test]
+    fn issue_15_huge_finite_value_names_row_and_column() {
+        assert_eq!(bad_at("t,x,y\n0,1,2\n0.1,1e308,2\n"), (3, "2 (x)".into()));
+        assert_eq!(bad_at("t,x,y\n0,1,2\n0.1,1,-1e101\n"), (3, "3 (y)".into()));
+        assert!(parse_csv("t,x\n0,1e100\n0.1,-1e100\n", &p()).is_ok(), "the bound itself is accepted");
     }
 }
