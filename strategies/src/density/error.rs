@@ -71,3 +71,19 @@ impl DensityError {
         }
     }
 }
+
+/// A density model's fit error with the key path of the model's table
+/// (`arms[1].strategy.density`) and a word on the data it was fitted on
+/// (issue 15: the message named neither). Other errors pass unchanged.
+pub fn in_context(e: PluginError, key: &str, data: &str) -> PluginError {
+    match e {
+        PluginError::Precondition { plugin, message } => PluginError::Precondition {
+            plugin: key.to_string(),
+            message: format!("{plugin}: {message}; fitted on {data}"),
+        },
+        PluginError::Failed { plugin, message } => {
+            PluginError::Failed { plugin: key.to_string(), message: format!("{plugin}: {message}; fitted on {data}") }
+        }
+        other => other,
+    }
+}

@@ -54,7 +54,7 @@ mod pca;
 mod pca_kmeans;
 mod prep;
 
-pub use error::DensityError;
+pub use error::{DensityError, in_context};
 pub use gmm::{GmmDensity, GmmParams, GmmReport};
 pub use kmeans::{LloydReport, SoaPoints};
 pub use pca::Pca;

@@ -45,6 +45,8 @@ pub struct ExpertChoice {
     density: Box<dyn DensityModel>,
     plan: Option<RoutePlan>,
     asked: usize,
+    /// Key path of the familiarity density's table, for messages.
+    density_key: String,
 }
 
 /// The landmarks and routes of one expert, chosen on the first call.
@@ -113,7 +115,14 @@ impl ExpertChoice {
     /// An expert with the given params and familiarity density model.
     pub fn new(params: ExpertChoiceParams, density: Box<dyn DensityModel>) -> Result<Self, ParamError> {
         params.check()?;
-        Ok(Self { params, density, plan: None, asked: 0 })
+        Ok(Self { params, density, plan: None, asked: 0, density_key: "familiarity".into() })
+    }
+
+    /// Names the familiarity density's table `key` (e.g.
+    /// `arms[1].strategy.familiarity`) in the errors of its fit; the registry sets it.
+    pub fn with_density_key(mut self, key: impl Into<String>) -> Self {
+        self.density_key = key.into();
+        self
     }
 
     /// The landmarks chosen so far (empty before the first selection).
@@ -131,7 +140,10 @@ impl ExpertChoice {
         for _ in 0..fit_n {
             fit.extend_from_slice(f.at(rng.gen_range(0..s.len())));
         }
-        self.density.fit(Samples::new(&fit, f.bands()), rng)?;
+        let data = format!("{fit_n} random map cells (fit_cells)");
+        self.density
+            .fit(Samples::new(&fit, f.bands()), rng)
+            .map_err(|e| crate::density::in_context(e, &self.density_key, &data))?;
         let cand_n = p.candidates.min(s.len()).max(p.landmarks);
         let cand: Vec<usize> = (0..cand_n).map(|_| rng.gen_range(0..s.len())).collect();
         let avoided = avoided_cells(f, &p.avoid)?;
@@ -252,7 +264,8 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
         |p: ExpertChoiceParams, ctx| {
             let key = ctx.key_of("familiarity");
             let density = ctx.registry.densities.build(&p.familiarity, ctx.registry, &key)?;
-            let s = ExpertChoice::new(p, density).map_err(|e| ConfigError::from_param(ctx.key, e))?;
+            let s =
+                ExpertChoice::new(p, density).map_err(|e| ConfigError::from_param(ctx.key, e))?.with_density_key(key);
             Ok(Box::new(s))
         },
     )

@@ -43,6 +43,8 @@ pub struct Novelty {
     /// The scaling of the raster it was computed for (the view is the same every round).
     scaling: Option<(Arc<FeatureRaster>, Arc<BandScaling>)>,
     last: Option<LastRound>,
+    /// Key path of the density's table, for messages.
+    density_key: String,
 }
 
 /// What the last selection saw, for figures.
@@ -59,7 +61,14 @@ impl Novelty {
     /// A novelty strategy with its (unfitted) density model.
     pub fn new(params: NoveltyParams, density: Box<dyn DensityModel>) -> Result<Self, ParamError> {
         params.check()?;
-        Ok(Self { params, density, scaling: None, last: None })
+        Ok(Self { params, density, scaling: None, last: None, density_key: "density".into() })
+    }
+
+    /// Names the density's table `key` (e.g. `arms[1].strategy.density`) in
+    /// the errors of its fit; the registry sets it.
+    pub fn with_density_key(mut self, key: impl Into<String>) -> Self {
+        self.density_key = key.into();
+        self
     }
 
     /// The band scaling applied before the density: the map's own statistics
@@ -91,17 +100,23 @@ impl Novelty {
         let scaling = self.scaling(view);
         let f = &view.features;
         let s = f.shape();
-        let cells: Vec<usize> = if model.encountered.is_empty() {
-            (0..self.params.seed_cells.min(s.len())).map(|_| rng.gen_range(0..s.len())).collect()
-        } else if model.encountered.len() > self.params.max_fit_vectors {
-            (0..self.params.max_fit_vectors)
-                .map(|_| model.encountered[rng.gen_range(0..model.encountered.len())] as usize)
-                .collect()
+        let met = model.encountered.len();
+        let (cells, data): (Vec<usize>, String) = if model.encountered.is_empty() {
+            let n = self.params.seed_cells.min(s.len());
+            let cells = (0..n).map(|_| rng.gen_range(0..s.len())).collect();
+            (cells, format!("{n} random map cells (seed_cells; the training set crosses no cell)"))
+        } else if met > self.params.max_fit_vectors {
+            let n = self.params.max_fit_vectors;
+            let cells = (0..n).map(|_| model.encountered[rng.gen_range(0..model.encountered.len())] as usize).collect();
+            (cells, format!("{n} draws from the {met} cells the training paths crossed (max_fit_vectors)"))
         } else {
-            model.encountered.iter().map(|&i| i as usize).collect()
+            let cells = model.encountered.iter().map(|&i| i as usize).collect();
+            (cells, format!("the {met} cells the training paths crossed"))
         };
         let fit = scaling.gather(f, cells);
-        self.density.fit(Samples::new(&fit, f.bands()), rng)?;
+        self.density
+            .fit(Samples::new(&fit, f.bands()), rng)
+            .map_err(|e| crate::density::in_context(e, &self.density_key, &data))?;
         let mut novelty = vec![0.0; s.len()];
         scaling.score_map(self.density.as_ref(), f, &mut novelty);
         Ok((novelty, fit))
@@ -218,8 +233,11 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
         "novelty",
         "pairs whose paths cross terrain unlike the training data (PCA + K-means density)",
         |p: NoveltyParams, ctx| {
-            let density = ctx.registry.densities.build(&p.density, ctx.registry, &ctx.key_of("density"))?;
-            Ok(Box::new(Novelty::new(p, density).map_err(|e| ConfigError::from_param(ctx.key, e))?))
+            let key = ctx.key_of("density");
+            let density = ctx.registry.densities.build(&p.density, ctx.registry, &key)?;
+            Ok(Box::new(
+                Novelty::new(p, density).map_err(|e| ConfigError::from_param(ctx.key, e))?.with_density_key(key),
+            ))
         },
     )
 }
@@ -279,6 +297,27 @@ pub(crate) mod tests {
         assert!(mean_of(1) > mean_of(0) + 0.5, "grass {} vs road {}", mean_of(1), mean_of(0));
         assert_eq!(chosen.len(), 3);
         assert_eq!(s.figures().len(), 2, "novelty map and chosen paths (the test density has no projection)");
+    }
+
+    #[test]
+    fn issue_15_density_error_names_the_key_and_the_data() {
+        // the two-terrain world has 2 distinct feature vectors: 4 clusters cannot fit
+        let mut registry = Registry::new();
+        crate::register(&mut registry).unwrap();
+        let spec = alfd_framework::config::PluginSpec::from_table(
+            toml::from_str("kind = 'novelty'\ncandidates = 20\nstarts = 4\ndensity = { kind = 'pca-kmeans', dims = 2, clusters = 4 }")
+                .unwrap(),
+        );
+        let mut s = registry.navigation.strategies.build(&spec, &registry, "arms[1].strategy").unwrap();
+        let scene = two_terrain_scene(Shape::new(16, 16));
+        let data = NavDataset::default();
+        let learner = ConstantLearner(1.0);
+        let model = learner.fit(&scene.view, &data, &mut stream(0, "f", 0)).unwrap();
+        let ctx =
+            QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
+        let e = s.select(&ctx, 2, &mut stream(1, "s", 0)).unwrap_err().to_string();
+        assert!(e.starts_with("arms[1].strategy.density: pca-kmeans: clusters = 4"), "{e}");
+        assert!(e.contains("fitted on 256 random map cells (seed_cells"), "{e}");
     }
 
     #[test]
