@@ -32,6 +32,9 @@ mod safety;
 // Issue 15: mutated shipped configs and data through every input reader: no panic, no hang, errors name their source.
 #[path = "integration/fuzz.rs"]
 mod fuzz;
+// Resource bounds (issue 15): huge counts, tiny worlds and bad recorded data refused before running.
+#[path = "integration/bounds.rs"]
+mod bounds;
 // Teachers from outside the process: answers.jsonl recording, replay, file exchange.
 #[path = "integration/teach.rs"]
 mod teach;
