@@ -44,7 +44,7 @@ fn issue_15_huge_plugin_counts_are_config_errors() {
     refused(&cfg, "arms[2].strategy.candidates=1000000000000", "arms[2].strategy.candidates");
     refused(&cfg, "arms[3].strategy.bags=100000000", "arms[3].strategy.bags");
     refused(&cfg, "learner.iterations=1000000000", "learner.iterations");
-    refused(&cfg, "arms[2].strategy.density.clusters=1000000000", "arms[2].strategy.density.clusters");
+    refused(&cfg, "arms[2].strategy.density.dims=1000000000", "arms[2].strategy.density.dims");
     refused(&cfg, "evaluation.validation_pairs=1000000000", "evaluation.validation_pairs");
 }
 

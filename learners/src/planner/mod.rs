@@ -260,7 +260,7 @@ mod tests {
         t.insert("kind".into(), "a-star".into());
         t.insert("queue".into(), "fibonacci".into());
         let e = r.planners.build(&PluginSpec::from_table(t), &r, "planner").err().unwrap();
-        assert!(matches!(e, ConfigError::Schema { ref key, .. } if key == "planner"), "{e:?}");
+        assert!(matches!(e, ConfigError::Schema { ref key, .. } if key == "planner.queue"), "{e:?}");
     }
 
     #[test]
