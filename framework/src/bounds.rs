@@ -2,9 +2,11 @@
 //! run abort on a failed allocation or never finish.
 //!
 //! Every count of the experiment table has a documented maximum
-//! ([`TOP_LEVEL`]); every integer parameter of a plugin has one in its
-//! [`Params::MAXIMA`](crate::params::Params::MAXIMA) (a registry test checks
-//! that none is missing). Besides the single counts, the work of a whole run
+//! ([`TOP_LEVEL`]); every integer parameter of a plugin has one, declared
+//! with `#[max = N]` in its [`params!`](crate::params!) declaration and
+//! listed in [`ParamDocs::MAXIMA`](crate::params::ParamDocs::MAXIMA) (a
+//! registry test sets every integer key far beyond it and expects the key in
+//! the error). Besides the single counts, the work of a whole run
 //! is estimated ([`RunEstimate`]: answered queries and learner fits) and
 //! bounded, and plugins whose memory grows with a product of their params
 //! check it against the machine ([`check_memory`], total memory from

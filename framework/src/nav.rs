@@ -76,9 +76,8 @@ pub const DRAW_TRIES: usize = 1_000;
 /// drawn over the cells that qualify (one pass over the grid: the bounded
 /// fallback of rejection draws); `None` when no cell does.
 pub fn exact_goal(shape: Shape, nodata: Option<&[bool]>, start: Cell, sep: u32, rng: &mut StreamRng) -> Option<Cell> {
-    let ok: Vec<usize> = (0..shape.len())
-        .filter(|&i| nodata.is_none_or(|m| !m[i]) && start.chebyshev(shape.cell(i)) >= sep)
-        .collect();
+    let ok: Vec<usize> =
+        (0..shape.len()).filter(|&i| nodata.is_none_or(|m| !m[i]) && start.chebyshev(shape.cell(i)) >= sep).collect();
     (!ok.is_empty()).then(|| shape.cell(ok[rng.gen_range(0..ok.len())]))
 }
 
@@ -332,16 +331,21 @@ mod tests {
         // 20x20 grid, data only in two adjacent cells: rejection draws almost
         // never hit them and they are 1 apart, not the 9 asked for
         let shape = Shape::new(20, 20);
-        let mut scene = two_terrain_scene(shape);
+        let scene = two_terrain_scene(shape);
         let mut mask = vec![true; shape.len()];
         let (a, b) = (Cell::new(7, 3), Cell::new(8, 4));
         mask[shape.index(a)] = false;
         mask[shape.index(b)] = false;
-        scene.view.features = Arc::new((*scene.view.features).clone().with_nodata(mask));
+        let view = NavView {
+            features: Arc::new((*scene.view.features).clone().with_nodata(mask)),
+            planner: Arc::clone(&scene.view.planner),
+            cell_size_m: 1.0,
+            min_separation: 2,
+        };
         for i in 0..20 {
-            let q = scene.view.random_query(9, &mut stream(4, "t", i));
+            let q = view.random_query(9, &mut stream(4, "t", i));
             assert!((q.start, q.goal) == (a, b) || (q.start, q.goal) == (b, a), "{q:?}");
-            assert_eq!(scene.view.random_goal(a, 9, &mut stream(5, "t", i)).goal, b);
+            assert_eq!(view.random_goal(a, 9, &mut stream(5, "t", i)).goal, b);
         }
     }
 }

@@ -75,9 +75,8 @@ fn check_table<T: ?Sized + 'static>(
             table.insert("kind".into(), toml::Value::String(kind.into()));
             match t.resolve(&PluginSpec::from_table(table), "test") {
                 Ok(_) => problems.push(format!("{} {kind}: `{field}` = {HUGE} is accepted (no maximum)", t.role())),
-                Err(err) if !err.to_string().starts_with(&format!("test.{field}: ")) => {
-                    problems.push(format!("{} {kind}: `{field}` = {HUGE} is refused without naming it: {err}", t.role()))
-                }
+                Err(err) if !err.to_string().starts_with(&format!("test.{field}: ")) => problems
+                    .push(format!("{} {kind}: `{field}` = {HUGE} is refused without naming it: {err}", t.role())),
                 Err(_) => {}
             }
         }

@@ -49,7 +49,7 @@ alfd_framework::params! {
         pub regressor: Regressor = Regressor::Linear,
         /// ridge penalty of the linear regressor, relative to the unit total target weight (> 0)
         pub ridge: f64 = 1e-3,
-        /// depth of the tree regressor, 1 to 8
+        /// depth of the tree regressor, at least 1
         #[max = 8]
         pub tree_depth: usize = 3,
         /// smallest share of the total target weight in a tree leaf, in (0, 0.5]
@@ -60,7 +60,7 @@ alfd_framework::params! {
         pub balance: bool = true,
         /// plan the demonstrations under the final cost to report training_cost_ratio_last
         pub diagnostics: bool = true,
-        /// landmark fields per iteration for ALT-guided loss-augmented searches (exact), 0 = off, at most 8
+        /// landmark fields per iteration for ALT-guided loss-augmented searches (exact), 0 = off
         #[max = Landmarks::MAX]
         pub landmarks: usize = 0,
         /// use landmarks only with at least landmark_threshold x landmarks distinct demonstrations, in [0, 1e6]

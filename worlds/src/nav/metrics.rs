@@ -53,13 +53,13 @@ alfd_framework::params! {
     /// Parameters of `navigation-metrics`.
     #[derive(Debug, Clone, PartialEq)]
     pub struct NavigationMetricsParams {
-        /// number of validation start/goal pairs, 1..=100000 (paper: 250)
+        /// number of validation start/goal pairs, at least 1 (paper: 250)
         #[max = 100_000]
         pub validation_pairs: usize = 50,
         /// minimum start-goal distance of validation pairs in cells; 0 = the world's
         #[max = 100_000]
         pub min_separation: u32 = 0,
-        /// planned cells within this many cells (Chebyshev) of the expert path agree, 0..=100
+        /// planned cells within this many cells (Chebyshev) of the expert path agree
         #[max = 100]
         pub agreement_radius: u32 = 2,
         /// also draw the validation expert paths on learned-cost maps

@@ -105,7 +105,7 @@ alfd_framework::params! {
         pub band_names: Vec<String> = Vec::new(),
         /// band (metres) to derive `slope` (degrees), `roughness` (m) and `curvature` (1/m) from at each of `dem_scales`; "" = none
         pub elevation_band: String = String::new(),
-        /// window sizes in cells (>= 1, at most 16 sizes) of the DEM features; scale s > 1 names them slope_s, roughness_s, curvature_s
+        /// window sizes in cells (>= 1; at most 16 sizes) of the DEM features; scale s > 1 names them slope_s, roughness_s, curvature_s
         #[max = 1_000]
         pub dem_scales: Vec<usize> = vec![1, 5, 15],
         /// ground size of a cell in metres: a number (square), [dy, dx], or "auto" (from GeoTIFF georeferencing, else 3)
@@ -507,8 +507,7 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
         // issue 15: random queries need a start and a goal at distance >= 1
         return Err(shape_err(
             &first.file,
-            "a single cell has data; a navigation world needs at least 2 cells with data for a start/goal pair"
-                .into(),
+            "a single cell has data; a navigation world needs at least 2 cells with data for a start/goal pair".into(),
         )
         .into());
     }

@@ -181,7 +181,7 @@ fn figures_show_costs_imagery_classes_and_paths() {
 
 #[test]
 fn rejects_bad_params_and_mismatched_models() {
-    let bad = |p: NavigationMetricsParams| p.validate().unwrap_err().field;
+    let bad = |p: NavigationMetricsParams| p.check().unwrap_err().field;
     assert_eq!(bad(params(0)), "validation_pairs");
     assert_eq!(bad(NavigationMetricsParams { agreement_radius: 101, ..params(5) }), "agreement_radius");
     assert_eq!(bad(NavigationMetricsParams { validation_starts: 6, ..params(5) }), "validation_starts");

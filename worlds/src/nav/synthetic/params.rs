@@ -18,7 +18,7 @@ alfd_framework::params! {
     /// Parameters of the `synthetic-terrain` world.
     #[derive(Debug, Clone, PartialEq)]
     pub struct SyntheticTerrainParams {
-        /// side of the square grid in cells, 32..=8192 (rows and cols override it)
+        /// side of the square grid in cells, at least 32 (rows and cols override it)
         #[max = MAX_SIDE]
         pub size: usize = 512,
         /// number of rows; 0 = size
@@ -112,7 +112,7 @@ mod tests {
 
     #[test]
     fn rejects_bad_values() {
-        let bad = |p: SyntheticTerrainParams, field: &str| assert_eq!(p.validate().unwrap_err().field, field);
+        let bad = |p: SyntheticTerrainParams, field: &str| assert_eq!(p.check().unwrap_err().field, field);
         let d = SyntheticTerrainParams::default;
         bad(SyntheticTerrainParams { size: 0, ..d() }, "size");
         bad(SyntheticTerrainParams { size: 16, ..d() }, "size");
