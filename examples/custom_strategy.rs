@@ -11,7 +11,7 @@
 //! ```
 
 use alfd::framework::error::RegistryError;
-use alfd::framework::prelude::*;
+use alfd::nav::prelude::*;
 use std::process::ExitCode;
 
 alfd::framework::params! {
@@ -56,7 +56,7 @@ impl QueryStrategy<Navigation> for LongestPlan {
 /// The built-in registry plus `longest-plan`.
 pub fn registry() -> Result<Registry, RegistryError> {
     let mut registry = alfd::builtin_registry()?;
-    registry.navigation.strategies.add(
+    registry.domain_mut::<alfd::nav::Navigation>()?.strategies.add(
         "longest-plan",
         "random pairs whose path under the current costmap is longest",
         |p: LongestPlanParams, _| Ok(Box::new(LongestPlan { params: p })),

@@ -12,7 +12,7 @@
 //!         Ok(r) => r,
 //!         Err(e) => { eprintln!("{e}"); return std::process::ExitCode::from(1); }
 //!     };
-//!     // registry.navigation.strategies.add("my-strategy", "...", |p: MyParams, _| Ok(Box::new(My::new(p))))?;
+//!     // registry.domain_mut::<alfd::nav::Navigation>()?.strategies.add("my-strategy", "...", |p: MyParams, _| Ok(Box::new(My::new(p))))?;
 //!     alfd::cli::main_with(registry)
 //! }
 //! ```
@@ -23,14 +23,28 @@
 pub mod cli;
 
 use alfd_framework::error::RegistryError;
-use alfd_framework::registry::Registry;
+use alfd_framework::registry::{DomainDefaults, Registry};
+use alfd_nav::Navigation;
+use alfd_skill::Skill;
 
 pub use alfd_framework as framework;
+pub use alfd_nav as nav;
+pub use alfd_skill as skill;
 
-/// Every built-in plugin: learners and planners, strategies and density
+/// Every built-in plugin: the navigation and skill domains with their
+/// default kinds, then learners and planners, strategies and density
 /// models, worlds, simulated and external oracles, and evaluators.
 pub fn builtin_registry() -> Result<Registry, RegistryError> {
     let mut registry = Registry::new();
+    registry.add_domain(Navigation::domain_plugins(
+        DomainDefaults { oracle: "optimal-expert", learner: "learch", evaluator: "navigation-metrics" },
+        "dijkstra",
+    ))?;
+    registry.add_domain(Skill::domain_plugins(DomainDefaults {
+        oracle: "simulated-teacher",
+        learner: "dba",
+        evaluator: "skill-metrics",
+    }))?;
     alfd_learners::register(&mut registry)?;
     alfd_strategies::register(&mut registry)?;
     alfd_worlds::register(&mut registry)?;

@@ -17,6 +17,9 @@ mod registry;
 // Plugins from a user's own crate: the custom-strategy example end to end.
 #[path = "integration/custom_plugin.rs"]
 mod custom_plugin;
+// A third domain from a user's own crate: the line-domain example end to end.
+#[path = "integration/line_domain.rs"]
+mod line_domain;
 // The skill domain end to end: active label and correction queries on Baxter's tasks.
 #[path = "integration/skill.rs"]
 mod skill;

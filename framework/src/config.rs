@@ -340,7 +340,7 @@ pub struct SeedFrom {
 
 /// A whole experiment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(default)]
 pub struct ExperimentConfig {
     /// Experiment name (default: the config file's stem); names the run folder.
     pub name: String,
@@ -360,8 +360,6 @@ pub struct ExperimentConfig {
     pub oracle: Option<PluginSpec>,
     /// The learner (default: the domain's).
     pub learner: Option<PluginSpec>,
-    /// The grid planner (navigation; default `dijkstra`).
-    pub planner: Option<PluginSpec>,
     /// The metric set (default: the domain's).
     pub evaluation: Option<PluginSpec>,
     /// The shared seed set.
@@ -377,6 +375,12 @@ pub struct ExperimentConfig {
     /// The scale applied (a key of `scales`; "" = none). `--scale NAME` on the
     /// command line sets it; explicit `--set` overrides still win.
     pub scale: String,
+    /// The domain's shared-tool tables, by top-level key (navigation's
+    /// `[planner]`): every other top-level table. Which keys a domain
+    /// accepts is checked when the config is resolved against the registry
+    /// (see `DomainPlugins::with_tool`).
+    #[serde(flatten, deserialize_with = "tool_tables")]
+    pub tools: BTreeMap<String, PluginSpec>,
 }
 
 impl Default for ExperimentConfig {
@@ -391,13 +395,13 @@ impl Default for ExperimentConfig {
             world: PluginSpec::of_kind("synthetic-terrain"),
             oracle: None,
             learner: None,
-            planner: None,
             evaluation: None,
             seed_set: SeedSetConfig::default(),
             arms: Vec::new(),
             output: OutputConfig::default(),
             scales: BTreeMap::new(),
             scale: String::new(),
+            tools: BTreeMap::new(),
         }
     }
 }
@@ -596,6 +600,25 @@ impl ExperimentConfig {
         }
         crate::bounds::check_experiment(self)
     }
+}
+
+/// The top-level keys of [`ExperimentConfig`] besides the tool tables.
+const TOP_LEVEL_KEYS: &str = "name, description, seed, repetitions, threads, design, world, oracle, learner, \
+                              evaluation, seed_set, arms, output, scales, scale";
+
+/// The tool tables: every other top-level key, which must hold a table (a
+/// misspelt top-level value is named here; a misspelt table when the
+/// config is resolved against its domain).
+fn tool_tables<'de, De: serde::Deserializer<'de>>(de: De) -> Result<BTreeMap<String, PluginSpec>, De::Error> {
+    let raw = BTreeMap::<String, toml::Value>::deserialize(de)?;
+    raw.into_iter()
+        .map(|(k, v)| match v {
+            toml::Value::Table(t) => Ok((k, PluginSpec::from_table(t))),
+            _ => Err(serde::de::Error::custom(format!(
+                "unknown field `{k}`, expected one of {TOP_LEVEL_KEYS}, or a table of the domain's tools"
+            ))),
+        })
+        .collect()
 }
 
 fn has_scale(t: &toml::Table) -> bool {

@@ -4,8 +4,9 @@
 //! teacher and the evaluation see ([`Domain::Truth`]), the questions asked
 //! ([`Domain::Query`]) and their answers, the training set and the fitted
 //! model. The experiment loop, the registry and every core trait are generic
-//! over it, so navigation ([`crate::nav::Navigation`]) and manipulation skills
-//! ([`crate::skill::Skill`]) run through the same code.
+//! over it, so navigation (`alfd_nav::Navigation`), manipulation skills
+//! (`alfd_skill::Skill`) and a user's own domain run through the same code.
+//! A domain registers itself with [`Registry::add_domain`].
 //!
 //! Keeping the truth in its own associated type is what keeps strategies
 //! honest: a [`crate::query::QueryContext`] carries the view, the training set
@@ -42,12 +43,20 @@ pub trait Domain: Sized + Send + Sync + 'static {
     /// A fitted model.
     type Model: Send + Sync + 'static;
 
-    /// This domain's part of a registry.
-    fn plugins(registry: &Registry) -> &DomainPlugins<Self>;
-    /// This domain's part of a registry, mutable (for registering plugins).
-    fn plugins_mut(registry: &mut Registry) -> &mut DomainPlugins<Self>;
-    /// Builds the shared tools from the config.
+    /// Builds the shared tools from a resolved config: its tool tables
+    /// (declared with [`DomainPlugins::with_tool`]) are in `config.tools`,
+    /// defaults filled in.
     fn tools(config: &ExperimentConfig, registry: &Registry) -> Result<Self::Tools, ConfigError>;
+
+    /// This domain's part of a registry, for the generic loop, which runs
+    /// only domains found in the registry.
+    ///
+    /// # Panics
+    /// If the domain is not registered (the experiment entry points find
+    /// the domain in the registry before they call this).
+    fn plugins(registry: &Registry) -> &DomainPlugins<Self> {
+        registry.domain::<Self>().unwrap_or_else(|| panic!("domain {} is not registered", Self::NAME))
+    }
 }
 
 /// What answering a query cost the teacher, as named amounts that the loop

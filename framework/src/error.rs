@@ -197,6 +197,26 @@ pub enum RegistryError {
         /// The kind.
         kind: String,
     },
+    /// The same domain added twice.
+    #[error("domain \"{domain}\" is added twice")]
+    DuplicateDomain {
+        /// The domain's name.
+        domain: String,
+    },
+    /// Plugins registered for a domain the registry does not have.
+    #[error("domain \"{domain}\" is not in the registry; add it with `Registry::add_domain` before its plugins")]
+    NoDomain {
+        /// The domain's name.
+        domain: String,
+    },
+    /// A domain's tool table that is missing or holds other plugins.
+    #[error("the {domain} domain has no tool table \"{key}\" of this plugin type")]
+    NoTool {
+        /// The domain's name.
+        domain: String,
+        /// The tool table's config key.
+        key: String,
+    },
 }
 
 /// Any error of an experiment run.

@@ -6,15 +6,17 @@
 //! is shared by the plugins:
 //!
 //! * one file per core trait: [`learner::Learner`], [`oracle::Oracle`],
-//!   [`query::QueryStrategy`], [`density::DensityModel`], [`planner::Planner`]
-//!   (plus [`world::World`] and [`evaluator::Evaluator`]);
-//! * the domains ([`nav`], [`skill`]) and their types, generic over
-//!   [`domain::Domain`] so both run through one [`experiment`] loop;
+//!   [`query::QueryStrategy`], [`density::DensityModel`] (plus
+//!   [`world::World`] and [`evaluator::Evaluator`]), generic over a
+//!   [`domain::Domain`] so every domain runs through one [`experiment`] loop;
 //! * the TOML [`config`], the plugin [`registry`], [`metrics`], [`report`]s
 //!   and [`figure`]s, seeded [`rng`] streams and [`error`] types.
 //!
-//! Plugins live in `alfd-learners`, `alfd-strategies` and `alfd-worlds`; the
-//! `alfd` crate wires them into the command line.
+//! It knows no domain: navigation lives in `alfd-nav`, manipulation skills
+//! in `alfd-skill` (each with a prelude that extends this one), and a user's
+//! crate can add a third. Plugins live in `alfd-learners`,
+//! `alfd-strategies` and `alfd-worlds`; the `alfd` crate wires them into the
+//! command line.
 
 pub mod answers;
 pub mod bounds;
@@ -29,20 +31,16 @@ pub mod geotiff;
 pub mod grid;
 pub mod learner;
 pub mod metrics;
-pub mod nav;
 pub mod npy;
 pub mod oracle;
 pub mod output;
 pub mod params;
-pub mod planner;
 pub mod query;
 pub mod registry;
 pub mod report;
 pub mod rng;
-pub mod skill;
 pub mod stats;
 pub mod suite;
-pub mod test_utils;
 pub mod world;
 
 /// The names most plugins need.
@@ -53,16 +51,13 @@ pub mod prelude {
     pub use crate::error::{ConfigError, DataError, Error, ParamError, PluginError};
     pub use crate::evaluator::{Evaluator, EvaluatorFactory};
     pub use crate::figure::Figure;
-    pub use crate::grid::{Cell, CostGrid, FeatureRaster, Grid, Shape};
+    pub use crate::grid::{Cell, Grid, Shape};
     pub use crate::learner::Learner;
     pub use crate::metrics::{MetricInfo, MetricValue};
-    pub use crate::nav::{Demonstration, NavDataset, NavModel, NavTruth, NavView, Navigation, PathQuery};
     pub use crate::oracle::{Asked, Given, Oracle, OracleFactory, Part};
     pub use crate::params::{NoParams, ParamDocs, Params, check};
-    pub use crate::planner::{DistanceField, Plan, Planner};
     pub use crate::query::{QueryContext, QueryStrategy, SelectionRule};
-    pub use crate::registry::{BuildContext, Entry, Registry};
+    pub use crate::registry::{BuildContext, DomainDefaults, DomainPlugins, Entry, Registry};
     pub use crate::rng::{StreamRng, stream};
-    pub use crate::skill::{Skill, SkillAnswer, SkillDataset, SkillModel, SkillQuery, SkillView, Trajectory};
     pub use crate::world::{Scene, World};
 }

@@ -6,8 +6,12 @@
 //! and constructs the plugin. `alfd plugins`, `alfd validate` and the config
 //! guide all read this one registry.
 //!
-//! A user crate adds its own plugins to the built-in registry and runs the
-//! same command line:
+//! The core knows no domain: each domain (navigation in `alfd-nav`, skills
+//! in `alfd-skill`, or a user's own) adds its [`DomainPlugins`] with
+//! [`Registry::add_domain`], and plugins add themselves to a domain's
+//! tables (`registry.domain_mut::<Navigation>()?.strategies.add(..)`) or to
+//! the core's density table. A user crate adds its own plugins to the
+//! built-in registry and runs the same command line:
 //!
 //! ```
 //! use alfd_framework::prelude::*;
@@ -15,42 +19,37 @@
 //!
 //! alfd_framework::params! {
 //!     #[derive(Debug, Clone)]
-//!     struct FirstParams {
-//!         /// Cells to shift the goal by.
-//!         shift: u32 = 0,
+//!     struct FlatParams {
+//!         /// the novelty of every vector
+//!         level: f64 = 0.0,
 //!     }
 //! }
-//! impl Params for FirstParams {}
-//! struct First(FirstParams);
-//! impl QueryStrategy<Navigation> for First {
-//!     fn name(&self) -> &'static str { "first" }
-//!     fn select(&mut self, ctx: &QueryContext<'_, Navigation>, budget: usize, _rng: &mut StreamRng)
-//!         -> Result<Vec<PathQuery>, PluginError> {
-//!         let s = ctx.view.shape();
-//!         let goal = Cell::new(s.rows as u32 - 1, (s.cols as u32 - 1).saturating_sub(self.0.shift));
-//!         Ok(vec![PathQuery::new(Cell::new(0, 0), goal); budget])
-//!     }
+//! impl Params for FlatParams {}
+//! struct Flat(FlatParams);
+//! impl DensityModel for Flat {
+//!     fn name(&self) -> &'static str { "flat" }
+//!     fn fit(&mut self, _samples: Samples<'_>, _rng: &mut StreamRng) -> Result<(), PluginError> { Ok(()) }
+//!     fn score(&self, _x: &[f32]) -> f64 { self.0.level }
 //! }
 //! let mut registry = Registry::new();
-//! registry.navigation.strategies
-//!     .add("first", "always the same corner pair", |p: FirstParams, _| Ok(Box::new(First(p))))
-//!     .unwrap();
-//! assert!(registry.navigation.strategies.kinds().contains(&"first"));
+//! registry.densities.add("flat", "the same novelty everywhere", |p: FlatParams, _| Ok(Box::new(Flat(p)))).unwrap();
+//! assert!(registry.densities.kinds().contains(&"flat"));
 //! ```
 
-use crate::config::PluginSpec;
+use crate::config::{ExperimentConfig, PluginSpec};
 use crate::density::DensityModel;
 use crate::domain::Domain;
-use crate::error::{ConfigError, RegistryError};
+use crate::error::{ConfigError, Error, RegistryError};
 use crate::evaluator::EvaluatorFactory;
+use crate::experiment::{InterimOptions, InterimOutcome, ResolvedConfig, RunOptions, RunOutcome};
 use crate::learner::Learner;
-use crate::nav::Navigation;
 use crate::oracle::OracleFactory;
+use crate::output::PartialRun;
 use crate::params::Params;
-use crate::planner::Planner;
 use crate::query::QueryStrategy;
-use crate::skill::Skill;
 use crate::world::World;
+use std::any::Any;
+use std::path::Path;
 
 /// What a constructor gets besides its params: the registry (to build
 /// nested plugins, e.g. a strategy's density model) and its key path.
@@ -258,8 +257,82 @@ impl<T: ?Sized + 'static> PluginTable<T> {
     }
 }
 
-/// The default kinds of a domain's roles, used when a config leaves a table out.
+/// A plugin table seen without its trait object type: what listings
+/// (`alfd plugins`, the guide, the manifest), registry tests and the
+/// generic config checks need. Every [`PluginTable`] is one.
+pub trait RoleTable: Any + Send + Sync {
+    /// The role name (`strategy`, `planner`, ...).
+    fn role(&self) -> &'static str;
+    /// Every entry's kind, summary, parameter docs, defaults and maxima, in registration order.
+    fn entry_docs(&self) -> Vec<EntryDoc<'_>>;
+    /// The table with every default filled in (validated), for manifests.
+    fn resolve_spec(&self, spec: &PluginSpec, key: &str) -> Result<PluginSpec, ConfigError>;
+    /// Builds the plugin a table describes and drops it: the check that it can be built.
+    fn check_build(&self, spec: &PluginSpec, registry: &Registry, key: &str) -> Result<(), ConfigError>;
+    /// For downcasting to the typed table.
+    fn as_any(&self) -> &dyn Any;
+    /// For downcasting to the typed table, mutable.
+    fn as_any_mut(&mut self) -> &mut dyn Any;
+}
+
+/// One entry of a [`RoleTable`], for listings.
 #[derive(Debug, Clone, Copy)]
+pub struct EntryDoc<'a> {
+    /// The registry name.
+    pub kind: &'static str,
+    /// One-line summary.
+    pub summary: &'static str,
+    /// Documentation of each parameter.
+    pub docs: &'static [(&'static str, &'static str)],
+    /// The default parameters (without `kind`).
+    pub defaults: &'a toml::Table,
+    /// The declared maximum of each bounded integer parameter.
+    pub maxima: &'static [(&'static str, u64)],
+}
+
+impl<T: ?Sized + 'static> RoleTable for PluginTable<T> {
+    fn role(&self) -> &'static str {
+        self.role
+    }
+    fn entry_docs(&self) -> Vec<EntryDoc<'_>> {
+        self.entries
+            .iter()
+            .map(|e| EntryDoc {
+                kind: e.kind,
+                summary: e.summary,
+                docs: e.docs,
+                defaults: &e.defaults,
+                maxima: e.maxima,
+            })
+            .collect()
+    }
+    fn resolve_spec(&self, spec: &PluginSpec, key: &str) -> Result<PluginSpec, ConfigError> {
+        self.resolve(spec, key)
+    }
+    fn check_build(&self, spec: &PluginSpec, registry: &Registry, key: &str) -> Result<(), ConfigError> {
+        self.build(spec, registry, key).map(drop)
+    }
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn Any {
+        self
+    }
+}
+
+/// A role as listed: its title, where it goes in a config, its table.
+pub struct RoleInfo<'a> {
+    /// Heading, e.g. `Navigation strategies`.
+    pub title: String,
+    /// Where a config names it, e.g. `[arms.strategy]`.
+    pub key: &'static str,
+    /// The table.
+    pub table: &'a dyn RoleTable,
+}
+
+/// The default kinds of a domain's roles, used when a config leaves a table
+/// out (`""`: no default, the config must name a kind).
+#[derive(Debug, Clone, Copy, Default)]
 pub struct DomainDefaults {
     /// Default oracle kind.
     pub oracle: &'static str,
@@ -269,7 +342,22 @@ pub struct DomainDefaults {
     pub evaluator: &'static str,
 }
 
-/// The plugins of one domain.
+/// A domain's shared-tool table: a top-level config table (`[planner]`)
+/// whose plugin every component of a run shares.
+pub struct ToolTable {
+    /// The config key and role name (`planner`).
+    pub key: &'static str,
+    /// Heading in listings (`Planners`).
+    pub title: &'static str,
+    /// The kind used when the config leaves the table out.
+    pub default_kind: &'static str,
+    /// The table.
+    pub table: Box<dyn RoleTable>,
+}
+
+/// The plugins of one domain: its five role tables, its default kinds and
+/// its shared-tool tables. A domain adds itself to a [`Registry`] with
+/// [`Registry::add_domain`], the way a plugin adds itself to a table.
 pub struct DomainPlugins<D: Domain> {
     /// World generators and loaders.
     pub worlds: PluginTable<dyn World<D>>,
@@ -283,6 +371,7 @@ pub struct DomainPlugins<D: Domain> {
     pub evaluators: PluginTable<dyn EvaluatorFactory<D>>,
     /// Kinds used when the config omits a table.
     pub defaults: DomainDefaults,
+    tools: Vec<ToolTable>,
 }
 
 impl<D: Domain> DomainPlugins<D> {
@@ -295,18 +384,141 @@ impl<D: Domain> DomainPlugins<D> {
             strategies: PluginTable::new("strategy"),
             evaluators: PluginTable::new("evaluator"),
             defaults,
+            tools: Vec::new(),
         }
+    }
+
+    /// Adds a shared-tool table of plugins `T`: the config's top-level table
+    /// `[key]` (default kind `default_kind`), listed under `title`. Its
+    /// resolved spec reaches [`Domain::tools`] as `config.tools[key]`.
+    pub fn with_tool<T: ?Sized + 'static>(
+        mut self,
+        key: &'static str,
+        title: &'static str,
+        default_kind: &'static str,
+    ) -> Self {
+        self.tools.push(ToolTable { key, title, default_kind, table: Box::new(PluginTable::<T>::new(key)) });
+        self
+    }
+
+    /// The shared-tool tables.
+    pub fn tools(&self) -> &[ToolTable] {
+        &self.tools
+    }
+
+    /// The tool table `key`, if it holds plugins `T`.
+    pub fn tool<T: ?Sized + 'static>(&self, key: &str) -> Option<&PluginTable<T>> {
+        self.tools.iter().find(|t| t.key == key)?.table.as_any().downcast_ref()
+    }
+
+    /// The tool table `key`, mutable (to register tools), if it holds plugins `T`.
+    pub fn tool_mut<T: ?Sized + 'static>(&mut self, key: &str) -> Option<&mut PluginTable<T>> {
+        self.tools.iter_mut().find(|t| t.key == key)?.table.as_any_mut().downcast_mut()
+    }
+
+    /// Every role of the domain, in listing order: world, oracle, learner,
+    /// strategy, evaluator, then the tool tables. The one list `alfd
+    /// plugins`, the guide, the manifest and the registry tests read.
+    pub fn roles(&self) -> Vec<RoleInfo<'_>> {
+        let domain = capitalised(D::NAME);
+        let mut v = vec![
+            RoleInfo { title: format!("{domain} worlds"), key: "[world]", table: &self.worlds },
+            RoleInfo { title: format!("{domain} oracles"), key: "[oracle]", table: &self.oracles },
+            RoleInfo { title: format!("{domain} learners"), key: "[learner]", table: &self.learners },
+            RoleInfo { title: format!("{domain} strategies"), key: "[arms.strategy]", table: &self.strategies },
+            RoleInfo { title: format!("{domain} evaluators"), key: "[evaluation]", table: &self.evaluators },
+        ];
+        for t in &self.tools {
+            v.push(RoleInfo { title: t.title.into(), key: t.key, table: t.table.as_ref() });
+        }
+        v
     }
 }
 
-/// Every plugin the run can use.
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next().map(|f| f.to_uppercase().chain(c).collect()).unwrap_or_default()
+}
+
+/// A registered domain seen without its type: what the command line and the
+/// experiment entry points dispatch through (found from the world kind).
+pub trait AnyDomain: Any + Send + Sync {
+    /// The domain's name ([`Domain::NAME`]).
+    fn name(&self) -> &'static str;
+    /// Every role of the domain (see [`DomainPlugins::roles`]).
+    fn roles(&self) -> Vec<RoleInfo<'_>>;
+    /// The world kinds of the domain.
+    fn world_kinds(&self) -> Vec<&'static str>;
+    /// The config keys of the domain's tool tables.
+    fn tool_keys(&self) -> Vec<&'static str>;
+    /// Checks a config completely (see [`crate::experiment::validate`]).
+    fn validate(&self, config: &ExperimentConfig, registry: &Registry) -> Result<ResolvedConfig, ConfigError>;
+    /// Runs a config (see [`crate::experiment::run`]).
+    fn run(&self, config: &ExperimentConfig, registry: &Registry, options: &RunOptions) -> Result<RunOutcome, Error>;
+    /// The interim report of an interrupted run (see [`crate::experiment::interim_report`]).
+    fn interim(&self, run: InterimRun<'_>, registry: &Registry) -> Result<InterimOutcome, Error>;
+    /// For downcasting to the typed [`DomainPlugins`].
+    fn as_any(&self) -> &dyn Any;
+    /// For downcasting to the typed [`DomainPlugins`], mutable.
+    fn as_any_mut(&mut self) -> &mut dyn Any;
+}
+
+impl<D: Domain> AnyDomain for DomainPlugins<D> {
+    fn name(&self) -> &'static str {
+        D::NAME
+    }
+    fn roles(&self) -> Vec<RoleInfo<'_>> {
+        DomainPlugins::roles(self)
+    }
+    fn world_kinds(&self) -> Vec<&'static str> {
+        self.worlds.kinds()
+    }
+    fn tool_keys(&self) -> Vec<&'static str> {
+        self.tools.iter().map(|t| t.key).collect()
+    }
+    fn validate(&self, config: &ExperimentConfig, registry: &Registry) -> Result<ResolvedConfig, ConfigError> {
+        crate::experiment::resolve::<D>(config, registry)
+    }
+    fn run(&self, config: &ExperimentConfig, registry: &Registry, options: &RunOptions) -> Result<RunOutcome, Error> {
+        crate::experiment::run_domain::<D>(config, registry, options)
+    }
+    fn interim(&self, run: InterimRun<'_>, registry: &Registry) -> Result<InterimOutcome, Error> {
+        crate::experiment::interim_domain::<D>(
+            run.config,
+            registry,
+            run.partial,
+            run.fingerprint,
+            run.target,
+            run.options,
+        )
+    }
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn Any {
+        self
+    }
+}
+
+/// What [`AnyDomain::interim`] reports on: an interrupted run's folder and its recorded configuration.
+#[derive(Clone, Copy)]
+pub struct InterimRun<'a> {
+    /// The recorded configuration.
+    pub config: &'a ExperimentConfig,
+    /// The interrupted run.
+    pub partial: &'a PartialRun,
+    /// The recorded fingerprint text.
+    pub fingerprint: &'a str,
+    /// The folder named on the command line.
+    pub target: &'a Path,
+    /// The report options.
+    pub options: &'a InterimOptions,
+}
+
+/// Every plugin the run can use: the registered domains (each with its own
+/// tables) and the core's density models.
 pub struct Registry {
-    /// Navigation plugins.
-    pub navigation: DomainPlugins<Navigation>,
-    /// Skill plugins.
-    pub skill: DomainPlugins<Skill>,
-    /// Grid planners (navigation's shared tool).
-    pub planners: PluginTable<dyn Planner>,
+    domains: Vec<Box<dyn AnyDomain>>,
     /// Density models (novelty).
     pub densities: PluginTable<dyn DensityModel>,
 }
@@ -318,40 +530,56 @@ impl Default for Registry {
 }
 
 impl Registry {
-    /// An empty registry (the built-in plugins are added by each crate's
-    /// `register` function; `alfd::builtin_registry()` calls them all).
+    /// An empty registry without domains (`alfd::builtin_registry()` adds the
+    /// built-in domains and then every crate's plugins).
     pub fn new() -> Self {
-        Self {
-            navigation: DomainPlugins::new(DomainDefaults {
-                oracle: "optimal-expert",
-                learner: "learch",
-                evaluator: "navigation-metrics",
-            }),
-            skill: DomainPlugins::new(DomainDefaults {
-                oracle: "simulated-teacher",
-                learner: "dba",
-                evaluator: "skill-metrics",
-            }),
-            planners: PluginTable::new("planner"),
-            densities: PluginTable::new("density"),
-        }
+        Self { domains: Vec::new(), densities: PluginTable::new("density") }
     }
 
-    /// Which domain a world kind belongs to, if any.
-    pub fn domain_of_world(&self, kind: &str) -> Option<&'static str> {
-        if self.navigation.worlds.get(kind).is_some() {
-            Some(Navigation::NAME)
-        } else if self.skill.worlds.get(kind).is_some() {
-            Some(Skill::NAME)
-        } else {
-            None
+    /// Adds a domain (its tables may already hold plugins); a domain name
+    /// may be registered once.
+    pub fn add_domain<D: Domain>(&mut self, plugins: DomainPlugins<D>) -> Result<(), RegistryError> {
+        if self.domains.iter().any(|d| d.name() == D::NAME) {
+            return Err(RegistryError::DuplicateDomain { domain: D::NAME.into() });
         }
+        self.domains.push(Box::new(plugins));
+        Ok(())
+    }
+
+    /// The plugins of domain `D`, if it is registered.
+    pub fn domain<D: Domain>(&self) -> Option<&DomainPlugins<D>> {
+        self.domains.iter().find_map(|d| d.as_any().downcast_ref())
+    }
+
+    /// The plugins of domain `D`, mutable (for registering plugins).
+    pub fn domain_mut<D: Domain>(&mut self) -> Result<&mut DomainPlugins<D>, RegistryError> {
+        self.domains
+            .iter_mut()
+            .find_map(|d| d.as_any_mut().downcast_mut())
+            .ok_or_else(|| RegistryError::NoDomain { domain: D::NAME.into() })
+    }
+
+    /// The registered domains, in registration order.
+    pub fn domains(&self) -> impl Iterator<Item = &dyn AnyDomain> {
+        self.domains.iter().map(AsRef::as_ref)
+    }
+
+    /// The domain a world kind belongs to, if any.
+    pub fn domain_of_world(&self, kind: &str) -> Option<&dyn AnyDomain> {
+        self.domains().find(|d| d.world_kinds().contains(&kind))
     }
 
     /// Every world kind of every domain (for "unknown world kind" messages).
     pub fn all_world_kinds(&self) -> Vec<&'static str> {
-        let mut v = self.navigation.worlds.kinds();
-        v.extend(self.skill.worlds.kinds());
+        self.domains().flat_map(|d| d.world_kinds()).collect()
+    }
+
+    /// Every role of every domain, then the core's (density models): the
+    /// one list `alfd plugins`, the guide, the manifest and the registry
+    /// tests read.
+    pub fn roles(&self) -> Vec<RoleInfo<'_>> {
+        let mut v: Vec<RoleInfo<'_>> = self.domains().flat_map(|d| d.roles()).collect();
+        v.push(RoleInfo { title: "Density models".into(), key: "density = { kind = ... }", table: &self.densities });
         v
     }
 }

@@ -24,13 +24,13 @@
 #![allow(missing_docs, reason = "criterion_group! generates an undocumented function")]
 
 use alfd_framework::config::PluginSpec;
-use alfd_framework::nav::NavView;
-use alfd_framework::planner::{Landmarks, Planner};
-use alfd_framework::prelude::Shape;
 use alfd_framework::registry::Registry;
-use alfd_framework::test_utils::SimpleDijkstra;
 use alfd_learners::learch::synth::{log_linear_cost, optimal_demos, smooth_raster};
 use alfd_learners::learch::{LearchCostmap, LearchParams};
+use alfd_nav::NavView;
+use alfd_nav::planner::{Landmarks, Planner};
+use alfd_nav::prelude::Shape;
+use alfd_nav::test_utils::SimpleDijkstra;
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::sync::Arc;
 use std::time::Duration;
@@ -38,8 +38,14 @@ use std::time::Duration;
 fn planner() -> (String, Arc<dyn Planner>) {
     let kind = std::env::var("LEARCH_BENCH_PLANNER").unwrap_or_else(|_| "dijkstra".into());
     let mut registry = Registry::new();
+    registry.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).expect("two domains");
+    registry.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).expect("two domains");
     alfd_learners::register(&mut registry).expect("built-in plugins register once");
-    match registry.planners.build(&PluginSpec::of_kind(&kind), &registry, "planner") {
+    match alfd_nav::planners(&registry).expect("navigation domain").build(
+        &PluginSpec::of_kind(&kind),
+        &registry,
+        "planner",
+    ) {
         Ok(p) => (kind, Arc::from(p)),
         Err(_) => ("simple-dijkstra (reference)".into(), Arc::new(SimpleDijkstra)),
     }
@@ -124,8 +130,8 @@ fn cpu_breakdown(
     state: &alfd_learners::learch::LearchState<'_>,
     warm: &alfd_learners::learch::LearchState<'_>,
     warm_on: &alfd_learners::learch::LearchState<'_>,
-    data: &alfd_framework::nav::NavDataset,
-    truth: &alfd_framework::grid::CostGrid,
+    data: &alfd_nav::NavDataset,
+    truth: &alfd_nav::grid::CostGrid,
     landmarks: usize,
 ) {
     if cpu_ns().is_none() {
@@ -134,10 +140,18 @@ fn cpu_breakdown(
     }
     let cpu = || cpu_ns().unwrap_or(0);
     let mut registry = Registry::new();
+    registry.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).expect("two domains");
+    registry.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).expect("two domains");
     alfd_learners::register(&mut registry).expect("built-in plugins register once");
     let truth = Arc::new(truth.clone());
     for kind in ["dijkstra", "a-star"] {
-        let Ok(planner) = registry.planners.build(&PluginSpec::of_kind(kind), &registry, "planner") else { continue };
+        let Ok(planner) = alfd_nav::planners(&registry).expect("navigation domain").build(
+            &PluginSpec::of_kind(kind),
+            &registry,
+            "planner",
+        ) else {
+            continue;
+        };
         for (name, grid) in [("initial", state.cost()), ("learned", warm.cost()), ("hidden", &truth)] {
             let t = cpu();
             for d in &data.demos {

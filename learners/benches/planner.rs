@@ -24,12 +24,12 @@
 //! overloaded machine it is far less noisy, but it is not what the peers
 //! report, so ratios against them use the default wall clock.
 
-use alfd_framework::grid::{Cell, CostGrid, Shape};
-use alfd_framework::planner::Planner;
-use alfd_framework::test_utils::SimpleDijkstra;
 use alfd_learners::planner::{
     AStarParams, AStarPlanner, DijkstraParams, DijkstraPlanner, PairSearch, QueueKind, unreached_field,
 };
+use alfd_nav::grid::{Cell, CostGrid, Shape};
+use alfd_nav::planner::Planner;
+use alfd_nav::test_utils::SimpleDijkstra;
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{BenchmarkId, Criterion, Throughput};
 use rand::{Rng, SeedableRng};

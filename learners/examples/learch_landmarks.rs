@@ -25,15 +25,15 @@
 
 #![allow(clippy::print_stdout, reason = "an example reports on stdout")]
 
-use alfd_framework::grid::{Cell, CostGrid};
 use alfd_framework::learner::Learner;
-use alfd_framework::nav::{NavDataset, NavView};
-use alfd_framework::planner::{DistanceField, Landmarks, Planner};
-use alfd_framework::prelude::Shape;
 use alfd_framework::rng::stream;
 use alfd_learners::learch::synth::{log_linear_cost, optimal_demos, smooth_raster};
 use alfd_learners::learch::{LearchCostmap, LearchParams};
 use alfd_learners::planner::{DijkstraParams, DijkstraPlanner, QueueKind};
+use alfd_nav::grid::{Cell, CostGrid};
+use alfd_nav::planner::{DistanceField, Landmarks, Planner};
+use alfd_nav::prelude::Shape;
+use alfd_nav::{NavDataset, NavView};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -205,8 +205,8 @@ fn reuse_shares(
     data: &NavDataset,
     iters: usize,
 ) -> Result<(), String> {
-    let sample: Vec<&alfd_framework::nav::Demonstration> = data.demos.iter().take(5).collect();
-    let ends = |d: &alfd_framework::nav::Demonstration| (d.path[0], d.path[d.path.len() - 1]);
+    let sample: Vec<&alfd_nav::Demonstration> = data.demos.iter().take(5).collect();
+    let ends = |d: &alfd_nav::Demonstration| (d.path[0], d.path[d.path.len() - 1]);
     let to_goal = |cost: &CostGrid| -> Result<Vec<DistanceField>, String> {
         sample.iter().map(|d| Ok(planner.distances(&augmented(cost, &d.path)?, ends(d).1))).collect()
     };

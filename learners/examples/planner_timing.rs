@@ -28,11 +28,11 @@
 //! The check column is the cost found (summed over the pairs for `pairs-*`
 //! and `val-*`), so variants that must agree can be compared at a glance.
 
-use alfd_framework::grid::{Cell, CostGrid, Shape};
-use alfd_framework::nav::PathQuery;
-use alfd_framework::planner::Planner;
 use alfd_learners::learch::synth::{log_linear_cost, smooth_raster};
 use alfd_learners::planner::{AStarParams, AStarPlanner, DijkstraParams, DijkstraPlanner, PairSearch, QueueKind};
+use alfd_nav::PathQuery;
+use alfd_nav::grid::{Cell, CostGrid, Shape};
+use alfd_nav::planner::Planner;
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
 

@@ -15,8 +15,8 @@
 
 mod common;
 
-use alfd_framework::prelude::*;
 use alfd_learners::learch::{LearchCostmap, LearchParams};
+use alfd_nav::prelude::*;
 use alfd_strategies::committee::Committee;
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
 use std::time::{Duration, Instant};

@@ -15,8 +15,8 @@
 //! ([`straight_line`]), which halves the cost of scoring with both
 //! hypotheses.
 
-use alfd_framework::planner::Plan;
-use alfd_framework::prelude::*;
+use alfd_nav::planner::Plan;
+use alfd_nav::prelude::*;
 use serde::{Deserialize, Serialize};
 
 alfd_framework::params! {
@@ -212,7 +212,7 @@ pub fn score(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::test_utils::{ConstantLearner, two_terrain_scene};
+    use alfd_nav::test_utils::{ConstantLearner, two_terrain_scene};
     use rand::Rng;
 
     fn spec() -> Candidates {
@@ -233,7 +233,7 @@ mod tests {
 
     #[test]
     fn straight_lines_are_optimal_under_a_constant_cost() {
-        use alfd_framework::test_utils::SimpleDijkstra;
+        use alfd_nav::test_utils::SimpleDijkstra;
         let shape = Shape::new(30, 40);
         let flat = CostGrid::constant(shape, 2.5).unwrap();
         let mut rng = stream(4, "lines", 0);
@@ -267,7 +267,7 @@ mod tests {
             assert_eq!(p.path, straight_line(q.start, q.goal));
             assert!((p.cost - q.start.octile(q.goal)).abs() < 1e-9);
         }
-        let cost = alfd_framework::test_utils::two_terrain_cost(&scene);
+        let cost = alfd_nav::test_utils::two_terrain_cost(&scene);
         assert_eq!(plan_all(&scene.view, &cost, &q), scene.view.planner.plan_many(&cost, &q));
     }
 

@@ -9,8 +9,8 @@
 //! threads.
 
 use alfd_framework::domain::bootstrap;
-use alfd_framework::prelude::*;
 use alfd_framework::rng::stream;
+use alfd_nav::prelude::*;
 use rand::Rng;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -85,7 +85,7 @@ impl Committee {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::test_utils::{ConstantLearner, PlanningOracle, two_terrain_cost, two_terrain_scene};
+    use alfd_nav::test_utils::{ConstantLearner, PlanningOracle, two_terrain_cost, two_terrain_scene};
 
     #[test]
     fn identical_bags_have_zero_variance() {

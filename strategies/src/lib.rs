@@ -27,20 +27,20 @@
 //! Strategies must only use what a real learner would have: the features,
 //! the demonstrations, the models it fits. The types enforce it. A strategy
 //! is handed nothing but a [`QueryContext`](alfd_framework::query::QueryContext)
-//! (and its own rng): the learner's [`NavView`](alfd_framework::nav::NavView)
+//! (and its own rng): the learner's [`NavView`](alfd_nav::NavView)
 //! (feature raster, planner, cell size, minimum separation), the training
-//! set, the fitted [`NavModel`](alfd_framework::nav::NavModel) (learned and
+//! set, the fitted [`NavModel`](alfd_nav::NavModel) (learned and
 //! initial cost, encountered cells, diagnostics), the learner (to fit
 //! committees from that same view and data), the round and a pool of
 //! queries. None of them holds the world's
-//! [`NavTruth`](alfd_framework::nav::NavTruth) (terrain classes, true slope,
+//! [`NavTruth`](alfd_nav::NavTruth) (terrain classes, true slope,
 //! true cost) or the oracle: the experiment loop keeps the
 //! [`Scene`](alfd_framework::world::Scene)'s truth and the oracle to itself
 //! and builds the context from `scene.view` only. So code that tries to read
 //! the truth from a context does not compile:
 //!
 //! ```compile_fail,E0609
-//! use alfd_framework::prelude::*;
+//! use alfd_nav::prelude::*;
 //! fn burned_cells(ctx: &QueryContext<'_, Navigation>) -> usize {
 //!     // error[E0609]: no field `truth` on type `&NavView`
 //!     let classes = &ctx.view.truth.classes;
@@ -49,7 +49,7 @@
 //! ```
 //!
 //! ```compile_fail,E0609
-//! use alfd_framework::prelude::*;
+//! use alfd_nav::prelude::*;
 //! fn true_cost(ctx: &QueryContext<'_, Navigation>) -> f64 {
 //!     // error[E0609]: no field `truth` (nor `oracle`) on `QueryContext`
 //!     ctx.truth.true_cost.as_ref().map_or(0.0, |c| c.as_slice()[0])
@@ -59,7 +59,7 @@
 //! while the same function over what the context does hold compiles:
 //!
 //! ```
-//! use alfd_framework::prelude::*;
+//! use alfd_nav::prelude::*;
 //! fn darkest_cell(ctx: &QueryContext<'_, Navigation>) -> Option<usize> {
 //!     let f = &ctx.view.features;
 //!     let nir = f.band_index("ms_nir")?;

@@ -2,7 +2,7 @@
 //! uncertainty, cost bounds) and predicted paths over the imagery.
 
 use alfd_framework::figure::{ColorMap, Figure, MapFigure, MapLayer, PathOverlay};
-use alfd_framework::prelude::*;
+use alfd_nav::prelude::*;
 
 /// A scalar map of row-major `values` over `shape`.
 pub fn scalar(
@@ -84,7 +84,7 @@ pub fn with_labelled_paths(fig: Figure, paths: &[Vec<Cell>], color: [u8; 3], end
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::test_utils::two_terrain_scene;
+    use alfd_nav::test_utils::two_terrain_scene;
 
     #[test]
     fn imagery_figure_has_both_path_sets_and_a_legend() {

@@ -14,7 +14,7 @@
 //! standardised copy of the raster is kept.
 
 use alfd_framework::density::{DensityModel, Samples};
-use alfd_framework::grid::FeatureRaster;
+use alfd_nav::grid::FeatureRaster;
 use rayon::prelude::*;
 
 /// Cells standardised and scored per chunk of [`BandScaling::score_map`].
@@ -120,8 +120,8 @@ impl BandScaling {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::grid::Shape;
     use alfd_framework::rng::StreamRng;
+    use alfd_nav::grid::Shape;
 
     fn raster() -> FeatureRaster {
         let s = Shape::new(7, 5);

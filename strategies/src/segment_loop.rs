@@ -43,8 +43,8 @@
 //! number of corrections wanted; the arm's `batch` only needs to be ≥ 1.
 
 use alfd_framework::figure::{ChartFigure, Figure, Panel, Series, SeriesStyle, project};
-use alfd_framework::prelude::*;
-use alfd_framework::skill::{Kinematics, Segment};
+use alfd_skill::prelude::*;
+use alfd_skill::{Kinematics, Segment};
 use std::sync::Arc;
 
 /// Query points and, for figures, the score they were chosen by.

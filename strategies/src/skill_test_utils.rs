@@ -1,6 +1,6 @@
 //! Small skill-domain pieces for the unit tests of this crate's skill strategies.
 
-use alfd_framework::prelude::*;
+use alfd_skill::prelude::*;
 
 /// A view of a 1-D (`x`) or n-D skill world without kinematics.
 pub fn view_dims(dims: usize, instances: usize, target: usize, rate_hz: f64) -> SkillView {

@@ -14,10 +14,10 @@ pub mod replay;
 
 use alfd_framework::domain::Domain;
 use alfd_framework::error::RegistryError;
-use alfd_framework::nav::Navigation;
 use alfd_framework::oracle::OracleFactory;
 use alfd_framework::registry::Registry;
-use alfd_framework::skill::Skill;
+use alfd_nav::Navigation;
+use alfd_skill::Skill;
 
 /// Registers `replay` for navigation and skills.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
@@ -27,7 +27,7 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
 }
 
 fn add<D: Domain>(registry: &mut Registry) -> Result<(), RegistryError> {
-    D::plugins_mut(registry).oracles.add(
+    registry.domain_mut::<D>()?.oracles.add(
         "replay",
         "answers from an earlier run's answers.jsonl (same questions required); reproduces a taught run",
         |p: replay::ReplayParams, ctx| {

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 #[test]
 fn user_strategy_runs_from_toml_through_the_cli() {
     let registry = example::registry().expect("example registry builds");
-    assert!(registry.navigation.strategies.kinds().contains(&"longest-plan"));
+    assert!(registry.domain::<alfd::nav::Navigation>().unwrap().strategies.kinds().contains(&"longest-plan"));
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("custom");
     let cfg = root().join("examples/custom_strategy.toml");

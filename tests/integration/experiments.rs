@@ -1,7 +1,7 @@
 //! Whole experiments at tiny size: shipped configs, outputs, reproducibility.
 
 use crate::util::{TINY_NAV, alfd, files, outcome, root, write_config};
-use alfd_framework::grid::{Cell, CostGrid, Shape};
+use alfd::nav::grid::{Cell, CostGrid, Shape};
 use std::path::Path;
 
 /// Overrides that shrink a shipped config to a few seconds.
@@ -407,7 +407,7 @@ fn raster_dem_learns_on_the_bundled_dem_and_writes_placed_geotiffs() {
         dem_path.to_string_lossy()
     );
     let world = alfd_worlds::nav::raster::RasterWorld::new(toml::from_str(&params).unwrap());
-    let scene = world.scene(std::sync::Arc::new(alfd_framework::test_utils::SimpleDijkstra));
+    let scene = world.scene(std::sync::Arc::new(alfd::nav::test_utils::SimpleDijkstra));
     let f = &scene.unwrap().view.features;
     let slope = f.band_index("slope").unwrap();
     for (i, &c) in truth.bands[0].iter().enumerate() {

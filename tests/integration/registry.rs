@@ -2,7 +2,7 @@
 
 use crate::util::root;
 use alfd::framework::config::PluginSpec;
-use alfd::framework::registry::{PluginTable, Registry};
+use alfd::framework::registry::{Registry, RoleTable};
 
 fn config_text() -> String {
     let mut text = String::new();
@@ -51,40 +51,35 @@ fn set_huge(t: &mut toml::Table, path: &str) {
     }
 }
 
-fn check_table<T: ?Sized + 'static>(
-    t: &PluginTable<T>,
-    registry: &Registry,
-    configs: &str,
-    problems: &mut Vec<String>,
-) {
-    for e in t.entries() {
-        let kind = e.kind();
-        if e.summary().trim().is_empty() {
+fn check_table(t: &dyn RoleTable, registry: &Registry, configs: &str, problems: &mut Vec<String>) {
+    for e in t.entry_docs() {
+        let kind = e.kind;
+        if e.summary.trim().is_empty() {
             problems.push(format!("{} {kind}: no summary", t.role()));
         }
-        for field in e.defaults().keys() {
-            if !e.docs().iter().any(|(n, d)| n == field && !d.trim().is_empty()) {
+        for field in e.defaults.keys() {
+            if !e.docs.iter().any(|(n, d)| n == field && !d.trim().is_empty()) {
                 problems.push(format!("{} {kind}: parameter `{field}` has no DOCS entry", t.role()));
             }
         }
         // issue 15: every count is bounded. Each integer key set far beyond
         // any maximum (3e9 still fits a u32) must be refused under its own key.
-        for field in integer_fields(e.defaults(), "") {
-            let mut table = e.defaults().clone();
+        for field in integer_fields(e.defaults, "") {
+            let mut table = e.defaults.clone();
             set_huge(&mut table, &field);
             table.insert("kind".into(), toml::Value::String(kind.into()));
-            match t.resolve(&PluginSpec::from_table(table), "test") {
+            match t.resolve_spec(&PluginSpec::from_table(table), "test") {
                 Ok(_) => problems.push(format!("{} {kind}: `{field}` = {HUGE} is accepted (no maximum)", t.role())),
                 Err(err) if !err.to_string().starts_with(&format!("test.{field}: ")) => problems
                     .push(format!("{} {kind}: `{field}` = {HUGE} is refused without naming it: {err}", t.role())),
                 Err(_) => {}
             }
         }
-        let mut table = e.defaults().clone();
+        let mut table = e.defaults.clone();
         table.insert("kind".into(), toml::Value::String(kind.into()));
         // A plugin whose defaults cannot build (a raster world needs its
         // files) must say which key to set; it is built by a shipped config.
-        if let Err(err) = t.build(&PluginSpec::from_table(table), registry, "test")
+        if let Err(err) = t.check_build(&PluginSpec::from_table(table), registry, "test")
             && !err.to_string().starts_with("test.")
         {
             problems.push(format!("{} {kind}: build(defaults) fails without naming a key: {err}", t.role()));
@@ -101,18 +96,13 @@ fn every_registered_plugin_is_documented_buildable_and_used() {
     let r = alfd::builtin_registry().expect("built-in registry has no duplicates");
     let configs = config_text();
     let mut problems = Vec::new();
-    check_table(&r.navigation.worlds, &r, &configs, &mut problems);
-    check_table(&r.navigation.oracles, &r, &configs, &mut problems);
-    check_table(&r.navigation.learners, &r, &configs, &mut problems);
-    check_table(&r.navigation.strategies, &r, &configs, &mut problems);
-    check_table(&r.navigation.evaluators, &r, &configs, &mut problems);
-    check_table(&r.skill.worlds, &r, &configs, &mut problems);
-    check_table(&r.skill.oracles, &r, &configs, &mut problems);
-    check_table(&r.skill.learners, &r, &configs, &mut problems);
-    check_table(&r.skill.strategies, &r, &configs, &mut problems);
-    check_table(&r.skill.evaluators, &r, &configs, &mut problems);
-    check_table(&r.planners, &r, &configs, &mut problems);
-    check_table(&r.densities, &r, &configs, &mut problems);
+    let roles = r.roles();
+    // every role of both built-in domains, the planner table and the densities
+    let keys: Vec<String> = roles.iter().map(|role| format!("{} {}", role.title, role.table.role())).collect();
+    assert_eq!(roles.len(), 12, "{keys:?}");
+    for role in &roles {
+        check_table(role.table, &r, &configs, &mut problems);
+    }
     assert!(problems.is_empty(), "registry problems:\n{}", problems.join("\n"));
 }
 

@@ -3,9 +3,9 @@
 //! (which only a test, never a strategy, may do).
 
 use crate::util::root;
+use alfd::nav::prelude::*;
 use alfd_framework::config::ExperimentConfig;
 use alfd_framework::experiment::{self, RunOptions, RunOutcome};
-use alfd_framework::prelude::*;
 use alfd_framework::rng::derive_seed;
 use alfd_strategies::novelty::{Novelty, NoveltyParams};
 use alfd_worlds::nav::synthetic::classes::BURNED;
@@ -42,7 +42,8 @@ fn training_set(outcome: &RunOutcome, arm: &str, rep: usize) -> Vec<Demonstratio
 fn scene(cfg: &ExperimentConfig, rep: usize) -> Scene<Navigation> {
     let registry = alfd::builtin_registry().unwrap();
     let tools = Navigation::tools(cfg, &registry).unwrap();
-    let world = registry.navigation.worlds.build(&cfg.world, &registry, "world").unwrap();
+    let world =
+        registry.domain::<alfd::nav::Navigation>().unwrap().worlds.build(&cfg.world, &registry, "world").unwrap();
     world.generate(&tools, &mut stream(derive_seed(cfg.seed, "repetition", rep as u64), "world", 0)).unwrap()
 }
 
@@ -55,7 +56,12 @@ fn burned_novelty(
     demos: &[Demonstration],
 ) -> f64 {
     let registry = alfd::builtin_registry().unwrap();
-    let learner = registry.navigation.learners.build(cfg.learner.as_ref().unwrap(), &registry, "learner").unwrap();
+    let learner = registry
+        .domain::<alfd::nav::Navigation>()
+        .unwrap()
+        .learners
+        .build(cfg.learner.as_ref().unwrap(), &registry, "learner")
+        .unwrap();
     let data = NavDataset { demos: demos.to_vec() };
     let model = learner.fit(&scene.view, &data, &mut stream(1, "test/fit", 0)).unwrap();
     let density = registry.densities.build(&params.density, &registry, "density").unwrap();
@@ -123,9 +129,19 @@ fn fig4_novelty_round_makes_the_burns_familiar_and_improves_the_cost_ratio() {
     // 5 queries), whether the batch is drawn in proportion to the scores
     // (the config's choice) or the top scores are taken (greedy).
     let registry = alfd::builtin_registry().unwrap();
-    let oracle = registry.navigation.oracles.build(cfg.oracle.as_ref().unwrap(), &registry, "oracle").unwrap();
+    let oracle = registry
+        .domain::<alfd::nav::Navigation>()
+        .unwrap()
+        .oracles
+        .build(cfg.oracle.as_ref().unwrap(), &registry, "oracle")
+        .unwrap();
     let oracle = oracle.make(&scene).unwrap();
-    let learner = registry.navigation.learners.build(cfg.learner.as_ref().unwrap(), &registry, "learner").unwrap();
+    let learner = registry
+        .domain::<alfd::nav::Navigation>()
+        .unwrap()
+        .learners
+        .build(cfg.learner.as_ref().unwrap(), &registry, "learner")
+        .unwrap();
     let data = NavDataset { demos: demos[..5].to_vec() };
     let model = learner.fit(&scene.view, &data, &mut stream(1, "test/fit", 0)).unwrap();
     let density = registry.densities.build(&params.density, &registry, "density").unwrap();
@@ -135,7 +151,8 @@ fn fig4_novelty_round_makes_the_burns_familiar_and_improves_the_cost_ratio() {
         .unwrap();
     let ctx = QueryContext { view: &*scene.view, data: &data, model: &model, learner: &*learner, round: 1, pool: &[] };
     let novelty_per_answer = |spec: &PluginSpec| {
-        let mut strategy = registry.navigation.strategies.build(spec, &registry, "s").unwrap();
+        let mut strategy =
+            registry.domain::<alfd::nav::Navigation>().unwrap().strategies.build(spec, &registry, "s").unwrap();
         let (mut sum, mut answers) = (0.0, 0);
         for draw in 0..6 {
             for q in strategy.select(&ctx, 5, &mut stream(3, "test/draw", draw)).unwrap() {

@@ -9,7 +9,7 @@
 //! `configs/data/raster_demo/` was made with `-- 64 3 configs/data/raster_demo`.
 
 use alfd_framework::error::{ConfigError, Error};
-use alfd_framework::test_utils::SimpleDijkstra;
+use alfd_nav::test_utils::SimpleDijkstra;
 use alfd_worlds::nav::expert::{OptimalExpertParams, true_cost};
 use alfd_worlds::nav::npy;
 use alfd_worlds::nav::synthetic::{SyntheticTerrain, SyntheticTerrainParams};

@@ -6,7 +6,7 @@
 use alfd_framework::figure::Figure;
 use alfd_framework::report::render::render;
 use alfd_framework::rng::stream;
-use alfd_framework::skill::{SkillDataset, SkillModel};
+use alfd_skill::{SkillDataset, SkillModel};
 use alfd_worlds::skill::metrics::figures;
 use alfd_worlds::skill::teacher::{SimulatedTeacher, TeacherParams};
 use alfd_worlds::skill::{BaxterArm, BaxterTaskWorld, PickPlaceVaryingParams, WriteParams, write_world};

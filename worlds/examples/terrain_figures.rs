@@ -10,7 +10,7 @@ use alfd_framework::evaluator::EvaluatorFactory;
 use alfd_framework::oracle::OracleFactory;
 use alfd_framework::report::render::render;
 use alfd_framework::rng::stream;
-use alfd_framework::test_utils::SimpleDijkstra;
+use alfd_nav::test_utils::SimpleDijkstra;
 use alfd_worlds::nav::expert::{OptimalExpertFactory, OptimalExpertParams};
 use alfd_worlds::nav::metrics::{NavigationMetricsFactory, NavigationMetricsParams};
 use alfd_worlds::nav::synthetic::{SyntheticTerrain, SyntheticTerrainParams};

@@ -13,7 +13,7 @@ use crate::output::{DirOptions, PartialRun, RunDir};
 use crate::registry::Registry;
 use std::path::Path;
 
-pub(super) fn interim_domain<D: Domain>(
+pub(crate) fn interim_domain<D: Domain>(
     config: &ExperimentConfig,
     registry: &Registry,
     partial: &PartialRun,

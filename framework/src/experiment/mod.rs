@@ -36,16 +36,14 @@ use crate::error::{ConfigError, DataError, Error, PluginError};
 use crate::evaluator::Evaluator;
 use crate::learner::Learner;
 use crate::metrics::{Measurement, MetricInfo};
-use crate::nav::Navigation;
 use crate::oracle::{Asked, Oracle, Part};
 use crate::output::{DirOptions, PartialRun, RunDir};
 use crate::query::QueryStrategy;
-use crate::registry::Registry;
+use crate::registry::{AnyDomain, InterimRun, Registry};
 use crate::report::{self, RunMeta};
 use crate::rng::stream;
-use crate::skill::Skill;
 use design::design_of;
-use interim::interim_domain;
+pub(crate) use interim::interim_domain;
 use observe::{AnswerLog, Maps, Observers, Progress, QueryLog, TrainingSets};
 use runner::{BuiltWorld, Parts, Runner};
 use serde::Serialize;
@@ -89,7 +87,7 @@ pub struct ResolvedConfig {
 }
 
 /// The domain of a config (from its world kind).
-pub fn domain_of(config: &ExperimentConfig, registry: &Registry) -> Result<&'static str, ConfigError> {
+pub fn domain_of<'r>(config: &ExperimentConfig, registry: &'r Registry) -> Result<&'r dyn AnyDomain, ConfigError> {
     let known = registry.all_world_kinds().join(", ");
     let kind = config.world.kind().ok_or_else(|| ConfigError::MissingKind {
         key: "world".into(),
@@ -106,10 +104,7 @@ pub fn domain_of(config: &ExperimentConfig, registry: &Registry) -> Result<&'sta
 
 /// Checks a config completely without running it: every plugin is built once.
 pub fn validate(config: &ExperimentConfig, registry: &Registry) -> Result<ResolvedConfig, ConfigError> {
-    match domain_of(config, registry)? {
-        Navigation::NAME => resolve::<Navigation>(config, registry),
-        _ => resolve::<Skill>(config, registry),
-    }
+    domain_of(config, registry)?.validate(config, registry)
 }
 
 /// Runs an experiment and writes its run folder.
@@ -119,17 +114,19 @@ pub fn run(config: &ExperimentConfig, registry: &Registry, options: &RunOptions)
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Plugin(PluginError::failed("threads", e.to_string())))?;
-    pool.install(|| match domain_of(config, registry)? {
-        Navigation::NAME => run_domain::<Navigation>(config, registry, options),
-        _ => run_domain::<Skill>(config, registry, options),
-    })
+    pool.install(|| domain_of(config, registry)?.run(config, registry, options))
 }
 
+/// The config's table, else the domain's default kind ("": none, so the
+/// table's `kind` is reported missing).
 fn or_default(spec: &Option<PluginSpec>, kind: &str) -> PluginSpec {
-    spec.clone().unwrap_or_else(|| PluginSpec::of_kind(kind))
+    spec.clone().unwrap_or_else(|| if kind.is_empty() { PluginSpec::default() } else { PluginSpec::of_kind(kind) })
 }
 
-fn resolve<D: Domain>(config: &ExperimentConfig, registry: &Registry) -> Result<ResolvedConfig, ConfigError> {
+pub(crate) fn resolve<D: Domain>(
+    config: &ExperimentConfig,
+    registry: &Registry,
+) -> Result<ResolvedConfig, ConfigError> {
     let p = D::plugins(registry);
     let mut c = config.clone();
     c.world = p.worlds.resolve(&config.world, "world")?;
@@ -143,15 +140,13 @@ fn resolve<D: Domain>(config: &ExperimentConfig, registry: &Registry) -> Result<
     let eval = p.evaluators.resolve(&or_default(&config.evaluation, p.defaults.evaluator), "evaluation")?;
     p.evaluators.build(&eval, registry, "evaluation")?;
     c.evaluation = Some(eval);
-    if D::NAME == Navigation::NAME {
-        let planner = registry.planners.resolve(&or_default(&config.planner, "dijkstra"), "planner")?;
-        registry.planners.build(&planner, registry, "planner")?;
-        c.planner = Some(planner);
-    } else if config.planner.is_some() {
-        return Err(ConfigError::Schema {
-            key: "planner".into(),
-            message: format!("the {} domain has no planner", D::NAME),
-        });
+    if let Some(key) = config.tools.keys().find(|k| p.tools().iter().all(|t| t.key != k.as_str())) {
+        return Err(ConfigError::Schema { key: key.clone(), message: format!("the {} domain has no {key}", D::NAME) });
+    }
+    for t in p.tools() {
+        let spec = t.table.resolve_spec(&or_default(&config.tools.get(t.key).cloned(), t.default_kind), t.key)?;
+        t.table.check_build(&spec, registry, t.key)?;
+        c.tools.insert(t.key.into(), spec);
     }
     D::tools(&c, registry)?;
     let resolve_seed = |s: &SeedSetConfig, key: &str| -> Result<SeedSetConfig, ConfigError> {
@@ -251,7 +246,7 @@ impl<D: Domain> Parts<D> for Plugins<'_, D> {
     }
 }
 
-fn run_domain<D: Domain>(
+pub(crate) fn run_domain<D: Domain>(
     config: &ExperimentConfig,
     registry: &Registry,
     options: &RunOptions,
@@ -390,10 +385,8 @@ pub fn interim_report(target: &Path, options: &InterimOptions, registry: &Regist
         return Err(bad(format!("the run was started by {version}; this is {ours}")));
     }
     let config: ExperimentConfig = serde_json::from_str(json).map_err(|e| bad(e.to_string()))?;
-    match domain_of(&config, registry)? {
-        Navigation::NAME => interim_domain::<Navigation>(&config, registry, &partial, &fingerprint, target, options),
-        _ => interim_domain::<Skill>(&config, registry, &partial, &fingerprint, target, options),
-    }
+    let run = InterimRun { config: &config, partial: &partial, fingerprint: &fingerprint, target, options };
+    domain_of(&config, registry)?.interim(run, registry)
 }
 
 /// What a run's output is a function of: the alfd version and the resolved
@@ -409,34 +402,24 @@ pub fn fingerprint(resolved: &ResolvedConfig) -> Result<String, Error> {
 /// Names of every registered plugin, by role, for the manifest.
 #[derive(Debug, Clone, Serialize)]
 pub struct PluginList {
-    /// `role → kinds`, navigation roles prefixed `navigation.`, skill ones `skill.`.
+    /// `role → kinds`, a domain's roles prefixed with its name (`navigation.planner`).
     pub roles: Vec<(String, Vec<String>)>,
 }
 
 impl PluginList {
     /// The list of `registry`.
     pub fn of(registry: &Registry) -> Self {
-        fn kinds<T: ?Sized + 'static>(t: &crate::registry::PluginTable<T>) -> Vec<String> {
-            t.kinds().into_iter().map(String::from).collect()
+        let mut roles = Vec::new();
+        for d in registry.domains() {
+            for r in d.roles() {
+                roles.push((
+                    format!("{}.{}", d.name(), r.table.role()),
+                    r.table.entry_docs().iter().map(|e| e.kind.into()).collect(),
+                ));
+            }
         }
-        let n = &registry.navigation;
-        let s = &registry.skill;
-        Self {
-            roles: vec![
-                ("navigation.world".into(), kinds(&n.worlds)),
-                ("navigation.oracle".into(), kinds(&n.oracles)),
-                ("navigation.learner".into(), kinds(&n.learners)),
-                ("navigation.strategy".into(), kinds(&n.strategies)),
-                ("navigation.evaluator".into(), kinds(&n.evaluators)),
-                ("skill.world".into(), kinds(&s.worlds)),
-                ("skill.oracle".into(), kinds(&s.oracles)),
-                ("skill.learner".into(), kinds(&s.learners)),
-                ("skill.strategy".into(), kinds(&s.strategies)),
-                ("skill.evaluator".into(), kinds(&s.evaluators)),
-                ("planner".into(), kinds(&registry.planners)),
-                ("density".into(), kinds(&registry.densities)),
-            ],
-        }
+        roles.push(("density".into(), registry.densities.kinds().into_iter().map(String::from).collect()));
+        Self { roles }
     }
 }
 

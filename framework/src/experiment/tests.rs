@@ -16,7 +16,7 @@ use crate::learner::Learner;
 use crate::metrics::{Measurement, MetricInfo, MetricValue};
 use crate::oracle::{Asked, Given, Oracle};
 use crate::query::{QueryContext, QueryStrategy};
-use crate::registry::{DomainPlugins, Registry};
+use crate::registry::Registry;
 use crate::rng::{StreamRng, stream};
 use crate::world::Scene;
 use rand::Rng;
@@ -67,12 +67,6 @@ impl Domain for Toy {
     /// The estimated threshold.
     type Model = f64;
 
-    fn plugins(_: &Registry) -> &DomainPlugins<Self> {
-        unreachable!("the toy domain runs without a registry")
-    }
-    fn plugins_mut(_: &mut Registry) -> &mut DomainPlugins<Self> {
-        unreachable!("the toy domain runs without a registry")
-    }
     fn tools(_: &ExperimentConfig, _: &Registry) -> Result<(), ConfigError> {
         Ok(())
     }

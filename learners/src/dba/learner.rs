@@ -10,7 +10,7 @@ use alfd_framework::error::{ParamError, PluginError};
 use alfd_framework::learner::Learner;
 use alfd_framework::params::Params;
 use alfd_framework::rng::StreamRng;
-use alfd_framework::skill::{Skill, SkillDataset, SkillModel, SkillView, Trajectory};
+use alfd_skill::{Skill, SkillDataset, SkillModel, SkillView, Trajectory};
 use std::borrow::Cow;
 
 /// Why the `dba` learner could not fit (each becomes a

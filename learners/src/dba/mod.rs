@@ -65,7 +65,7 @@ use alfd_framework::registry::Registry;
 /// # Errors
 /// [`RegistryError::Duplicate`] if `dba` is already registered.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    registry.skill.learners.add(
+    registry.domain_mut::<alfd_skill::Skill>()?.learners.add(
         "dba",
         "DTW Barycenter Averaging of the demonstrations, Gaussian smoothing, corrections spliced in",
         |p: DbaParams, ctx| Ok(Box::new(DbaSkill::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?)),

@@ -21,7 +21,7 @@
 //!   toward zero, but near a sloped end the output is pulled toward the
 //!   interior (by about `0.8σ` times the slope at the endpoint).
 
-use alfd_framework::skill::Trajectory;
+use alfd_skill::Trajectory;
 use serde::{Deserialize, Serialize};
 
 /// What fills the smoothing window beyond the ends of the trajectory.
@@ -71,7 +71,7 @@ pub const TRUNCATE_SIGMAS: f64 = 4.0;
 /// `sigma_s = 0` (or fewer than 3 samples) returns it unchanged.
 ///
 /// ```
-/// use alfd_framework::skill::Trajectory;
+/// use alfd_skill::Trajectory;
 /// use alfd_learners::dba::{gaussian_smooth, Edge};
 /// let line = Trajectory {
 ///     names: vec!["x".into()],

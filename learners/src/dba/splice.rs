@@ -30,7 +30,7 @@
 //! seam (the motion ends in the correction); one starting at 0 no start seam.
 
 use super::trajectory::{TrajectoryError, check_trajectory, interpolate_at};
-use alfd_framework::skill::{Segment, Trajectory};
+use alfd_skill::{Segment, Trajectory};
 
 /// Why a splice was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -69,7 +69,7 @@ fn weight(x: f64, blend: f64) -> f64 {
 /// module docs for time-scaling and blending).
 ///
 /// ```
-/// use alfd_framework::skill::{Segment, Trajectory};
+/// use alfd_skill::{Segment, Trajectory};
 /// use alfd_learners::dba::splice;
 /// let line = |n: usize, v: f64| Trajectory {
 ///     names: vec!["x".into()],

@@ -5,7 +5,7 @@ use crate::dtw::{Band, aligned_rmse, dtw_cost};
 use alfd_framework::error::PluginError;
 use alfd_framework::learner::Learner;
 use alfd_framework::rng::stream;
-use alfd_framework::skill::{Segment, SkillDataset, SkillView, Trajectory};
+use alfd_skill::{Segment, SkillDataset, SkillView, Trajectory};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -185,7 +185,7 @@ fn fit(params: DbaParams, d: usize, data: &SkillDataset) -> Result<SkillModel, P
     DbaSkill::new(params).unwrap().fit(&view(d), data, &mut stream(0, "fit", 0))
 }
 
-use alfd_framework::skill::SkillModel;
+use alfd_skill::SkillModel;
 
 #[test]
 fn fits_any_dimension() {
@@ -319,19 +319,32 @@ fn registers_and_builds_from_defaults() {
     use alfd_framework::config::PluginSpec;
     use alfd_framework::registry::Registry;
     let mut reg = Registry::new();
+    reg.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+    reg.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
     register(&mut reg).unwrap();
     assert!(matches!(register(&mut reg), Err(RegistryError::Duplicate { .. })));
-    let entry = reg.skill.learners.get("dba").unwrap();
+    let entry = reg.domain::<alfd_skill::Skill>().unwrap().learners.get("dba").unwrap();
     let mut table = entry.defaults().clone();
     table.insert("kind".into(), toml::Value::String("dba".into()));
-    let learner = reg.skill.learners.build(&PluginSpec::from_table(table.clone()), &reg, "learner").unwrap();
+    let learner = reg
+        .domain::<alfd_skill::Skill>()
+        .unwrap()
+        .learners
+        .build(&PluginSpec::from_table(table.clone()), &reg, "learner")
+        .unwrap();
     assert_eq!(learner.name(), "dba");
     table.insert("init".into(), toml::Value::String("mean".into()));
-    assert!(reg.skill.learners.build(&PluginSpec::from_table(table.clone()), &reg, "learner").is_err());
+    assert!(
+        reg.domain::<alfd_skill::Skill>()
+            .unwrap()
+            .learners
+            .build(&PluginSpec::from_table(table.clone()), &reg, "learner")
+            .is_err()
+    );
     table.insert("init".into(), toml::Value::String("first".into()));
     table.insert("band".into(), toml::Value::Float(-2.0));
     assert!(matches!(
-        reg.skill.learners.build(&PluginSpec::from_table(table), &reg, "learner"),
+        reg.domain::<alfd_skill::Skill>().unwrap().learners.build(&PluginSpec::from_table(table), &reg, "learner"),
         Err(ConfigError::InvalidValue { .. })
     ));
 }

@@ -1,6 +1,6 @@
 //! Checks, interpolation and resampling of [`Trajectory`] values.
 
-use alfd_framework::skill::Trajectory;
+use alfd_skill::Trajectory;
 
 /// What is wrong with a trajectory.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -41,7 +41,7 @@
 mod band;
 mod kernel;
 
-use alfd_framework::skill::Trajectory;
+use alfd_skill::Trajectory;
 use band::BandBuffers;
 pub use kernel::Isa;
 use kernel::{COST_LANES, MAX_LANES, PATH_LANES};
@@ -354,7 +354,7 @@ pub fn align_trajectories(a: &Trajectory, b: &Trajectory, band: Band) -> Result<
 /// differences of timing, only of shape.
 ///
 /// ```
-/// use alfd_framework::skill::Trajectory;
+/// use alfd_skill::Trajectory;
 /// use alfd_learners::dtw::{aligned_rmse, Band};
 /// let t = |data: Vec<f64>| Trajectory {
 ///     names: vec!["x".into()],

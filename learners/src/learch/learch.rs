@@ -6,12 +6,12 @@ use super::params::{LearchParams, Regressor};
 use super::regress::{FeatureStats, Fitted, Points, RegressError, fit_ridge, fit_tree};
 use alfd_framework::domain::Domain;
 use alfd_framework::error::{ParamError, PluginError};
-use alfd_framework::grid::{Cell, CostGrid, CostGridError, Shape};
 use alfd_framework::learner::Learner;
-use alfd_framework::nav::{Demonstration, NavDataset, NavModel, NavView, Navigation, PathQuery};
 use alfd_framework::params::Params;
-use alfd_framework::planner::{LandmarkError, Landmarks, Planner};
 use alfd_framework::rng::StreamRng;
+use alfd_nav::grid::{Cell, CostGrid, CostGridError, Shape};
+use alfd_nav::planner::{LandmarkError, Landmarks, Planner};
+use alfd_nav::{Demonstration, NavDataset, NavModel, NavView, Navigation, PathQuery};
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
@@ -538,8 +538,8 @@ impl LearchState<'_> {
 /// or a demonstration leaves the grid or has no path.
 ///
 /// ```
-/// use alfd_framework::prelude::*;
-/// use alfd_framework::test_utils::{SimpleDijkstra, two_terrain_cost, two_terrain_scene};
+/// use alfd_nav::prelude::*;
+/// use alfd_nav::test_utils::{SimpleDijkstra, two_terrain_cost, two_terrain_scene};
 /// use alfd_learners::learch::mean_cost_ratio;
 /// let scene = two_terrain_scene(Shape::new(8, 8));
 /// let cost = two_terrain_cost(&scene);
@@ -657,8 +657,8 @@ mod tests {
     use alfd_framework::domain::Dataset;
     use alfd_framework::oracle::Oracle;
     use alfd_framework::rng::stream;
-    use alfd_framework::test_utils::{PlanningOracle, SimpleDijkstra, two_terrain_cost, two_terrain_scene};
     use alfd_framework::world::Scene;
+    use alfd_nav::test_utils::{PlanningOracle, SimpleDijkstra, two_terrain_cost, two_terrain_scene};
 
     fn demos(scene: &Scene<Navigation>, oracle: &PlanningOracle, n: usize, seed: u64) -> NavDataset {
         let mut rng = stream(seed, "queries", 0);
@@ -913,7 +913,7 @@ mod tests {
             .map(|b| (format!("b{b}"), (0..shape.len()).map(|_| rng.gen_range(-1.0f32..1.0)).collect()))
             .collect();
         NavView {
-            features: Arc::new(alfd_framework::grid::FeatureRaster::from_bands(shape, bands).unwrap()),
+            features: Arc::new(alfd_nav::grid::FeatureRaster::from_bands(shape, bands).unwrap()),
             planner: Arc::new(SimpleDijkstra),
             cell_size_m: 1.0,
             min_separation: 2,

@@ -51,15 +51,15 @@
 //! * it is cheap: dividing by the constant `1 − λ` changes no optimal path,
 //!   so the search plans on the learned cost with only the cells nearer
 //!   than `loss_radius` raised by `(1 − λ m)/(1 − λ)`. A worker patches and
-//!   restores those few cells in place ([`CostGrid::set_costs`](alfd_framework::grid::CostGrid::set_costs))
+//!   restores those few cells in place ([`CostGrid::set_costs`](alfd_nav::grid::CostGrid::set_costs))
 //!   instead of building a new grid per demonstration.
 //!
 //! ## Landmark lower bounds for the augmented searches
 //! Every augmented cost is at least the learned cost cell by cell, so
 //! landmark distance fields computed once per iteration on the learned cost
 //! give admissible A* bounds (ALT, Goldberg & Harrelson 2005) for all of
-//! that iteration's searches ([`Planner::plan_bounded`](alfd_framework::planner::Planner::plan_bounded);
-//! [`Landmarks`](alfd_framework::planner::Landmarks), border cells). They are
+//! that iteration's searches ([`Planner::plan_bounded`](alfd_nav::planner::Planner::plan_bounded);
+//! [`Landmarks`](alfd_nav::planner::Landmarks), border cells). They are
 //! used when `landmarks > 0`, the iteration has at least
 //! `landmark_threshold × landmarks` distinct demonstrations (each field
 //! costs about two plain pair searches) and the cost is not constant (the
@@ -85,8 +85,8 @@
 //!   number of threads (fixed chunking, ordered reductions, stable sorts).
 //!
 //! ```
-//! use alfd_framework::prelude::*;
-//! use alfd_framework::test_utils::{PlanningOracle, two_terrain_cost, two_terrain_scene};
+//! use alfd_nav::prelude::*;
+//! use alfd_nav::test_utils::{PlanningOracle, two_terrain_cost, two_terrain_scene};
 //! use alfd_learners::learch::{LearchCostmap, LearchParams};
 //! let scene = two_terrain_scene(Shape::new(16, 16));
 //! let oracle = PlanningOracle::new(two_terrain_cost(&scene));
@@ -113,7 +113,7 @@ use alfd_framework::registry::Registry;
 
 /// Registers the `learch` learner.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    registry.navigation.learners.add(
+    registry.domain_mut::<alfd_nav::Navigation>()?.learners.add(
         KIND,
         "LEARCH: log-linear costmap by loss-augmented functional gradient descent (ridge or tree regressor)",
         |p: LearchParams, ctx| {
@@ -131,14 +131,19 @@ mod tests {
     #[test]
     fn registers_learch_with_defaults() {
         let mut r = Registry::new();
+        r.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+        r.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
         register(&mut r).unwrap();
-        let entry = r.navigation.learners.get("learch").unwrap();
+        let entry = r.domain::<alfd_nav::Navigation>().unwrap().learners.get("learch").unwrap();
         assert_eq!(entry.defaults().get("iterations").and_then(|v| v.as_integer()), Some(30));
         let spec = PluginSpec::from_table(toml::from_str("kind = 'learch'\nregressor = 'tree'").unwrap());
-        let l = r.navigation.learners.build(&spec, &r, "learner").unwrap();
+        let l = r.domain::<alfd_nav::Navigation>().unwrap().learners.build(&spec, &r, "learner").unwrap();
         assert_eq!(l.name(), "learch");
         let bad = PluginSpec::from_table(toml::from_str("kind = 'learch'\nridge = -1.0").unwrap());
-        assert!(matches!(r.navigation.learners.build(&bad, &r, "learner"), Err(ConfigError::InvalidValue { .. })));
+        assert!(matches!(
+            r.domain::<alfd_nav::Navigation>().unwrap().learners.build(&bad, &r, "learner"),
+            Err(ConfigError::InvalidValue { .. })
+        ));
         assert!(matches!(register(&mut r), Err(RegistryError::Duplicate { .. })));
     }
 

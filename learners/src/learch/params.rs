@@ -2,7 +2,7 @@
 
 use alfd_framework::error::ParamError;
 use alfd_framework::params::{Params, check};
-use alfd_framework::planner::Landmarks;
+use alfd_nav::planner::Landmarks;
 use serde::{Deserialize, Serialize};
 
 /// The regressor fitted to the functional gradient each iteration.

@@ -7,7 +7,7 @@
 //! in raw feature space (weights divided by σ, tree thresholds mapped back),
 //! so evaluating one over the map needs no standardised copy of the raster.
 
-use alfd_framework::grid::FeatureRaster;
+use alfd_nav::grid::FeatureRaster;
 use rayon::prelude::*;
 
 /// Cells per chunk of the parallel passes over the map. Fixed, so that the
@@ -534,7 +534,7 @@ pub fn weighted_sse(points: &Points, h: &Fitted) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::grid::Shape;
+    use alfd_nav::grid::Shape;
     use rand::{Rng, SeedableRng};
 
     fn random_points(n: usize, p: usize, seed: u64) -> Points {

@@ -4,10 +4,10 @@
 //! just features with spatial structure at several scales, generated fast
 //! and deterministically at any size.
 
-use alfd_framework::grid::{CostGrid, FeatureRaster, Shape};
-use alfd_framework::nav::{Demonstration, NavDataset, PathQuery};
-use alfd_framework::planner::Planner;
 use alfd_framework::rng::stream;
+use alfd_nav::grid::{CostGrid, FeatureRaster, Shape};
+use alfd_nav::planner::Planner;
+use alfd_nav::{Demonstration, NavDataset, PathQuery};
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -103,15 +103,15 @@ pub fn optimal_demos(planner: &dyn Planner, cost: &CostGrid, n: usize, min_separ
     let queries: Vec<PathQuery> = (0..n)
         .map(|_| {
             let mut cell =
-                || alfd_framework::grid::Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
-            for _ in 0..alfd_framework::nav::DRAW_TRIES {
+                || alfd_nav::grid::Cell::new(rng.gen_range(0..s.rows as u32), rng.gen_range(0..s.cols as u32));
+            for _ in 0..alfd_nav::DRAW_TRIES {
                 let (a, b) = (cell(), cell());
                 if a.chebyshev(b) >= sep {
                     return PathQuery::new(a, b);
                 }
             }
             let a = cell();
-            PathQuery::new(a, alfd_framework::nav::exact_goal(s, None, a, sep, &mut rng).unwrap_or(a))
+            PathQuery::new(a, alfd_nav::exact_goal(s, None, a, sep, &mut rng).unwrap_or(a))
         })
         .collect();
     let plans = planner.plan_many(cost, &queries);

@@ -4,10 +4,10 @@ use super::params::AStarParams;
 use super::search::{self, QueueKind, WorkspacePool};
 use super::{PlannerError, plan_bounded_with, plan_grouped};
 use alfd_framework::error::ParamError;
-use alfd_framework::grid::{Cell, CostGrid};
-use alfd_framework::nav::PathQuery;
 use alfd_framework::params::Params;
-use alfd_framework::planner::{DistanceField, Landmarks, Plan, Planner};
+use alfd_nav::PathQuery;
+use alfd_nav::grid::{Cell, CostGrid};
+use alfd_nav::planner::{DistanceField, Landmarks, Plan, Planner};
 
 /// Exact 8-connected A*: the heuristic is the octile distance to the goal
 /// times the grid's smallest cost ([`CostGrid::min_cost`]), admissible and
@@ -16,7 +16,7 @@ use alfd_framework::planner::{DistanceField, Landmarks, Plan, Planner};
 /// computed by Dijkstra (a heuristic needs one goal).
 ///
 /// ```
-/// use alfd_framework::prelude::*;
+/// use alfd_nav::prelude::*;
 /// use alfd_learners::planner::{AStarParams, AStarPlanner};
 /// let cost = CostGrid::new(Shape::new(2, 3), vec![1.0, 9.0, 1.0, 1.0, 1.0, 1.0]).unwrap();
 /// let planner = AStarPlanner::new(AStarParams::default()).unwrap();

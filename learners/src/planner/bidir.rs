@@ -35,8 +35,8 @@
 use super::QueueKind;
 use super::queue::{BinaryQueue, BucketQueue, Buckets, Dial, MonotoneQueue, RadixHeap, TwoLevel};
 use super::search::{Chosen, Pool, Reusable, SQRT2, STEP, chosen, offsets};
-use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
-use alfd_framework::planner::NO_PRED;
+use alfd_nav::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
+use alfd_nav::planner::NO_PRED;
 
 const INF: f64 = f64::INFINITY;
 /// Side index of the forward search (from the start).
@@ -364,8 +364,8 @@ fn trace(ws: &BiWorkspace, pad: &PaddedHalfCost, s: usize, t: usize, meet: Meet)
 mod tests {
     use super::*;
     use crate::planner::search::{WorkspacePool, dijkstra_pair, dijkstra_ring};
-    use alfd_framework::planner::Planner;
-    use alfd_framework::test_utils::SimpleDijkstra;
+    use alfd_nav::planner::Planner;
+    use alfd_nav::test_utils::SimpleDijkstra;
     use rand::{Rng, SeedableRng};
 
     const KINDS: [QueueKind; 3] = [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary];

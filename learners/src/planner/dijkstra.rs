@@ -5,10 +5,10 @@ use super::params::{DijkstraParams, PairSearch};
 use super::search::{self, QueueKind, WorkspacePool};
 use super::{PlannerError, plan_bounded_with, plan_grouped};
 use alfd_framework::error::ParamError;
-use alfd_framework::grid::{Cell, CostGrid};
-use alfd_framework::nav::PathQuery;
 use alfd_framework::params::Params;
-use alfd_framework::planner::{DistanceField, Landmarks, Plan, Planner};
+use alfd_nav::PathQuery;
+use alfd_nav::grid::{Cell, CostGrid};
+use alfd_nav::planner::{DistanceField, Landmarks, Plan, Planner};
 
 /// Exact 8-connected Dijkstra: single pair by bidirectional search (or a
 /// forward search with early stop at the goal), one-to-all distance fields,
@@ -19,7 +19,7 @@ use alfd_framework::planner::{DistanceField, Landmarks, Plan, Planner};
 /// returns (and [`DijkstraPlanner::distances_into`] not even that).
 ///
 /// ```
-/// use alfd_framework::prelude::*;
+/// use alfd_nav::prelude::*;
 /// use alfd_learners::planner::{DijkstraParams, DijkstraPlanner};
 /// let cost = CostGrid::new(Shape::new(2, 3), vec![1.0, 9.0, 1.0, 1.0, 1.0, 1.0]).unwrap();
 /// let planner = DijkstraPlanner::new(DijkstraParams::default()).unwrap();

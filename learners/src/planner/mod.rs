@@ -1,6 +1,6 @@
 //! Exact 8-connected grid planners: `dijkstra` and `a-star`.
 //!
-//! Both implement [`Planner`](alfd_framework::planner::Planner) on a [`CostGrid`] with scikit-image
+//! Both implement [`Planner`](alfd_nav::planner::Planner) on a [`CostGrid`] with scikit-image
 //! `MCP_Geometric`'s edge cost `step × (c[u] + c[v]) / 2`, step 1 or √2
 //! (Silver, Bagnell & Stentz plan on such 8-connected costmaps; Dijkstra 1959,
 //! Hart, Nilsson & Raphael 1968 for A*).
@@ -8,8 +8,8 @@
 //! * [`DijkstraPlanner`] — single pair by exact bidirectional search (by
 //!   default; `pair = "forward"` for a forward search with early stop at the
 //!   goal), one-to-all
-//!   [`DistanceField`](alfd_framework::planner::DistanceField)s
-//!   ([`Planner::distances`](alfd_framework::planner::Planner::distances), or
+//!   [`DistanceField`](alfd_nav::planner::DistanceField)s
+//!   ([`Planner::distances`](alfd_nav::planner::Planner::distances), or
 //!   [`DijkstraPlanner::distances_into`] to fill a caller-owned field).
 //! * [`AStarPlanner`] — single pair by A* with the admissible octile
 //!   heuristic × [`CostGrid::min_cost`]; one-to-all by Dijkstra.
@@ -22,7 +22,7 @@
 //! a pair across open ground this settles two regions of half the radius,
 //! about half the cells of a forward search.
 //!
-//! **Landmark (ALT) pairs.** [`Planner::plan_bounded`](alfd_framework::planner::Planner::plan_bounded) on either
+//! **Landmark (ALT) pairs.** [`Planner::plan_bounded`](alfd_nav::planner::Planner::plan_bounded) on either
 //! planner runs A* with the lower bound `max_l |D_l(goal) − D_l(v)|` from a
 //! shared [`Landmarks`] table (Goldberg
 //! & Harrelson 2005), whose one-to-all fields `D_l` were computed on a base
@@ -32,7 +32,7 @@
 //! key reaches the goal's distance, so it is exact with any admissible
 //! bound, even one made a few ulps inconsistent by rounding; the bound is
 //! also shrunk by a relative `1e-12` and an absolute
-//! [`Landmarks::margin`](alfd_framework::planner::Landmarks::margin)
+//! [`Landmarks::margin`](alfd_nav::planner::Landmarks::margin)
 //! (`1e-12 ×` the largest landmark distance) so rounding in the fields
 //! cannot make it overshoot. It runs on the radix heap (binary with
 //! `queue = "binary"`). The landmark table is cell-interleaved in the padded
@@ -63,7 +63,7 @@
 //! query allocates grid-sized buffers beyond the result it returns. An
 //! early-stopped query resets only the cells it touched.
 //!
-//! **Batches.** [`Planner::plan_many`](alfd_framework::planner::Planner::plan_many) groups queries by start: a start with
+//! **Batches.** [`Planner::plan_many`](alfd_nav::planner::Planner::plan_many) groups queries by start: a start with
 //! several queries gets one forward Dijkstra search that stops once all of
 //! its goals are settled; lone queries run as pair searches (bidirectional
 //! for `dijkstra`); groups run in parallel and results come back in query
@@ -93,12 +93,12 @@ pub use params::{AStarParams, DijkstraParams, PairSearch};
 pub use search::{QueueKind, unreached_field};
 
 use alfd_framework::error::{ConfigError, RegistryError};
-use alfd_framework::grid::{Cell, CostGrid, Shape};
-use alfd_framework::nav::PathQuery;
-#[cfg(test)]
-use alfd_framework::planner::Planner;
-use alfd_framework::planner::{Landmarks, Plan};
 use alfd_framework::registry::Registry;
+use alfd_nav::PathQuery;
+use alfd_nav::grid::{Cell, CostGrid, Shape};
+#[cfg(test)]
+use alfd_nav::planner::Planner;
+use alfd_nav::planner::{Landmarks, Plan};
 use rayon::prelude::*;
 use search::WorkspacePool;
 use std::collections::BTreeMap;
@@ -119,7 +119,7 @@ pub enum PlannerError {
 
 /// Registers `dijkstra` and `a-star` as planners.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    registry.planners.add(
+    alfd_nav::planners_mut(registry)?.add(
         "dijkstra",
         "exact 8-connected Dijkstra (bucket queue): bidirectional or early-stopped pairs, one-to-all fields",
         |p: DijkstraParams, ctx| {
@@ -127,7 +127,7 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
             Ok(Box::new(planner))
         },
     )?;
-    registry.planners.add(
+    alfd_nav::planners_mut(registry)?.add(
         "a-star",
         "exact 8-connected A* (octile heuristic x min cost); one-to-all by Dijkstra",
         |p: AStarParams, ctx| {
@@ -217,8 +217,8 @@ fn planners() -> Vec<(&'static str, Box<dyn Planner>)> {
 mod tests {
     use super::*;
     use alfd_framework::config::PluginSpec;
-    use alfd_framework::planner::NO_PRED;
-    use alfd_framework::test_utils::SimpleDijkstra;
+    use alfd_nav::planner::NO_PRED;
+    use alfd_nav::test_utils::SimpleDijkstra;
     use rand::{Rng, SeedableRng};
 
     fn random_grid(rows: usize, cols: usize, seed: u64, lo: f64, hi: f64) -> CostGrid {
@@ -240,13 +240,16 @@ mod tests {
     #[test]
     fn registers_both_kinds_and_builds_defaults() {
         let mut r = Registry::new();
+        r.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+        r.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
         register(&mut r).unwrap();
-        assert_eq!(r.planners.kinds(), vec!["dijkstra", "a-star"]);
+        assert_eq!(alfd_nav::planners(&r).unwrap().kinds(), vec!["dijkstra", "a-star"]);
         for kind in ["dijkstra", "a-star"] {
-            let p = r.planners.build(&PluginSpec::of_kind(kind), &r, "planner").unwrap();
+            let p = alfd_nav::planners(&r).unwrap().build(&PluginSpec::of_kind(kind), &r, "planner").unwrap();
             assert_eq!(p.name(), kind);
-            let docs: Vec<&str> = r.planners.get(kind).unwrap().docs().iter().map(|d| d.0).collect();
-            let fields: Vec<&String> = r.planners.get(kind).unwrap().defaults().keys().collect();
+            let docs: Vec<&str> =
+                alfd_nav::planners(&r).unwrap().get(kind).unwrap().docs().iter().map(|d| d.0).collect();
+            let fields: Vec<&String> = alfd_nav::planners(&r).unwrap().get(kind).unwrap().defaults().keys().collect();
             assert_eq!(fields.len(), docs.len());
         }
         assert!(matches!(register(&mut r), Err(RegistryError::Duplicate { .. })));
@@ -255,11 +258,13 @@ mod tests {
     #[test]
     fn registry_rejects_bad_queue() {
         let mut r = Registry::new();
+        r.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+        r.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
         register(&mut r).unwrap();
         let mut t = toml::Table::new();
         t.insert("kind".into(), "a-star".into());
         t.insert("queue".into(), "fibonacci".into());
-        let e = r.planners.build(&PluginSpec::from_table(t), &r, "planner").err().unwrap();
+        let e = alfd_nav::planners(&r).unwrap().build(&PluginSpec::from_table(t), &r, "planner").err().unwrap();
         assert!(matches!(e, ConfigError::Schema { ref key, .. } if key == "planner.queue"), "{e:?}");
     }
 
@@ -401,7 +406,7 @@ mod tests {
     /// Every planner's `plan_bounded` (ALT A*) against the reference on
     /// `cost`, with landmarks computed on `base` (cell by cell at most `cost`).
     fn check_alt(base: &CostGrid, cost: &CostGrid, count: usize, seed: u64) {
-        use alfd_framework::planner::Landmarks;
+        use alfd_nav::planner::Landmarks;
         let shape = cost.shape();
         let lm = Landmarks::build(&DijkstraPlanner::default(), base, &Landmarks::border_cells(shape, count)).unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -471,7 +476,7 @@ mod tests {
 
     #[test]
     fn alt_with_other_shape_bounds_falls_back_to_plan() {
-        use alfd_framework::planner::Landmarks;
+        use alfd_nav::planner::Landmarks;
         let g = random_grid(20, 20, 41, 1.0, 9.0);
         let other = random_grid(10, 12, 42, 1.0, 9.0);
         let lm =
@@ -485,7 +490,7 @@ mod tests {
 
     #[test]
     fn alt_is_deterministic_across_threads() {
-        use alfd_framework::planner::Landmarks;
+        use alfd_nav::planner::Landmarks;
         let g = random_grid(60, 60, 43, 0.5, 20.0);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(44);
         let queries: Vec<(Cell, Cell)> = (0..32)

@@ -3,9 +3,9 @@
 //! distance fields, and validity of the returned paths.
 
 use super::{DijkstraParams, DijkstraPlanner, PairSearch, QueueKind, planners};
-use alfd_framework::grid::{Cell, CostGrid, Shape};
-use alfd_framework::planner::NEIGHBOURS;
-use alfd_framework::planner::Planner;
+use alfd_nav::grid::{Cell, CostGrid, Shape};
+use alfd_nav::planner::NEIGHBOURS;
+use alfd_nav::planner::Planner;
 use proptest::prelude::*;
 
 /// Bellman–Ford over every directed 8-neighbour edge until nothing improves.
@@ -112,7 +112,7 @@ proptest! {
         let s = g.shape();
         let queries: Vec<_> = goals
             .iter()
-            .map(|&(r, c)| alfd_framework::nav::PathQuery::new(start, Cell::new(r % s.rows as u32, c % s.cols as u32)))
+            .map(|&(r, c)| alfd_nav::PathQuery::new(start, Cell::new(r % s.rows as u32, c % s.cols as u32)))
             .collect();
         for (kind, p) in planners() {
             let many = p.plan_many(&g, &queries);

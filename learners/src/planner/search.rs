@@ -13,8 +13,8 @@ use super::queue::{
     BinaryQueue, BucketQueue, Buckets, Dial, Item, MonotoneQueue, RadixHeap, Ring, TwoLevel, bucket_index,
     buckets_needed, grow_ring, ring_for,
 };
-use alfd_framework::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
-use alfd_framework::planner::{DistanceField, LandmarkTable, Landmarks, NEIGHBOURS, NO_PRED};
+use alfd_nav::grid::{Cell, CostGrid, PaddedHalfCost, Shape};
+use alfd_nav::planner::{DistanceField, LandmarkTable, Landmarks, NEIGHBOURS, NO_PRED};
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
@@ -885,8 +885,8 @@ pub fn unreached_field(shape: Shape, start: Cell) -> DistanceField {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::planner::Planner;
-    use alfd_framework::test_utils::SimpleDijkstra;
+    use alfd_nav::planner::Planner;
+    use alfd_nav::test_utils::SimpleDijkstra;
     use rand::{Rng, SeedableRng};
 
     fn grid(rows: usize, cols: usize, seed: u64, costs: &[f64]) -> CostGrid {

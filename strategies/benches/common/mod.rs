@@ -4,8 +4,8 @@
 
 use alfd_framework::config::PluginSpec;
 use alfd_framework::oracle::Oracle;
-use alfd_framework::prelude::*;
 use alfd_framework::registry::Registry;
+use alfd_nav::prelude::*;
 use alfd_worlds::nav::expert::{OptimalExpert, OptimalExpertParams};
 use alfd_worlds::nav::synthetic::{SyntheticTerrain, SyntheticTerrainParams};
 use std::sync::Arc;
@@ -22,9 +22,14 @@ pub fn side() -> usize {
 pub fn world(side: usize, demos: usize) -> (Scene<Navigation>, NavDataset) {
     let t = Instant::now();
     let mut registry = Registry::new();
+    registry.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).expect("two domains");
+    registry.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).expect("two domains");
     alfd_learners::register(&mut registry).expect("built-in plugins register once");
     let planner: Arc<dyn Planner> = Arc::from(
-        registry.planners.build(&PluginSpec::of_kind("dijkstra"), &registry, "planner").expect("dijkstra is built in"),
+        alfd_nav::planners(&registry)
+            .expect("navigation domain")
+            .build(&PluginSpec::of_kind("dijkstra"), &registry, "planner")
+            .expect("dijkstra is built in"),
     );
     let world = SyntheticTerrain::new(SyntheticTerrainParams { size: side, ..Default::default() });
     let scene = world.scene(planner, 7).expect("default terrain params are valid");

@@ -1,6 +1,6 @@
 //! The change-point detector of Lekha's thesis §3.7.2 (see the [module docs](super)).
 
-use alfd_framework::skill::Trajectory;
+use alfd_skill::Trajectory;
 use serde::{Deserialize, Serialize};
 
 /// How the per-joint window statistics are combined into change points.
@@ -157,7 +157,7 @@ pub fn detect(traj: &Trajectory, window_s: f64, combine: Combine) -> Detection {
 /// [`Combine::Norm`].
 ///
 /// ```
-/// use alfd_framework::skill::Trajectory;
+/// use alfd_skill::Trajectory;
 /// use alfd_strategies::change_point::change_points;
 /// // x = t² / 2 until 1.2 s, then constant velocity: one switch of acceleration.
 /// let t: Vec<f64> = (0..=300).map(|i| i as f64 / 100.0).collect();

@@ -41,7 +41,7 @@ pub use detect::{Combine, Detection, Window, change_points, detect, second_deriv
 pub use params::ChangePointParams;
 
 use crate::segment_loop::{FigureNames, PointFinder, QueryPoints, ScoreTrace, SegmentQueries};
-use alfd_framework::prelude::*;
+use alfd_skill::prelude::*;
 
 /// Where `change-point` asks: the change points of M_LfD (§3.7.2).
 #[derive(Debug, Clone)]
@@ -100,7 +100,7 @@ fn query_points(params: &ChangePointParams, motion: &Trajectory) -> QueryPoints 
 
 /// Registers `change-point`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.skill.strategies.add(
+    registry.domain_mut::<alfd_skill::Skill>()?.strategies.add(
         "change-point",
         "label queries at change points of the learned motion, corrections where the answer is no (Lekha §3.7)",
         |p: ChangePointParams, ctx| {
@@ -113,7 +113,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 mod tests {
     use super::*;
     use crate::skill_test_utils::{FixedMotion, sampled, view};
-    use alfd_framework::skill::Segment;
+    use alfd_skill::Segment;
 
     /// Rest, a minimum-jerk move over [1, 2.5] s, rest, a move back over [4, 5.5] s, rest.
     fn two_moves() -> Trajectory {

@@ -17,7 +17,7 @@
 //!
 //! Deterministic: the random stream is not used.
 
-use alfd_framework::prelude::*;
+use alfd_skill::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Which task instance a demonstration is asked for.
@@ -83,7 +83,7 @@ impl QueryStrategy<Skill> for WholeDemonstrations {
 
 /// Registers `demonstrations`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.skill.strategies.add(
+    registry.domain_mut::<alfd_skill::Skill>()?.strategies.add(
         "demonstrations",
         "whole demonstrations of task instances in turn, or of the target (passive LfD baseline, seed sets)",
         |p: DemonstrationsParams, _| Ok(Box::new(WholeDemonstrations::new(p))),

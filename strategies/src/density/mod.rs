@@ -33,7 +33,7 @@
 //!   (fixed chunks, partial sums added in chunk order).
 //!
 //! ```
-//! use alfd_framework::prelude::*;
+//! use alfd_nav::prelude::*;
 //! use alfd_strategies::density::{PcaKMeansDensity, PcaKMeansParams, PcaPrepParams};
 //! // Two clusters of 4-D vectors seen in training ...
 //! let fit: Vec<f32> = (0..400).flat_map(|i| {

@@ -35,7 +35,7 @@ mod params;
 pub use params::{BandRule, ExpertChoiceParams};
 
 use alfd_framework::density::{DensityModel, Samples};
-use alfd_framework::prelude::*;
+use alfd_nav::prelude::*;
 use rand::Rng;
 use rand::seq::SliceRandom;
 
@@ -258,7 +258,7 @@ impl QueryStrategy<Navigation> for ExpertChoice {
 
 /// Registers `expert-choice`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.navigation.strategies.add(
+    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add(
         "expert-choice",
         "a person's choice: routes between a few familiar landmarks, repeated with small variations",
         |p: ExpertChoiceParams, ctx| {
@@ -274,7 +274,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::test_utils::{ConstantLearner, two_terrain_scene};
+    use alfd_nav::test_utils::{ConstantLearner, two_terrain_scene};
 
     /// Novelty = distance of the first feature from the fit mean: enough to
     /// tell the two terrains apart in tests without the real density models.

@@ -4,7 +4,7 @@
 //! more of the same kind of paths" as the baseline active arms are compared
 //! against. With no pool (other designs) it asks nothing and the arm stops.
 
-use alfd_framework::prelude::*;
+use alfd_nav::prelude::*;
 
 /// Takes queries from `QueryContext::pool` in order.
 #[derive(Debug, Clone, Default)]
@@ -31,7 +31,7 @@ impl QueryStrategy<Navigation> for FromPool {
 
 /// Registers `from-pool`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.navigation.strategies.add(
+    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add(
         "from-pool",
         "the next unused queries of the design's pool (augment: more expert paths)",
         |_: NoParams, _| Ok(Box::new(FromPool::default())),
@@ -41,7 +41,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::test_utils::{ConstantLearner, two_terrain_scene};
+    use alfd_nav::test_utils::{ConstantLearner, two_terrain_scene};
 
     #[test]
     fn takes_the_pool_in_order_then_stops() {

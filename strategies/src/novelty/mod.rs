@@ -32,7 +32,7 @@ use crate::maps;
 use crate::scaling::BandScaling;
 use alfd_framework::density::{DensityModel, Samples};
 use alfd_framework::figure::{ChartFigure, ColorMap, Figure, Panel, Series};
-use alfd_framework::prelude::*;
+use alfd_nav::prelude::*;
 use rand::Rng;
 use std::sync::Arc;
 
@@ -229,7 +229,7 @@ impl QueryStrategy<Navigation> for Novelty {
 
 /// Registers `novelty`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.navigation.strategies.add(
+    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add(
         "novelty",
         "pairs whose paths cross terrain unlike the training data (PCA + K-means density)",
         |p: NoveltyParams, ctx| {
@@ -246,7 +246,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 pub(crate) mod tests {
     use super::*;
     use crate::candidates::{AlongPlans, Candidates, Hypothesis};
-    use alfd_framework::test_utils::{ConstantLearner, PlanningOracle, two_terrain_cost, two_terrain_scene};
+    use alfd_nav::test_utils::{ConstantLearner, PlanningOracle, two_terrain_cost, two_terrain_scene};
 
     /// Novelty = squared distance to the nearest fitted vector's first two
     /// features, on distinct fitted values: a tiny exact density for tests.
@@ -303,12 +303,15 @@ pub(crate) mod tests {
     fn issue_15_density_error_names_the_key_and_the_data() {
         // the two-terrain world has 2 distinct feature vectors: 4 clusters cannot fit
         let mut registry = Registry::new();
+        registry.add_domain(Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+        registry.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
         crate::register(&mut registry).unwrap();
         let spec = alfd_framework::config::PluginSpec::from_table(
             toml::from_str("kind = 'novelty'\ncandidates = 20\nstarts = 4\ndensity = { kind = 'pca-kmeans', dims = 2, clusters = 4 }")
                 .unwrap(),
         );
-        let mut s = registry.navigation.strategies.build(&spec, &registry, "arms[1].strategy").unwrap();
+        let mut s =
+            registry.domain::<Navigation>().unwrap().strategies.build(&spec, &registry, "arms[1].strategy").unwrap();
         let scene = two_terrain_scene(Shape::new(16, 16));
         let data = NavDataset::default();
         let learner = ConstantLearner(1.0);

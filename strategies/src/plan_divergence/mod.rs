@@ -19,7 +19,7 @@ use crate::candidates;
 use crate::committee::Committee;
 use crate::maps;
 use alfd_framework::figure::{ColorMap, Figure};
-use alfd_framework::prelude::*;
+use alfd_nav::prelude::*;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -143,7 +143,7 @@ impl QueryStrategy<Navigation> for PlanDivergence {
             })
             .collect();
         let chosen = alfd_framework::query::choose(self.params.pool.selection, &scores, budget, rng);
-        let pick = |plans: &[Option<alfd_framework::planner::Plan>]| -> Vec<Vec<Cell>> {
+        let pick = |plans: &[Option<alfd_nav::planner::Plan>]| -> Vec<Vec<Cell>> {
             chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect()
         };
         self.last = Some(LastRound {
@@ -186,7 +186,7 @@ impl QueryStrategy<Navigation> for PlanDivergence {
 
 /// Registers `plan-divergence`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.navigation.strategies.add(
+    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add(
         "plan-divergence",
         "pairs whose plans under lower and upper bound costmaps (from bagged learners) differ most",
         |p: PlanDivergenceParams, ctx| {
@@ -198,7 +198,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::test_utils::{ConstantLearner, PlanningOracle, two_terrain_cost, two_terrain_scene};
+    use alfd_nav::test_utils::{ConstantLearner, PlanningOracle, two_terrain_cost, two_terrain_scene};
 
     #[test]
     fn share_far_counts_cells_beyond_tolerance() {

@@ -16,7 +16,7 @@ use crate::candidates::{self, Scored};
 use crate::committee::Committee;
 use crate::maps;
 use alfd_framework::figure::{ColorMap, Figure};
-use alfd_framework::prelude::*;
+use alfd_nav::prelude::*;
 
 /// The query-by-bagging strategy.
 pub struct QueryByBagging {
@@ -100,7 +100,7 @@ impl QueryStrategy<Navigation> for QueryByBagging {
 
 /// Registers `qbb`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.navigation.strategies.add(
+    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add(
         "qbb",
         "query by bagging: pairs whose paths cross cells where bootstrap-trained costmaps disagree",
         |p: QbbParams, ctx| Ok(Box::new(QueryByBagging::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?)),
@@ -110,8 +110,8 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::test_utils::SimpleDijkstra;
     use alfd_learners::learch::{LearchCostmap, LearchParams};
+    use alfd_nav::test_utils::SimpleDijkstra;
     use std::sync::Arc;
 
     /// A 24 × 24 map of open ground with a block of rough terrain (rows and

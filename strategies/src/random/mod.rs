@@ -5,7 +5,7 @@
 //! than `min_separation` cells (Chebyshev distance), so that every
 //! demonstration is a real route rather than a few cells.
 
-use alfd_framework::prelude::*;
+use alfd_nav::prelude::*;
 
 alfd_framework::params! {
     /// Parameters of [`RandomPairs`].
@@ -48,7 +48,7 @@ impl QueryStrategy<Navigation> for RandomPairs {
 
 /// Registers `random`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.navigation.strategies.add(
+    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add(
         "random",
         "uniformly random start/goal pairs (passive baseline)",
         |p: RandomParams, _| Ok(Box::new(RandomPairs::new(p))),
@@ -58,7 +58,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::test_utils::{ConstantLearner, two_terrain_scene};
+    use alfd_nav::test_utils::{ConstantLearner, two_terrain_scene};
 
     fn select(min_sep: u32, seed: u64) -> Vec<PathQuery> {
         let scene = two_terrain_scene(Shape::new(20, 30));

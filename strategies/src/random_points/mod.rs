@@ -10,7 +10,7 @@
 
 use crate::change_point::change_points;
 use crate::segment_loop::{FigureNames, PointFinder, QueryPoints, SegmentQueries};
-use alfd_framework::prelude::*;
+use alfd_skill::prelude::*;
 use rand::Rng;
 
 alfd_framework::params! {
@@ -77,7 +77,7 @@ fn random_instants(params: &RandomPointsParams, motion: &Trajectory, rng: &mut S
 
 /// Registers `random-points`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.skill.strategies.add(
+    registry.domain_mut::<alfd_skill::Skill>()?.strategies.add(
         "random-points",
         "label queries at random instants of the learned motion, corrections where the answer is no (baseline)",
         |p: RandomPointsParams, ctx| {

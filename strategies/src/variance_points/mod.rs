@@ -29,8 +29,8 @@ pub use params::VariancePointsParams;
 
 use crate::change_point::change_points;
 use crate::segment_loop::{FigureNames, PointFinder, QueryPoints, ScoreTrace, SegmentQueries};
-use alfd_framework::prelude::*;
 use alfd_learners::dtw::{Band, DtwError, DtwWorkspace};
+use alfd_skill::prelude::*;
 use rayon::prelude::*;
 
 /// Per sample of `motion`: the variance across `demos` of their DTW-aligned
@@ -179,7 +179,7 @@ fn query_points(
 
 /// Registers `variance-points`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.skill.strategies.add(
+    registry.domain_mut::<alfd_skill::Skill>()?.strategies.add(
         "variance-points",
         "label queries where the DTW-aligned demonstrations vary most, corrections where the answer is no",
         |p: VariancePointsParams, ctx| {

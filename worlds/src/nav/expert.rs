@@ -29,13 +29,13 @@
 
 use crate::nav::noise::{self, fbm};
 use alfd_framework::error::{ConfigError, Error, ParamError, PluginError};
-use alfd_framework::grid::{CostGrid, Shape};
-use alfd_framework::nav::{Demonstration, NavTruth, Navigation, PathQuery};
 use alfd_framework::oracle::{Oracle, OracleFactory};
 use alfd_framework::params::{Params, check};
-use alfd_framework::planner::Planner;
 use alfd_framework::rng::StreamRng;
 use alfd_framework::world::Scene;
+use alfd_nav::grid::{CostGrid, Shape};
+use alfd_nav::planner::Planner;
+use alfd_nav::{Demonstration, NavTruth, Navigation, PathQuery};
 use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -292,9 +292,9 @@ impl Oracle<Navigation> for OptimalExpert {
 mod tests {
     use super::*;
     use crate::nav::synthetic::{SyntheticTerrain, SyntheticTerrainParams};
-    use alfd_framework::grid::Cell;
     use alfd_framework::rng::stream;
-    use alfd_framework::test_utils::{SimpleDijkstra, two_terrain_scene};
+    use alfd_nav::grid::Cell;
+    use alfd_nav::test_utils::{SimpleDijkstra, two_terrain_scene};
 
     fn terrain(size: usize, seed: u64) -> Scene<Navigation> {
         SyntheticTerrain::new(SyntheticTerrainParams { size, ..Default::default() })

@@ -37,13 +37,13 @@
 use alfd_framework::error::{Error, ParamError, PluginError};
 use alfd_framework::evaluator::{Evaluator, EvaluatorFactory, Placement};
 use alfd_framework::figure::{ColorMap, Figure, MapFigure, MapLayer, PALETTE, PathOverlay, Rgb};
-use alfd_framework::grid::{Cell, CostGrid, Grid};
 use alfd_framework::metrics::{MetricInfo, MetricValue};
-use alfd_framework::nav::{Demonstration, NavDataset, NavModel, NavTruth, NavView, Navigation, PathQuery};
 use alfd_framework::oracle::Oracle;
 use alfd_framework::params::{Params, check};
 use alfd_framework::rng::{StreamRng, stream};
 use alfd_framework::world::Scene;
+use alfd_nav::grid::{Cell, CostGrid, Grid};
+use alfd_nav::{Demonstration, NavDataset, NavModel, NavTruth, NavView, Navigation, PathQuery};
 use rand::Rng;
 use rayon::prelude::*;
 use std::collections::HashSet;

@@ -26,7 +26,7 @@ use alfd_framework::registry::Registry;
 
 /// Registers `synthetic-terrain`, `raster`, `optimal-expert` and `navigation-metrics`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    let nav = &mut registry.navigation;
+    let nav = registry.domain_mut::<alfd_nav::Navigation>()?;
     nav.worlds.add(
         "synthetic-terrain",
         "seeded simulated overhead survey: roads, river, forests, burns, buildings, hills; 30 feature bands",

@@ -5,8 +5,8 @@
 //! raster filled in parallel is bit-identical whatever the number of threads
 //! and whatever order the rows are visited in.
 
-use alfd_framework::grid::Shape;
 use alfd_framework::rng::{fnv1a, mix64};
+use alfd_nav::grid::Shape;
 use rayon::prelude::*;
 
 /// The key of a named noise source under `seed` (fixed hash, never `std`'s).

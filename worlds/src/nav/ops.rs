@@ -6,7 +6,7 @@
 //! every output value is computed by the same sequence of operations whatever
 //! the thread count (no cross-row reductions), so results are bit-identical.
 
-use alfd_framework::grid::Shape;
+use alfd_nav::grid::Shape;
 use rayon::prelude::*;
 
 /// A summed-area table (integral image) of one band, in `f64`: any

@@ -51,12 +51,12 @@ use super::ops::{box_mean, curvature, fill_masked, gradient_xy, roughness, rough
 use super::synthetic::interleave;
 use alfd_framework::error::{ConfigError, DataError, Error, ParamError};
 use alfd_framework::geotiff::{self, GeoRef};
-use alfd_framework::grid::{CostGrid, FeatureRaster, Grid, Shape, wall_costs};
-use alfd_framework::nav::{NavTruth, NavView, Navigation};
 use alfd_framework::params::{Params, check};
-use alfd_framework::planner::Planner;
 use alfd_framework::rng::StreamRng;
 use alfd_framework::world::{Scene, World};
+use alfd_nav::grid::{CostGrid, FeatureRaster, Grid, Shape, wall_costs};
+use alfd_nav::planner::Planner;
+use alfd_nav::{NavTruth, NavView, Navigation};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -641,7 +641,7 @@ fn first_file(p: &RasterParams) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alfd_framework::test_utils::SimpleDijkstra;
+    use alfd_nav::test_utils::SimpleDijkstra;
 
     fn world(p: RasterParams) -> Result<Scene<Navigation>, Error> {
         p.validate().map_err(|e| ConfigError::from_param("world", e))?;
@@ -900,7 +900,7 @@ mod tests {
         // the slope cost jumps at 20 degrees (the corner's clamped slope is ~14); the hole is a wall
         let t = scene.truth.true_cost.as_ref().unwrap();
         assert_eq!((t.as_slice()[cell], t.as_slice()[0]), (5.0, 1.0));
-        assert_eq!(t.as_slice()[hole], 5.0 * alfd_framework::grid::NODATA_WALL);
+        assert_eq!(t.as_slice()[hole], 5.0 * alfd_nav::grid::NODATA_WALL);
         // no query starts or ends in the hole
         let mut rng = alfd_framework::rng::stream(3, "test", 0);
         for _ in 0..2000 {

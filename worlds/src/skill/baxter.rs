@@ -41,7 +41,7 @@
 //! gripper's fingers close); [`EndEffector::Hand`] selects the `right_hand`
 //! flange instead. All positions are in the `base` frame, in metres.
 
-use alfd_framework::skill::Kinematics;
+use alfd_skill::Kinematics;
 use serde::{Deserialize, Serialize};
 
 /// The URDF's rounding of π/2.

@@ -13,7 +13,7 @@
 //!   *missing ink* the largest distance from an ideal ink sample to the
 //!   nearest executed one (one-sided Hausdorff distances, m).
 
-use alfd_framework::skill::{KeyState, WritingSurface};
+use alfd_skill::{KeyState, WritingSurface};
 
 fn d2(a: [f64; 3], b: [f64; 3]) -> f64 {
     (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)

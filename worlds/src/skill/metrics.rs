@@ -41,10 +41,8 @@ use alfd_framework::oracle::Oracle;
 use alfd_framework::params::{Params, check};
 use alfd_framework::report::table::{ColumnFormat, ResultTable, TableColumn};
 use alfd_framework::rng::StreamRng;
-use alfd_framework::skill::{
-    KeyState, Kinematics, Skill, SkillDataset, SkillModel, SkillTruth, Trajectory, WritingSurface,
-};
 use alfd_framework::world::Scene;
+use alfd_skill::{KeyState, Kinematics, Skill, SkillDataset, SkillModel, SkillTruth, Trajectory, WritingSurface};
 use std::sync::Arc;
 
 alfd_framework::params! {

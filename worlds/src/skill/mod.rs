@@ -41,8 +41,8 @@ use alfd_framework::error::{ConfigError, Error, ParamError, RegistryError};
 use alfd_framework::params::{Params, check as pcheck};
 use alfd_framework::registry::{BuildContext, Registry};
 use alfd_framework::rng::StreamRng;
-use alfd_framework::skill::{Kinematics, Skill, SkillTruth, SkillView, WritingSurface};
 use alfd_framework::world::{Scene, World};
+use alfd_skill::{Kinematics, Skill, SkillTruth, SkillView, WritingSurface};
 use std::sync::Arc;
 
 alfd_framework::params! {
@@ -440,7 +440,7 @@ pub fn write_world(p: &WriteParams) -> Result<BaxterTaskWorld, WorldBuildError> 
 
 /// Adds the skill worlds, oracles and evaluator.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    let s = &mut registry.skill;
+    let s = registry.domain_mut::<alfd_skill::Skill>()?;
     s.worlds.add(
         "baxter-pick-place",
         "Baxter right arm picks a box and places it; fixed box positions",

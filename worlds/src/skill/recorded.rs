@@ -20,8 +20,8 @@ use alfd_framework::error::{ConfigError, DataError, Error, PluginError};
 use alfd_framework::oracle::{Oracle, OracleFactory};
 use alfd_framework::params::{Params, check};
 use alfd_framework::rng::StreamRng;
-use alfd_framework::skill::{Skill, SkillAnswer, SkillQuery, SkillTruth, SkillView, Trajectory};
 use alfd_framework::world::{Scene, World};
+use alfd_skill::{Skill, SkillAnswer, SkillQuery, SkillTruth, SkillView, Trajectory};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 

@@ -19,7 +19,7 @@
 use super::baxter::{BaxterArm, NEUTRAL, dist, rpy_matrix};
 use super::ik::{IkParams, IkStatus, IkTarget, solve};
 use super::minjerk::{Path, Piece};
-use alfd_framework::skill::{KeyState, Trajectory, WritingSurface};
+use alfd_skill::{KeyState, Trajectory, WritingSurface};
 use serde::{Deserialize, Serialize};
 
 /// How the end effector is oriented along the task.

@@ -8,7 +8,7 @@ use super::*;
 use alfd_framework::evaluator::Evaluator;
 use alfd_framework::oracle::Oracle;
 use alfd_framework::rng::stream;
-use alfd_framework::skill::{Segment, SkillAnswer, SkillDataset, SkillModel, SkillQuery, Trajectory};
+use alfd_skill::{Segment, SkillAnswer, SkillDataset, SkillModel, SkillQuery, Trajectory};
 use std::sync::OnceLock;
 
 fn pick_place_scene() -> &'static Scene<Skill> {
@@ -361,8 +361,10 @@ fn figures_have_a_panel_per_joint_and_equal_aspect_paths() {
 #[test]
 fn registry_builds_every_kind_from_defaults() {
     let mut reg = Registry::new();
+    reg.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+    reg.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
     register(&mut reg).unwrap();
-    let s = &reg.skill;
+    let s = reg.domain::<alfd_skill::Skill>().unwrap();
     for kind in ["baxter-pick-place", "baxter-pick-place-varying", "baxter-write"] {
         let e = s.worlds.get(kind).unwrap();
         let mut t = e.defaults().clone();
@@ -383,18 +385,20 @@ fn registry_builds_every_kind_from_defaults() {
 #[test]
 fn unreachable_waypoint_is_a_config_error_naming_the_world() {
     let mut reg = Registry::new();
+    reg.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+    reg.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
     register(&mut reg).unwrap();
     let spec = alfd_framework::config::PluginSpec::from_table(
         toml::from_str("kind = 'baxter-pick-place'\nbox_end_m = [2.5, -0.7, -0.1]").unwrap(),
     );
-    match reg.skill.worlds.build(&spec, &reg, "world") {
+    match reg.domain::<alfd_skill::Skill>().unwrap().worlds.build(&spec, &reg, "world") {
         Err(alfd_framework::error::ConfigError::InvalidValue { key, .. }) => assert_eq!(key, "world"),
         other => panic!("{:?}", other.err()),
     }
     let spec =
         alfd_framework::config::PluginSpec::from_table(toml::from_str("kind = 'baxter-write'\ntext = '4a'").unwrap());
     assert!(matches!(
-        reg.skill.worlds.build(&spec, &reg, "world"),
+        reg.domain::<alfd_skill::Skill>().unwrap().worlds.build(&spec, &reg, "world"),
         Err(alfd_framework::error::ConfigError::InvalidValue { .. })
     ));
 }
@@ -464,14 +468,18 @@ impl alfd_framework::query::QueryStrategy<Skill> for EachInstance {
 #[test]
 fn a_whole_experiment_runs_through_the_loop_and_writes_figures() {
     let mut reg = Registry::new();
+    reg.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+    reg.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
     register(&mut reg).unwrap();
-    reg.skill
+    reg.domain_mut::<Skill>()
+        .unwrap()
         .learners
         .add("mean-demo", "test", |_: alfd_framework::params::NoParams, _| {
             Ok(Box::new(MeanDemo) as Box<dyn alfd_framework::learner::Learner<Skill>>)
         })
         .unwrap();
-    reg.skill
+    reg.domain_mut::<Skill>()
+        .unwrap()
         .strategies
         .add("each-instance", "test", |_: alfd_framework::params::NoParams, _| {
             Ok(Box::new(EachInstance(0)) as Box<dyn alfd_framework::query::QueryStrategy<Skill>>)

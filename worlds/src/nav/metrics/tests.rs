@@ -4,12 +4,10 @@ use super::*;
 use crate::nav::expert::{OptimalExpert, OptimalExpertParams};
 use crate::nav::synthetic::{SyntheticTerrain, SyntheticTerrainParams};
 use alfd_framework::domain::Domain;
-use alfd_framework::grid::Shape;
 use alfd_framework::learner::Learner;
-use alfd_framework::planner::Planner;
-use alfd_framework::test_utils::{
-    ConstantLearner, PlanningOracle, SimpleDijkstra, two_terrain_cost, two_terrain_scene,
-};
+use alfd_nav::grid::Shape;
+use alfd_nav::planner::Planner;
+use alfd_nav::test_utils::{ConstantLearner, PlanningOracle, SimpleDijkstra, two_terrain_cost, two_terrain_scene};
 
 fn params(pairs: usize) -> NavigationMetricsParams {
     NavigationMetricsParams { validation_pairs: pairs, ..Default::default() }

@@ -21,8 +21,8 @@ use super::layout::Layout;
 use super::params::SyntheticTerrainParams;
 use crate::nav::noise::{self, fbm, gauss};
 use crate::nav::ops::{Sat, box_mean, gradient, hillshade_from, roughness, slope_deg, slope_from, window_std};
-use alfd_framework::grid::Shape;
 use alfd_framework::rng::stream;
+use alfd_nav::grid::Shape;
 use rand::Rng;
 use rayon::prelude::*;
 

@@ -32,12 +32,12 @@ pub mod params;
 pub use params::SyntheticTerrainParams;
 
 use alfd_framework::error::{Error, PluginError};
-use alfd_framework::grid::{FeatureRaster, Grid};
-use alfd_framework::nav::{ClassMap, NavTruth, NavView, Navigation};
 use alfd_framework::params::Params;
-use alfd_framework::planner::Planner;
 use alfd_framework::rng::StreamRng;
 use alfd_framework::world::{Scene, World};
+use alfd_nav::grid::{FeatureRaster, Grid};
+use alfd_nav::planner::Planner;
+use alfd_nav::{ClassMap, NavTruth, NavView, Navigation};
 use rand::Rng;
 use rayon::prelude::*;
 use std::sync::Arc;

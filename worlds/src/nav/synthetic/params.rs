@@ -1,8 +1,8 @@
 //! Parameters of [`super::SyntheticTerrain`].
 
 use alfd_framework::error::ParamError;
-use alfd_framework::grid::Shape;
 use alfd_framework::params::{Params, check};
+use alfd_nav::grid::Shape;
 
 /// Largest side accepted, in cells.
 pub const MAX_SIDE: usize = 8192;

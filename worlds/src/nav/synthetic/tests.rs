@@ -4,10 +4,10 @@ use super::classes::*;
 use super::layout::{Ctx, river_centreline};
 use super::*;
 use crate::nav::noise;
-use alfd_framework::grid::Shape;
 use alfd_framework::params::ParamDocs;
 use alfd_framework::rng::stream;
-use alfd_framework::test_utils::SimpleDijkstra;
+use alfd_nav::grid::Shape;
+use alfd_nav::test_utils::SimpleDijkstra;
 
 fn params(size: usize) -> SyntheticTerrainParams {
     SyntheticTerrainParams { size, ..Default::default() }
@@ -305,8 +305,10 @@ fn classes_overlap_in_feature_space_but_separate_on_average() {
 #[test]
 fn params_registered_defaults_build() {
     let mut reg = alfd_framework::registry::Registry::new();
+    reg.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+    reg.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
     crate::nav::register(&mut reg).unwrap();
-    let e = reg.navigation.worlds.get("synthetic-terrain").unwrap();
+    let e = reg.domain::<alfd_nav::Navigation>().unwrap().worlds.get("synthetic-terrain").unwrap();
     assert_eq!(e.defaults().get("size").and_then(|v| v.as_integer()), Some(512));
     for (field, _) in SyntheticTerrainParams::DOCS {
         assert!(e.defaults().contains_key(*field), "{field} not in the defaults");

@@ -2,10 +2,15 @@
 //! learned from a few joint-space demonstrations, corrected by label and
 //! demonstration queries while it executes.
 
-use crate::config::ExperimentConfig;
-use crate::domain::{Answer, Dataset, Domain, Effort};
-use crate::error::ConfigError;
-use crate::registry::{DomainPlugins, Registry};
+//!
+//! The crate holds the domain's types; its plugins live in `alfd-learners`,
+//! `alfd-strategies` and `alfd-worlds`. Plugin code imports [`prelude`]
+//! (the framework's prelude plus these types).
+
+use alfd_framework::config::ExperimentConfig;
+use alfd_framework::domain::{Answer, Dataset, Domain, Effort};
+use alfd_framework::error::ConfigError;
+use alfd_framework::registry::{DomainDefaults, DomainPlugins, Registry};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -330,15 +335,27 @@ impl Domain for Skill {
     type Dataset = SkillDataset;
     type Model = SkillModel;
 
-    fn plugins(registry: &Registry) -> &DomainPlugins<Self> {
-        &registry.skill
-    }
-    fn plugins_mut(registry: &mut Registry) -> &mut DomainPlugins<Self> {
-        &mut registry.skill
-    }
     fn tools(_config: &ExperimentConfig, _registry: &Registry) -> Result<(), ConfigError> {
         Ok(())
     }
+}
+
+impl Skill {
+    /// The skill domain's part of a registry: its five empty role tables
+    /// (no tool tables; a `[planner]` in a skill config is refused), with
+    /// the default kinds used when a config leaves a table out.
+    pub fn domain_plugins(defaults: DomainDefaults) -> DomainPlugins<Skill> {
+        DomainPlugins::new(defaults)
+    }
+}
+
+/// The names skill plugins need: the framework's prelude and this crate's types.
+pub mod prelude {
+    pub use crate::{
+        KeyState, Kinematics, Segment, Skill, SkillAnswer, SkillDataset, SkillModel, SkillQuery, SkillTruth, SkillView,
+        Trajectory, WritingSurface,
+    };
+    pub use alfd_framework::prelude::*;
 }
 
 #[cfg(test)]

@@ -3,8 +3,8 @@
 //! Paths are 8-connected; the edge cost between neighbours `u`, `v` is
 //! `step × (c[u] + c[v]) / 2` with `step` 1 or √2 (see [`CostGrid`]).
 
+use crate::PathQuery;
 use crate::grid::{Cell, CostGrid, Shape};
-use crate::nav::PathQuery;
 use rayon::prelude::*;
 
 /// An optimal path and its cost.

@@ -1,14 +1,14 @@
 //! The navigation domain (Silver, Bagnell & Stentz): costmaps learned from
 //! demonstrated paths over overhead terrain data.
 
-use crate::config::ExperimentConfig;
-use crate::domain::{Answer, Dataset, Domain, Effort};
-use crate::error::ConfigError;
-use crate::figure::Rgb;
 use crate::grid::{Cell, CostGrid, FeatureRaster, Grid, Shape};
 use crate::planner::Planner;
-use crate::registry::{DomainPlugins, Registry};
-use crate::rng::StreamRng;
+use alfd_framework::config::ExperimentConfig;
+use alfd_framework::domain::{Answer, Dataset, Domain, Effort};
+use alfd_framework::error::{ConfigError, RegistryError};
+use alfd_framework::figure::Rgb;
+use alfd_framework::registry::{DomainDefaults, DomainPlugins, PluginTable, Registry};
+use alfd_framework::rng::StreamRng;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -268,24 +268,56 @@ impl Domain for Navigation {
     type Dataset = NavDataset;
     type Model = NavModel;
 
-    fn plugins(registry: &Registry) -> &DomainPlugins<Self> {
-        &registry.navigation
-    }
-    fn plugins_mut(registry: &mut Registry) -> &mut DomainPlugins<Self> {
-        &mut registry.navigation
-    }
     fn tools(config: &ExperimentConfig, registry: &Registry) -> Result<Self::Tools, ConfigError> {
-        let spec = config.planner.clone().unwrap_or_else(|| crate::config::PluginSpec::of_kind("dijkstra"));
-        let planner = registry.planners.build(&spec, registry, "planner")?;
+        let table = planners(registry).map_err(|e| ConfigError::Usage(e.to_string()))?;
+        let default = registry
+            .domain::<Navigation>()
+            .and_then(|d| d.tools().iter().find(|t| t.key == PLANNER))
+            .map(|t| t.default_kind);
+        let spec = config
+            .tools
+            .get(PLANNER)
+            .cloned()
+            .unwrap_or_else(|| alfd_framework::config::PluginSpec::of_kind(default.unwrap_or_default()));
+        let planner = table.build(&spec, registry, PLANNER)?;
         Ok(Arc::from(planner))
     }
+}
+
+/// The config key (and role) of navigation's shared tool: `[planner]`.
+pub const PLANNER: &str = "planner";
+
+impl Navigation {
+    /// The navigation domain's part of a registry: its five empty role
+    /// tables and its planner table (`[planner]`, `default_planner` when a
+    /// config leaves it out), with the default kinds of the other roles.
+    pub fn domain_plugins(defaults: DomainDefaults, default_planner: &'static str) -> DomainPlugins<Navigation> {
+        DomainPlugins::new(defaults).with_tool::<dyn Planner>(PLANNER, "Planners", default_planner)
+    }
+}
+
+/// The planner table of a registry's navigation domain.
+pub fn planners(registry: &Registry) -> Result<&PluginTable<dyn Planner>, RegistryError> {
+    registry
+        .domain::<Navigation>()
+        .ok_or_else(|| RegistryError::NoDomain { domain: Navigation::NAME.into() })?
+        .tool(PLANNER)
+        .ok_or_else(|| RegistryError::NoTool { domain: Navigation::NAME.into(), key: PLANNER.into() })
+}
+
+/// The planner table of a registry's navigation domain, mutable (to register planners).
+pub fn planners_mut(registry: &mut Registry) -> Result<&mut PluginTable<dyn Planner>, RegistryError> {
+    registry
+        .domain_mut::<Navigation>()?
+        .tool_mut(PLANNER)
+        .ok_or_else(|| RegistryError::NoTool { domain: Navigation::NAME.into(), key: PLANNER.into() })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::stream;
     use crate::test_utils::two_terrain_scene;
+    use alfd_framework::rng::stream;
 
     #[test]
     fn issue_15_random_draws_end_on_worlds_too_small_for_a_pair() {

@@ -3,8 +3,8 @@
 //! paths under a given cost and a constant learner.
 //!
 //! ```
-//! use alfd_framework::test_utils::*;
-//! use alfd_framework::prelude::*;
+//! use alfd_nav::test_utils::*;
+//! use alfd_nav::prelude::*;
 //! let scene = two_terrain_scene(Shape::new(12, 12));
 //! let oracle = PlanningOracle::new(two_terrain_cost(&scene));
 //! let q = PathQuery::new(Cell::new(0, 0), Cell::new(11, 11));
@@ -13,15 +13,15 @@
 //! assert_eq!(demo.path.last(), Some(&q.goal));
 //! ```
 
-use crate::domain::Domain;
-use crate::error::PluginError;
 use crate::grid::{Cell, CostGrid, FeatureRaster, Grid, Shape};
-use crate::learner::Learner;
-use crate::nav::{ClassMap, Demonstration, NavModel, NavTruth, NavView, Navigation, PathQuery};
-use crate::oracle::Oracle;
 use crate::planner::{DistanceField, NEIGHBOURS, NO_PRED, Plan, Planner};
-use crate::rng::StreamRng;
-use crate::world::Scene;
+use crate::{ClassMap, Demonstration, NavModel, NavTruth, NavView, Navigation, PathQuery};
+use alfd_framework::domain::Domain;
+use alfd_framework::error::PluginError;
+use alfd_framework::learner::Learner;
+use alfd_framework::oracle::Oracle;
+use alfd_framework::rng::StreamRng;
+use alfd_framework::world::Scene;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::Arc;

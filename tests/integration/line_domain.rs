@@ -1,0 +1,77 @@
+//! A third domain from a user's own crate: the line-domain example, run from
+//! its TOML file through the same command line, with the normal outputs.
+
+#[path = "../../examples/line_domain.rs"]
+#[allow(dead_code, reason = "the example's main() is not called when it is included as a module")]
+mod example;
+
+use crate::util::{files, outcome, root, write_config};
+use std::path::Path;
+use std::process::ExitCode;
+
+fn run(registry: &alfd::framework::registry::Registry, cfg: &Path, out: &Path, extra: &[&str]) -> ExitCode {
+    let mut args = vec!["alfd", "run", cfg.to_str().unwrap(), "-q", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    alfd::cli::run_args(args, registry)
+}
+
+/// Mean of `metric` over the repetitions at `arm`'s last round.
+fn final_mean(csv: &str, arm: &str, metric: &str) -> f64 {
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let last = rows.iter().filter(|r| r[0] == arm).map(|r| r[2].parse::<usize>().unwrap()).max().unwrap();
+    let v: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[0] == arm && r[2].parse::<usize>().unwrap() == last && r[4] == metric)
+        .map(|r| r[5].parse().unwrap())
+        .collect();
+    assert!(!v.is_empty(), "{arm} has no {metric} at round {last}");
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+#[test]
+fn user_domain_runs_from_toml_with_the_normal_outputs() {
+    let registry = example::registry().expect("example registry builds");
+    assert!(registry.domains().any(|d| d.name() == "line"));
+    let d = tempfile::tempdir().unwrap();
+    let cfg = root().join("examples/line_domain.toml");
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    assert_eq!(run(&registry, &cfg, &a, &[]), ExitCode::SUCCESS);
+    for f in
+        ["metrics.csv", "summary.md", "manifest.json", "plots/learning_curve.png", "training_sets/random/rep0.json"]
+    {
+        assert!(a.join(f).is_file(), "{f} is missing");
+    }
+    let csv = std::fs::read_to_string(a.join("metrics.csv")).unwrap();
+    // 6 repetitions x 2 arms x 7 rounds x 2 metrics
+    assert_eq!(csv.lines().count(), 1 + 6 * 2 * 7 * 2, "{csv}");
+    let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
+    assert!(summary.contains("farthest-point") && summary.contains("rmse"), "{summary}");
+    let manifest = std::fs::read_to_string(a.join("manifest.json")).unwrap();
+    assert!(manifest.contains("\"line\"") && manifest.contains("line.strategy"), "{manifest}");
+    // points spread over the line beat uniform random ones at the same budget
+    let (spread, random) = (final_mean(&csv, "farthest-point", "rmse"), final_mean(&csv, "random", "rmse"));
+    assert!(spread < random, "farthest-point rmse {spread} should beat random {random}");
+    // same config and seed, another thread count: the same files
+    assert_eq!(run(&registry, &cfg, &b, &["--set", "threads=1"]), ExitCode::SUCCESS);
+    let strip = |v: Vec<(String, Vec<u8>)>| v.into_iter().filter(|(n, _)| n != "manifest.json").collect::<Vec<_>>();
+    assert_eq!(strip(files(&a)), strip(files(&b)), "outputs depend on the thread count");
+}
+
+#[test]
+fn user_domain_refuses_other_domains_tools_and_is_unknown_to_the_plain_binary() {
+    let registry = example::registry().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("examples/line_domain.toml")).unwrap();
+    let cfg = write_config(d.path(), "planned.toml", &format!("{text}\n[planner]\nkind = \"dijkstra\"\n"));
+    let err = alfd::framework::experiment::validate(
+        &alfd::framework::config::ExperimentConfig::load(Path::new(&cfg), &[]).unwrap(),
+        &registry,
+    )
+    .unwrap_err();
+    assert_eq!(err.to_string(), "planner: the line domain has no planner", "{err}");
+    // the built-in binary does not know the world kind: a config error naming it
+    let plain = root().join("examples/line_domain.toml");
+    let (code, _, err) = outcome(&crate::util::alfd(&["validate", plain.to_str().unwrap()]));
+    assert_eq!(code, 2);
+    assert!(err.contains("hidden-wave"), "{err}");
+}
