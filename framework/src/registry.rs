@@ -325,7 +325,7 @@ pub struct RoleInfo<'a> {
     /// Heading, e.g. `Navigation strategies`.
     pub title: String,
     /// Where a config names it, e.g. `[arms.strategy]`.
-    pub key: &'static str,
+    pub key: String,
     /// The table.
     pub table: &'a dyn RoleTable,
 }
@@ -422,14 +422,14 @@ impl<D: Domain> DomainPlugins<D> {
     pub fn roles(&self) -> Vec<RoleInfo<'_>> {
         let domain = capitalised(D::NAME);
         let mut v = vec![
-            RoleInfo { title: format!("{domain} worlds"), key: "[world]", table: &self.worlds },
-            RoleInfo { title: format!("{domain} oracles"), key: "[oracle]", table: &self.oracles },
-            RoleInfo { title: format!("{domain} learners"), key: "[learner]", table: &self.learners },
-            RoleInfo { title: format!("{domain} strategies"), key: "[arms.strategy]", table: &self.strategies },
-            RoleInfo { title: format!("{domain} evaluators"), key: "[evaluation]", table: &self.evaluators },
+            RoleInfo { title: format!("{domain} worlds"), key: "[world]".into(), table: &self.worlds },
+            RoleInfo { title: format!("{domain} oracles"), key: "[oracle]".into(), table: &self.oracles },
+            RoleInfo { title: format!("{domain} learners"), key: "[learner]".into(), table: &self.learners },
+            RoleInfo { title: format!("{domain} strategies"), key: "[arms.strategy]".into(), table: &self.strategies },
+            RoleInfo { title: format!("{domain} evaluators"), key: "[evaluation]".into(), table: &self.evaluators },
         ];
         for t in &self.tools {
-            v.push(RoleInfo { title: t.title.into(), key: t.key, table: t.table.as_ref() });
+            v.push(RoleInfo { title: t.title.into(), key: format!("[{}]", t.key), table: t.table.as_ref() });
         }
         v
     }
@@ -579,7 +579,11 @@ impl Registry {
     /// tests read.
     pub fn roles(&self) -> Vec<RoleInfo<'_>> {
         let mut v: Vec<RoleInfo<'_>> = self.domains().flat_map(|d| d.roles()).collect();
-        v.push(RoleInfo { title: "Density models".into(), key: "density = { kind = ... }", table: &self.densities });
+        v.push(RoleInfo {
+            title: "Density models".into(),
+            key: "density = { kind = ... }".into(),
+            table: &self.densities,
+        });
         v
     }
 }
