@@ -42,8 +42,8 @@ fn user_domain_runs_from_toml_with_the_normal_outputs() {
         assert!(a.join(f).is_file(), "{f} is missing");
     }
     let csv = std::fs::read_to_string(a.join("metrics.csv")).unwrap();
-    // 6 repetitions x 2 arms x 7 rounds x 2 metrics
-    assert_eq!(csv.lines().count(), 1 + 6 * 2 * 7 * 2, "{csv}");
+    // 6 repetitions x 2 arms x 7 rounds x (2 metrics + readings + queries)
+    assert_eq!(csv.lines().count(), 1 + 6 * 2 * 7 * 4, "{csv}");
     let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
     assert!(summary.contains("farthest-point") && summary.contains("rmse"), "{summary}");
     let manifest = std::fs::read_to_string(a.join("manifest.json")).unwrap();
