@@ -469,7 +469,12 @@ impl alfd_framework::query::QueryStrategy<Skill> for EachInstance {
 fn a_whole_experiment_runs_through_the_loop_and_writes_figures() {
     let mut reg = Registry::new();
     reg.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
-    reg.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
+    reg.add_domain(alfd_skill::Skill::domain_plugins(alfd_framework::registry::DomainDefaults {
+        oracle: "simulated-teacher",
+        learner: "dba",
+        evaluator: "skill-metrics",
+    }))
+    .unwrap();
     register(&mut reg).unwrap();
     reg.domain_mut::<Skill>()
         .unwrap()
