@@ -20,6 +20,10 @@ for cfg in $(find configs -name '*.toml' | sort); do
     echo "skip $cfg (starts from another run's training sets)"
     continue
   fi
+  if grep -q 'kind = "file-exchange"' "$cfg"; then
+    echo "skip $cfg (waits for a teacher's answer files)"
+    continue
+  fi
   rm -rf "$dest"
   args=(run "$cfg" --out "$dest" -q)
   if grep -q '^\[scales\.small\]' "$cfg"; then
