@@ -468,7 +468,7 @@ impl<D: Exchange> Oracle<D> for FileExchange<D> {
         D::Query: Sync,
         D::Answer: Send,
     {
-        // every query file of the batch at once: a script may answer them in any order
+        // every query file of the batch (a validation set) at once: a script may answer them in any order
         let asked = (0..queries.len())
             .map(|i| {
                 let at = Asked { index: at.index + i, ..at.clone() };
