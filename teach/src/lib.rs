@@ -7,6 +7,7 @@
 //!   simulated one.
 //! * [`file_exchange`]: writes each query as a JSON file into a folder and
 //!   waits for the answer file (a robot stack, a ROS node, a script).
+//! * [`web`]: `web-teacher`, a person answers at a page in their browser.
 //!
 //! Every answer of an external oracle is recorded to the run folder's
 //! `answers.jsonl` by the experiment loop ([`alfd_framework::answers`]).
@@ -14,6 +15,7 @@
 
 pub mod file_exchange;
 pub mod replay;
+pub mod web;
 
 use alfd_framework::error::RegistryError;
 use alfd_framework::oracle::OracleFactory;
@@ -21,10 +23,12 @@ use alfd_framework::registry::Registry;
 use alfd_nav::Navigation;
 use alfd_skill::Skill;
 
-/// Registers `replay` and `file-exchange` for navigation and skills.
+/// Registers `replay`, `file-exchange` and `web-teacher` for navigation and skills.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     add::<Navigation>(registry)?;
     add::<Skill>(registry)?;
+    web_add::<Navigation>(registry)?;
+    web_add::<Skill>(registry)?;
     Ok(())
 }
 
@@ -41,6 +45,17 @@ fn add<D: file_exchange::Exchange>(registry: &mut Registry) -> Result<(), Regist
         "a teacher outside the process: each query a JSON file in a folder, answered by a file (robot, ROS node, script)",
         |p: file_exchange::FileExchangeParams, _| {
             Ok(Box::new(file_exchange::FileExchangeFactory::new(p)) as Box<dyn OracleFactory<D>>)
+        },
+    )?;
+    Ok(())
+}
+
+fn web_add<D: web::WebDomain>(registry: &mut Registry) -> Result<(), RegistryError> {
+    registry.domain_mut::<D>()?.oracles.add(
+        "web-teacher",
+        "a person answers at a local web page (URL with token printed); answers recorded for replay",
+        |p: web::WebTeacherParams, ctx| {
+            Ok(Box::new(web::WebTeacherFactory::<D>::build(p, ctx)?) as Box<dyn OracleFactory<D>>)
         },
     )?;
     Ok(())
