@@ -41,3 +41,9 @@ mod bounds;
 // Teachers from outside the process: answers.jsonl recording, replay, file exchange.
 #[path = "integration/teach.rs"]
 mod teach;
+// Issue 16: the web-teacher page over real HTTP (security, malformed answers, taught runs replayed).
+#[path = "integration/web.rs"]
+mod web;
+// Issue 16: the teaching pages in a real headless Chromium over WebDriver (skips without chromedriver).
+#[path = "integration/browser.rs"]
+mod browser;

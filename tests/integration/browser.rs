@@ -1,0 +1,261 @@
+//! The teaching pages in a real headless Chromium, driven over WebDriver
+//! (plain HTTP JSON calls to /usr/bin/chromedriver): clicks on the map,
+//! buttons, a file upload, screenshots. Skipped, with the reason printed,
+//! where chromedriver is not installed (`apt-get install chromium chromium-driver`).
+//!
+//! `ALFD_SCREENSHOTS=DIR` saves the pages' screenshots there (docs/img was
+//! made so); otherwise they go to a temporary folder and are only checked
+//! to be PNGs.
+
+use crate::util::root;
+use crate::web::{Taught, detour, http, replay_matches, start};
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+const ELEMENT: &str = "element-6066-11e4-a52e-4f735466cecf";
+
+struct Browser {
+    driver: Child,
+    addr: String,
+    session: String,
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        let _ = http(&self.addr, "DELETE", &format!("/session/{}", self.session), &[], b"");
+        let _ = self.driver.kill();
+        let _ = self.driver.wait();
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+impl Browser {
+    /// A headless Chromium session, or `None` (reason printed) without chromedriver.
+    fn open() -> Option<Browser> {
+        if !Path::new(CHROMEDRIVER).exists() {
+            println!("SKIPPED: {CHROMEDRIVER} is missing (apt-get install -y chromium chromium-driver)");
+            return None;
+        }
+        let port = free_port();
+        let driver = Command::new(CHROMEDRIVER)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let addr = format!("127.0.0.1:{port}");
+        let t0 = Instant::now();
+        while std::net::TcpStream::connect(&addr).is_err() {
+            assert!(t0.elapsed() < Duration::from_secs(10), "chromedriver did not listen on {addr}");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let mut options = json!({ "args": ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1180,900"] });
+        if Path::new("/usr/bin/chromium").exists() {
+            options["binary"] = "/usr/bin/chromium".into();
+        }
+        let caps =
+            json!({ "capabilities": { "alwaysMatch": { "browserName": "chrome", "goog:chromeOptions": options } } });
+        let mut b = Browser { driver, addr, session: String::new() };
+        let v = b.call("POST", "/session", &caps);
+        b.session = v["sessionId"].as_str().unwrap_or_else(|| panic!("no session: {v}")).to_string();
+        Some(b)
+    }
+
+    fn call(&self, method: &str, path: &str, body: &Value) -> Value {
+        let path = if self.session.is_empty() { path.to_string() } else { format!("/session/{}{path}", self.session) };
+        let bytes = if method == "GET" { Vec::new() } else { body.to_string().into_bytes() };
+        let (code, text) = http(&self.addr, method, &path, &[("Content-Type", "application/json")], &bytes);
+        let v: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}: {text}"));
+        assert_eq!(code, 200, "{method} {path}: {v}");
+        v["value"].clone()
+    }
+
+    fn run(&self, script: &str) -> Value {
+        self.call("POST", "/execute/sync", &json!({ "script": script, "args": [] }))
+    }
+
+    fn find(&self, css: &str) -> String {
+        let v = self.call("POST", "/element", &json!({ "using": "css selector", "value": css }));
+        v[ELEMENT].as_str().unwrap().to_string()
+    }
+
+    fn click(&self, css: &str) {
+        let e = self.find(css);
+        self.call("POST", &format!("/element/{e}/click"), &json!({}));
+    }
+
+    /// A real mouse click at viewport pixel (x, y).
+    fn click_at(&self, x: f64, y: f64) {
+        let actions = json!({ "actions": [{ "type": "pointer", "id": "mouse", "parameters": { "pointerType": "mouse" }, "actions": [
+            { "type": "pointerMove", "duration": 0, "x": x.round() as i64, "y": y.round() as i64, "origin": "viewport" },
+            { "type": "pointerDown", "button": 0 },
+            { "type": "pointerUp", "button": 0 },
+        ] }] });
+        self.call("POST", "/actions", &actions);
+    }
+
+    fn upload(&self, css: &str, file: &Path) {
+        let e = self.find(css);
+        self.call("POST", &format!("/element/{e}/value"), &json!({ "text": file.to_str().unwrap() }));
+    }
+
+    /// Waits for `script` to return true.
+    fn wait(&self, script: &str, what: &str) {
+        let t0 = Instant::now();
+        while self.run(script) != Value::Bool(true) {
+            assert!(t0.elapsed() < Duration::from_secs(20), "timed out waiting for {what}");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    fn screenshot(&self, file: &Path) {
+        let png = base64_decode(self.call("GET", "/screenshot", &json!({})).as_str().unwrap());
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "a PNG");
+        std::fs::write(file, png).unwrap();
+    }
+
+    /// Waits for question `id` on the page; false when the run ended first.
+    fn next(&self, taught: &mut Taught, id: usize) -> bool {
+        let t0 = Instant::now();
+        let ready = format!(
+            "return !!alfd.state.question && alfd.state.question.id === {id} && document.body.dataset.question === '{id}'"
+        );
+        loop {
+            if self.run(&ready) == Value::Bool(true) {
+                return true;
+            }
+            if taught.child.try_wait().unwrap().is_some() {
+                return false;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(20), "question {id} never showed");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+fn base64_decode(s: &str) -> Vec<u8> {
+    let val = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        _ => 63,
+    };
+    let bytes: Vec<u8> = s.bytes().filter(|&c| c != b'=' && !c.is_ascii_whitespace()).map(val).collect();
+    let mut out = Vec::with_capacity(bytes.len() * 3 / 4);
+    for c in bytes.chunks(4) {
+        let n = c.iter().enumerate().fold(0u32, |acc, (i, &v)| acc | (u32::from(v) << (18 - 6 * i)));
+        out.extend(&n.to_be_bytes()[1..c.len()]);
+    }
+    out
+}
+
+fn shots(tmp: &Path) -> PathBuf {
+    std::env::var_os("ALFD_SCREENSHOTS").map(PathBuf::from).unwrap_or_else(|| tmp.to_path_buf())
+}
+
+fn page_load(b: &Browser, url: &str) {
+    let t0 = Instant::now();
+    b.call("POST", "/url", &json!({ "url": url }));
+    let nav = t0.elapsed();
+    b.wait("return document.body.dataset.question !== undefined", "the first question");
+    let load = b.run("const t = performance.timing; return t.loadEventEnd - t.navigationStart;");
+    println!(
+        "web-teacher page: load event {load} ms after navigation start, WebDriver navigate {:.0} ms, first question drawn {:.0} ms",
+        nav.as_secs_f64() * 1000.0,
+        t0.elapsed().as_secs_f64() * 1000.0
+    );
+}
+
+#[test]
+fn a_person_in_chromium_draws_paths_by_clicking_and_the_run_replays() {
+    let Some(b) = Browser::open() else { return };
+    let d = tempfile::tempdir().unwrap();
+    let cfg = root().join("configs/teach_navigation.toml").to_string_lossy().into_owned();
+    let mut t = start(&cfg, &d.path().join("taught"), &[]);
+    page_load(&b, &t.url);
+    let mut id = 0;
+    while b.next(&mut t, id) {
+        let q = b.run("return alfd.state.question");
+        let w = b.run("return { rows: alfd.state.world.rows, cols: alfd.state.world.cols }");
+        let cell = detour(&q, w["rows"].as_u64().unwrap(), w["cols"].as_u64().unwrap());
+        let at = b.run(&format!("return alfdNav.cellToClient({}, {})", cell[0], cell[1]));
+        b.click_at(at[0].as_f64().unwrap(), at[1].as_f64().unwrap());
+        b.wait(
+            &format!("const w = alfdNav.waypoints; return w.length === 1 && w[0][0] === {} && w[0][1] === {} && !!alfdNav.path()", cell[0], cell[1]),
+            "the clicked waypoint and the server's path",
+        );
+        if id == 0 {
+            b.screenshot(&shots(d.path()).join("teach_navigation.png"));
+        }
+        b.click("#submit");
+        id += 1;
+    }
+    let out = t.out.clone();
+    let (code, err) = t.finish();
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(id, 6, "6 questions answered in the browser");
+    let answers = std::fs::read_to_string(out.join("answers.jsonl")).unwrap();
+    assert_eq!(answers.lines().count(), 6);
+    replay_matches(&cfg, &out, &d.path().join("replayed"));
+}
+
+#[test]
+fn a_person_in_chromium_uploads_demonstrations_and_answers_yes_and_no() {
+    let Some(b) = Browser::open() else { return };
+    let d = tempfile::tempdir().unwrap();
+    let cfg = root().join("configs/teach_skill.toml").to_string_lossy().into_owned();
+    let mut t = start(&cfg, &d.path().join("taught"), &[]);
+    page_load(&b, &t.url);
+    let (mut id, mut demos, mut labels, mut corrections) = (0, 0, 0, 0);
+    while b.next(&mut t, id) {
+        let q = b.run("return alfd.state.question.query");
+        if q.get("Label").is_some() {
+            labels += 1;
+            // play back to the middle of the segment, as a person would scrub
+            b.run("const s = document.getElementById('play'); s.value = Math.floor(s.max / 2); s.dispatchEvent(new Event('input')); return true");
+            if labels == 1 {
+                b.screenshot(&shots(d.path()).join("teach_skill.png"));
+            }
+            b.click(if labels == 1 { "#no" } else { "#yes" });
+        } else {
+            let file = if q.get("Demonstration").is_some() {
+                demos += 1;
+                root().join(format!("configs/data/recorded_handwriting/demo{demos}.csv"))
+            } else {
+                corrections += 1;
+                // redo the segment as it was executed
+                let ex = &q["Correction"]["executed"];
+                let names: Vec<&str> = ex["names"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+                let (ts, data) = (ex["t"].as_array().unwrap(), ex["data"].as_array().unwrap());
+                let mut csv = format!("t,{}\n", names.join(","));
+                for (i, ti) in ts.iter().enumerate() {
+                    let row: Vec<String> = (0..names.len()).map(|j| data[i * names.len() + j].to_string()).collect();
+                    csv.push_str(&format!("{},{}\n", ti.as_f64().unwrap(), row.join(",")));
+                }
+                let f = d.path().join(format!("correction{corrections}.csv"));
+                std::fs::write(&f, csv).unwrap();
+                if corrections == 1 {
+                    b.screenshot(&shots(d.path()).join("teach_skill_correction.png"));
+                }
+                f
+            };
+            b.upload("#csvfile", &file);
+            b.wait("return document.getElementById('csv').value.startsWith('t,')", "the uploaded CSV in the text box");
+            b.click("#send-csv");
+        }
+        id += 1;
+    }
+    let out = t.out.clone();
+    let (code, err) = t.finish();
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(demos, 2);
+    assert!(labels >= 2 && corrections >= 1, "labels {labels}, corrections {corrections}");
+    replay_matches(&cfg, &out, &d.path().join("replayed"));
+}
