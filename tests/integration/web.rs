@@ -17,6 +17,8 @@ pub struct Taught {
     pub token: String,
     pub url: String,
     pub out: PathBuf,
+    /// stderr before the URL line.
+    before: String,
     stderr: mpsc::Receiver<String>,
 }
 
@@ -38,9 +40,11 @@ pub fn start(cfg: &str, out: &Path, set: &[&str]) -> Taught {
     let t0 = Instant::now();
     let mut seen = String::new();
     loop {
-        let line = rx.recv_timeout(Duration::from_secs(60).saturating_sub(t0.elapsed())).unwrap_or_else(|_| {
-            panic!("no URL printed within 60 s; stderr so far:\n{seen}");
-        });
+        let Ok(line) = rx.recv_timeout(Duration::from_secs(60).saturating_sub(t0.elapsed())) else {
+            let _ = child.kill();
+            let status = child.wait();
+            panic!("no URL printed within 60 s ({status:?}); stderr so far:\n{seen}");
+        };
         if let Some(url) = line.split("alfd web-teacher: open ").nth(1) {
             let url = url.trim().to_string();
             let rest = url.strip_prefix("http://").unwrap();
@@ -51,11 +55,22 @@ pub fn start(cfg: &str, out: &Path, set: &[&str]) -> Taught {
                 token: query.to_string(),
                 url,
                 out: out.to_path_buf(),
+                before: seen,
                 stderr: rx,
             };
         }
         seen.push_str(&line);
         seen.push('\n');
+    }
+}
+
+impl Drop for Taught {
+    /// A failed test leaves no run waiting for ever.
+    fn drop(&mut self) {
+        if matches!(self.child.try_wait(), Ok(None)) {
+            let _ = self.child.kill();
+        }
+        let _ = self.child.wait();
     }
 }
 
@@ -73,8 +88,8 @@ impl Taught {
             }
             std::thread::sleep(Duration::from_millis(20));
         };
-        let err: Vec<String> = self.stderr.try_iter().collect();
-        (code, err.join("\n"))
+        let err: Vec<String> = self.stderr.iter().collect();
+        (code, format!("{}{}", self.before, err.join("\n")))
     }
     /// GET `path` with the token in the header.
     pub fn get(&self, path: &str) -> (u16, String) {
@@ -92,10 +107,7 @@ impl Taught {
             if self.child.try_wait().unwrap().is_some() {
                 return None;
             }
-            let Some((code, text)) = try_http(&self.addr, "GET", "/api/query", &[("X-Alfd-Token", &self.token)], b"")
-            else {
-                return None;
-            };
+            let (code, text) = try_http(&self.addr, "GET", "/api/query", &[("X-Alfd-Token", &self.token)], b"")?;
             assert_eq!(code, 200, "{text}");
             let q: serde_json::Value = serde_json::from_str(&text).unwrap();
             if q["state"] == "question" {
@@ -259,8 +271,6 @@ fn the_page_refuses_strangers_big_bodies_and_paths_outside_its_assets() {
     let again = t.next_question().unwrap();
     assert_eq!(again["id"], id, "the run still waits for the same question");
     assert!(t.child.try_wait().unwrap().is_none(), "the run is still running");
-    let _ = t.child.kill();
-    let _ = t.child.wait();
 }
 
 #[test]
@@ -361,4 +371,26 @@ fn a_skill_run_taught_over_http_with_a_no_and_a_correction_replays_byte_for_byte
     assert_eq!(demos, 2);
     assert!(labels >= 2 && corrections >= 1, "labels {labels}, corrections {corrections}");
     replay_matches(&config, &out, &d.path().join("replayed"));
+}
+
+#[test]
+fn a_remote_bind_needs_allow_remote_warns_and_an_unanswered_question_times_out() {
+    let config = cfg("teach_navigation.toml");
+    let o = Command::new(env!("CARGO_BIN_EXE_alfd"))
+        .args(["validate", &config, "--set", "oracle.bind=\"0.0.0.0\""])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("bind") && err.contains("allow_remote"), "{err}");
+    let d = tempfile::tempdir().unwrap();
+    let set = ["oracle.bind=\"0.0.0.0\"", "oracle.allow_remote=true", "oracle.timeout_s=1"];
+    let t = start(&config, &d.path().join("run"), &set);
+    let t0 = Instant::now();
+    let (code, err) = t.finish();
+    assert_ne!(code, 0);
+    assert!(t0.elapsed() < Duration::from_secs(20));
+    assert!(err.contains("no answer within timeout_s = 1 s"), "{err}");
+    assert!(err.contains("validation set"), "names the question's place: {err}");
+    assert!(err.contains("WARNING: serving on 0.0.0.0"), "{err}");
 }

@@ -302,10 +302,10 @@ impl Server {
         let asked_at = Instant::now();
         st.pending = Some(Pending { id, place, query, question, asked_at, shown_at: None });
         loop {
-            if st.answer.as_ref().is_some_and(|a| a.0 == id) {
-                if let Some((_, answer, seconds)) = st.answer.take() {
-                    return Ok((answer, seconds));
-                }
+            if st.answer.as_ref().is_some_and(|a| a.0 == id)
+                && let Some((_, answer, seconds)) = st.answer.take()
+            {
+                return Ok((answer, seconds));
             }
             st = match timeout {
                 None => self.answered.wait(st).unwrap_or_else(PoisonError::into_inner),
