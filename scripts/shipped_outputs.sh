@@ -20,8 +20,8 @@ for cfg in $(find configs -name '*.toml' | sort); do
     echo "skip $cfg (starts from another run's training sets)"
     continue
   fi
-  if grep -q 'kind = "file-exchange"' "$cfg"; then
-    echo "skip $cfg (waits for a teacher's answer files)"
+  if grep -qE 'kind = "(file-exchange|web-teacher)"' "$cfg"; then
+    echo "skip $cfg (waits for a teacher: answer files or the teaching page)"
     continue
   fi
   rm -rf "$dest"
