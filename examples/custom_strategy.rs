@@ -12,44 +12,28 @@
 
 use alfd::framework::error::RegistryError;
 use alfd::nav::prelude::*;
+use alfd::strategies::candidates::Candidates;
+use alfd::strategies::pool::{Pool, PoolScore};
 use std::process::ExitCode;
 
-alfd::framework::params! {
-    /// Parameters of [`LongestPlan`].
-    #[derive(Debug, Clone, PartialEq)]
-    pub struct LongestPlanParams {
-        /// random candidate pairs scored per round
-        #[max = 100_000]
-        pub candidates: usize = 64,
-    }
-}
+/// Asks for the candidate pairs whose planned path is longest. Only the score
+/// is written here: drawing the candidates (keys `candidates`, `starts`,
+/// `min_separation`, `selection`) and choosing the batch come with [`Pool`].
+pub struct LongestPlan;
 
-impl Params for LongestPlanParams {
-    fn validate(&self) -> Result<(), ParamError> {
-        check::at_least("candidates", self.candidates, 1)
-    }
-}
-
-/// Asks for the candidate pairs with the longest planned path.
-pub struct LongestPlan {
-    params: LongestPlanParams,
-}
-
-impl QueryStrategy<Navigation> for LongestPlan {
+impl PoolScore for LongestPlan {
     fn name(&self) -> &'static str {
         "longest-plan"
     }
 
-    fn select(
+    fn score(
         &mut self,
         ctx: &QueryContext<'_, Navigation>,
-        budget: usize,
-        rng: &mut StreamRng,
-    ) -> Result<Vec<PathQuery>, PluginError> {
-        let pool: Vec<PathQuery> = (0..self.params.candidates).map(|_| ctx.view.random_query(0, rng)).collect();
-        let plans = ctx.view.planner.plan_many(&ctx.model.cost, &pool);
-        let scores: Vec<f64> = plans.iter().map(|p| p.as_ref().map_or(0.0, |p| p.path.len() as f64)).collect();
-        Ok(alfd::framework::query::top_k(&scores, budget).into_iter().map(|i| pool[i]).collect())
+        pool: &[PathQuery],
+        _rng: &mut StreamRng,
+    ) -> Result<Vec<f64>, PluginError> {
+        let plans = ctx.view.planner.plan_many(&ctx.model.cost, pool);
+        Ok(plans.iter().map(|p| p.as_ref().map_or(0.0, |p| p.path.len() as f64)).collect())
     }
 }
 
@@ -59,7 +43,7 @@ pub fn registry() -> Result<Registry, RegistryError> {
     registry.domain_mut::<alfd::nav::Navigation>()?.strategies.add(
         "longest-plan",
         "random pairs whose path under the current costmap is longest",
-        |p: LongestPlanParams, _| Ok(Box::new(LongestPlan { params: p })),
+        |p: Candidates, ctx| Ok(Box::new(Pool::new(p, LongestPlan).map_err(|e| ConfigError::from_param(ctx.key, e))?)),
     )?;
     Ok(registry)
 }

@@ -30,6 +30,7 @@ use alfd_skill::Skill;
 pub use alfd_framework as framework;
 pub use alfd_nav as nav;
 pub use alfd_skill as skill;
+pub use alfd_strategies as strategies;
 
 /// Every built-in plugin: the navigation and skill domains with their
 /// default kinds, then learners and planners, strategies and density

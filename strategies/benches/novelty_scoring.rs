@@ -32,9 +32,11 @@ fn bench(c: &mut Criterion) {
     let learner = LearchCostmap::new(LearchParams { iterations: 5, ..Default::default() }).expect("valid params");
     let model = learner.fit(&scene.view, &data, &mut stream(7, "bench/fit", 0)).expect("demonstrations are valid");
     let density = Box::new(PcaKMeansDensity::new(PcaKMeansParams::default()).expect("default params"));
-    let mut novelty = Novelty::new(NoveltyParams::default(), density).expect("default params");
-    let (cell_scores, _) =
-        novelty.novelty_map(&scene.view, &model, &mut stream(7, "bench/novelty", 0)).expect("density fits");
+    let mut novelty = Novelty::strategy(NoveltyParams::default(), density).expect("default params");
+    let (cell_scores, _) = novelty
+        .scorer_mut()
+        .novelty_map(&scene.view, &model, &mut stream(7, "bench/novelty", 0))
+        .expect("density fits");
     let spec = Candidates { candidates: 500, starts: 25, min_separation: 0, ..Candidates::default() };
     let along = AlongPlans { hypotheses: vec![Hypothesis::Current, Hypothesis::Initial], aggregate: Aggregate::Sum };
     let pool = candidates::draw(&scene.view, &spec, &mut stream(7, "bench/pool", 0));
@@ -43,7 +45,7 @@ fn bench(c: &mut Criterion) {
     group.sampling_mode(SamplingMode::Flat).sample_size(10).measurement_time(Duration::from_secs(30));
     group.bench_function(BenchmarkId::new(format!("{side}x{side}"), "500pairs_2hyp"), |b| {
         b.iter(|| {
-            let s = candidates::score(&scene.view, &model, pool.clone(), &cell_scores, &along);
+            let s = candidates::score(&scene.view, &model, &pool, &cell_scores, &along);
             assert_eq!(s.scores.len(), 500);
             assert!(s.plans.iter().all(Option::is_some) && s.scores.iter().all(|v| v.is_finite() && *v > 0.0));
             s

@@ -111,8 +111,6 @@ impl Aggregate {
 /// Scored candidates.
 #[derive(Debug, Clone)]
 pub struct Scored {
-    /// The candidate pairs.
-    pub queries: Vec<PathQuery>,
     /// One score per pair (largest aggregate over the hypotheses).
     pub scores: Vec<f64>,
     /// The plan of each pair under the current cost (the learner's prediction).
@@ -179,12 +177,12 @@ pub fn plan_all(view: &NavView, cost: &CostGrid, queries: &[PathQuery]) -> Vec<O
 pub fn score(
     view: &NavView,
     model: &NavModel,
-    queries: Vec<PathQuery>,
+    queries: &[PathQuery],
     cell_scores: &[f64],
     spec: &AlongPlans,
 ) -> Scored {
     let shape = view.shape();
-    let current = plan_all(view, &model.cost, &queries);
+    let current = plan_all(view, &model.cost, queries);
     let mut scores: Vec<f64> = vec![f64::NEG_INFINITY; queries.len()];
     for h in &spec.hypotheses {
         let owned;
@@ -192,7 +190,7 @@ pub fn score(
             Hypothesis::Current => &current,
             Hypothesis::Initial if std::sync::Arc::ptr_eq(&model.initial, &model.cost) => &current,
             Hypothesis::Initial => {
-                owned = plan_all(view, &model.initial, &queries);
+                owned = plan_all(view, &model.initial, queries);
                 &owned
             }
         };
@@ -206,7 +204,7 @@ pub fn score(
             *s = 0.0;
         }
     }
-    Scored { queries, scores, plans: current }
+    Scored { scores, plans: current }
 }
 
 #[cfg(test)]
@@ -281,10 +279,10 @@ mod tests {
         let q =
             vec![PathQuery::new(Cell::new(0, 0), Cell::new(0, 11)), PathQuery::new(Cell::new(0, 0), Cell::new(11, 0))];
         let mut sp = AlongPlans { hypotheses: vec![Hypothesis::Current], aggregate: Aggregate::Sum };
-        let s = score(&scene.view, &model, q.clone(), &cells, &sp);
+        let s = score(&scene.view, &model, &q, &cells, &sp);
         assert_eq!(s.scores, vec![1.0, 0.0]);
         sp.aggregate = Aggregate::Mean;
-        let s = score(&scene.view, &model, q, &cells, &sp);
+        let s = score(&scene.view, &model, &q, &cells, &sp);
         assert!((s.scores[0] - 1.0 / 12.0).abs() < 1e-12);
     }
 }

@@ -9,7 +9,8 @@
 //! * [`from_pool`] — the next queries of a design's pool (augment: more expert paths);
 //! * [`expert_choice`] — a person's choice: routes between familiar landmarks, repeated;
 //! * [`density`] — density models for novelty: `pca-kmeans`, `gmm`;
-//! * [`candidates`], [`committee`], [`maps`], [`scaling`] — what the pool-based strategies share.
+//! * [`pool`], [`candidates`], [`committee`], [`maps`], [`scaling`] — what the pool-based strategies share
+//!   (a pool strategy writes only its `score`: [`pool::PoolScore`]).
 //!
 //! Skill domain (Lekha's thesis, §3.7):
 //!
@@ -80,6 +81,7 @@ pub mod from_pool;
 pub mod maps;
 pub mod novelty;
 pub mod plan_divergence;
+pub mod pool;
 pub mod qbb;
 pub mod random;
 pub mod random_points;

@@ -29,6 +29,7 @@ pub use params::NoveltyParams;
 
 use crate::candidates::{self, Scored};
 use crate::maps;
+use crate::pool::{self, Pool, PoolScore};
 use crate::scaling::BandScaling;
 use alfd_framework::density::{DensityModel, Samples};
 use alfd_framework::figure::{ChartFigure, ColorMap, Figure, Panel, Series};
@@ -36,12 +37,16 @@ use alfd_nav::prelude::*;
 use rand::Rng;
 use std::sync::Arc;
 
-/// The novelty strategy.
+/// The novelty scorer ([`PoolScore`]); [`Novelty::strategy`] is the strategy: it over its candidate pool.
 pub struct Novelty {
     params: NoveltyParams,
     density: Box<dyn DensityModel>,
     /// The scaling of the raster it was computed for (the view is the same every round).
     scaling: Option<(Arc<FeatureRaster>, Arc<BandScaling>)>,
+    /// This round's novelty map and fit vectors (from `prepare` to `chosen`).
+    map: Option<(Vec<f64>, Vec<f32>)>,
+    /// This round's candidates' plans under the current cost (from `score` to `chosen`).
+    plans: Vec<Option<Plan>>,
     last: Option<LastRound>,
     /// Key path of the density's table, for messages.
     density_key: String,
@@ -58,10 +63,23 @@ struct LastRound {
 }
 
 impl Novelty {
-    /// A novelty strategy with its (unfitted) density model.
+    /// A novelty scorer with its (unfitted) density model.
     pub fn new(params: NoveltyParams, density: Box<dyn DensityModel>) -> Result<Self, ParamError> {
         params.check()?;
-        Ok(Self { params, density, scaling: None, last: None, density_key: "density".into() })
+        Ok(Self {
+            params,
+            density,
+            scaling: None,
+            map: None,
+            plans: Vec::new(),
+            last: None,
+            density_key: "density".into(),
+        })
+    }
+
+    /// The novelty strategy: a novelty scorer over its candidate pool.
+    pub fn strategy(params: NoveltyParams, density: Box<dyn DensityModel>) -> Result<Pool<Self>, ParamError> {
+        Pool::new(params.pool.clone(), Self::new(params, density)?)
     }
 
     /// Names the density's table `key` (e.g. `arms[1].strategy.density`) in
@@ -178,24 +196,37 @@ impl Novelty {
     }
 }
 
-impl QueryStrategy<Navigation> for Novelty {
+impl PoolScore for Novelty {
     fn name(&self) -> &'static str {
         "novelty"
     }
 
-    fn select(
+    fn prepare(&mut self, ctx: &QueryContext<'_, Navigation>, rng: &mut StreamRng) -> Result<(), PluginError> {
+        self.map = Some(self.novelty_map(ctx.view, ctx.model, rng)?);
+        Ok(())
+    }
+
+    fn score(
         &mut self,
         ctx: &QueryContext<'_, Navigation>,
-        budget: usize,
+        pool: &[PathQuery],
+        _rng: &mut StreamRng,
+    ) -> Result<Vec<f64>, PluginError> {
+        let (novelty, _) = self.map.as_ref().ok_or_else(|| PluginError::failed("novelty", "scored before prepare"))?;
+        let Scored { scores, plans } = candidates::score(ctx.view, ctx.model, pool, novelty, &self.params.along);
+        self.plans = plans;
+        Ok(scores)
+    }
+
+    fn chosen(
+        &mut self,
+        ctx: &QueryContext<'_, Navigation>,
+        _pool: &[PathQuery],
+        chosen: &[usize],
         rng: &mut StreamRng,
-    ) -> Result<Vec<PathQuery>, PluginError> {
-        let (novelty, fit) = self.novelty_map(ctx.view, ctx.model, rng)?;
-        let pool = candidates::draw(ctx.view, &self.params.pool, rng);
-        let Scored { queries, scores, plans } =
-            candidates::score(ctx.view, ctx.model, pool, &novelty, &self.params.along);
-        let chosen = alfd_framework::query::choose(self.params.pool.selection, &scores, budget, rng);
-        let chosen_paths: Vec<Vec<Cell>> =
-            chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect();
+    ) {
+        let Some((novelty, fit)) = self.map.take() else { return };
+        let chosen_paths = pool::chosen_paths(&std::mem::take(&mut self.plans), chosen);
         let scaling = self.scaling(ctx.view);
         let scatter = self.scatter(ctx.view, &scaling, &fit, &chosen_paths, rng);
         let imagery = maps::paths_over_imagery(
@@ -207,7 +238,6 @@ impl QueryStrategy<Navigation> for Novelty {
         );
         let training = ctx.data.clone();
         self.last = Some(LastRound { shape: ctx.view.shape(), novelty, chosen_paths, training, imagery, scatter });
-        Ok(chosen.into_iter().map(|i| queries[i]).collect())
     }
 
     fn figures(&self) -> Vec<Figure> {
@@ -235,9 +265,10 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
         |p: NoveltyParams, ctx| {
             let key = ctx.key_of("density");
             let density = ctx.registry.densities.build(&p.density, ctx.registry, &key)?;
-            Ok(Box::new(
-                Novelty::new(p, density).map_err(|e| ConfigError::from_param(ctx.key, e))?.with_density_key(key),
-            ))
+            let candidates = p.pool.clone();
+            let scorer =
+                Novelty::new(p, density).map_err(|e| ConfigError::from_param(ctx.key, e))?.with_density_key(key);
+            Ok(Box::new(Pool::new(candidates, scorer).map_err(|e| ConfigError::from_param(ctx.key, e))?))
         },
     )
 }
@@ -286,9 +317,9 @@ pub(crate) mod tests {
             along: AlongPlans { hypotheses: vec![Hypothesis::Current], ..Default::default() },
             ..Default::default()
         };
-        let mut s = Novelty::new(params, Box::new(NearestValue(Vec::new()))).unwrap();
+        let mut s = Novelty::strategy(params, Box::new(NearestValue(Vec::new()))).unwrap();
         let chosen = s.select(&ctx, 3, &mut stream(2, "s", 0)).unwrap();
-        let (nov, _) = s.novelty_map(&scene.view, &model, &mut stream(3, "s", 0)).unwrap();
+        let (nov, _) = s.scorer_mut().novelty_map(&scene.view, &model, &mut stream(3, "s", 0)).unwrap();
         let classes = &scene.truth.classes.as_ref().unwrap().classes;
         let mean_of = |k: u8| {
             let v: Vec<f64> = classes.as_slice().iter().zip(&nov).filter(|(c, _)| **c == k).map(|(_, n)| *n).collect();
@@ -334,7 +365,7 @@ pub(crate) mod tests {
         let run = |seed| {
             let pool = Candidates { candidates: 20, starts: 4, ..Default::default() };
             let p = NoveltyParams { pool, seed_cells: 50, ..Default::default() };
-            Novelty::new(p, Box::new(NearestValue(Vec::new())))
+            Novelty::strategy(p, Box::new(NearestValue(Vec::new())))
                 .unwrap()
                 .select(&ctx, 4, &mut stream(seed, "s", 0))
                 .unwrap()

@@ -15,17 +15,22 @@ mod params;
 
 pub use params::{Bounds, DivergenceScore, PlanDivergenceParams};
 
-use crate::candidates;
 use crate::committee::Committee;
 use crate::maps;
+use crate::pool::{self, Pool, PoolScore};
 use alfd_framework::figure::{ColorMap, Figure};
 use alfd_nav::prelude::*;
 use std::collections::HashMap;
 use std::sync::Arc;
 
-/// The plan-divergence strategy.
+/// The plan-divergence scorer ([`PoolScore`]); [`PlanDivergence::strategy`] is the strategy: it over its
+/// candidate pool.
 pub struct PlanDivergence {
     params: PlanDivergenceParams,
+    /// This round's lower and upper bound costmaps (from `prepare` to `chosen`).
+    round_bounds: Option<(CostGrid, CostGrid)>,
+    /// This round's candidates' plans under the lower and upper bound (from `score` to `chosen`).
+    plans: (Vec<Option<Plan>>, Vec<Option<Plan>>),
     last: Option<LastRound>,
 }
 
@@ -85,10 +90,15 @@ pub fn divergence(
 }
 
 impl PlanDivergence {
-    /// A plan-divergence strategy.
+    /// A plan-divergence scorer.
     pub fn new(params: PlanDivergenceParams) -> Result<Self, ParamError> {
         params.check()?;
-        Ok(Self { params, last: None })
+        Ok(Self { params, round_bounds: None, plans: (Vec::new(), Vec::new()), last: None })
+    }
+
+    /// The plan-divergence strategy: the scorer over its candidate pool.
+    pub fn strategy(params: PlanDivergenceParams) -> Result<Pool<Self>, ParamError> {
+        Pool::new(params.pool.clone(), Self::new(params)?)
     }
 
     /// Lower and upper bound costmaps of a committee.
@@ -118,41 +128,56 @@ impl PlanDivergence {
     }
 }
 
-impl QueryStrategy<Navigation> for PlanDivergence {
+impl PoolScore for PlanDivergence {
     fn name(&self) -> &'static str {
         "plan-divergence"
     }
 
-    fn select(
+    fn prepare(&mut self, ctx: &QueryContext<'_, Navigation>, rng: &mut StreamRng) -> Result<(), PluginError> {
+        let committee = Committee::train(ctx, self.params.bags, rng)?;
+        self.round_bounds = Some(self.bounds(&committee)?);
+        Ok(())
+    }
+
+    fn score(
         &mut self,
         ctx: &QueryContext<'_, Navigation>,
-        budget: usize,
-        rng: &mut StreamRng,
-    ) -> Result<Vec<PathQuery>, PluginError> {
-        let committee = Committee::train(ctx, self.params.bags, rng)?;
-        let (lo, hi) = self.bounds(&committee)?;
-        let pool = candidates::draw(ctx.view, &self.params.pool, rng);
-        let plans_lo = ctx.view.planner.plan_many(&lo, &pool);
-        let plans_hi = ctx.view.planner.plan_many(&hi, &pool);
+        pool: &[PathQuery],
+        _rng: &mut StreamRng,
+    ) -> Result<Vec<f64>, PluginError> {
+        let (lo, hi) = self
+            .round_bounds
+            .as_ref()
+            .ok_or_else(|| PluginError::failed("plan-divergence", "scored before prepare"))?;
+        let plans_lo = ctx.view.planner.plan_many(lo, pool);
+        let plans_hi = ctx.view.planner.plan_many(hi, pool);
         let scores: Vec<f64> = plans_lo
             .iter()
             .zip(&plans_hi)
             .map(|(a, b)| match (a, b) {
-                (Some(a), Some(b)) => divergence(self.params.score, &a.path, &b.path, &lo, &hi, self.params.tolerance),
+                (Some(a), Some(b)) => divergence(self.params.score, &a.path, &b.path, lo, hi, self.params.tolerance),
                 _ => 0.0,
             })
             .collect();
-        let chosen = alfd_framework::query::choose(self.params.pool.selection, &scores, budget, rng);
-        let pick = |plans: &[Option<alfd_nav::planner::Plan>]| -> Vec<Vec<Cell>> {
-            chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect()
-        };
+        self.plans = (plans_lo, plans_hi);
+        Ok(scores)
+    }
+
+    fn chosen(
+        &mut self,
+        _ctx: &QueryContext<'_, Navigation>,
+        _pool: &[PathQuery],
+        chosen: &[usize],
+        _rng: &mut StreamRng,
+    ) {
+        let Some((lo, hi)) = self.round_bounds.take() else { return };
+        let (plans_lo, plans_hi) = std::mem::take(&mut self.plans);
         self.last = Some(LastRound {
-            lower_paths: pick(&plans_lo),
-            upper_paths: pick(&plans_hi),
+            lower_paths: pool::chosen_paths(&plans_lo, chosen),
+            upper_paths: pool::chosen_paths(&plans_hi, chosen),
             lower: Arc::new(lo),
             upper: Arc::new(hi),
         });
-        Ok(chosen.into_iter().map(|i| pool[i]).collect())
     }
 
     fn figures(&self) -> Vec<Figure> {
@@ -190,7 +215,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
         "plan-divergence",
         "pairs whose plans under lower and upper bound costmaps (from bagged learners) differ most",
         |p: PlanDivergenceParams, ctx| {
-            Ok(Box::new(PlanDivergence::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?))
+            Ok(Box::new(PlanDivergence::strategy(p).map_err(|e| ConfigError::from_param(ctx.key, e))?))
         },
     )
 }
@@ -198,6 +223,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::candidates;
     use alfd_nav::test_utils::{ConstantLearner, PlanningOracle, two_terrain_cost, two_terrain_scene};
 
     #[test]
@@ -229,11 +255,11 @@ mod tests {
         for score in [DivergenceScore::Path, DivergenceScore::Cost] {
             let pool = crate::candidates::Candidates { candidates: 12, starts: 3, ..Default::default() };
             let p = PlanDivergenceParams { bags: 3, pool, score, ..Default::default() };
-            let mut s = PlanDivergence::new(p).unwrap();
+            let mut s = PlanDivergence::strategy(p).unwrap();
             let committee = Committee::train(&ctx, 3, &mut stream(1, "c", 0)).unwrap();
-            let (lo, hi) = s.bounds(&committee).unwrap();
+            let (lo, hi) = s.scorer().bounds(&committee).unwrap();
             assert_eq!(lo, hi);
-            let pool = candidates::draw(ctx.view, &s.params.pool, &mut stream(2, "d", 0));
+            let pool = candidates::draw(ctx.view, s.candidates(), &mut stream(2, "d", 0));
             for q in &pool {
                 let a = ctx.view.planner.plan(&lo, q.start, q.goal).unwrap();
                 let b = ctx.view.planner.plan(&hi, q.start, q.goal).unwrap();

@@ -15,12 +15,18 @@ pub use params::QbbParams;
 use crate::candidates::{self, Scored};
 use crate::committee::Committee;
 use crate::maps;
+use crate::pool::{self, Pool, PoolScore};
 use alfd_framework::figure::{ColorMap, Figure};
 use alfd_nav::prelude::*;
 
-/// The query-by-bagging strategy.
+/// The query-by-bagging scorer ([`PoolScore`]); [`QueryByBagging::strategy`] is the strategy: it over its
+/// candidate pool.
 pub struct QueryByBagging {
     params: QbbParams,
+    /// This round's committee variance per cell (from `prepare` to `chosen`).
+    variance: Option<Vec<f64>>,
+    /// This round's candidates' plans under the current cost (from `score` to `chosen`).
+    plans: Vec<Option<Plan>>,
     last: Option<LastRound>,
 }
 
@@ -34,10 +40,15 @@ struct LastRound {
 }
 
 impl QueryByBagging {
-    /// A query-by-bagging strategy.
+    /// A query-by-bagging scorer.
     pub fn new(params: QbbParams) -> Result<Self, ParamError> {
         params.check()?;
-        Ok(Self { params, last: None })
+        Ok(Self { params, variance: None, plans: Vec::new(), last: None })
+    }
+
+    /// The query-by-bagging strategy: the scorer over its candidate pool.
+    pub fn strategy(params: QbbParams) -> Result<Pool<Self>, ParamError> {
+        Pool::new(params.pool.clone(), Self::new(params)?)
     }
 
     /// The committee's per-cell variance (the uncertainty map).
@@ -50,22 +61,37 @@ impl QueryByBagging {
     }
 }
 
-impl QueryStrategy<Navigation> for QueryByBagging {
+impl PoolScore for QueryByBagging {
     fn name(&self) -> &'static str {
         "qbb"
     }
 
-    fn select(
+    fn prepare(&mut self, ctx: &QueryContext<'_, Navigation>, rng: &mut StreamRng) -> Result<(), PluginError> {
+        self.variance = Some(self.uncertainty(ctx, rng)?);
+        Ok(())
+    }
+
+    fn score(
         &mut self,
         ctx: &QueryContext<'_, Navigation>,
-        budget: usize,
-        rng: &mut StreamRng,
-    ) -> Result<Vec<PathQuery>, PluginError> {
-        let var = self.uncertainty(ctx, rng)?;
-        let pool = candidates::draw(ctx.view, &self.params.pool, rng);
-        let Scored { queries, scores, plans } = candidates::score(ctx.view, ctx.model, pool, &var, &self.params.along);
-        let chosen = alfd_framework::query::choose(self.params.pool.selection, &scores, budget, rng);
-        let paths: Vec<Vec<Cell>> = chosen.iter().filter_map(|&i| plans[i].as_ref().map(|p| p.path.clone())).collect();
+        pool: &[PathQuery],
+        _rng: &mut StreamRng,
+    ) -> Result<Vec<f64>, PluginError> {
+        let var = self.variance.as_ref().ok_or_else(|| PluginError::failed("qbb", "scored before prepare"))?;
+        let Scored { scores, plans } = candidates::score(ctx.view, ctx.model, pool, var, &self.params.along);
+        self.plans = plans;
+        Ok(scores)
+    }
+
+    fn chosen(
+        &mut self,
+        ctx: &QueryContext<'_, Navigation>,
+        _pool: &[PathQuery],
+        chosen: &[usize],
+        _rng: &mut StreamRng,
+    ) {
+        let Some(variance) = self.variance.take() else { return };
+        let paths = pool::chosen_paths(&std::mem::take(&mut self.plans), chosen);
         let imagery = maps::paths_over_imagery(
             "qbb_queries",
             "Queries chosen by query by bagging over the imagery",
@@ -74,8 +100,7 @@ impl QueryStrategy<Navigation> for QueryByBagging {
             paths.clone(),
         );
         let training = ctx.data.clone();
-        self.last = Some(LastRound { shape: ctx.view.shape(), variance: var, chosen_paths: paths, training, imagery });
-        Ok(chosen.into_iter().map(|i| queries[i]).collect())
+        self.last = Some(LastRound { shape: ctx.view.shape(), variance, chosen_paths: paths, training, imagery });
     }
 
     fn figures(&self) -> Vec<Figure> {
@@ -103,7 +128,7 @@ pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::Re
     registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add(
         "qbb",
         "query by bagging: pairs whose paths cross cells where bootstrap-trained costmaps disagree",
-        |p: QbbParams, ctx| Ok(Box::new(QueryByBagging::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?)),
+        |p: QbbParams, ctx| Ok(Box::new(QueryByBagging::strategy(p).map_err(|e| ConfigError::from_param(ctx.key, e))?)),
     )
 }
 
