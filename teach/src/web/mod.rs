@@ -16,11 +16,16 @@
 //!   cost), with zoom and pan, the start and goal marked. The teacher clicks
 //!   waypoints; the server rasterises start → waypoints → goal into an
 //!   8-connected grid path (Bresenham, diagonal steps) and the page shows it
-//!   before it is sent; undo, clear, submit.
+//!   before it is sent; undo, clear, submit. In draw mode the teacher drags
+//!   freehand instead, and the server snaps the trace to start and goal,
+//!   joins it with the same lines and cuts its loops ([`nav::trace_path`]).
 //! * **Skill** ([`skill`]): a label query shows the executed segment's joint
 //!   curves on a canvas with the segment's bounds and a playback slider, and
 //!   asks yes / no; a demonstration or correction query takes a CSV in the
-//!   recorded format (`t,<name>,…`, [`alfd_worlds::skill::recorded`]).
+//!   recorded format (`t,<name>,…`, [`alfd_worlds::skill::recorded`]); for
+//!   2-D writing tasks a correction can also be drawn on a pad over the
+//!   executed segment, and the server resamples the pen's samples at the
+//!   skill's rate into that same CSV ([`skill::stroke_csv`]).
 //!
 //! The teacher's time for each answer (from the page first showing the
 //! question to the accepted answer, in milliseconds) is the answer's

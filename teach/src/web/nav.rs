@@ -6,6 +6,13 @@
 //! `{"waypoints": [[row, col], …]}`: the server joins start, waypoints and
 //! goal with [`rasterise`] into an 8-connected path and refuses waypoints
 //! outside the grid and paths over cells without data.
+//!
+//! A freehand answer is `{"trace": [[row, col], …]}`, the cells under the
+//! pointer while it was dragged in draw mode. [`trace_path`] snaps its
+//! first cell to the start and its last to the goal (refusing a trace that
+//! begins or ends more than [`SNAP_CELLS`] cells away), joins consecutive
+//! cells with [`line()`], and cuts every loop (a cell visited twice keeps
+//! only its first visit), so the path is simple and 8-connected.
 
 use super::WebDomain;
 use alfd_framework::grid::Cell;
@@ -53,14 +60,61 @@ pub fn rasterise(points: &[Cell]) -> Vec<Cell> {
     path
 }
 
-/// The waypoints of a page answer `{"waypoints": [[row, col], …]}`.
-fn waypoints(answer: &Value, rows: usize, cols: usize) -> Result<Vec<Cell>, String> {
+/// How far (Chebyshev, in cells) a freehand trace may begin from the start
+/// and end from the goal.
+pub const SNAP_CELLS: u32 = 3;
+
+/// `path` without its loops: where a cell comes again, the cells since its
+/// first visit are cut. Consecutive cells stay 8-neighbours.
+pub fn without_loops(path: &[Cell]) -> Vec<Cell> {
+    let mut out: Vec<Cell> = Vec::with_capacity(path.len());
+    let mut at = std::collections::HashMap::new();
+    for &c in path {
+        if let Some(&i) = at.get(&c) {
+            for gone in out.drain(i + 1..) {
+                at.remove(&gone);
+            }
+        } else {
+            at.insert(c, out.len());
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// The path of a freehand trace from `start` to `goal`: first and last cell
+/// snapped to them (or an error naming how far off they are), consecutive
+/// cells joined by straight lines, loops cut.
+pub fn trace_path(trace: &[Cell], start: Cell, goal: Cell) -> Result<Vec<Cell>, String> {
+    let (Some(&first), Some(&last)) = (trace.first(), trace.last()) else {
+        return Err("field `trace`: empty; in draw mode, press on S and drag to G".into());
+    };
+    for (end, cell, name) in [(first, start, "begins"), (last, goal, "ends")] {
+        let d = end.chebyshev(cell);
+        if d > SNAP_CELLS {
+            let (mark, at) = if name == "begins" { ("S", "start on S") } else { ("G", "end on G") };
+            return Err(format!(
+                "field `trace`: the trace {name} at row {}, col {}, {d} cells from {mark} (at most {SNAP_CELLS}); {at}",
+                end.row, end.col
+            ));
+        }
+    }
+    let mut points = vec![start];
+    if trace.len() > 2 {
+        points.extend_from_slice(&trace[1..trace.len() - 1]);
+    }
+    points.push(goal);
+    Ok(without_loops(&rasterise(&points)))
+}
+
+/// The `[row, col]` cells of answer field `field` (at most [`MAX_WAYPOINTS`]).
+fn cells(answer: &Value, field: &str, rows: usize, cols: usize) -> Result<Vec<Cell>, String> {
     let list = answer
-        .get("waypoints")
+        .get(field)
         .and_then(Value::as_array)
-        .ok_or("field `waypoints`: missing or not a list of [row, col] pairs")?;
+        .ok_or_else(|| format!("field `{field}`: missing or not a list of [row, col] pairs"))?;
     if list.len() > MAX_WAYPOINTS {
-        return Err(format!("field `waypoints`: {} waypoints, at most {MAX_WAYPOINTS}", list.len()));
+        return Err(format!("field `{field}`: {} cells, at most {MAX_WAYPOINTS}", list.len()));
     }
     list.iter()
         .enumerate()
@@ -68,23 +122,32 @@ fn waypoints(answer: &Value, rows: usize, cols: usize) -> Result<Vec<Cell>, Stri
             let pair = w.as_array().filter(|p| p.len() == 2).and_then(|p| Some((p[0].as_u64()?, p[1].as_u64()?)));
             match pair {
                 Some((r, c)) if (r as usize) < rows && (c as usize) < cols => Ok(Cell::new(r as u32, c as u32)),
-                Some((r, c)) => Err(format!(
-                    "field `waypoints`, item {}: row {r}, col {c} is outside the {rows}x{cols} grid",
-                    i + 1
-                )),
-                None => Err(format!("field `waypoints`, item {}: {w} is not a [row, col] pair of cell numbers", i + 1)),
+                Some((r, c)) => {
+                    Err(format!("field `{field}`, item {}: row {r}, col {c} is outside the {rows}x{cols} grid", i + 1))
+                }
+                None => Err(format!("field `{field}`, item {}: {w} is not a [row, col] pair of cell numbers", i + 1)),
             }
         })
         .collect()
 }
 
-/// The path of a page answer: start, waypoints, goal, rasterised and checked.
+/// The waypoints of a page answer `{"waypoints": [[row, col], …]}`.
+fn waypoints(answer: &Value, rows: usize, cols: usize) -> Result<Vec<Cell>, String> {
+    cells(answer, "waypoints", rows, cols)
+}
+
+/// The path of a page answer: start, waypoints, goal rasterised (or a
+/// freehand `trace`, [`trace_path`]), and checked.
 pub fn path_of(view: &NavView, query: &PathQuery, answer: &Value) -> Result<Vec<Cell>, String> {
     let shape = view.shape();
-    let mut points = vec![query.start];
-    points.extend(waypoints(answer, shape.rows, shape.cols)?);
-    points.push(query.goal);
-    let path = rasterise(&points);
+    let path = if answer.get("trace").is_some() {
+        trace_path(&cells(answer, "trace", shape.rows, shape.cols)?, query.start, query.goal)?
+    } else {
+        let mut points = vec![query.start];
+        points.extend(waypoints(answer, shape.rows, shape.cols)?);
+        points.push(query.goal);
+        rasterise(&points)
+    };
     if let Some(c) = path.iter().find(|&&c| view.features.is_nodata(shape.index(c))) {
         return Err(format!("the path crosses row {}, col {}, which has no data; go around it", c.row, c.col));
     }
@@ -162,6 +225,27 @@ mod tests {
         assert_eq!(p.len(), 7);
         assert!(p.windows(2).all(|w| w[0].chebyshev(w[1]) == 1));
         assert_eq!(rasterise(&[Cell::new(1, 1)]), vec![Cell::new(1, 1)]);
+    }
+
+    #[test]
+    fn a_freehand_trace_snaps_to_its_ends_and_loses_its_loops() {
+        let (s, g) = (Cell::new(0, 0), Cell::new(0, 8));
+        // begins 1 off S, skips cells, doubles back over (0, 4)..(0, 3), ends 2 off G
+        let trace = [(1, 1), (0, 4), (0, 3), (0, 5), (2, 7)].map(|(r, c)| Cell::new(r, c));
+        let p = trace_path(&trace, s, g).unwrap();
+        assert_eq!((p[0], p[p.len() - 1]), (s, g));
+        assert!(p.windows(2).all(|w| w[0].chebyshev(w[1]) == 1), "{p:?}");
+        let mut seen = p.clone();
+        seen.sort_by_key(|c| (c.row, c.col));
+        seen.dedup();
+        assert_eq!(seen.len(), p.len(), "no cell twice: {p:?}");
+        let e = trace_path(&[Cell::new(5, 5), Cell::new(0, 8)], s, g).unwrap_err();
+        assert!(e.contains("begins at row 5, col 5, 5 cells from S"), "{e}");
+        let e = trace_path(&[Cell::new(0, 0), Cell::new(0, 2)], s, g).unwrap_err();
+        assert!(e.contains("ends at row 0, col 2, 6 cells from G"), "{e}");
+        assert!(trace_path(&[], s, g).unwrap_err().contains("empty"));
+        let a = [(0, 0), (0, 1), (0, 2), (0, 1), (1, 1)].map(|(r, c)| Cell::new(r, c));
+        assert_eq!(without_loops(&a), [(0, 0), (0, 1), (1, 1)].map(|(r, c)| Cell::new(r, c)));
     }
 
     #[test]

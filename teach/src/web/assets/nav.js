@@ -1,4 +1,5 @@
-// Navigation: draw the path over the world's imagery by clicking waypoints.
+// Navigation: draw the path over the world's imagery by clicking waypoints,
+// or freehand in draw mode (the server snaps the trace to S and G).
 (() => {
   const SIZE = 640;
   const nav = { view: null };
@@ -29,17 +30,26 @@
     const { el } = alfd;
     const query = q.query;
     const waypoints = [];
-    let path = null;
+    const trace = [];
+    let path = null, drawing = false;
+    const answer = () => (trace.length ? { trace } : { waypoints });
     const fit = Math.min(SIZE / world.cols, SIZE / world.rows);
     const view = { scale: fit, x: (SIZE - fit * world.cols) / 2, y: (SIZE - fit * world.rows) / 2 };
     const canvas = el("canvas", { id: "map", width: SIZE, height: SIZE, "aria-label": "world imagery: click to add a waypoint, drag to pan, wheel to zoom" });
     const info = el("div", { id: "pathinfo", class: "muted" });
     const submitB = el("button", { id: "submit", class: "primary", text: "Submit path", onclick: send });
     const panel = el("div", { class: "panel" }, [
-      el("div", { text: "Drive from S (green) to G (red): click waypoints on the map; the path follows straight lines between them. Drag to pan, wheel or +/− to zoom." }),
+      el("div", { text: "Drive from S (green) to G (red): click waypoints on the map; the path follows straight lines between them. Or switch Draw on and drag from S to G: the path follows your trace. Drag to pan (Draw off), wheel or +/− to zoom." }),
       el("div", { class: "row" }, [
-        el("button", { id: "undo", text: "Undo", onclick: () => { waypoints.pop(); update(); } }),
-        el("button", { id: "clear", text: "Clear", onclick: () => { waypoints.length = 0; update(); } }),
+        el("button", { id: "drawmode", text: "Draw: off", "aria-pressed": "false", onclick: () => {
+          drawing = !drawing;
+          const b = alfd.$("drawmode");
+          b.textContent = drawing ? "Draw: on" : "Draw: off";
+          b.setAttribute("aria-pressed", String(drawing));
+          b.classList.toggle("primary", drawing);
+        } }),
+        el("button", { id: "undo", text: "Undo", onclick: () => { if (trace.length) trace.length = 0; else waypoints.pop(); update(); } }),
+        el("button", { id: "clear", text: "Clear", onclick: () => { waypoints.length = 0; trace.length = 0; update(); } }),
         el("button", { id: "zoomin", text: "+", onclick: () => zoom(1.5, SIZE / 2, SIZE / 2) }),
         el("button", { id: "zoomout", text: "−", onclick: () => zoom(1 / 1.5, SIZE / 2, SIZE / 2) }),
         el("button", { id: "fit", text: "Fit", onclick: () => { view.scale = fit; view.x = (SIZE - fit * world.cols) / 2; view.y = (SIZE - fit * world.rows) / 2; draw(); } }),
@@ -63,6 +73,12 @@
         path.forEach(([r, c], i) => { const [x, y] = toCanvas(r, c); i ? ctx.lineTo(x, y) : ctx.moveTo(x, y); });
         ctx.stroke();
       }
+      if (trace.length > 1) {
+        ctx.strokeStyle = "rgba(255,255,255,0.8)"; ctx.lineWidth = 1.5; ctx.setLineDash([4, 3]);
+        ctx.beginPath();
+        trace.forEach(([r, c], i) => { const [x, y] = toCanvas(r, c); i ? ctx.lineTo(x, y) : ctx.moveTo(x, y); });
+        ctx.stroke(); ctx.setLineDash([]);
+      }
       for (const [r, c] of waypoints) {
         const [x, y] = toCanvas(r, c);
         ctx.fillStyle = "#fff"; ctx.strokeStyle = "#000"; ctx.lineWidth = 1.5;
@@ -84,29 +100,49 @@
     async function update() {
       path = null;
       draw();
-      const p = await alfd.preview({ waypoints });
+      const p = await alfd.preview(answer());
       path = p ? p.path : null;
-      info.textContent = p ? "path: " + p.cells + " cells, " + waypoints.length + " waypoints" : "";
+      info.textContent = p ? "path: " + p.cells + " cells, " + (trace.length ? "drawn freehand (" + trace.length + " cells traced)" : waypoints.length + " waypoints") : "";
       draw();
     }
     async function send() {
       submitB.disabled = true;
-      const ok = await alfd.submit({ waypoints });
+      const ok = await alfd.submit(answer());
       if (!ok) submitB.disabled = false;
     }
-    let drag = null;
-    canvas.addEventListener("pointerdown", (e) => { drag = { x: e.offsetX, y: e.offsetY, vx: view.x, vy: view.y, moved: false }; });
+    let drag = null, tracing = false;
+    const cellAt = (e) => {
+      const b = canvas.getBoundingClientRect();
+      return [Math.floor((e.clientY - b.top - view.y) / view.scale), Math.floor((e.clientX - b.left - view.x) / view.scale)];
+    };
+    const inside = ([row, col]) => row >= 0 && col >= 0 && row < world.rows && col < world.cols;
+    function traceAt(e) {
+      const cell = cellAt(e), last = trace[trace.length - 1];
+      if (inside(cell) && !(last && last[0] === cell[0] && last[1] === cell[1])) { trace.push(cell); draw(); }
+    }
+    canvas.addEventListener("pointerdown", (e) => {
+      if (drawing) {
+        tracing = true; trace.length = 0; waypoints.length = 0; path = null;
+        canvas.setPointerCapture(e.pointerId);
+        traceAt(e);
+        return;
+      }
+      drag = { x: e.offsetX, y: e.offsetY, vx: view.x, vy: view.y, moved: false };
+    });
     canvas.addEventListener("pointermove", (e) => {
+      if (tracing) { for (const c of (e.getCoalescedEvents ? e.getCoalescedEvents() : [e])) traceAt(c); return; }
       if (!drag) return;
       const dx = e.offsetX - drag.x, dy = e.offsetY - drag.y;
       if (Math.abs(dx) + Math.abs(dy) > 4) drag.moved = true;
       if (drag.moved) { view.x = drag.vx + dx; view.y = drag.vy + dy; draw(); }
     });
     canvas.addEventListener("pointerup", (e) => {
+      if (tracing) { traceAt(e); tracing = false; update(); return; }
       const d = drag; drag = null;
       if (!d || d.moved) return;
       const col = Math.floor((e.offsetX - view.x) / view.scale), row = Math.floor((e.offsetY - view.y) / view.scale);
       if (row < 0 || col < 0 || row >= world.rows || col >= world.cols) return;
+      trace.length = 0;
       waypoints.push([row, col]);
       update();
     });
@@ -114,6 +150,7 @@
     // for tests and scripts: where a cell's centre is on the screen
     nav.cellToClient = (r, c) => { const b = canvas.getBoundingClientRect(); const [x, y] = toCanvas(r, c); return [b.left + x, b.top + y]; };
     nav.waypoints = waypoints;
+    nav.trace = trace;
     nav.path = () => path;
     update();
   };

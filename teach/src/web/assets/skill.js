@@ -51,11 +51,11 @@
     ctx.stroke();
     if (n) { const [x, y] = P(k); ctx.fillStyle = "#c00"; ctx.beginPath(); ctx.arc(x, y, 5, 0, 7); ctx.fill(); }
   }
-  function motionView(q, tr, segment, motion_s) {
+  function motionView(q, tr, segment, motion_s, padded) {
     const { el } = alfd;
     const canvas = el("canvas", { id: "curves", width: W, height: H });
     const twoD = tr.names.length === 2 && tr.names[0] === "x" && tr.names[1] === "y";
-    const path = twoD ? el("canvas", { id: "stroke", width: 240, height: 240 }) : null;
+    const path = twoD && !padded ? el("canvas", { id: "stroke", width: 240, height: 240 }) : null;
     const n = tr.t.length;
     const slider = el("input", { id: "play", type: "range", min: 0, max: Math.max(0, n - 1), value: 0, step: 1 });
     const readout = el("span", { id: "readout", class: "muted" });
@@ -78,6 +78,85 @@
     draw();
     return path ? [box, el("div", {}, [el("div", { class: "muted", text: "end-effector path (x, y)" }), path])] : [box];
   }
+  // A pad to draw a correction on (2-D writing tasks): the executed segment
+  // as a guide, in task units (x right, y up, the same scale both ways).
+  function pad(tr) {
+    const { el } = alfd;
+    const S = 360, n = tr.t.length;
+    let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
+    for (let i = 0; i < n; i++) { const x = tr.data[2 * i], y = tr.data[2 * i + 1]; x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y); }
+    const span = Math.max(x1 - x0, y1 - y0);
+    // the server accepts the guide's box widened by 2 spans (1 unit if it is a point): the pad shows ± 1.25 spans
+    const half = 1.25 * (span > 0 ? span : 0.5), cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
+    const toPad = (x, y) => [S / 2 + (x - cx) / half * (S / 2), S / 2 - (y - cy) / half * (S / 2)];
+    const fromPad = (px, py) => [cx + (px - S / 2) / (S / 2) * half, cy - (py - S / 2) / (S / 2) * half];
+    const canvas = el("canvas", { id: "pad", width: S, height: S, "aria-label": "drawing pad: press, draw the stroke, release" });
+    const info = el("div", { id: "strokeinfo", class: "muted" });
+    const ctx = canvas.getContext("2d");
+    const stroke = [];
+    let resampled = null, down = null;
+    function line(pts, color, width, dash) {
+      if (pts.length < 2) return;
+      ctx.strokeStyle = color; ctx.lineWidth = width; ctx.setLineDash(dash || []); ctx.beginPath();
+      pts.forEach(([x, y], i) => { const [u, v] = toPad(x, y); i ? ctx.lineTo(u, v) : ctx.moveTo(u, v); });
+      ctx.stroke(); ctx.setLineDash([]);
+    }
+    function draw() {
+      ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, S, S);
+      ctx.fillStyle = "#555"; ctx.font = "11px sans-serif"; ctx.textAlign = "left";
+      ctx.fillText("x " + (cx - half).toPrecision(3) + " … " + (cx + half).toPrecision(3) + ", y " + (cy - half).toPrecision(3) + " … " + (cy + half).toPrecision(3), 6, S - 6);
+      const guide = [];
+      for (let i = 0; i < n; i++) guide.push([tr.data[2 * i], tr.data[2 * i + 1]]);
+      line(guide, "#9bb7d9", 6);
+      if (n) {
+        const [u, v] = toPad(guide[0][0], guide[0][1]);
+        ctx.fillStyle = "#1db32b"; ctx.beginPath(); ctx.arc(u, v, 6, 0, 7); ctx.fill();
+      }
+      line(stroke.map((p) => [p[1], p[2]]), "#c0392b", 2);
+      if (resampled) {
+        ctx.fillStyle = "#222";
+        for (let i = 0; i < resampled.samples; i++) { const [u, v] = toPad(resampled.data[2 * i], resampled.data[2 * i + 1]); ctx.fillRect(u - 1, v - 1, 2, 2); }
+      }
+    }
+    const at = (e, t0) => {
+      const b = canvas.getBoundingClientRect();
+      const px = Math.min(Math.max(e.clientX - b.left, 0), S), py = Math.min(Math.max(e.clientY - b.top, 0), S);
+      return [(e.timeStamp - t0) / 1000, ...fromPad(px, py)];
+    };
+    canvas.addEventListener("pointerdown", (e) => {
+      e.preventDefault();
+      canvas.setPointerCapture(e.pointerId);
+      stroke.length = 0; resampled = null; down = e.timeStamp;
+      stroke.push(at(e, down)); info.textContent = ""; draw();
+    });
+    canvas.addEventListener("pointermove", (e) => {
+      if (down === null) return;
+      for (const c of (e.getCoalescedEvents ? e.getCoalescedEvents() : [e])) stroke.push(at(c, down));
+      draw();
+    });
+    canvas.addEventListener("pointerup", async (e) => {
+      if (down === null) return;
+      stroke.push(at(e, down)); down = null; draw();
+      const p = await alfd.preview({ stroke });
+      resampled = p;
+      if (p) info.textContent = stroke.length + " pen samples over " + (stroke[stroke.length - 1][0] - stroke[0][0]).toFixed(2) + " s → " + p.samples + " samples at " + Number(alfd.state.world.rate_hz.toPrecision(6)) + " Hz, t = " + p.t[0].toFixed(2) + "–" + p.t[p.samples - 1].toFixed(2) + " s";
+      draw();
+    });
+    const sendB = el("button", { id: "send-stroke", class: "primary", text: "Submit stroke", onclick: async () => {
+      sendB.disabled = true;
+      if (!(await alfd.submit({ stroke }))) sendB.disabled = false;
+    } });
+    const clearB = el("button", { id: "clear-stroke", text: "Clear", onclick: () => { stroke.length = 0; resampled = null; info.textContent = ""; alfd.error(""); draw(); } });
+    draw();
+    // for tests and scripts: where task point (x, y) is on the screen
+    skill.padToClient = (x, y) => { const b = canvas.getBoundingClientRect(); const [u, v] = toPad(x, y); return [b.left + u, b.top + v]; };
+    skill.stroke = stroke;
+    skill.resampled = () => resampled;
+    return el("div", { class: "panel" }, [
+      el("div", { text: "Or draw it: press on the green dot (where the segment starts) and draw the part again at the speed you would write it; the light blue line is the executed segment, in the same x, y units. Submit sends your pen's samples; the server resamples them at " + Number(alfd.state.world.rate_hz.toPrecision(6)) + " Hz (black dots)." }),
+      canvas, info, el("div", { class: "row" }, [clearB, sendB]),
+    ]);
+  }
   function upload(q, what, tr, segment, motion_s) {
     const { el } = alfd;
     const area = el("textarea", { id: "csv", placeholder: "t," + alfd.state.world.names.join(",") + "\n0.00,…" });
@@ -98,8 +177,11 @@
       el("div", { class: "muted", text: "CSV in the recorded format: header t," + alfd.state.world.names.join(",") + ", one row per sample (time in s, strictly increasing)." }),
       file, area, el("div", { class: "row" }, [sendB]),
     ]);
-    const parts = tr ? motionView(q, tr, segment, motion_s) : [];
-    alfd.$("main").append(...parts, panel);
+    const names = alfd.state.world.names;
+    // a 2-D writing task: the pad (with the segment as its guide) replaces the small path view
+    const drawn = tr && names.length === 2 && names[0] === "x" && names[1] === "y" ? [pad(tr)] : [];
+    const parts = tr ? motionView(q, tr, segment, motion_s, drawn.length > 0) : [];
+    alfd.$("main").append(...parts, ...drawn, panel);
   }
   alfd.show = (q) => {
     const { el } = alfd;
@@ -117,7 +199,7 @@
       alfd.$("main").append(...motionView(q, l.executed, l.segment, l.motion_s), panel);
     } else if (query.Correction) {
       const c = query.Correction;
-      upload(q, "Show this part again: demonstrate segment " + c.segment.start_s.toFixed(2) + "–" + c.segment.end_s.toFixed(2) + " s, starting where the executed motion starts it. The clock of your file is moved to start at " + c.segment.start_s.toFixed(2) + " s.", c.executed, c.segment, c.motion_s);
+      upload(q, "Show this part again: demonstrate segment " + c.segment.start_s.toFixed(2) + "–" + c.segment.end_s.toFixed(2) + " s, starting where the executed motion starts it. The clock of your file (or drawn stroke) is moved to start at " + c.segment.start_s.toFixed(2) + " s.", c.executed, c.segment, c.motion_s);
     } else if (query.Demonstration) {
       upload(q, "Demonstrate the whole task for instance " + query.Demonstration.instance + ".", null);
     } else {
