@@ -8,7 +8,7 @@
 //! to be PNGs.
 
 use crate::util::root;
-use crate::web::{Taught, detour, http, replay_matches, start};
+use crate::web::{Taught, detour, http, pen_stroke, replay_matches, start};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -100,6 +100,25 @@ impl Browser {
         self.call("POST", "/actions", &actions);
     }
 
+    /// A real drag: the pointer goes down at the first viewport pixel,
+    /// moves through the others (`step_ms` each) and goes up at the last.
+    fn drag(&self, points: &[(f64, f64)], step_ms: u64) {
+        let at = |&(x, y): &(f64, f64)| (x.round() as i64, y.round() as i64);
+        let (x0, y0) = at(&points[0]);
+        let mut acts = vec![
+            json!({ "type": "pointerMove", "duration": 0, "x": x0, "y": y0, "origin": "viewport" }),
+            json!({ "type": "pointerDown", "button": 0 }),
+        ];
+        for p in &points[1..] {
+            let (x, y) = at(p);
+            acts.push(json!({ "type": "pointerMove", "duration": step_ms, "x": x, "y": y, "origin": "viewport" }));
+        }
+        acts.push(json!({ "type": "pointerUp", "button": 0 }));
+        let actions = json!({ "actions": [{ "type": "pointer", "id": "pen", "parameters": { "pointerType": "mouse" }, "actions": acts }] });
+        self.call("POST", "/actions", &actions);
+        self.call("DELETE", "/actions", &json!({}));
+    }
+
     fn upload(&self, css: &str, file: &Path) {
         let e = self.find(css);
         self.call("POST", &format!("/element/{e}/value"), &json!({ "text": file.to_str().unwrap() }));
@@ -174,7 +193,7 @@ fn page_load(b: &Browser, url: &str) {
 }
 
 #[test]
-fn a_person_in_chromium_draws_paths_by_clicking_and_the_run_replays() {
+fn a_person_in_chromium_draws_paths_by_clicking_and_freehand_and_the_run_replays() {
     let Some(b) = Browser::open() else { return };
     let d = tempfile::tempdir().unwrap();
     let cfg = root().join("configs/teach_navigation.toml").to_string_lossy().into_owned();
@@ -185,14 +204,43 @@ fn a_person_in_chromium_draws_paths_by_clicking_and_the_run_replays() {
         let q = b.run("return alfd.state.question");
         let w = b.run("return { rows: alfd.state.world.rows, cols: alfd.state.world.cols }");
         let cell = detour(&q, w["rows"].as_u64().unwrap(), w["cols"].as_u64().unwrap());
-        let at = b.run(&format!("return alfdNav.cellToClient({}, {})", cell[0], cell[1]));
-        b.click_at(at[0].as_f64().unwrap(), at[1].as_f64().unwrap());
-        b.wait(
-            &format!("const w = alfdNav.waypoints; return w.length === 1 && w[0][0] === {} && w[0][1] === {} && !!alfdNav.path()", cell[0], cell[1]),
-            "the clicked waypoint and the server's path",
-        );
-        if id == 0 {
-            b.screenshot(&shots(d.path()).join("teach_navigation.png"));
+        let client = |r: f64, c: f64| {
+            let at = b.run(&format!("return alfdNav.cellToClient({r}, {c})"));
+            (at[0].as_f64().unwrap(), at[1].as_f64().unwrap())
+        };
+        if id % 2 == 1 {
+            // freehand: draw mode on, drag from S over the detour cell to G
+            b.click("#drawmode");
+            let (s, g) = (&q["query"]["start"], &q["query"]["goal"]);
+            let cellf = |c: &Value, k: &str| c[k].as_f64().unwrap();
+            let (s, g) = ((cellf(s, "row"), cellf(s, "col")), (cellf(g, "row"), cellf(g, "col")));
+            let (m, steps) = ((cell[0] as f64, cell[1] as f64), 8);
+            let mut pts = Vec::new();
+            for (a, z) in [(s, m), (m, g)] {
+                for k in 0..steps {
+                    let u = k as f64 / steps as f64;
+                    pts.push(client(a.0 + (z.0 - a.0) * u, a.1 + (z.1 - a.1) * u));
+                }
+            }
+            pts.push(client(g.0, g.1));
+            b.drag(&pts, 10);
+            b.wait(
+                &format!("const p = alfdNav.path(); return alfdNav.trace.length > 3 && !!p && p.some(c => c[0] === {} && c[1] === {}) && alfdNav.waypoints.length === 0", cell[0], cell[1]),
+                "the traced path through the detour cell from the server",
+            );
+            if id == 1 {
+                b.screenshot(&shots(d.path()).join("teach_navigation_draw.png"));
+            }
+        } else {
+            let at = client(cell[0] as f64, cell[1] as f64);
+            b.click_at(at.0, at.1);
+            b.wait(
+                &format!("const w = alfdNav.waypoints; return w.length === 1 && w[0][0] === {} && w[0][1] === {} && !!alfdNav.path()", cell[0], cell[1]),
+                "the clicked waypoint and the server's path",
+            );
+            if id == 0 {
+                b.screenshot(&shots(d.path()).join("teach_navigation.png"));
+            }
         }
         b.click("#submit");
         id += 1;
@@ -203,17 +251,23 @@ fn a_person_in_chromium_draws_paths_by_clicking_and_the_run_replays() {
     assert_eq!(id, 6, "6 questions answered in the browser");
     let answers = std::fs::read_to_string(out.join("answers.jsonl")).unwrap();
     assert_eq!(answers.lines().count(), 6);
+    // every answer, clicked or freehand, is recorded as a grid path
+    for (i, l) in answers.lines().enumerate() {
+        let v: Value = serde_json::from_str(l).unwrap();
+        let path = v["answer"]["path"].as_array().unwrap_or_else(|| panic!("line {}: {l}", i + 1));
+        assert!(path.len() >= 2, "line {}: {l}", i + 1);
+    }
     replay_matches(&cfg, &out, &d.path().join("replayed"));
 }
 
 #[test]
-fn a_person_in_chromium_uploads_demonstrations_and_answers_yes_and_no() {
+fn a_person_in_chromium_uploads_demonstrations_answers_yes_and_no_and_draws_a_correction() {
     let Some(b) = Browser::open() else { return };
     let d = tempfile::tempdir().unwrap();
     let cfg = root().join("configs/teach_skill.toml").to_string_lossy().into_owned();
     let mut t = start(&cfg, &d.path().join("taught"), &[]);
     page_load(&b, &t.url);
-    let (mut id, mut demos, mut labels, mut corrections) = (0, 0, 0, 0);
+    let (mut id, mut demos, mut labels, mut corrections, mut drawn) = (0, 0, 0, 0, 0);
     while b.next(&mut t, id) {
         let q = b.run("return alfd.state.question.query");
         if q.get("Label").is_some() {
@@ -224,6 +278,38 @@ fn a_person_in_chromium_uploads_demonstrations_and_answers_yes_and_no() {
                 b.screenshot(&shots(d.path()).join("teach_skill.png"));
             }
             b.click(if labels == 1 { "#no" } else { "#yes" });
+        } else if q.get("Correction").is_some() && corrections == 0 {
+            // the first correction drawn with the pen on the pad, over the guide
+            corrections += 1;
+            drawn += 1;
+            let pen = pen_stroke(&q["Correction"]["executed"], 60.0);
+            b.run("document.getElementById('pad').scrollIntoView({ block: 'nearest' }); return true");
+            let pts: Vec<(f64, f64)> = pen
+                .iter()
+                .step_by(2)
+                .map(|p| {
+                    let at = b.run(&format!("return alfdSkill.padToClient({}, {})", p[1], p[2]));
+                    (at[0].as_f64().unwrap(), at[1].as_f64().unwrap())
+                })
+                .collect();
+            let t0 = Instant::now();
+            b.drag(&pts, 20);
+            b.wait("const r = alfdSkill.resampled(); return !!r && r.samples >= 2", "the server's resampled stroke");
+            let r = b.run("const r = alfdSkill.resampled(); return { n: r.samples, t0: r.t[0], t1: r.t[r.samples - 1], pen: alfdSkill.stroke.length, dur: alfdSkill.stroke[alfdSkill.stroke.length - 1][0] }");
+            println!(
+                "web-teacher stroke: {} pointer moves dragged in {:.0} ms; page recorded {} pen samples over {:.3} s, server resampled {} samples at the world's rate, t = {:.3}..{:.3} s",
+                pts.len(),
+                t0.elapsed().as_secs_f64() * 1000.0,
+                r["pen"],
+                r["dur"].as_f64().unwrap(),
+                r["n"],
+                r["t0"].as_f64().unwrap(),
+                r["t1"].as_f64().unwrap()
+            );
+            let start_s = q["Correction"]["segment"]["start_s"].as_f64().unwrap();
+            assert!((r["t0"].as_f64().unwrap() - start_s).abs() < 1e-9, "clock moved to the segment start: {r}");
+            b.screenshot(&shots(d.path()).join("teach_stroke.png"));
+            b.click("#send-stroke");
         } else {
             let file = if q.get("Demonstration").is_some() {
                 demos += 1;
@@ -256,6 +342,6 @@ fn a_person_in_chromium_uploads_demonstrations_and_answers_yes_and_no() {
     let (code, err) = t.finish();
     assert_eq!(code, 0, "{err}");
     assert_eq!(demos, 2);
-    assert!(labels >= 2 && corrections >= 1, "labels {labels}, corrections {corrections}");
+    assert!(labels >= 2 && corrections >= 1 && drawn == 1, "labels {labels}, corrections {corrections}");
     replay_matches(&cfg, &out, &d.path().join("replayed"));
 }

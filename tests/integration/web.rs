@@ -394,3 +394,132 @@ fn a_remote_bind_needs_allow_remote_warns_and_an_unanswered_question_times_out()
     assert!(err.contains("validation set"), "names the question's place: {err}");
     assert!(err.contains("WARNING: serving on 0.0.0.0"), "{err}");
 }
+
+/// A pen stroke `[[t, x, y], …]` redoing `executed` (a Correction's) at `pen_hz`.
+pub fn pen_stroke(executed: &serde_json::Value, pen_hz: f64) -> Vec<[f64; 3]> {
+    let data = executed["data"].as_array().unwrap();
+    data.chunks(2)
+        .enumerate()
+        .map(|(k, p)| [k as f64 / pen_hz, p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect()
+}
+
+#[test]
+fn a_stroke_drawn_for_a_correction_is_resampled_at_the_skill_rate_and_replays() {
+    let d = tempfile::tempdir().unwrap();
+    let config = cfg("teach_skill.toml");
+    let mut t = start(&config, &d.path().join("taught"), &[]);
+    t.next_question().unwrap();
+    let (code, world) = t.get("/api/world");
+    assert_eq!(code, 200, "{world}");
+    let rate = serde_json::from_str::<serde_json::Value>(&world).unwrap()["rate_hz"].as_f64().unwrap();
+    let (mut demos, mut labels, mut strokes) = (0, 0, Vec::new());
+    while let Some(q) = t.next_question() {
+        let query = &q["query"];
+        let answer = if query.get("Demonstration").is_some() {
+            demos += 1;
+            let csv =
+                std::fs::read_to_string(root().join(format!("configs/data/recorded_handwriting/demo{demos}.csv")));
+            serde_json::json!({ "csv": csv.unwrap() })
+        } else if query.get("Label").is_some() {
+            labels += 1;
+            serde_json::json!({ "label": labels % 2 == 0 })
+        } else {
+            let c = &query["Correction"];
+            let start_s = c["segment"]["start_s"].as_f64().unwrap();
+            // malformed strokes: 400 with the reason, and the question keeps waiting
+            let x = c["executed"]["data"][0].as_f64().unwrap();
+            for (stroke, needle) in [
+                (serde_json::json!([[0.0, x, 0.0]]), "1 sample(s)"),
+                (serde_json::json!([[0.0, x, 0.0], [0.5, 1e6, 0.0]]), "far outside the motion"),
+                (serde_json::json!([[0.0, x, 0.0], [0.5, "nan", 0.0]]), "sample 2"),
+                (serde_json::json!([[0.0, x, 0.0], [0.004, x, 0.0]]), "less than one sample"),
+            ] {
+                let body = serde_json::json!({ "id": q["id"], "answer": { "stroke": stroke } });
+                let (code, v) = t.post("/api/answer", &body);
+                assert_eq!(code, 400, "{v}");
+                assert!(v["error"].as_str().unwrap().contains(needle), "{needle}: {v}");
+            }
+            assert_eq!(t.next_question().unwrap()["id"], q["id"], "still waiting for the correction");
+            // the pen at 60 Hz, retracing the executed segment
+            let pen = pen_stroke(&c["executed"], 60.0);
+            let expect = ((pen[pen.len() - 1][0] * rate) + 1e-9).floor() as usize + 1;
+            let answer = serde_json::json!({ "stroke": pen });
+            let (code, p) = t.post("/api/preview", &serde_json::json!({ "id": q["id"], "answer": answer }));
+            assert_eq!(code, 200, "{p}");
+            assert_eq!(p["samples"].as_u64().unwrap() as usize, expect, "resampled at {rate} Hz");
+            let ts: Vec<f64> = p["t"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            assert_eq!(ts.len(), expect);
+            assert!((ts[0] - start_s).abs() < 1e-9, "the clock starts at the segment's start {start_s}: {}", ts[0]);
+            assert!(ts.windows(2).all(|w| (w[1] - w[0] - 1.0 / rate).abs() < 1e-9), "one sample each 1/{rate} s");
+            // the ends are the pen's ends
+            let data = p["data"].as_array().unwrap();
+            assert!((data[0].as_f64().unwrap() - pen[0][1]).abs() < 1e-12);
+            strokes.push(expect);
+            answer
+        };
+        let (code, v) = t.post("/api/answer", &serde_json::json!({ "id": q["id"], "answer": answer }));
+        assert_eq!(code, 200, "{v}");
+    }
+    let out = t.out.clone();
+    let (code, err) = t.finish();
+    assert_eq!(code, 0, "{err}");
+    assert!(!strokes.is_empty(), "at least one correction was drawn ({labels} labels)");
+    let answers = std::fs::read_to_string(out.join("answers.jsonl")).unwrap();
+    let drawn: Vec<usize> = answers
+        .lines()
+        .filter_map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            let c = v["answer"].get("Correction")?.clone();
+            Some(c["t"].as_array().unwrap().len())
+        })
+        .collect();
+    assert_eq!(
+        drawn,
+        strokes,
+        "the recorded corrections are the resampled strokes: {}",
+        &answers[..answers.len().min(300)]
+    );
+    replay_matches(&config, &out, &d.path().join("replayed"));
+}
+
+#[test]
+fn a_freehand_trace_becomes_a_valid_path_and_a_stray_one_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let mut t = start(&cfg("teach_navigation.toml"), &d.path().join("run"), &[]);
+    let q = t.next_question().unwrap();
+    let (s, g) = (&q["query"]["start"], &q["query"]["goal"]);
+    let at = |c: &serde_json::Value| (c["row"].as_i64().unwrap(), c["col"].as_i64().unwrap());
+    let ((sr, sc), (gr, gc)) = (at(s), at(g));
+    // a wobbly hand: one cell off S, every third cell, a step back, one cell off G
+    let mut trace = vec![[(sr + 1).min(47), sc]];
+    for k in 1..12 {
+        let (r, c) = (sr + (gr - sr) * k / 12, sc + (gc - sc) * k / 12);
+        trace.push([r, c]);
+        if k == 6 {
+            trace.push([sr + (gr - sr) * 5 / 12, sc + (gc - sc) * 5 / 12]);
+            trace.push([r, c]);
+        }
+    }
+    trace.push([gr, (gc + 1).min(47)]);
+    let body = serde_json::json!({ "id": q["id"], "answer": { "trace": trace } });
+    let (code, p) = t.post("/api/preview", &body);
+    assert_eq!(code, 200, "{p}");
+    let path: Vec<(i64, i64)> =
+        p["path"].as_array().unwrap().iter().map(|c| (c[0].as_i64().unwrap(), c[1].as_i64().unwrap())).collect();
+    assert_eq!((path[0], path[path.len() - 1]), ((sr, sc), (gr, gc)), "snapped to S and G");
+    assert!(path.windows(2).all(|w| (w[0].0 - w[1].0).abs().max((w[0].1 - w[1].1).abs()) == 1), "{path:?}");
+    let mut unique = path.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), path.len(), "the step back is cut: {path:?}");
+    let far = serde_json::json!([[(sr + 10) % 48, (sc + 10) % 48], [gr, gc]]);
+    let (code, v) = t.post("/api/answer", &serde_json::json!({ "id": q["id"], "answer": { "trace": far } }));
+    assert_eq!(code, 400, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("cells from S"), "{v}");
+    assert_eq!(t.next_question().unwrap()["id"], q["id"]);
+    let (code, v) = t.post("/api/answer", &body);
+    assert_eq!(code, 200, "{v}");
+    let answers_so_far = t.next_question().unwrap();
+    assert_eq!(answers_so_far["id"], 1, "the next question after the freehand path");
+}
