@@ -50,6 +50,7 @@ use crate::query::QueryStrategy;
 use crate::world::World;
 use std::any::Any;
 use std::path::Path;
+use std::sync::Arc;
 
 /// What a constructor gets besides its params: the registry (to build
 /// nested plugins, e.g. a strategy's density model) and its key path.
@@ -67,8 +68,51 @@ impl BuildContext<'_> {
     }
 }
 
-type BuildFn<T> = dyn Fn(&toml::Table, &BuildContext<'_>) -> Result<Box<T>, ConfigError> + Send + Sync;
-type ResolveFn = dyn Fn(&toml::Table, &str) -> Result<toml::Table, ConfigError> + Send + Sync;
+type MakeFn<T> = dyn Fn(&BuildContext<'_>) -> Result<Box<T>, ConfigError> + Send + Sync;
+type PrepareFn<T> = dyn Fn(&toml::Table, &str) -> Result<Prepared<T>, ConfigError> + Send + Sync;
+
+/// A plugin table resolved once: its kind found, its params parsed and
+/// validated, every default filled in. [`build`](Self::build) constructs a
+/// fresh plugin from the typed params it holds, without reading TOML again,
+/// so an experiment parses each table once however many arms, repetitions
+/// and subset fits build from it.
+pub struct Prepared<T: ?Sized> {
+    kind: &'static str,
+    key: String,
+    spec: PluginSpec,
+    make: Arc<MakeFn<T>>,
+}
+
+impl<T: ?Sized> Prepared<T> {
+    /// A new plugin from the resolved params.
+    pub fn build(&self, registry: &Registry) -> Result<Box<T>, ConfigError> {
+        (self.make)(&BuildContext { registry, key: &self.key })
+    }
+    /// The registry name of the kind.
+    pub fn kind(&self) -> &'static str {
+        self.kind
+    }
+    /// The config key the table was found at, e.g. `arms[2].strategy`.
+    pub fn key(&self) -> &str {
+        &self.key
+    }
+    /// The table with every default filled in (what manifests record).
+    pub fn spec(&self) -> &PluginSpec {
+        &self.spec
+    }
+}
+
+impl<T: ?Sized> Clone for Prepared<T> {
+    fn clone(&self) -> Self {
+        Self { kind: self.kind, key: self.key.clone(), spec: self.spec.clone(), make: Arc::clone(&self.make) }
+    }
+}
+
+impl<T: ?Sized> std::fmt::Debug for Prepared<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Prepared").field("kind", &self.kind).field("key", &self.key).finish_non_exhaustive()
+    }
+}
 
 /// One registered plugin kind.
 pub struct Entry<T: ?Sized> {
@@ -77,8 +121,7 @@ pub struct Entry<T: ?Sized> {
     docs: &'static [(&'static str, &'static str)],
     maxima: &'static [(&'static str, u64)],
     defaults: toml::Table,
-    resolve: Box<ResolveFn>,
-    build: Box<BuildFn<T>>,
+    prepare: Box<PrepareFn<T>>,
 }
 
 impl<T: ?Sized + 'static> Entry<T> {
@@ -93,37 +136,23 @@ impl<T: ?Sized + 'static> Entry<T> {
         make: impl Fn(P, &BuildContext<'_>) -> Result<Box<T>, ConfigError> + Send + Sync + 'static,
     ) -> Self {
         let defaults = toml::Table::try_from(P::default()).expect("params Default must serialise to a TOML table");
-        let parse = |table: &toml::Table, key: &str| -> Result<P, ConfigError> {
-            let mut t = table.clone();
-            t.remove("kind");
-            let p: P = t.clone().try_into().map_err(|e: toml::de::Error| {
-                // the params! serde impls start a bad value's message with its
-                // key; the key goes into the key path instead
-                let field = culprit::<P>(&t);
-                let message = e.message().trim();
-                let message = message.strip_prefix(&format!("{field}: ")).unwrap_or(message).to_string();
-                ConfigError::Schema { key: crate::error::join_key(key, &field), message }
-            })?;
-            p.check().map_err(|e| ConfigError::from_param(key, e))?;
-            Ok(p)
+        let make = Arc::new(make);
+        let prepare = move |table: &toml::Table, key: &str| -> Result<Prepared<T>, ConfigError> {
+            let p = parse::<P>(table, key)?;
+            let mut t = toml::Table::new();
+            t.insert("kind".into(), toml::Value::String(kind.into()));
+            let body = toml::Table::try_from(&p)
+                .map_err(|e| ConfigError::Schema { key: key.into(), message: e.to_string() })?;
+            t.extend(body);
+            let make = Arc::clone(&make);
+            Ok(Prepared {
+                kind,
+                key: key.into(),
+                spec: PluginSpec::from_table(t),
+                make: Arc::new(move |ctx| make(p.clone(), ctx)),
+            })
         };
-        Self {
-            kind,
-            summary,
-            docs: P::DOCS,
-            maxima: P::MAXIMA,
-            defaults,
-            resolve: Box::new(move |table, key| {
-                let p = parse(table, key)?;
-                let mut t = toml::Table::new();
-                t.insert("kind".into(), toml::Value::String(kind.into()));
-                let body = toml::Table::try_from(&p)
-                    .map_err(|e| ConfigError::Schema { key: key.into(), message: e.to_string() })?;
-                t.extend(body);
-                Ok(t)
-            }),
-            build: Box::new(move |table, ctx| make(parse(table, ctx.key)?, ctx)),
-        }
+        Self { kind, summary, docs: P::DOCS, maxima: P::MAXIMA, defaults, prepare: Box::new(prepare) }
     }
 
     /// The registry name.
@@ -146,6 +175,23 @@ impl<T: ?Sized + 'static> Entry<T> {
     pub fn maxima(&self) -> &'static [(&'static str, u64)] {
         self.maxima
     }
+}
+
+/// `table` (without its `kind`) as validated params `P`; errors name the
+/// key path of the offending field.
+fn parse<P: Params>(table: &toml::Table, key: &str) -> Result<P, ConfigError> {
+    let mut t = table.clone();
+    t.remove("kind");
+    let p: P = t.clone().try_into().map_err(|e: toml::de::Error| {
+        // the params! serde impls start a bad value's message with its key;
+        // the key goes into the key path instead
+        let field = culprit::<P>(&t);
+        let message = e.message().trim();
+        let message = message.strip_prefix(&format!("{field}: ")).unwrap_or(message).to_string();
+        ConfigError::Schema { key: crate::error::join_key(key, &field), message }
+    })?;
+    p.check().map_err(|e| ConfigError::from_param(key, e))?;
+    Ok(p)
 }
 
 /// The key of `table` that `P` does not accept: the first (in key order)
@@ -244,16 +290,22 @@ impl<T: ?Sized + 'static> PluginTable<T> {
         })
     }
 
-    /// Builds the plugin a table describes.
-    pub fn build(&self, spec: &PluginSpec, registry: &Registry, key: &str) -> Result<Box<T>, ConfigError> {
+    /// Resolves a table once: finds its kind, parses and validates its
+    /// params; the [`Prepared`] builds plugins without parsing again.
+    pub fn prepare(&self, spec: &PluginSpec, key: &str) -> Result<Prepared<T>, ConfigError> {
         let entry = self.lookup(spec, key)?;
-        (entry.build)(spec.table(), &BuildContext { registry, key })
+        (entry.prepare)(spec.table(), key)
+    }
+
+    /// Builds the plugin a table describes (parsing it): for one-off and
+    /// nested plugins; an experiment prepares its tables once instead.
+    pub fn build(&self, spec: &PluginSpec, registry: &Registry, key: &str) -> Result<Box<T>, ConfigError> {
+        self.prepare(spec, key)?.build(registry)
     }
 
     /// The table with every default filled in (validated), for manifests.
     pub fn resolve(&self, spec: &PluginSpec, key: &str) -> Result<PluginSpec, ConfigError> {
-        let entry = self.lookup(spec, key)?;
-        Ok(PluginSpec::from_table((entry.resolve)(spec.table(), key)?))
+        Ok(self.prepare(spec, key)?.spec)
     }
 }
 
@@ -627,6 +679,21 @@ mod tests {
         assert_eq!(*p, P { n: 3, f: 1.0 });
         let r = table().resolve(&spec("kind = 'a-thing'"), "x").unwrap();
         assert_eq!(r.table().get("n").and_then(|v| v.as_integer()), Some(8));
+    }
+
+    #[test]
+    fn prepared_builds_without_parsing_again() {
+        let reg = Registry::new();
+        let t = table();
+        let prepared = t.prepare(&spec("kind = 'a-thing'\nn = 5"), "arms[1].strategy").unwrap();
+        assert_eq!((prepared.kind(), prepared.key()), ("a-thing", "arms[1].strategy"));
+        assert_eq!(prepared.spec().table().get("f").and_then(|v| v.as_float()), Some(1.0), "defaults filled in");
+        let copy = prepared.clone();
+        for p in [&prepared, &copy] {
+            assert_eq!(*p.build(&reg).unwrap(), P { n: 5, f: 1.0 });
+        }
+        // a table is checked when prepared, not when built
+        assert!(t.prepare(&spec("kind = 'a-thing'\nn = 1"), "k").is_err());
     }
 
     #[test]

@@ -75,3 +75,69 @@ fn user_domain_refuses_other_domains_tools_and_is_unknown_to_the_plain_binary() 
     assert_eq!(code, 2);
     assert!(err.contains("hidden-wave"), "{err}");
 }
+
+/// Times the `counted` strategy's params were parsed and validated, and
+/// times a `counted` strategy was built.
+static PARSED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+static BUILT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+alfd::framework::params! {
+    #[derive(Debug, Clone, PartialEq)]
+    struct CountedParams {
+        /// unused
+        level: f64 = 0.0,
+    }
+}
+impl alfd::framework::params::Params for CountedParams {
+    fn validate(&self) -> Result<(), alfd::framework::error::ParamError> {
+        PARSED.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        Ok(())
+    }
+}
+
+/// Issue 14 part 3: a plugin table is parsed once per run, however many
+/// repetitions, arms and rounds build a strategy from it.
+#[test]
+fn plugin_tables_are_parsed_once_per_run_not_per_arm_or_repetition() {
+    use alfd::framework::prelude::*;
+    use std::sync::atomic::Ordering::SeqCst;
+    struct Counted;
+    impl QueryStrategy<example::Line> for Counted {
+        fn name(&self) -> &'static str {
+            "counted"
+        }
+        fn select(
+            &mut self,
+            _ctx: &QueryContext<'_, example::Line>,
+            budget: usize,
+            _rng: &mut StreamRng,
+        ) -> Result<Vec<example::Probe>, PluginError> {
+            Ok((0..budget).map(|i| example::Probe { x: (i as f64 + 0.5) / budget as f64 }).collect())
+        }
+    }
+    let mut registry = example::registry().unwrap();
+    let line = registry.domain_mut::<example::Line>().unwrap();
+    line.strategies
+        .add("counted", "fixed probes; counts its parses", |_: CountedParams, _| {
+            BUILT.fetch_add(1, SeqCst);
+            Ok(Box::new(Counted) as Box<dyn QueryStrategy<example::Line>>)
+        })
+        .unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("examples/line_domain.toml")).unwrap();
+    let cfg = write_config(d.path(), "counted.toml", &text.replace("kind = \"farthest-point\"", "kind = \"counted\""));
+    let mut counts = Vec::new();
+    for reps in [1, 5] {
+        let (parsed, built) = (PARSED.load(SeqCst), BUILT.load(SeqCst));
+        let out = d.path().join(format!("reps{reps}"));
+        assert_eq!(
+            run(&registry, Path::new(&cfg), &out, &["--set", &format!("repetitions={reps}")]),
+            ExitCode::SUCCESS
+        );
+        counts.push((PARSED.load(SeqCst) - parsed, BUILT.load(SeqCst) - built));
+    }
+    let [(parsed1, built1), (parsed5, built5)] = counts[..] else { unreachable!() };
+    assert_eq!(parsed1, parsed5, "parses grow with the repetitions: {counts:?}");
+    assert!(parsed1 <= 2, "the table is parsed {parsed1} times in one run (resolve, then at most the CLI's check)");
+    assert!(built5 > built1, "each repetition's arm builds its own strategy: {counts:?}");
+}

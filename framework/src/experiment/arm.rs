@@ -141,7 +141,7 @@ pub(crate) fn run_arm<D: Domain>(
     let arm = &run.cfg.arms[index];
     let name = &arm.name;
     let learner = run.parts.learner(Some(index))?;
-    let mut strategy = run.parts.strategy(&arm.strategy, &format!("arms[{index}].strategy"))?;
+    let mut strategy = run.parts.strategy(&format!("arms[{index}].strategy"))?;
     let stream_of = |what: &str, round: usize| stream(rep.seed, &format!("arm/{name}/{what}"), round as u64);
     let view: &D::View = &rep.world.scene.view;
     let limit = if arm.max_queries == 0 { usize::MAX } else { arm.max_queries };

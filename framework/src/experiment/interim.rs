@@ -5,7 +5,7 @@
 use super::arm::ArmResult;
 use super::design::{Tally, design_of};
 use super::store::{UnitStore, arm_key};
-use super::{InterimOptions, InterimOutcome, Parts, Plugins, fingerprint, resolve, run_meta, write_manifest};
+use super::{InterimOptions, InterimOutcome, Parts, Plugins, fingerprint, prepare, run_meta, write_manifest};
 use crate::config::ExperimentConfig;
 use crate::domain::Domain;
 use crate::error::{DataError, Error};
@@ -21,7 +21,7 @@ pub(crate) fn interim_domain<D: Domain>(
     target: &Path,
     options: &InterimOptions,
 ) -> Result<InterimOutcome, Error> {
-    let resolved = resolve::<D>(config, registry)?;
+    let (resolved, prepared) = prepare::<D>(config, registry)?;
     let cfg = &resolved.config;
     let fp = fingerprint(&resolved)?;
     if fp != fingerprint_text {
@@ -33,7 +33,7 @@ pub(crate) fn interim_domain<D: Domain>(
     }
     let design = design_of::<D>(&cfg.design);
     // the metrics and tables the evaluator reports (the world of repetition 0)
-    let parts = Plugins::<D> { cfg, registry, tools: D::tools(cfg, registry)? };
+    let parts = Plugins::<D> { registry, cfg, prepared };
     let world = parts.world(design.world_seed(cfg, 0), 0)?;
 
     let store: &dyn UnitStore = partial;

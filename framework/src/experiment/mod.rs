@@ -34,19 +34,23 @@ use crate::config::{CompareMetrics, DesignConfig, ExperimentConfig, PluginSpec, 
 use crate::domain::Domain;
 use crate::error::{ConfigError, DataError, Error, PluginError};
 use crate::evaluator::Evaluator;
+use crate::evaluator::EvaluatorFactory;
 use crate::learner::Learner;
 use crate::metrics::{Measurement, MetricInfo};
+use crate::oracle::OracleFactory;
 use crate::oracle::{Asked, Oracle, Part};
 use crate::output::{DirOptions, PartialRun, RunDir};
 use crate::query::QueryStrategy;
-use crate::registry::{AnyDomain, InterimRun, Registry};
+use crate::registry::{AnyDomain, InterimRun, Prepared, Registry};
 use crate::report::{self, RunMeta};
 use crate::rng::stream;
+use crate::world::World;
 use design::design_of;
 pub(crate) use interim::interim_domain;
 use observe::{AnswerLog, Maps, Observers, Progress, QueryLog, TrainingSets};
 use runner::{BuiltWorld, Parts, Runner};
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -127,40 +131,72 @@ pub(crate) fn resolve<D: Domain>(
     config: &ExperimentConfig,
     registry: &Registry,
 ) -> Result<ResolvedConfig, ConfigError> {
+    Ok(prepare::<D>(config, registry)?.0)
+}
+
+/// Every plugin table of a config, resolved once ([`Prepared`]): what the
+/// loop builds its plugins from, so that no table is parsed again per arm,
+/// repetition or subset fit. Strategies are found by their config key
+/// (`arms[0].strategy`, `seed_set.strategy`, `design.pool_strategy`, ...).
+pub(crate) struct PreparedPlugins<D: Domain> {
+    world: Prepared<dyn World<D>>,
+    oracle: Prepared<dyn OracleFactory<D>>,
+    evaluation: Prepared<dyn EvaluatorFactory<D>>,
+    learner: Prepared<dyn Learner<D>>,
+    arm_learners: Vec<Option<Prepared<dyn Learner<D>>>>,
+    strategies: BTreeMap<String, Prepared<dyn QueryStrategy<D>>>,
+    tools: D::Tools,
+}
+
+/// Resolves and checks every plugin table of `config` once: each is
+/// prepared (parsed, validated, defaults filled in) and built once to check
+/// that it can be. Returns the complete config and the prepared plugins.
+pub(crate) fn prepare<D: Domain>(
+    config: &ExperimentConfig,
+    registry: &Registry,
+) -> Result<(ResolvedConfig, PreparedPlugins<D>), ConfigError> {
     let p = D::plugins(registry);
     let mut c = config.clone();
-    c.world = p.worlds.resolve(&config.world, "world")?;
-    p.worlds.build(&c.world, registry, "world")?;
-    let oracle = p.oracles.resolve(&or_default(&config.oracle, p.defaults.oracle), "oracle")?;
-    p.oracles.build(&oracle, registry, "oracle")?;
-    c.oracle = Some(oracle);
-    let learner = p.learners.resolve(&or_default(&config.learner, p.defaults.learner), "learner")?;
-    p.learners.build(&learner, registry, "learner")?;
-    c.learner = Some(learner);
-    let eval = p.evaluators.resolve(&or_default(&config.evaluation, p.defaults.evaluator), "evaluation")?;
-    p.evaluators.build(&eval, registry, "evaluation")?;
-    c.evaluation = Some(eval);
+    let world = p.worlds.prepare(&config.world, "world")?;
+    world.build(registry)?;
+    c.world = world.spec().clone();
+    let oracle = p.oracles.prepare(&or_default(&config.oracle, p.defaults.oracle), "oracle")?;
+    oracle.build(registry)?;
+    c.oracle = Some(oracle.spec().clone());
+    let learner = p.learners.prepare(&or_default(&config.learner, p.defaults.learner), "learner")?;
+    learner.build(registry)?;
+    c.learner = Some(learner.spec().clone());
+    let evaluation = p.evaluators.prepare(&or_default(&config.evaluation, p.defaults.evaluator), "evaluation")?;
+    evaluation.build(registry)?;
+    c.evaluation = Some(evaluation.spec().clone());
     if let Some(key) = config.tools.keys().find(|k| p.tools().iter().all(|t| t.key != k.as_str())) {
         return Err(ConfigError::Schema { key: key.clone(), message: format!("the {} domain has no {key}", D::NAME) });
     }
     for t in p.tools() {
         let spec = t.table.resolve_spec(&or_default(&config.tools.get(t.key).cloned(), t.default_kind), t.key)?;
-        t.table.check_build(&spec, registry, t.key)?;
         c.tools.insert(t.key.into(), spec);
     }
-    D::tools(&c, registry)?;
-    let resolve_seed = |s: &SeedSetConfig, key: &str| -> Result<SeedSetConfig, ConfigError> {
+    // the domain builds its tools from the resolved tables: the check that they can be built
+    let tools = D::tools(&c, registry)?;
+    let mut strategies = BTreeMap::new();
+    type Strategies<D> = BTreeMap<String, Prepared<dyn QueryStrategy<D>>>;
+    let resolve_seed = |s: &SeedSetConfig, key: &str, strategies: &mut Strategies<D>| {
         let k = format!("{key}.strategy");
-        let strategy = p.strategies.resolve(&s.strategy, &k)?;
-        p.strategies.build(&strategy, registry, &k)?;
-        Ok(SeedSetConfig { size: s.size, strategy })
+        let strategy = p.strategies.prepare(&s.strategy, &k)?;
+        strategy.build(registry)?;
+        let resolved = SeedSetConfig { size: s.size, strategy: strategy.spec().clone() };
+        strategies.insert(k, strategy);
+        Ok::<_, ConfigError>(resolved)
     };
-    c.seed_set = resolve_seed(&config.seed_set, "seed_set")?;
+    c.seed_set = resolve_seed(&config.seed_set, "seed_set", &mut strategies)?;
     let mut shared_seed_size = c.seed_set.size;
     let mut shared_seed_key = "seed_set.size".to_string();
     if let DesignConfig::Augment(d) = &mut c.design {
-        d.pool_strategy = p.strategies.resolve(&d.pool_strategy, "design.pool_strategy")?;
-        p.strategies.build(&d.pool_strategy, registry, "design.pool_strategy")?;
+        let key = "design.pool_strategy";
+        let pool = p.strategies.prepare(&d.pool_strategy, key)?;
+        pool.build(registry)?;
+        d.pool_strategy = pool.spec().clone();
+        strategies.insert(key.into(), pool);
         if c.seed_set.size > 0 {
             return Err(ConfigError::Schema {
                 key: "seed_set".into(),
@@ -172,10 +208,14 @@ pub(crate) fn resolve<D: Domain>(
         shared_seed_size = d.base_size;
         shared_seed_key = "design.base_size".into();
     }
+    let mut arm_learners = Vec::with_capacity(c.arms.len());
     for (i, arm) in c.arms.iter_mut().enumerate() {
         let key = format!("arms[{i}]");
-        arm.strategy = p.strategies.resolve(&arm.strategy, &format!("{key}.strategy"))?;
-        let strategy = p.strategies.build(&arm.strategy, registry, &format!("{key}.strategy"))?;
+        let strategy_key = format!("{key}.strategy");
+        let prepared = p.strategies.prepare(&arm.strategy, &strategy_key)?;
+        let strategy = prepared.build(registry)?;
+        arm.strategy = prepared.spec().clone();
+        strategies.insert(strategy_key, prepared);
         let need = strategy.min_training_set();
         let (have, seed_key) = match (&arm.seed_set, &arm.seed_from) {
             // a saved or another arm's set: its size is known only when running
@@ -195,54 +235,56 @@ pub(crate) fn resolve<D: Domain>(
                 ),
             });
         }
-        if let Some(l) = &arm.learner {
-            let l = p.learners.resolve(l, &format!("{key}.learner"))?;
-            p.learners.build(&l, registry, &format!("{key}.learner"))?;
-            arm.learner = Some(l);
-        }
+        let own = match &arm.learner {
+            Some(l) => {
+                let l = p.learners.prepare(l, &format!("{key}.learner"))?;
+                l.build(registry)?;
+                Some(l)
+            }
+            None => None,
+        };
+        arm.learner = own.as_ref().map(|l| l.spec().clone());
+        arm_learners.push(own);
         if let Some(s) = &arm.seed_set {
-            arm.seed_set = Some(resolve_seed(s, &format!("{key}.seed_set"))?);
+            arm.seed_set = Some(resolve_seed(s, &format!("{key}.seed_set"), &mut strategies)?);
         }
     }
-    Ok(ResolvedConfig { domain: D::NAME.into(), config: c })
+    let resolved = ResolvedConfig { domain: D::NAME.into(), config: c };
+    Ok((resolved, PreparedPlugins { world, oracle, evaluation, learner, arm_learners, strategies, tools }))
 }
 
-/// The plugins of a resolved config, built from the registry.
+/// The plugins of a resolved config, built from its prepared tables.
 struct Plugins<'a, D: Domain> {
-    cfg: &'a ExperimentConfig,
     registry: &'a Registry,
-    tools: D::Tools,
+    cfg: &'a ExperimentConfig,
+    prepared: PreparedPlugins<D>,
 }
 
 impl<D: Domain> Parts<D> for Plugins<'_, D> {
     fn world(&self, world_seed: u64, rep: usize) -> Result<BuiltWorld<D>, Error> {
-        let (cfg, registry) = (self.cfg, self.registry);
-        let p = D::plugins(registry);
-        let world = p.worlds.build(&cfg.world, registry, "world")?;
-        let oracle_factory =
-            p.oracles.build(cfg.oracle.as_ref().unwrap_or(&PluginSpec::default()), registry, "oracle")?;
-        let eval_factory =
-            p.evaluators.build(cfg.evaluation.as_ref().unwrap_or(&PluginSpec::default()), registry, "evaluation")?;
-        let scene = world.generate(&self.tools, &mut stream(world_seed, "world", 0))?;
+        let (p, registry) = (&self.prepared, self.registry);
+        let world = p.world.build(registry)?;
+        let oracle_factory = p.oracle.build(registry)?;
+        let eval_factory = p.evaluation.build(registry)?;
+        let scene = world.generate(&p.tools, &mut stream(world_seed, "world", 0))?;
         let oracle: Arc<dyn Oracle<D>> = Arc::from(oracle_factory.make(&scene)?);
         let at = Asked { repetition: rep, part: Part::Validation, arm: None, round: 0, index: 0 };
-        let asking = Asking::new(oracle.as_ref(), at, cfg.output.answers || oracle.external());
+        let asking = Asking::new(oracle.as_ref(), at, self.cfg.output.answers || oracle.external());
         let evaluator: Arc<dyn Evaluator<D>> =
             Arc::from(eval_factory.make(&scene, &asking, &mut stream(world_seed, "evaluation", 0))?);
         let validation = asking.into_records();
         Ok(BuiltWorld { scene, oracle, evaluator, validation })
     }
     fn learner(&self, arm: Option<usize>) -> Result<Box<dyn Learner<D>>, Error> {
-        let (spec, key) = match arm {
-            Some(i) if self.cfg.arms[i].learner.is_some() => {
-                (self.cfg.arms[i].learner.clone().unwrap_or_default(), format!("arms[{i}].learner"))
-            }
-            _ => (self.cfg.learner.clone().unwrap_or_default(), "learner".to_string()),
-        };
-        Ok(D::plugins(self.registry).learners.build(&spec, self.registry, &key)?)
+        let p = &self.prepared;
+        let prepared = arm.and_then(|i| p.arm_learners.get(i)).and_then(Option::as_ref).unwrap_or(&p.learner);
+        Ok(prepared.build(self.registry)?)
     }
-    fn strategy(&self, spec: &PluginSpec, key: &str) -> Result<Box<dyn QueryStrategy<D>>, Error> {
-        Ok(D::plugins(self.registry).strategies.build(spec, self.registry, key)?)
+    fn strategy(&self, key: &str) -> Result<Box<dyn QueryStrategy<D>>, Error> {
+        let prepared = self.prepared.strategies.get(key).ok_or_else(|| {
+            PluginError::failed("experiment", format!("no strategy was prepared at {key} (a bug in the design)"))
+        })?;
+        Ok(prepared.build(self.registry)?)
     }
 }
 
@@ -251,14 +293,14 @@ pub(crate) fn run_domain<D: Domain>(
     registry: &Registry,
     options: &RunOptions,
 ) -> Result<RunOutcome, Error> {
-    let resolved = resolve::<D>(config, registry)?;
+    let (resolved, prepared) = prepare::<D>(config, registry)?;
     let cfg = &resolved.config;
     let fingerprint = fingerprint(&resolved)?;
     let dir = RunDir::create(
         &options.out,
         &DirOptions { force: options.force, resume: options.resume, fingerprint: &fingerprint },
     )?;
-    let parts = Plugins::<D> { cfg, registry, tools: D::tools(cfg, registry)? };
+    let parts = Plugins::<D> { registry, cfg, prepared };
     let design = design_of::<D>(&cfg.design);
     let progress = Progress::new(options.progress, design.steps(cfg) * cfg.repetitions as u64, cfg);
     let (log, answer_log) = (QueryLog::default(), AnswerLog::new(cfg));

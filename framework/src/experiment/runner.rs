@@ -10,7 +10,7 @@ use super::design::Design;
 use super::observe::{Moment, Observer};
 use super::store::{UnitStore, arm_key};
 use crate::answers::{self, AnswerRecord};
-use crate::config::{ExperimentConfig, PluginSpec, SeedSetConfig};
+use crate::config::{ExperimentConfig, SeedSetConfig};
 use crate::domain::Domain;
 use crate::error::{ConfigError, DataError, Error};
 use crate::evaluator::Evaluator;
@@ -51,8 +51,9 @@ pub(crate) trait Parts<D: Domain>: Sync {
     fn world(&self, seed: u64, rep: usize) -> Result<BuiltWorld<D>, Error>;
     /// The learner of arm `arm` (its own, or the experiment's), or the experiment's.
     fn learner(&self, arm: Option<usize>) -> Result<Box<dyn Learner<D>>, Error>;
-    /// The strategy of `spec`, found at config key `key`.
-    fn strategy(&self, spec: &PluginSpec, key: &str) -> Result<Box<dyn QueryStrategy<D>>, Error>;
+    /// A new strategy of the table at config key `key` (`arms[0].strategy`,
+    /// `seed_set.strategy`, `design.pool_strategy`, ...).
+    fn strategy(&self, key: &str) -> Result<Box<dyn QueryStrategy<D>>, Error>;
 }
 
 /// One run of the loop.
@@ -232,7 +233,7 @@ impl<D: Domain> Rep<'_, D> {
             return Ok((out, records));
         }
         let learner = self.run.parts.learner(None)?;
-        let mut strategy = self.run.parts.strategy(&s.strategy, key)?;
+        let mut strategy = self.run.parts.strategy(key)?;
         let view = &*self.world.scene.view;
         let model = learner.fit(view, &out.data, &mut stream(seed, &format!("{stream_name}/fit"), 0))?;
         let ctx = QueryContext { view, data: &out.data, model: &model, learner: learner.as_ref(), round: 0, pool: &[] };

@@ -198,7 +198,7 @@ impl Parts<Toy> for ToyParts {
     fn learner(&self, _arm: Option<usize>) -> Result<Box<dyn Learner<Toy>>, Error> {
         Ok(Box::new(Midpoint(Arc::clone(&self.fits))))
     }
-    fn strategy(&self, _spec: &PluginSpec, key: &str) -> Result<Box<dyn QueryStrategy<Toy>>, Error> {
+    fn strategy(&self, key: &str) -> Result<Box<dyn QueryStrategy<Toy>>, Error> {
         let s = self.strategies.get(key).ok_or_else(|| PluginError::failed("toy", format!("no strategy at {key}")))?;
         Ok(Box::new(s.clone()))
     }
