@@ -30,7 +30,7 @@ mod store;
 mod tests;
 
 use crate::answers::{self, Asking};
-use crate::config::{CompareMetrics, DesignConfig, ExperimentConfig, PluginSpec, SeedSetConfig};
+use crate::config::{ArmConfig, CompareMetrics, DesignConfig, ExperimentConfig, PluginSpec, SeedSetConfig};
 use crate::domain::Domain;
 use crate::error::{ConfigError, DataError, Error, PluginError};
 use crate::evaluator::Evaluator;
@@ -41,7 +41,7 @@ use crate::oracle::OracleFactory;
 use crate::oracle::{Asked, Oracle, Part};
 use crate::output::{DirOptions, PartialRun, RunDir};
 use crate::query::QueryStrategy;
-use crate::registry::{AnyDomain, InterimRun, Prepared, Registry};
+use crate::registry::{AnyDomain, InterimRun, PluginTable, Prepared, Registry};
 use crate::report::{self, RunMeta};
 use crate::rng::stream;
 use crate::world::World;
@@ -157,17 +157,14 @@ pub(crate) fn prepare<D: Domain>(
 ) -> Result<(ResolvedConfig, PreparedPlugins<D>), ConfigError> {
     let p = D::plugins(registry);
     let mut c = config.clone();
-    let world = p.worlds.prepare(&config.world, "world")?;
-    world.build(registry)?;
+    let world = checked(&p.worlds, &config.world, registry, "world")?;
     c.world = world.spec().clone();
-    let oracle = p.oracles.prepare(&or_default(&config.oracle, p.defaults.oracle), "oracle")?;
-    oracle.build(registry)?;
+    let oracle = checked(&p.oracles, &or_default(&config.oracle, p.defaults.oracle), registry, "oracle")?;
     c.oracle = Some(oracle.spec().clone());
-    let learner = p.learners.prepare(&or_default(&config.learner, p.defaults.learner), "learner")?;
-    learner.build(registry)?;
+    let learner = checked(&p.learners, &or_default(&config.learner, p.defaults.learner), registry, "learner")?;
     c.learner = Some(learner.spec().clone());
-    let evaluation = p.evaluators.prepare(&or_default(&config.evaluation, p.defaults.evaluator), "evaluation")?;
-    evaluation.build(registry)?;
+    let evaluation =
+        checked(&p.evaluators, &or_default(&config.evaluation, p.defaults.evaluator), registry, "evaluation")?;
     c.evaluation = Some(evaluation.spec().clone());
     if let Some(key) = config.tools.keys().find(|k| p.tools().iter().all(|t| t.key != k.as_str())) {
         return Err(ConfigError::Schema { key: key.clone(), message: format!("the {} domain has no {key}", D::NAME) });
@@ -182,8 +179,7 @@ pub(crate) fn prepare<D: Domain>(
     type Strategies<D> = BTreeMap<String, Prepared<dyn QueryStrategy<D>>>;
     let resolve_seed = |s: &SeedSetConfig, key: &str, strategies: &mut Strategies<D>| {
         let k = format!("{key}.strategy");
-        let strategy = p.strategies.prepare(&s.strategy, &k)?;
-        strategy.build(registry)?;
+        let strategy = checked(&p.strategies, &s.strategy, registry, &k)?;
         let resolved = SeedSetConfig { size: s.size, strategy: strategy.spec().clone() };
         strategies.insert(k, strategy);
         Ok::<_, ConfigError>(resolved)
@@ -193,8 +189,7 @@ pub(crate) fn prepare<D: Domain>(
     let mut shared_seed_key = "seed_set.size".to_string();
     if let DesignConfig::Augment(d) = &mut c.design {
         let key = "design.pool_strategy";
-        let pool = p.strategies.prepare(&d.pool_strategy, key)?;
-        pool.build(registry)?;
+        let pool = checked(&p.strategies, &d.pool_strategy, registry, key)?;
         d.pool_strategy = pool.spec().clone();
         strategies.insert(key.into(), pool);
         if c.seed_set.size > 0 {
@@ -216,33 +211,9 @@ pub(crate) fn prepare<D: Domain>(
         let strategy = prepared.build(registry)?;
         arm.strategy = prepared.spec().clone();
         strategies.insert(strategy_key, prepared);
-        let need = strategy.min_training_set();
-        let (have, seed_key) = match (&arm.seed_set, &arm.seed_from) {
-            // a saved or another arm's set: its size is known only when running
-            (_, Some(f)) if f.count == 0 => (need, String::new()),
-            (_, Some(f)) => (f.count, format!("{key}.seed_from.count")),
-            (Some(s), None) => (s.size, format!("{key}.seed_set.size")),
-            (None, None) => (shared_seed_size, shared_seed_key.clone()),
-        };
-        if have < need {
-            return Err(ConfigError::InvalidValue {
-                key: seed_key,
-                value: have.to_string(),
-                allowed: format!(
-                    "at least {need}: arm \"{}\" uses strategy {}, which needs a training set to start from",
-                    arm.name,
-                    strategy.name()
-                ),
-            });
-        }
-        let own = match &arm.learner {
-            Some(l) => {
-                let l = p.learners.prepare(l, &format!("{key}.learner"))?;
-                l.build(registry)?;
-                Some(l)
-            }
-            None => None,
-        };
+        check_seed_size(arm, &key, strategy.as_ref(), (shared_seed_size, &shared_seed_key))?;
+        let own = arm.learner.as_ref().map(|l| checked(&p.learners, l, registry, &format!("{key}.learner")));
+        let own = own.transpose()?;
         arm.learner = own.as_ref().map(|l| l.spec().clone());
         arm_learners.push(own);
         if let Some(s) = &arm.seed_set {
@@ -251,6 +222,48 @@ pub(crate) fn prepare<D: Domain>(
     }
     let resolved = ResolvedConfig { domain: D::NAME.into(), config: c };
     Ok((resolved, PreparedPlugins { world, oracle, evaluation, learner, arm_learners, strategies, tools }))
+}
+
+/// An arm's training set to start from is at least what its strategy needs
+/// (`shared`: the size of the set arms share, and its key).
+fn check_seed_size<D: Domain>(
+    arm: &ArmConfig,
+    key: &str,
+    strategy: &dyn QueryStrategy<D>,
+    shared: (usize, &str),
+) -> Result<(), ConfigError> {
+    let need = strategy.min_training_set();
+    let (have, seed_key) = match (&arm.seed_set, &arm.seed_from) {
+        // a saved or another arm's set: its size is known only when running
+        (_, Some(f)) if f.count == 0 => (need, String::new()),
+        (_, Some(f)) => (f.count, format!("{key}.seed_from.count")),
+        (Some(s), None) => (s.size, format!("{key}.seed_set.size")),
+        (None, None) => (shared.0, shared.1.to_string()),
+    };
+    if have < need {
+        return Err(ConfigError::InvalidValue {
+            key: seed_key,
+            value: have.to_string(),
+            allowed: format!(
+                "at least {need}: arm \"{}\" uses strategy {}, which needs a training set to start from",
+                arm.name,
+                strategy.name()
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// `spec` prepared, and built once: the check that it can be.
+fn checked<T: ?Sized + 'static>(
+    table: &PluginTable<T>,
+    spec: &PluginSpec,
+    registry: &Registry,
+    key: &str,
+) -> Result<Prepared<T>, ConfigError> {
+    let prepared = table.prepare(spec, key)?;
+    prepared.build(registry)?;
+    Ok(prepared)
 }
 
 /// The plugins of a resolved config, built from its prepared tables.

@@ -6,9 +6,7 @@ use super::design::design_of;
 use super::observe::{AnswerLog, Moment, Observer, Observers, QueryLog, Round};
 use super::runner::{BuiltWorld, Parts, Ran, Runner};
 use super::store::UnitStore;
-use crate::config::{
-    ArmConfig, AugmentDesign, DesignConfig, ExperimentConfig, PluginSpec, SeedFrom, SeedSetConfig, SubsetsDesign,
-};
+use crate::config::{ArmConfig, AugmentDesign, DesignConfig, ExperimentConfig, SeedFrom, SeedSetConfig, SubsetsDesign};
 use crate::domain::{Answer, Dataset, Domain, Effort};
 use crate::error::{ConfigError, Error, PluginError};
 use crate::evaluator::Evaluator;
