@@ -68,8 +68,11 @@ impl BuildContext<'_> {
     }
 }
 
-type MakeFn<T> = dyn Fn(&BuildContext<'_>) -> Result<Box<T>, ConfigError> + Send + Sync;
-type PrepareFn<T> = dyn Fn(&toml::Table, &str) -> Result<Prepared<T>, ConfigError> + Send + Sync;
+/// A constructor of one plugin kind with its params bound: what a
+/// [`Prepared`] calls for every plugin built from it.
+pub type MakeFn<T> = dyn Fn(&BuildContext<'_>) -> Result<Box<T>, ConfigError> + Send + Sync;
+type PrepareFn<T> = dyn Fn(&toml::Table, &BuildContext<'_>) -> Result<Prepared<T>, ConfigError> + Send + Sync;
+type ResolveFn = dyn Fn(&toml::Table, &str) -> Result<toml::Table, ConfigError> + Send + Sync;
 
 /// A plugin table resolved once: its kind found, its params parsed and
 /// validated, every default filled in. [`build`](Self::build) constructs a
@@ -121,6 +124,7 @@ pub struct Entry<T: ?Sized> {
     docs: &'static [(&'static str, &'static str)],
     maxima: &'static [(&'static str, u64)],
     defaults: toml::Table,
+    resolve: Box<ResolveFn>,
     prepare: Box<PrepareFn<T>>,
 }
 
@@ -135,24 +139,51 @@ impl<T: ?Sized + 'static> Entry<T> {
         summary: &'static str,
         make: impl Fn(P, &BuildContext<'_>) -> Result<Box<T>, ConfigError> + Send + Sync + 'static,
     ) -> Self {
-        let defaults = toml::Table::try_from(P::default()).expect("params Default must serialise to a TOML table");
         let make = Arc::new(make);
-        let prepare = move |table: &toml::Table, key: &str| -> Result<Prepared<T>, ConfigError> {
-            let p = parse::<P>(table, key)?;
+        Self::staged(kind, summary, move |p: P, _ctx| {
+            let make = Arc::clone(&make);
+            Ok(Box::new(move |ctx: &BuildContext<'_>| make(p.clone(), ctx)) as Box<MakeFn<T>>)
+        })
+    }
+
+    /// An entry built in two stages: `stage` runs once, when a config's
+    /// table is prepared, with the validated params (it prepares nested
+    /// plugin tables, e.g. a strategy's density model, and checks what can
+    /// be checked); the constructor it returns runs for every plugin built
+    /// from the table (each arm, repetition, subset fit).
+    ///
+    /// # Panics
+    /// As [`new`](Self::new).
+    pub fn staged<P: Params>(
+        kind: &'static str,
+        summary: &'static str,
+        stage: impl Fn(P, &BuildContext<'_>) -> Result<Box<MakeFn<T>>, ConfigError> + Send + Sync + 'static,
+    ) -> Self {
+        let defaults = toml::Table::try_from(P::default()).expect("params Default must serialise to a TOML table");
+        let complete = move |p: &P, key: &str| -> Result<toml::Table, ConfigError> {
             let mut t = toml::Table::new();
             t.insert("kind".into(), toml::Value::String(kind.into()));
-            let body = toml::Table::try_from(&p)
-                .map_err(|e| ConfigError::Schema { key: key.into(), message: e.to_string() })?;
+            let body =
+                toml::Table::try_from(p).map_err(|e| ConfigError::Schema { key: key.into(), message: e.to_string() })?;
             t.extend(body);
-            let make = Arc::clone(&make);
-            Ok(Prepared {
-                kind,
-                key: key.into(),
-                spec: PluginSpec::from_table(t),
-                make: Arc::new(move |ctx| make(p.clone(), ctx)),
-            })
+            Ok(t)
         };
-        Self { kind, summary, docs: P::DOCS, maxima: P::MAXIMA, defaults, prepare: Box::new(prepare) }
+        let resolve = move |table: &toml::Table, key: &str| complete(&parse::<P>(table, key)?, key);
+        let prepare = move |table: &toml::Table, ctx: &BuildContext<'_>| -> Result<Prepared<T>, ConfigError> {
+            let p = parse::<P>(table, ctx.key)?;
+            let spec = PluginSpec::from_table(complete(&p, ctx.key)?);
+            let make = stage(p, ctx)?;
+            Ok(Prepared { kind, key: ctx.key.into(), spec, make: Arc::from(make) })
+        };
+        Self {
+            kind,
+            summary,
+            docs: P::DOCS,
+            maxima: P::MAXIMA,
+            defaults,
+            resolve: Box::new(resolve),
+            prepare: Box::new(prepare),
+        }
     }
 
     /// The registry name.
@@ -254,6 +285,17 @@ impl<T: ?Sized + 'static> PluginTable<T> {
         self.register(Entry::new(kind, summary, make))
     }
 
+    /// Registers a two-stage plugin ([`Entry::staged`]): `stage` runs once
+    /// per config table and returns the constructor of each plugin.
+    pub fn add_staged<P: Params>(
+        &mut self,
+        kind: &'static str,
+        summary: &'static str,
+        stage: impl Fn(P, &BuildContext<'_>) -> Result<Box<MakeFn<T>>, ConfigError> + Send + Sync + 'static,
+    ) -> Result<(), RegistryError> {
+        self.register(Entry::staged(kind, summary, stage))
+    }
+
     /// The entry of `kind`.
     pub fn get(&self, kind: &str) -> Option<&Entry<T>> {
         self.entries.iter().find(|e| e.kind == kind)
@@ -291,21 +333,23 @@ impl<T: ?Sized + 'static> PluginTable<T> {
     }
 
     /// Resolves a table once: finds its kind, parses and validates its
-    /// params; the [`Prepared`] builds plugins without parsing again.
-    pub fn prepare(&self, spec: &PluginSpec, key: &str) -> Result<Prepared<T>, ConfigError> {
+    /// params, and runs its first stage (which prepares nested tables); the
+    /// [`Prepared`] builds plugins without parsing again.
+    pub fn prepare(&self, spec: &PluginSpec, registry: &Registry, key: &str) -> Result<Prepared<T>, ConfigError> {
         let entry = self.lookup(spec, key)?;
-        (entry.prepare)(spec.table(), key)
+        (entry.prepare)(spec.table(), &BuildContext { registry, key })
     }
 
-    /// Builds the plugin a table describes (parsing it): for one-off and
-    /// nested plugins; an experiment prepares its tables once instead.
+    /// Builds the plugin a table describes (parsing it): for one-off
+    /// plugins; an experiment prepares its tables once instead.
     pub fn build(&self, spec: &PluginSpec, registry: &Registry, key: &str) -> Result<Box<T>, ConfigError> {
-        self.prepare(spec, key)?.build(registry)
+        self.prepare(spec, registry, key)?.build(registry)
     }
 
     /// The table with every default filled in (validated), for manifests.
     pub fn resolve(&self, spec: &PluginSpec, key: &str) -> Result<PluginSpec, ConfigError> {
-        Ok(self.prepare(spec, key)?.spec)
+        let entry = self.lookup(spec, key)?;
+        Ok(PluginSpec::from_table((entry.resolve)(spec.table(), key)?))
     }
 }
 
@@ -685,7 +729,7 @@ mod tests {
     fn prepared_builds_without_parsing_again() {
         let reg = Registry::new();
         let t = table();
-        let prepared = t.prepare(&spec("kind = 'a-thing'\nn = 5"), "arms[1].strategy").unwrap();
+        let prepared = t.prepare(&spec("kind = 'a-thing'\nn = 5"), &reg, "arms[1].strategy").unwrap();
         assert_eq!((prepared.kind(), prepared.key()), ("a-thing", "arms[1].strategy"));
         assert_eq!(prepared.spec().table().get("f").and_then(|v| v.as_float()), Some(1.0), "defaults filled in");
         let copy = prepared.clone();
@@ -693,7 +737,7 @@ mod tests {
             assert_eq!(*p.build(&reg).unwrap(), P { n: 5, f: 1.0 });
         }
         // a table is checked when prepared, not when built
-        assert!(t.prepare(&spec("kind = 'a-thing'\nn = 1"), "k").is_err());
+        assert!(t.prepare(&spec("kind = 'a-thing'\nn = 1"), &reg, "k").is_err());
     }
 
     #[test]

@@ -207,7 +207,7 @@ pub(crate) fn prepare<D: Domain>(
     for (i, arm) in c.arms.iter_mut().enumerate() {
         let key = format!("arms[{i}]");
         let strategy_key = format!("{key}.strategy");
-        let prepared = p.strategies.prepare(&arm.strategy, &strategy_key)?;
+        let prepared = p.strategies.prepare(&arm.strategy, registry, &strategy_key)?;
         let strategy = prepared.build(registry)?;
         arm.strategy = prepared.spec().clone();
         strategies.insert(strategy_key, prepared);
@@ -261,7 +261,7 @@ fn checked<T: ?Sized + 'static>(
     registry: &Registry,
     key: &str,
 ) -> Result<Prepared<T>, ConfigError> {
-    let prepared = table.prepare(spec, key)?;
+    let prepared = table.prepare(spec, registry, key)?;
     prepared.build(registry)?;
     Ok(prepared)
 }

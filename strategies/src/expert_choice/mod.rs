@@ -258,15 +258,19 @@ impl QueryStrategy<Navigation> for ExpertChoice {
 
 /// Registers `expert-choice`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add(
+    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add_staged(
         "expert-choice",
         "a person's choice: routes between a few familiar landmarks, repeated with small variations",
         |p: ExpertChoiceParams, ctx| {
+            // the familiarity table is prepared once, with the strategy's
             let key = ctx.key_of("familiarity");
-            let density = ctx.registry.densities.build(&p.familiarity, ctx.registry, &key)?;
-            let s =
-                ExpertChoice::new(p, density).map_err(|e| ConfigError::from_param(ctx.key, e))?.with_density_key(key);
-            Ok(Box::new(s))
+            let density = ctx.registry.densities.prepare(&p.familiarity, ctx.registry, &key)?;
+            Ok(Box::new(move |ctx| {
+                let s = ExpertChoice::new(p.clone(), density.build(ctx.registry)?)
+                    .map_err(|e| ConfigError::from_param(ctx.key, e))?
+                    .with_density_key(density.key().to_string());
+                Ok(Box::new(s) as Box<dyn QueryStrategy<alfd_nav::Navigation>>)
+            }))
         },
     )
 }

@@ -259,16 +259,20 @@ impl PoolScore for Novelty {
 
 /// Registers `novelty`.
 pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add(
+    registry.domain_mut::<alfd_nav::Navigation>()?.strategies.add_staged(
         "novelty",
         "pairs whose paths cross terrain unlike the training data (PCA + K-means density)",
         |p: NoveltyParams, ctx| {
+            // the density table is prepared once, with the strategy's
             let key = ctx.key_of("density");
-            let density = ctx.registry.densities.build(&p.density, ctx.registry, &key)?;
-            let candidates = p.pool.clone();
-            let scorer =
-                Novelty::new(p, density).map_err(|e| ConfigError::from_param(ctx.key, e))?.with_density_key(key);
-            Ok(Box::new(Pool::new(candidates, scorer).map_err(|e| ConfigError::from_param(ctx.key, e))?))
+            let density = ctx.registry.densities.prepare(&p.density, ctx.registry, &key)?;
+            Ok(Box::new(move |ctx| {
+                let scorer = Novelty::new(p.clone(), density.build(ctx.registry)?)
+                    .map_err(|e| ConfigError::from_param(ctx.key, e))?
+                    .with_density_key(density.key().to_string());
+                let pool = Pool::new(p.pool.clone(), scorer).map_err(|e| ConfigError::from_param(ctx.key, e))?;
+                Ok(Box::new(pool) as Box<dyn QueryStrategy<alfd_nav::Navigation>>)
+            }))
         },
     )
 }
@@ -352,6 +356,48 @@ pub(crate) mod tests {
         let e = s.select(&ctx, 2, &mut stream(1, "s", 0)).unwrap_err().to_string();
         assert!(e.starts_with("arms[1].strategy.density: pca-kmeans: clusters = 4"), "{e}");
         assert!(e.contains("fitted on 256 random map cells (seed_cells"), "{e}");
+    }
+
+    /// Times the `counted` density's params were parsed and validated.
+    static DENSITY_PARSES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+    alfd_framework::params! {
+        #[derive(Debug, Clone, PartialEq)]
+        struct CountedParams {
+            /// unused
+            level: f64 = 0.0,
+        }
+    }
+    impl alfd_framework::params::Params for CountedParams {
+        fn validate(&self) -> Result<(), ParamError> {
+            DENSITY_PARSES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn issue_14_the_nested_density_table_is_parsed_once_per_prepared_strategy() {
+        use std::sync::atomic::Ordering::SeqCst;
+        let mut registry = Registry::new();
+        registry.add_domain(Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+        registry.add_domain(alfd_skill::Skill::domain_plugins(Default::default())).unwrap();
+        crate::register(&mut registry).unwrap();
+        registry
+            .densities
+            .add("counted", "counts its parses", |_: CountedParams, _| Ok(Box::new(NearestValue(vec![(0.0, 0.0)]))))
+            .unwrap();
+        let spec = alfd_framework::config::PluginSpec::from_table(
+            toml::from_str("kind = 'novelty'\ndensity = { kind = 'counted' }").unwrap(),
+        );
+        let strategies = &registry.domain::<Navigation>().unwrap().strategies;
+        let before = DENSITY_PARSES.load(SeqCst);
+        let prepared = strategies.prepare(&spec, &registry, "arms[0].strategy").unwrap();
+        for _ in 0..4 {
+            prepared.build(&registry).unwrap();
+        }
+        assert_eq!(DENSITY_PARSES.load(SeqCst) - before, 1, "one parse for one prepared table and four strategies");
+        strategies.build(&spec, &registry, "arms[0].strategy").unwrap();
+        assert_eq!(DENSITY_PARSES.load(SeqCst) - before, 2, "a one-off build parses again");
     }
 
     #[test]
