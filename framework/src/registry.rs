@@ -163,8 +163,8 @@ impl<T: ?Sized + 'static> Entry<T> {
         let complete = move |p: &P, key: &str| -> Result<toml::Table, ConfigError> {
             let mut t = toml::Table::new();
             t.insert("kind".into(), toml::Value::String(kind.into()));
-            let body =
-                toml::Table::try_from(p).map_err(|e| ConfigError::Schema { key: key.into(), message: e.to_string() })?;
+            let body = toml::Table::try_from(p)
+                .map_err(|e| ConfigError::Schema { key: key.into(), message: e.to_string() })?;
             t.extend(body);
             Ok(t)
         };
