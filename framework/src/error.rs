@@ -1,7 +1,7 @@
 //! Error types of the framework.
 //!
 //! Three families, matching the exit codes the binary maps them to
-//! (`DESIGN.md` §7): [`ConfigError`] (a bad config or command line, exit 2),
+//! (see `alfd::cli`): [`ConfigError`] (a bad config or command line, exit 2),
 //! [`DataError`] (bad input data: names the file, row and column, exit 1) and
 //! the runtime failures of plugins ([`PluginError`], exit 1). [`Error`] wraps
 //! them all for the experiment loop.

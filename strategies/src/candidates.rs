@@ -1,7 +1,7 @@
 //! Candidate waypoint pairs and path-aggregated scores, shared by the
 //! pool-based navigation strategies (`novelty`, `qbb`, `plan-divergence`).
 //!
-//! Silver, Bagnell & Stentz (§III-A) score a candidate start/goal pair by the
+//! Silver, Bagnell & Stentz (§III) score a candidate start/goal pair by the
 //! novelty (or uncertainty) the learner would meet on the way: the pair is
 //! planned under the current cost function and, optionally, under the
 //! initial constant-cost hypothesis, and the per-cell scores are aggregated

@@ -1,5 +1,5 @@
 //! A committee of bagged learners (query by bagging, Abe & Mamitsuka 1998;
-//! Silver, Bagnell & Stentz §III-B): the learner is trained on bootstrap
+//! Silver, Bagnell & Stentz §IV): the learner is trained on bootstrap
 //! resamples of the demonstrations, and the spread of the committee's costs
 //! measures where the model is uncertain.
 //!

@@ -26,9 +26,10 @@
 //! confirmed (the arm then stops) or the arm's `max_queries` / `rounds` run
 //! out.
 //!
-//! Deviations and choices: segments end at the *end* of a change-point
-//! window (so the stop the change point marks belongs to the subtask it
-//! ends); one correction per round (the learner refits after each, so later
+//! Deviations and choices: a segment ends at the slowest instant inside a
+//! change-point window (where M_LfD comes closest to a stop, so the stop the
+//! change point marks belongs to the subtask it ends; see
+//! [`crate::segment_loop::slowest_instant`]); one correction per round (the learner refits after each, so later
 //! labels are asked about the corrected motion, as on the robot); segments
 //! that were corrected are asked about again in the next pass instead of
 //! being assumed right. Deterministic: the random stream is only used if

@@ -2,7 +2,7 @@
 //! vector is ([`DensityModel`](alfd_framework::density::DensityModel)).
 //!
 //! * `pca-kmeans` ([`PcaKMeansDensity`]) — Silver, Bagnell & Stentz, "Active
-//!   Learning from Demonstration for Robust Autonomous Navigation", §III-A:
+//!   Learning from Demonstration for Robust Autonomous Navigation", §III:
 //!   PCA of the recorded feature vectors to a few dimensions (3), K-means
 //!   with many centres (30–50) there, novelty = squared Euclidean distance
 //!   to the nearest centre in the reduced space.

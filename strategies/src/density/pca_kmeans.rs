@@ -1,5 +1,5 @@
 //! `pca-kmeans`: PCA to a few dimensions, K-means there, novelty = squared
-//! distance to the nearest centre (Silver, Bagnell & Stentz, §III-A).
+//! distance to the nearest centre (Silver, Bagnell & Stentz, §III).
 
 use super::error::DensityError;
 use super::kmeans::{self, CHUNK, LloydReport, PAD, SoaPoints};

@@ -1,6 +1,6 @@
 //! `novelty`: ask about terrain unlike anything the learner has seen
 //! (Silver, Bagnell & Stentz, "Active Learning from Demonstration for Robust
-//! Autonomous Navigation", ICRA 2012, §III-A and Figs. 2 and 4).
+//! Autonomous Navigation", ICRA 2012, §III and Figs. 2 and 4).
 //!
 //! 1. A density model (default `pca-kmeans`: PCA 30 → 3, K-means with 40
 //!    centres, novelty = squared distance to the nearest centre) is fitted on

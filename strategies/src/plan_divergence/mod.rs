@@ -1,6 +1,6 @@
 //! `plan-divergence`: ask where the learner's plausible costmaps disagree
 //! about the *route*, not just about costs (Silver, Bagnell & Stentz, ICRA
-//! 2012, §III-C). From a committee of bagged learners, a lower and an upper
+//! 2012, §IV). From a committee of bagged learners, a lower and an upper
 //! bound costmap are formed (exp(mean ± k·std) of the log-costs, or the
 //! observed min/max); each candidate pair is planned under both bounds, and
 //! pairs whose two plans differ most are chosen.

@@ -1,4 +1,4 @@
-//! `qbb` — query by bagging (Silver, Bagnell & Stentz, ICRA 2012, §III-B
+//! `qbb` — query by bagging (Silver, Bagnell & Stentz, ICRA 2012, §IV
 //! and Fig. 5; after Abe & Mamitsuka 1998): train `bags` learners on
 //! bootstrap resamples of the demonstrations; the uncertainty of a cell is
 //! the variance of the committee's costs there (cost units, or log-cost with
