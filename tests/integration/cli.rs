@@ -141,14 +141,15 @@ fn compare_selects_the_tested_metrics_and_names_unknown_ones() {
     let summary = std::fs::read_to_string(run.join("summary.md")).unwrap();
     assert_eq!(sections(&summary), 1, "{summary}");
     assert!(summary.contains("## Paired comparisons of cost_ratio_mean"), "{summary}");
-    assert!(!summary.contains("not corrected"), "{summary}");
+    assert!(!summary.contains("not across the"), "{summary}");
 
     // `report --compare all` tests every metric; the manifest keeps the run's choice
     let (code, all, err) = outcome(&alfd(&["report", run.to_str().unwrap(), "--compare", "all"]));
     assert_eq!(code, 0, "{err}");
     assert_eq!(sections(&all), 4, "{all}");
     assert!(all.contains("## Paired comparisons of regret_mean"), "{all}");
-    assert!(all.contains("4 metrics are compared") && all.contains("not corrected"), "{all}");
+    assert!(all.contains("not across the 4 metrics compared"), "{all}");
+    assert!(all.contains("| t-test p | Holm p |"), "{all}");
     assert_eq!(std::fs::read_to_string(run.join("summary.md")).unwrap().trim_end(), all.trim_end());
     let (code, again, err) = outcome(&alfd(&["report", run.to_str().unwrap()]));
     assert_eq!(code, 0, "{err}");

@@ -3,8 +3,11 @@
 //! `metrics.csv` and the manifest.
 
 pub mod check;
+pub mod compare;
 pub mod render;
 pub mod table;
+
+pub use compare::comparisons;
 
 use crate::config::CompareMetrics;
 use crate::error::{ConfigError, DataError, Error};
@@ -235,8 +238,9 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
     if compared.len() > 1 && meta.arms.len() > 1 {
         let _ = writeln!(
             s,
-            "\nThe p-values above are per test, not corrected for multiple comparisons: {} metrics are compared at \
-             every size, and at the 5 % level about one test in twenty comes out significant by chance.",
+            "\nHolm's correction above runs within each metric's section (its sizes and pairs), not across the {} \
+             metrics compared: a difference seen on one metric of several needs its Holm p below 5 % divided by \
+             the number of metrics (Bonferroni) to hold for all of them together.",
             compared.len()
         );
     }
@@ -262,211 +266,6 @@ pub fn format_values(v: &[f64]) -> String {
         1 => format_mean_std(m, sd).split(" ± ").next().unwrap_or_default().to_string(),
         _ => format_mean_std(m, sd),
     }
-}
-
-/// Values of `metric` for `arm` at `examples` training examples, by
-/// repetition (the last round wins if an arm stayed at that size).
-fn by_rep(rows: &[Measurement], arm: &str, examples: usize, metric: &str) -> BTreeMap<usize, f64> {
-    rows.iter()
-        .filter(|r| r.arm == arm && r.examples == examples && r.metric == metric)
-        .map(|r| (r.repetition, r.value))
-        .collect()
-}
-
-/// Each repetition's last measurement of `metric` for `arm`: repetition →
-/// (examples, value) at its highest round.
-fn final_by_rep(rows: &[Measurement], arm: &str, metric: &str) -> BTreeMap<usize, (usize, f64)> {
-    let mut last: BTreeMap<usize, (usize, usize, f64)> = BTreeMap::new();
-    for r in rows.iter().filter(|r| r.arm == arm && r.metric == metric) {
-        let e = last.entry(r.repetition).or_insert((r.round, r.examples, r.value));
-        if r.round > e.0 {
-            *e = (r.round, r.examples, r.value);
-        }
-    }
-    last.into_iter().map(|(rep, (_, ex, v))| (rep, (ex, v))).collect()
-}
-
-/// The result of one paired comparison row.
-struct Outcome {
-    a_wins: bool,
-    /// Paired t-test p-value.
-    p: f64,
-    /// Pitman–Morgan p-value.
-    var_p: f64,
-    a_less_var: bool,
-}
-
-/// " Final models: a is better (p = 0.012)." and the like.
-fn final_sentence(a: &str, b: &str, o: &Outcome) -> String {
-    let verdict = if o.p < 0.05 {
-        format!("{} is better (p = {:.3})", if o.a_wins { a } else { b }, o.p)
-    } else if o.p.is_nan() {
-        "no test (too few pairs, or no differences)".to_string()
-    } else {
-        format!("no significant difference (p = {:.3})", o.p)
-    };
-    format!(" Final models (each repetition's last round): {verdict}.")
-}
-
-/// Joins numbers into "5, 10, 20".
-fn list(v: &[usize]) -> String {
-    if v.is_empty() { "none".into() } else { v.iter().map(usize::to_string).collect::<Vec<_>>().join(", ") }
-}
-
-/// Paired comparisons of every pair of arms on `metric`, at each
-/// training-set size (examples), over repetitions present for both arms: paired
-/// t-test and Wilcoxon signed-rank p-values, and the Pitman–Morgan test of
-/// equal paired variances; then one sentence per comparison.
-pub fn comparisons(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo) -> String {
-    let mut s = String::new();
-    if meta.arms.len() < 2 {
-        return s;
-    }
-    let mut sizes: Vec<usize> = rows.iter().filter(|r| r.metric == metric.name).map(|r| r.examples).collect();
-    sizes.sort_unstable();
-    sizes.dedup();
-    let _ = writeln!(s, "\n## Paired comparisons of {}\n", metric.name);
-    if sizes.is_empty() {
-        // the evaluator left it out everywhere (e.g. regret without a reference)
-        let _ = writeln!(s, "No measurements of {} in this run.", metric.name);
-        return s;
-    }
-    let _ = writeln!(
-        s,
-        "Pairs are {} (same world, validation set and subset draw). p-values: paired t-test / Wilcoxon \
-         signed-rank / Pitman–Morgan (equal variances); `*` p < 0.05, `**` p < 0.01. {} is better when {}.\n",
-        meta.replicate_noun().1,
-        metric.name,
-        if metric.higher_is_better { "higher" } else { "lower" }
-    );
-    let mut sentences = Vec::new();
-    for (i, a) in meta.arms.iter().enumerate() {
-        for b in &meta.arms[i + 1..] {
-            let _ = writeln!(s, "### {a} vs {b}\n");
-            let _ = writeln!(s, "| examples | {a} | {b} | pairs | t-test p | Wilcoxon p | variance p |");
-            let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-            let (mut a_better, mut b_better, mut same) = (Vec::new(), Vec::new(), Vec::new());
-            let (mut a_strong, mut b_strong) = (Vec::new(), Vec::new());
-            let (mut a_less_var, mut b_less_var) = (Vec::new(), Vec::new());
-            let row = |s: &mut String, label: &str, va: &BTreeMap<usize, f64>, vb: &BTreeMap<usize, f64>| {
-                let common: Vec<usize> = va.keys().filter(|k| vb.contains_key(k)).copied().collect();
-                if common.is_empty() {
-                    return None;
-                }
-                let xa: Vec<f64> = common.iter().map(|k| va[k]).collect();
-                let xb: Vec<f64> = common.iter().map(|k| vb[k]).collect();
-                let t = crate::stats::paired_t_test(&xa, &xb);
-                let w = crate::stats::wilcoxon_signed_rank(&xa, &xb);
-                let v = crate::stats::pitman_morgan(&xa, &xb);
-                let (ma, sa) = mean_std(&xa);
-                let (mb, sb) = mean_std(&xb);
-                let p = |t: &crate::stats::TestResult| {
-                    if t.p_value.is_nan() {
-                        "–".to_string()
-                    } else if t.p_value < 0.001 {
-                        format!("< 0.001{}", t.stars())
-                    } else {
-                        format!("{:.3}{}", t.p_value, t.stars())
-                    }
-                };
-                let _ = writeln!(
-                    s,
-                    "| {label} | {} | {} | {} | {} | {} | {} |",
-                    format_values(&xa),
-                    format_values(&xb),
-                    common.len(),
-                    p(&t),
-                    p(&w),
-                    p(&v)
-                );
-                let a_wins = if metric.higher_is_better { ma > mb } else { ma < mb };
-                Some(Outcome { a_wins, p: t.p_value, var_p: v.p_value, a_less_var: sa < sb })
-            };
-            for &examples in &sizes {
-                let va = by_rep(rows, a, examples, &metric.name);
-                let vb = by_rep(rows, b, examples, &metric.name);
-                let Some(o) = row(&mut s, &examples.to_string(), &va, &vb) else { continue };
-                if o.p < 0.05 {
-                    let (better, strong) =
-                        if o.a_wins { (&mut a_better, &mut a_strong) } else { (&mut b_better, &mut b_strong) };
-                    better.push(examples);
-                    if o.p < 0.01 {
-                        strong.push(examples);
-                    }
-                } else {
-                    same.push(examples);
-                }
-                if o.var_p < 0.05 {
-                    if o.a_less_var { a_less_var.push(examples) } else { b_less_var.push(examples) }
-                }
-            }
-            // The arms' last models, paired by repetition, when they end at
-            // different training-set sizes (a skill arm that stops once every
-            // segment is right; arms with different round budgets).
-            let (fa, fb) = (final_by_rep(rows, a, &metric.name), final_by_rep(rows, b, &metric.name));
-            // (Not in the subsets design: there the last models are whole
-            // training sets of different sizes, one fit each.)
-            let differ =
-                !meta.is_subsets() && fa.iter().any(|(rep, (ea, _))| fb.get(rep).is_some_and(|(eb, _)| eb != ea));
-            let final_outcome = if differ {
-                let va = fa.iter().map(|(&k, &(_, v))| (k, v)).collect();
-                let vb = fb.iter().map(|(&k, &(_, v))| (k, v)).collect();
-                row(&mut s, "final", &va, &vb)
-            } else {
-                None
-            };
-            let _ = writeln!(s);
-            let mut sentence = comparison_sentence(
-                &metric.name,
-                (a, &a_better, &a_strong, &a_less_var),
-                (b, &b_better, &b_strong, &b_less_var),
-                &same,
-            );
-            if let Some(o) = final_outcome {
-                sentence.push_str(&final_sentence(a, b, &o));
-            }
-            sentences.push(sentence);
-        }
-    }
-    let _ = writeln!(s, "### In words\n");
-    for line in sentences {
-        let _ = writeln!(s, "{line}");
-    }
-    s
-}
-
-/// One arm's side of a comparison: name, sizes where it is significantly
-/// better (p < 0.05), the subset of those at p < 0.01, and sizes where its
-/// variance is significantly lower.
-type Side<'a> = (&'a str, &'a [usize], &'a [usize], &'a [usize]);
-
-/// "a is better at 10, 20 examples (p < 0.01 at 20); no significant
-/// difference at 2, 5 (paired t-test). Lower variance at the 5 % level
-/// (Pitman–Morgan): a at 20."
-fn comparison_sentence(metric: &str, a: Side<'_>, b: Side<'_>, same: &[usize]) -> String {
-    let mut parts = Vec::new();
-    for (name, better, strong, _) in [a, b] {
-        if !better.is_empty() {
-            let strong = if strong.is_empty() { String::new() } else { format!(" (p < 0.01 at {})", list(strong)) };
-            parts.push(format!("{name} is better at {} examples{strong}", list(better)));
-        }
-    }
-    if parts.is_empty() {
-        parts.push(format!("no significant difference at any size ({} examples)", list(same)));
-    } else if !same.is_empty() {
-        parts.push(format!("no significant difference at {}", list(same)));
-    }
-    let var: Vec<String> = [a, b]
-        .iter()
-        .filter(|side| !side.3.is_empty())
-        .map(|(name, _, _, less)| format!("{name} at {}", list(less)))
-        .collect();
-    let var = if var.is_empty() {
-        "Variances do not differ at the 5 % level (Pitman–Morgan).".to_string()
-    } else {
-        format!("Lower variance at the 5 % level (Pitman–Morgan): {}.", var.join("; "))
-    };
-    format!("- **{} vs {}** on {metric} (paired t-test at the 5 % level): {}. {var}", a.0, b.0, parts.join("; "))
 }
 
 fn dedup_reps(rows: &[&&Measurement], f: impl Fn(&Measurement) -> f64) -> Vec<f64> {
@@ -667,13 +466,13 @@ mod tests {
         rows.extend(rows.clone().into_iter().map(|r| Measurement { metric: "regret".into(), ..r }));
         let s = summary_markdown(&m, &rows);
         assert_eq!(s.matches("## Paired comparisons of ").count(), 1, "default: the primary only");
-        assert!(!s.contains("not corrected"), "{s}");
+        assert!(!s.contains("not across the"), "{s}");
         m.set_compare(&CompareMetrics::parse("unmeasured,regret,cost_ratio_mean")).unwrap();
         let s = summary_markdown(&m, &rows);
         let at = |h: &str| s.find(h).unwrap_or_else(|| panic!("{h}: {s}"));
         assert!(at("of unmeasured\n") < at("of regret\n") && at("of regret\n") < at("of cost_ratio_mean\n"));
         assert!(s.contains("No measurements of unmeasured in this run."), "{s}");
-        assert!(s.contains("3 metrics are compared") && s.contains("not corrected"), "{s}");
+        assert!(s.contains("not across the 3 metrics compared"), "{s}");
         m.set_compare(&CompareMetrics::parse("none")).unwrap();
         assert!(!summary_markdown(&m, &rows).contains("## Paired comparisons"));
         let e = m.set_compare(&CompareMetrics::parse("regrets")).unwrap_err().to_string();
@@ -756,6 +555,11 @@ mod tests {
             "{s}"
         );
         assert!(s.contains("| 5 | 1.800 ± 0.071 | 2.800 ± 0.071 | 2 |"), "{s}");
+        assert!(s.contains("| pairs | t-test p | Holm p | Wilcoxon p |"), "{s}");
+        assert!(
+            s.contains("After Holm's correction over the 3 t-tests of this section: a is better at 0, 5, 10."),
+            "{s}"
+        );
     }
 
     #[test]
@@ -807,19 +611,6 @@ mod tests {
         // equal final sizes: no extra row
         let s = summary_markdown(&meta(), &rows());
         assert!(!s.contains("| final |"), "{s}");
-    }
-
-    #[test]
-    fn comparison_sentence_lists_only_what_happened() {
-        let s = comparison_sentence("m", ("a", &[10], &[], &[]), ("b", &[], &[], &[10]), &[2, 5]);
-        assert_eq!(
-            s,
-            "- **a vs b** on m (paired t-test at the 5 % level): a is better at 10 examples; no significant difference at 2, 5. \
-             Lower variance at the 5 % level (Pitman–Morgan): b at 10."
-        );
-        let s = comparison_sentence("m", ("a", &[], &[], &[]), ("b", &[], &[], &[]), &[2, 5]);
-        assert!(s.contains("no significant difference at any size (2, 5 examples)"), "{s}");
-        assert!(s.contains("Variances do not differ at the 5 % level"), "{s}");
     }
 
     #[test]
