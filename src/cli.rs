@@ -62,6 +62,95 @@ pub enum Command {
         /// No progress bars, no summary on stdout.
         #[arg(long, short)]
         quiet: bool,
+        /// Run as a sharded run with N worker processes of this program on
+        /// this machine (the output is the same); 0 only prepares the shared
+        /// folder, for workers started some other way (`alfd worker DIR`).
+        #[arg(long, value_name = "N")]
+        workers: Option<usize>,
+        /// Lease of the workers' claims in seconds (with --workers).
+        #[arg(long, value_name = "SECONDS", requires = "workers", value_parser = parse_lease)]
+        lease: Option<f64>,
+    },
+    /// One worker of a sharded run: computes units of DIR that no other
+    /// worker computes; the first worker to finish writes the final files.
+    Worker {
+        /// The run folder (prepared by `alfd run --workers` or `alfd slurm`).
+        dir: PathBuf,
+        /// Threads (default: the config's `threads`; the output does not depend on it).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Lease of this worker's claims in seconds (renewed four times per lease).
+        #[arg(long, value_name = "SECONDS", value_parser = parse_lease)]
+        lease: Option<f64>,
+        /// Nothing on stdout or stderr but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Write the final files of a sharded run whose units are all finished
+    /// (what the last worker does; Slurm's merge job). Computes nothing.
+    Merge {
+        /// The run folder.
+        dir: PathBuf,
+        /// No summary on stdout.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Show a sharded run's units per phase (done, claimed, free), its live workers and the time left.
+    Status {
+        /// The run folder.
+        dir: PathBuf,
+    },
+    /// Submit a sharded run to Slurm: a job array of workers and a merge job
+    /// that runs after it. Resources from the config's `[slurm]` table and
+    /// these flags (which win).
+    Slurm {
+        /// The experiment config (TOML).
+        config: PathBuf,
+        /// Run folder (default: `runs/<experiment name>`), on a file system every node sees.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Array tasks, one worker each (`slurm.workers`).
+        #[arg(long, value_name = "N")]
+        workers: Option<usize>,
+        /// CPUs per task (`slurm.cpus_per_task`).
+        #[arg(long, value_name = "N")]
+        cpus_per_task: Option<usize>,
+        /// Time limit per task (`slurm.time`), e.g. 02:00:00.
+        #[arg(long)]
+        time: Option<String>,
+        /// Time limit of the merge job (`slurm.merge_time`).
+        #[arg(long)]
+        merge_time: Option<String>,
+        /// Partition (`slurm.partition`).
+        #[arg(long)]
+        partition: Option<String>,
+        /// Memory per task (`slurm.mem`), e.g. 4G.
+        #[arg(long)]
+        mem: Option<String>,
+        /// A further #SBATCH option for both jobs, e.g. --sbatch=--account=lab (repeatable; adds to `slurm.extra`).
+        #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
+        sbatch: Vec<String>,
+        /// Lease of the workers' claims in seconds (`slurm.lease_seconds`).
+        #[arg(long, value_name = "SECONDS")]
+        lease: Option<u64>,
+        /// Override the master seed (as for `run`).
+        #[arg(long, allow_negative_numbers = true, value_parser = parse_seed)]
+        seed: Option<u64>,
+        /// Apply the config's `[scales.NAME]` overrides (as for `run`).
+        #[arg(long, value_name = "NAME")]
+        scale: Option<String>,
+        /// Override a config key (as for `run`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Replace an existing run folder, or discard an interrupted run of it.
+        #[arg(long)]
+        force: bool,
+        /// Continue an interrupted (or sharded) run of this folder: submit workers for its unfinished units.
+        #[arg(long)]
+        resume: bool,
+        /// Print the job scripts; submit nothing, write nothing.
+        #[arg(long)]
+        dry_run: bool,
     },
     /// Check a config and print it with every default filled in.
     Validate {
@@ -141,7 +230,7 @@ where
 
 /// Why a command stopped early.
 #[derive(Debug)]
-enum Failure {
+pub(crate) enum Failure {
     /// An error, with a note on what was kept (a failed run's partial folder).
     Error(Error, Option<String>),
     /// The reader of standard output went away (`| head -1`): not an error.
@@ -160,6 +249,14 @@ impl From<ConfigError> for Failure {
     }
 }
 
+/// `--lease`'s value: seconds, at least 0.1.
+fn parse_lease(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(s) if (0.1..=86_400.0).contains(&s) => Ok(s),
+        _ => Err(format!("must be a number of seconds from 0.1 to 86400, got {text}")),
+    }
+}
+
 /// `--seed`'s value: a clear message for anything but a `u64`.
 fn parse_seed(text: &str) -> Result<u64, String> {
     text.trim().parse().map_err(|_| format!("must be a whole number from 0 to {}, got {text}", u64::MAX))
@@ -173,7 +270,7 @@ fn write_stdout(text: &str) -> Result<(), std::io::Error> {
     out.flush()
 }
 
-fn print_out(text: &str) -> Result<(), Failure> {
+pub(crate) fn print_out(text: &str) -> Result<(), Failure> {
     write_stdout(text).map_err(|e| match e.kind() {
         std::io::ErrorKind::BrokenPipe => Failure::ClosedPipe,
         _ => Failure::Error(Error::io("standard output", e), None),
@@ -182,7 +279,7 @@ fn print_out(text: &str) -> Result<(), Failure> {
 
 /// A line on standard error, best effort (a closed or full standard error
 /// must not turn a finished command into a failure).
-fn message(text: &str) {
+pub(crate) fn message(text: &str) {
     let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
@@ -202,12 +299,15 @@ fn note_kept<T>(result: Result<T, Error>, out: &Path) -> Result<T, Failure> {
 
 fn execute(command: Command, registry: &Registry) -> Result<(), Failure> {
     match command {
-        Command::Run { config, out, seed, scale, mut set, force, resume, quiet } => {
+        Command::Run { config, out, seed, scale, mut set, force, resume, quiet, workers, lease } => {
             if let Some(s) = seed {
                 set.push(format!("seed={s}"));
             }
             if let Some(s) = scale {
                 set.insert(0, format!("scale=\"{s}\""));
+            }
+            if let Some(n) = workers {
+                return crate::shard_cli::run_local(registry, &config, out, &set, (force, resume, quiet), n, lease);
             }
             let progress = !quiet && std::io::stderr().is_terminal();
             let started = std::time::Instant::now();
@@ -269,6 +369,47 @@ fn execute(command: Command, registry: &Registry) -> Result<(), Failure> {
             print_out(&format!("{}\n", outcome.summary))?;
             message(&format!("wrote {} ({} finished units)", outcome.dir.display(), outcome.finished));
             Ok(())
+        }
+        Command::Worker { dir, threads, lease, quiet } => {
+            crate::shard_cli::worker(registry, dir, threads, lease, quiet)
+        }
+        Command::Merge { dir, quiet } => crate::shard_cli::merge(registry, dir, quiet),
+        Command::Status { dir } => print_out(&format!("{}\n", experiment::shard::status(&dir)?)),
+        Command::Slurm {
+            config,
+            out,
+            workers,
+            cpus_per_task,
+            time,
+            merge_time,
+            partition,
+            mem,
+            sbatch,
+            lease,
+            seed,
+            scale,
+            mut set,
+            force,
+            resume,
+            dry_run,
+        } => {
+            if let Some(s) = seed {
+                set.push(format!("seed={s}"));
+            }
+            if let Some(s) = scale {
+                set.insert(0, format!("scale=\"{s}\""));
+            }
+            let flags = crate::shard_cli::SlurmFlags {
+                workers,
+                cpus_per_task,
+                time,
+                merge_time,
+                partition,
+                mem,
+                sbatch,
+                lease,
+            };
+            crate::shard_cli::slurm(registry, &config, out, &set, flags, (force, resume, dry_run))
         }
         Command::Completions { shell } => {
             print!("{}", completions(shell));
@@ -371,11 +512,28 @@ fn bounds_markdown() -> String {
     s
 }
 
+/// The table of the `[slurm]` keys ([`alfd_framework::slurm::DOCS`]) with their defaults.
+fn slurm_markdown() -> String {
+    let mut s = String::from(
+        "\n### Cluster resources (`[slurm]`)\n\nRead by `alfd slurm` (see \"Running on a cluster\"); each key \
+         is also a flag of `alfd slurm` (`cpus_per_task` is `--cpus-per-task`, `extra` is `--sbatch`, \
+         `lease_seconds` is `--lease`), which wins over the table. Not part of what the output is a function \
+         of.\n\n| key | default | meaning |\n|---|---|---|\n",
+    );
+    let defaults = toml::Table::try_from(alfd_framework::slurm::SlurmConfig::default()).unwrap_or_default();
+    for (key, doc) in alfd_framework::slurm::DOCS {
+        let value = defaults.get(*key).map_or_else(|| "unset".to_string(), |v| format!("`{}`", value_text(v)));
+        s.push_str(&format!("| `{key}` | {value} | {} |\n", doc.replace('|', "\\|")));
+    }
+    s
+}
+
 /// The Markdown config reference (`alfd plugins --markdown`), kept in docs/guide.md.
 pub fn plugins_markdown(registry: &Registry) -> String {
     let mut s =
         String::from("<!-- generated by `alfd plugins --markdown`; a test checks it matches the registry -->\n");
     s.push_str(&bounds_markdown());
+    s.push_str(&slurm_markdown());
     for role in registry.roles() {
         let entries = role.table.entry_docs();
         if entries.is_empty() {

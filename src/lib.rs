@@ -21,6 +21,7 @@
 //! the guide.
 
 pub mod cli;
+mod shard_cli;
 
 use alfd_framework::error::RegistryError;
 use alfd_framework::registry::{DomainDefaults, Registry};

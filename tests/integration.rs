@@ -47,3 +47,6 @@ mod web;
 // Issue 16: the teaching pages in a real headless Chromium over WebDriver (skips without chromedriver).
 #[path = "integration/browser.rs"]
 mod browser;
+// Issue 17: sharded runs (local workers, killed and stopped workers, lapsed claims) and `alfd slurm`'s checks.
+#[path = "integration/shard.rs"]
+mod shard;

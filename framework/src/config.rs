@@ -375,6 +375,11 @@ pub struct ExperimentConfig {
     /// The scale applied (a key of `scales`; "" = none). `--scale NAME` on the
     /// command line sets it; explicit `--set` overrides still win.
     pub scale: String,
+    /// Resources of a sharded run on Slurm (`alfd slurm`; see
+    /// [`crate::slurm::SlurmConfig`]). Left out of the recorded config
+    /// while absent, and never part of what the output is a function of.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slurm: Option<crate::slurm::SlurmConfig>,
     /// The domain's shared-tool tables, by top-level key (navigation's
     /// `[planner]`): every other top-level table. Which keys a domain
     /// accepts is checked when the config is resolved against the registry
@@ -401,6 +406,7 @@ impl Default for ExperimentConfig {
             output: OutputConfig::default(),
             scales: BTreeMap::new(),
             scale: String::new(),
+            slurm: None,
             tools: BTreeMap::new(),
         }
     }
@@ -598,13 +604,16 @@ impl ExperimentConfig {
             }
             _ => {}
         }
+        if let Some(slurm) = &self.slurm {
+            slurm.validate("slurm.")?;
+        }
         crate::bounds::check_experiment(self)
     }
 }
 
 /// The top-level keys of [`ExperimentConfig`] besides the tool tables.
 const TOP_LEVEL_KEYS: &str = "name, description, seed, repetitions, threads, design, world, oracle, learner, \
-                              evaluation, seed_set, arms, output, scales, scale";
+                              evaluation, seed_set, arms, output, scales, scale, slurm";
 
 /// The tool tables: every other top-level key, which must hold a table (a
 /// misspelt top-level value is named here; a misspelt table when the

@@ -39,6 +39,7 @@ pub mod query;
 pub mod registry;
 pub mod report;
 pub mod rng;
+pub mod slurm;
 pub mod stats;
 pub mod suite;
 pub mod world;

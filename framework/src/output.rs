@@ -58,6 +58,30 @@ pub struct RunDir {
     force: bool,
     committed: bool,
     resumed: usize,
+    /// Written by several processes at once (a sharded run): every write is
+    /// atomic, and dropping it never removes anything.
+    shared: bool,
+}
+
+/// Inside a sharded run's checkpoint: its state (see `experiment::shard`).
+pub const SHARD: &str = "shard";
+
+/// Held (shared) by every write of a sharded run's folder; an abandoning
+/// worker takes it exclusively, so that it exits between writes, never in
+/// the middle of one.
+static WRITES: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
+/// Held while writing a file of a shared run folder's checkpoint (a claim),
+/// for the same reason as every other write of it.
+pub fn writing() -> std::sync::RwLockReadGuard<'static, ()> {
+    WRITES.read().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Blocks every further write of shared run folders in this process and
+/// waits for those in progress (a worker that abandons its work on SIGTERM
+/// exits while holding it).
+pub fn block_writes() -> std::sync::RwLockWriteGuard<'static, ()> {
+    WRITES.write().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 impl RunDir {
@@ -82,6 +106,15 @@ impl RunDir {
         }
         let checkpoint = staging.join(CHECKPOINT);
         let mut resumed = 0;
+        if checkpoint.join(SHARD).is_dir() && !options.force {
+            return Err(usage(format!(
+                "{} is a sharded run (several workers share it): continue it with `alfd worker {}` or \
+                 `alfd run CONFIG --out {1} --workers N --resume`, see its state with `alfd status {1}`, or pass \
+                 --force to discard it",
+                staging.display(),
+                target.display()
+            )));
+        }
         if staging.exists() {
             if let Some(pid) = live_writer(&checkpoint.join("lock")) {
                 return Err(usage(format!(
@@ -125,13 +158,60 @@ impl RunDir {
         std::fs::create_dir_all(&checkpoint).map_err(|e| Error::io(&checkpoint, e))?;
         write_atomic(&checkpoint.join("fingerprint"), options.fingerprint.as_bytes())?;
         write_atomic(&checkpoint.join("lock"), lock_contents().as_bytes())?;
-        Ok(Self { target: target.to_path_buf(), staging, force: options.force, committed: false, resumed })
+        Ok(Self {
+            target: target.to_path_buf(),
+            staging,
+            force: options.force,
+            committed: false,
+            resumed,
+            shared: false,
+        })
+    }
+
+    /// Turns a new run folder into a sharded run's shared folder: its lock
+    /// goes (workers claim units instead) and `state` (relative path →
+    /// bytes) is written below `.checkpoint/shard/`. The folder stays when the
+    /// value is dropped; [`RunDir::open_shared`] opens it in every worker.
+    pub fn share(mut self, state: &[(&str, &[u8])]) -> Result<PathBuf, Error> {
+        let shard = self.staging.join(CHECKPOINT).join(SHARD);
+        for dir in [shard.join("claims"), self.staging.join(CHECKPOINT).join("tmp")] {
+            std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        }
+        for (name, bytes) in state {
+            write_atomic(&shard.join(name), bytes)?;
+        }
+        let lock = self.staging.join(CHECKPOINT).join("lock");
+        std::fs::remove_file(&lock).map_err(|e| Error::io(&lock, e))?;
+        self.shared = true;
+        Ok(self.staging.clone())
+    }
+
+    /// The shared folder of the sharded run of `target`, as one of its
+    /// workers writes it (atomic writes; nothing removed on drop). `force`:
+    /// the commit may replace an old run folder at `target`.
+    pub fn open_shared(target: &Path, force: bool) -> Result<Self, Error> {
+        let staging = partial_folder(target);
+        if !staging.join(CHECKPOINT).join(SHARD).is_dir() {
+            return Err(Error::Config(ConfigError::Usage(format!(
+                "{} holds no sharded run of {} (start one with `alfd run CONFIG --out {1} --workers N` or \
+                 `alfd slurm CONFIG --out {1}`)",
+                staging.display(),
+                target.display()
+            ))));
+        }
+        let resumed = count_files(&staging.join(CHECKPOINT).join("units"));
+        Ok(Self { target: target.to_path_buf(), staging, force, committed: false, resumed, shared: true })
     }
 
     /// Where the folder is being written (the hidden partial folder) until
     /// [`RunDir::commit`] moves it into place.
     pub fn path(&self) -> &Path {
         &self.staging
+    }
+
+    /// The run folder this one becomes when committed.
+    pub fn target(&self) -> &Path {
+        &self.target
     }
 
     /// How many saved units an interrupted run left for this one.
@@ -142,10 +222,40 @@ impl RunDir {
     /// Writes `bytes` to `relative` inside the run folder (parents created).
     pub fn write(&self, relative: &str, bytes: &[u8]) -> Result<(), Error> {
         let path = self.staging.join(relative);
+        if self.shared {
+            return self.write_shared(&path, bytes);
+        }
         if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
         }
         std::fs::write(&path, bytes).map_err(|e| Error::io(self.target.join(relative), e))
+    }
+
+    /// A write to the shared folder: atomic, through a temporary file in
+    /// the checkpoint (removed with it), so that two workers writing the
+    /// same file and a worker killed mid-write leave only whole files; and
+    /// refused once the run is merged (the folder then no longer exists).
+    fn write_shared(&self, path: &Path, bytes: &[u8]) -> Result<(), Error> {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let _writing = WRITES.read().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let tmp_dir = self.staging.join(CHECKPOINT).join("tmp");
+        if !self.staging.join(CHECKPOINT).is_dir() {
+            return Err(Error::Config(ConfigError::Usage(format!(
+                "{}: the sharded run was merged (or discarded) by another process meanwhile",
+                self.staging.display()
+            ))));
+        }
+        for dir in [Some(tmp_dir.as_path()), path.parent()].into_iter().flatten() {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        }
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = tmp_dir.join(format!("{}-{}-{n}", host_name(), std::process::id()));
+        std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
+        std::fs::rename(&tmp, path).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            Error::io(path, e)
+        })
     }
 
     /// The saved unit `key` (a relative path such as `rep0/arm/novelty`), if
@@ -175,6 +285,7 @@ impl RunDir {
             *saved += 1;
         }
         match std::env::var(KILL_AFTER_UNITS).ok().and_then(|v| v.parse::<usize>().ok()) {
+            None if self.shared => self.write_shared(&path, bytes),
             None => write_atomic(&path, bytes),
             Some(limit) => {
                 // Test hook (tests/integration/resume.rs): die like a killed
@@ -357,6 +468,11 @@ impl PartialRun {
         std::fs::read(unit_file(&self.staging, key)).ok()
     }
 
+    /// How many units the run has finished.
+    pub fn units(&self) -> usize {
+        count_files(&self.staging.join(CHECKPOINT).join("units"))
+    }
+
     /// The process still writing the folder, if one is.
     pub fn writer(&self) -> Option<u32> {
         live_writer(&self.staging.join(CHECKPOINT).join("lock"))
@@ -365,7 +481,7 @@ impl PartialRun {
 
 impl Drop for RunDir {
     fn drop(&mut self) {
-        if self.committed {
+        if self.committed || self.shared {
             return;
         }
         if finished_work(&self.staging) > 0 {
@@ -378,6 +494,17 @@ impl Drop for RunDir {
             let _ = std::fs::remove_dir_all(&self.staging);
         }
     }
+}
+
+/// This machine's name (`/proc/sys/kernel/hostname`, else `$HOSTNAME`, else
+/// "localhost"): with the PID it names a process among several machines.
+pub fn host_name() -> String {
+    let name = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .map(|s| s.trim().to_string())
+        .unwrap_or_default();
+    if name.is_empty() { "localhost".into() } else { name }
 }
 
 /// This process's lock: its PID and, where `/proc` tells it, its start time,
@@ -394,7 +521,7 @@ fn lock_contents() -> String {
 
 /// Start time of process `pid` in clock ticks since boot (`/proc/PID/stat`
 /// field 22), if known.
-fn start_time(pid: u32) -> Option<u64> {
+pub fn start_time(pid: u32) -> Option<u64> {
     let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
     // after the parenthesised command name come fields 3 (state) onwards
     let rest = stat.rsplit_once(')')?.1;

@@ -553,6 +553,13 @@ pub trait AnyDomain: Any + Send + Sync {
     fn run(&self, config: &ExperimentConfig, registry: &Registry, options: &RunOptions) -> Result<RunOutcome, Error>;
     /// The interim report of an interrupted run (see [`crate::experiment::interim_report`]).
     fn interim(&self, run: InterimRun<'_>, registry: &Registry) -> Result<InterimOutcome, Error>;
+    /// One worker of a sharded run of a config (see [`crate::experiment::shard::work`]).
+    fn work(
+        &self,
+        config: &ExperimentConfig,
+        registry: &Registry,
+        options: &crate::experiment::shard::WorkerOptions,
+    ) -> Result<crate::experiment::shard::WorkOutcome, Error>;
     /// For downcasting to the typed [`DomainPlugins`].
     fn as_any(&self) -> &dyn Any;
     /// For downcasting to the typed [`DomainPlugins`], mutable.
@@ -587,6 +594,14 @@ impl<D: Domain> AnyDomain for DomainPlugins<D> {
             run.target,
             run.options,
         )
+    }
+    fn work(
+        &self,
+        config: &ExperimentConfig,
+        registry: &Registry,
+        options: &crate::experiment::shard::WorkerOptions,
+    ) -> Result<crate::experiment::shard::WorkOutcome, Error> {
+        crate::experiment::shard::work_domain::<D>(config, registry, options)
     }
     fn as_any(&self) -> &dyn Any {
         self

@@ -33,7 +33,7 @@ pub(crate) fn interim_domain<D: Domain>(
     }
     let design = design_of::<D>(&cfg.design);
     // the metrics and tables the evaluator reports (the world of repetition 0)
-    let parts = Plugins::<D> { registry, cfg, prepared };
+    let parts = Plugins::<D> { registry, cfg, prepared, sharded: false };
     let world = parts.world(design.world_seed(cfg, 0), 0)?;
 
     let store: &dyn UnitStore = partial;

@@ -25,6 +25,7 @@ mod interim;
 mod observe;
 mod runner;
 mod schedule;
+pub mod shard;
 mod store;
 #[cfg(test)]
 mod tests;
@@ -271,6 +272,8 @@ struct Plugins<'a, D: Domain> {
     registry: &'a Registry,
     cfg: &'a ExperimentConfig,
     prepared: PreparedPlugins<D>,
+    /// A sharded run: every worker would ask an external teacher again.
+    sharded: bool,
 }
 
 impl<D: Domain> Parts<D> for Plugins<'_, D> {
@@ -281,6 +284,13 @@ impl<D: Domain> Parts<D> for Plugins<'_, D> {
         let eval_factory = p.evaluation.build(registry)?;
         let scene = world.generate(&p.tools, &mut stream(world_seed, "world", 0))?;
         let oracle: Arc<dyn Oracle<D>> = Arc::from(oracle_factory.make(&scene)?);
+        if self.sharded && oracle.external() {
+            return Err(Error::Config(ConfigError::Usage(format!(
+                "the oracle ({}) answers from outside the process (a person, files): every worker of a \
+                 sharded run would ask it again; run this config in one process (`alfd run` without --workers)",
+                oracle.name()
+            ))));
+        }
         let at = Asked { repetition: rep, part: Part::Validation, arm: None, round: 0, index: 0 };
         let asking = Asking::new(oracle.as_ref(), at, self.cfg.output.answers || oracle.external());
         let evaluator: Arc<dyn Evaluator<D>> =
@@ -313,7 +323,7 @@ pub(crate) fn run_domain<D: Domain>(
         &options.out,
         &DirOptions { force: options.force, resume: options.resume, fingerprint: &fingerprint },
     )?;
-    let parts = Plugins::<D> { registry, cfg, prepared };
+    let parts = Plugins::<D> { registry, cfg, prepared, sharded: false };
     let design = design_of::<D>(&cfg.design);
     let progress = Progress::new(options.progress, design.steps(cfg) * cfg.repetitions as u64, cfg);
     let (log, answer_log) = (QueryLog::default(), AnswerLog::new(cfg));
@@ -322,7 +332,19 @@ pub(crate) fn run_domain<D: Domain>(
     let runner = Runner { cfg, design: design.as_ref(), parts: &parts, store: &dir, observer: &observer };
     let ran = runner.run()?;
     progress.finish();
+    finish::<D>(dir, cfg, registry, ran, (log, answer_log), || ())
+}
 
+/// Writes the final files of a run whose loop has finished (`ran`), calls
+/// `before_commit`, and moves its folder into place.
+fn finish<D: Domain>(
+    dir: RunDir,
+    cfg: &ExperimentConfig,
+    registry: &Registry,
+    ran: runner::Ran,
+    (log, answer_log): (QueryLog, AnswerLog),
+    before_commit: impl FnOnce(),
+) -> Result<RunOutcome, Error> {
     let mut meta = run_meta::<D>(cfg, cfg.description.clone(), ran.metrics, ran.tables)?;
     meta.counters = Some(report::check::counter_names(&meta, &ran.rows));
     write_manifest::<D>(&dir, cfg, registry, &meta)?;
@@ -333,6 +355,7 @@ pub(crate) fn run_domain<D: Domain>(
     }
     let summary = report::write_report(&dir, &meta, &ran.rows, cfg.output.plots)?;
     let resumed = dir.resumed();
+    before_commit();
     let out = dir.commit()?;
     Ok(RunOutcome { dir: out, summary, measurements: ran.rows, resumed })
 }
@@ -449,6 +472,7 @@ pub fn interim_report(target: &Path, options: &InterimOptions, registry: &Regist
 pub fn fingerprint(resolved: &ResolvedConfig) -> Result<String, Error> {
     let mut config = resolved.config.clone();
     config.threads = 0;
+    config.slurm = None;
     let json = serde_json::to_string_pretty(&config)
         .map_err(|e| Error::Render { name: "config fingerprint".into(), message: e.to_string() })?;
     Ok(format!("alfd {}\n{json}\n", env!("CARGO_PKG_VERSION")))

@@ -139,22 +139,40 @@ impl<D: Domain> Runner<'_, D> {
             if ready.is_empty() {
                 return Err(ConfigError::Usage("arms[].seed_from forms a cycle".into()).into());
             }
-            let results: Vec<Result<ArmResult<D>, Error>> = ready
-                .par_iter()
-                .map(|&i| {
-                    let mut computed = false;
-                    let result = self.store.get_or_compute(&arm_key(rep.index, &arms[i].name), || {
-                        computed = true;
-                        run_arm(rep, i, self.arm_start(rep, i, shared, &finished)?, pool, evaluate)
-                    })?;
-                    if !computed && evaluate {
-                        self.observer.observe(&Moment::Steps(arms[i].rounds as u64 + 1))?;
-                    }
-                    Ok(result)
-                })
-                .collect();
-            for (&i, r) in ready.iter().zip(results) {
-                finished[i] = Some(r?);
+            // `wait`: for a unit another process computes (a sharded run);
+            // else such a unit is left for the second pass
+            let unit = |i: usize, wait: bool| -> Result<Option<ArmResult<D>>, Error> {
+                let mut computed = false;
+                let key = arm_key(rep.index, &arms[i].name);
+                let compute = || {
+                    computed = true;
+                    run_arm(rep, i, self.arm_start(rep, i, shared, &finished)?, pool, evaluate)
+                };
+                let result = if wait {
+                    Some(self.store.get_or_compute(&key, compute)?)
+                } else {
+                    self.store.try_get_or_compute(&key, &mut Some(compute))?
+                };
+                if result.is_some() && !computed && evaluate {
+                    self.observer.observe(&Moment::Steps(arms[i].rounds as u64 + 1))?;
+                }
+                Ok(result)
+            };
+            let first: Vec<Result<Option<ArmResult<D>>, Error>> = ready.par_iter().map(|&i| unit(i, false)).collect();
+            let mut busy = Vec::new();
+            let mut done = Vec::new();
+            for (&i, r) in ready.iter().zip(first) {
+                match r? {
+                    Some(result) => done.push((i, result)),
+                    None => busy.push(i),
+                }
+            }
+            let later: Vec<Result<Option<ArmResult<D>>, Error>> = busy.par_iter().map(|&i| unit(i, true)).collect();
+            for (&i, r) in busy.iter().zip(later) {
+                done.extend(r?.map(|result| (i, result)));
+            }
+            for (i, result) in done {
+                finished[i] = Some(result);
             }
         }
         Ok(finished.into_iter().flatten().collect())

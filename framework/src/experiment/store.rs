@@ -3,6 +3,14 @@
 //! and never knows whether the unit came from an interrupted run's folder,
 //! from memory (tests) or was computed now; a unit that does not decode
 //! (never written by this version) is simply computed again.
+//!
+//! In a sharded run several processes share one store: a unit is
+//! [reserved](UnitStore::reserve) before it is computed, and a unit another
+//! process is computing is waited for ([`get_or_compute`]) or left for
+//! later ([`try_get_or_compute`]).
+//!
+//! [`get_or_compute`]: UnitStore::get_or_compute
+//! [`try_get_or_compute`]: UnitStore::try_get_or_compute
 
 use super::arm::{Answered, ArmResult, QueryRecord, SavedExample};
 use crate::answers::AnswerRecord;
@@ -19,6 +27,24 @@ pub(crate) trait UnitStore: Sync {
     fn load(&self, key: &str) -> Option<Vec<u8>>;
     /// Keeps the finished unit `key`.
     fn save(&self, key: &str, bytes: &[u8]) -> Result<(), Error>;
+    /// Reserves unit `key` for this process before it computes it.
+    /// Default: always ours (one process writes the store).
+    fn reserve(&self, _key: &str) -> Result<Reserved, Error> {
+        Ok(Reserved::Ours)
+    }
+    /// Ends the reservation of `key` (after saving it, or after a failure).
+    fn release(&self, _key: &str) {}
+    /// Waits a moment before looking at a busy unit again.
+    fn pause(&self) {}
+}
+
+/// Whether this process may compute a unit now.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Reserved {
+    /// Reserved for us.
+    Ours,
+    /// Another process is computing it.
+    Busy,
 }
 
 impl dyn UnitStore + '_ {
@@ -27,20 +53,54 @@ impl dyn UnitStore + '_ {
         serde_json::from_slice(&self.load(key)?).ok()
     }
 
-    /// The finished unit `key`, or `compute()` saved under `key`.
+    /// The finished unit `key`, or `compute()` saved under `key`; while
+    /// another process computes it, waits for it (or for its claim to lapse).
     pub(crate) fn get_or_compute<T: Serialize + DeserializeOwned>(
         &self,
         key: &str,
         compute: impl FnOnce() -> Result<T, Error>,
     ) -> Result<T, Error> {
-        if let Some(done) = self.get(key) {
-            return Ok(done);
+        let mut compute = Some(compute);
+        loop {
+            if let Some(done) = self.try_get_or_compute(key, &mut compute)? {
+                return Ok(done);
+            }
+            self.pause();
         }
-        let value = compute()?;
-        let json = serde_json::to_vec(&value)
-            .map_err(|e| Error::Render { name: format!("checkpoint unit {key}"), message: e.to_string() })?;
-        self.save(key, &json)?;
-        Ok(value)
+    }
+
+    /// The finished unit `key`, or `compute()` saved under `key`; `None`
+    /// (and `compute` not called) while another process computes it.
+    pub(crate) fn try_get_or_compute<T: Serialize + DeserializeOwned, F: FnOnce() -> Result<T, Error>>(
+        &self,
+        key: &str,
+        compute: &mut Option<F>,
+    ) -> Result<Option<T>, Error> {
+        if let Some(done) = self.get(key) {
+            return Ok(Some(done));
+        }
+        if self.reserve(key)? == Reserved::Busy {
+            return Ok(None);
+        }
+        // finished by another process between the look and the reservation
+        if let Some(done) = self.get(key) {
+            self.release(key);
+            return Ok(Some(done));
+        }
+        let result = match compute.take() {
+            Some(f) => f().and_then(|value| {
+                let json = serde_json::to_vec(&value)
+                    .map_err(|e| Error::Render { name: format!("checkpoint unit {key}"), message: e.to_string() })?;
+                self.save(key, &json)?;
+                Ok(value)
+            }),
+            None => Err(Error::Plugin(crate::error::PluginError::failed(
+                "experiment",
+                format!("unit {key} was computed twice in one process (a bug in the store)"),
+            ))),
+        };
+        self.release(key);
+        result.map(Some)
     }
 }
 

@@ -84,19 +84,35 @@ impl<D: Domain> Design<D> for Subsets {
             }
         }
         let done = Mutex::new(BTreeSet::new());
-        let rows = run_in_order(&execution_order(&jobs), |j| {
+        // `wait`: for a unit another process computes (a sharded run); else
+        // such a unit is left for the second pass, after every free one
+        let job = |j: usize, wait: bool| -> Result<Option<Vec<Measurement>>, Error> {
             let (a, k, n, r) = jobs[j];
             let training = &arms[a].training;
             let key = subset_key(rep.index, &rep.run.cfg.arms[a].name, n, r);
-            let out = rep.run.store.get_or_compute(&key, || Ok(Rows(self.fit(rep, a, training, (k, n, r))?)))?;
+            let compute = || -> Result<Rows, Error> { Ok(Rows(self.fit(rep, a, training, (k, n, r))?)) };
+            let store = rep.run.store;
+            let out = if wait {
+                store.get_or_compute(&key, compute)?
+            } else {
+                let Some(out) = store.try_get_or_compute(&key, &mut Some(compute))? else { return Ok(None) };
+                out
+            };
             let mut d = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             d.insert((a, k, r));
             if (0..self.draws(n, training.queries())).all(|rr| d.contains(&(a, k, rr))) {
                 rep.run.observer.observe(&Moment::Steps(1))?;
             }
-            Ok(out.0)
-        })?;
-        Ok(rows.into_iter().flatten().collect())
+            Ok(Some(out.0))
+        };
+        let order = execution_order(&jobs);
+        let mut rows = run_in_order(&order, |j| job(j, false))?;
+        let busy: Vec<usize> = order.into_iter().filter(|&j| rows[j].is_none()).collect();
+        let order: Vec<usize> = (0..busy.len()).collect();
+        for (x, later) in run_in_order(&order, |x| job(busy[x], true))?.into_iter().enumerate() {
+            rows[busy[x]] = later;
+        }
+        Ok(rows.into_iter().flatten().flatten().collect())
     }
     /// Every size whose draws are finished for every arm of the repetition
     /// (so that the paired tests compare the same draws).

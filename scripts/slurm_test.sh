@@ -1,0 +1,214 @@
+#!/usr/bin/env bash
+# Issue 17: a real single-node Slurm cluster on this machine, started and
+# stopped by this script. It writes a slurm.conf for the local host
+# (cgroup-free: proctrack/linuxproc, task/none, select/cons_tres), creates a
+# munge key, starts munged, slurmctld and slurmd in a temporary folder,
+# submits a small sharded config through `alfd slurm` with 2 array tasks,
+# waits for the array and the merge job, and checks that the merged run
+# folder is byte for byte the folder of a single-process run (`diff -r`,
+# nothing excluded). Then it does the same with 1 worker and prints the wall
+# times and each worker's own accounting (units, compute, waiting, claims,
+# merge), the measurement of docs/performance.md.
+#
+# It installs nothing: without Debian's slurm-wlm and munge (`.ci/run`
+# installs them) it says what is missing and exits 0. Usage:
+#   scripts/slurm_test.sh [CONFIG.toml [--set KEY=VALUE ...]]
+# (default: a small built-in config). ALFD=path/to/alfd picks the binary
+# (default: target/release/alfd, built if missing). SLURM_TEST_TIMEOUT
+# bounds each wait in seconds (default 600).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+repo=$(pwd)
+
+missing=()
+for tool in munged slurmctld slurmd sbatch squeue sinfo scontrol; do
+    command -v "$tool" >/dev/null 2>&1 || missing+=("$tool")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+    echo "slurm_test: skipped: not installed: ${missing[*]} (apt-get install slurm-wlm munge)"
+    exit 0
+fi
+
+ALFD=${ALFD:-$repo/target/release/alfd}
+if [ ! -x "$ALFD" ]; then
+    cargo build --release --locked
+fi
+ALFD=$(realpath "$ALFD")
+timeout_s=${SLURM_TEST_TIMEOUT:-600}
+
+work=$(mktemp -d /tmp/alfd-slurm-test.XXXXXX)
+pids=()
+cleanup() {
+    local status=$?
+    # stop only the daemons this script started, newest first
+    for ((i = ${#pids[@]} - 1; i >= 0; i--)); do
+        kill "${pids[$i]}" 2>/dev/null || true
+    done
+    for pid in "${pids[@]}"; do
+        wait "$pid" 2>/dev/null || true
+    done
+    if [ "$status" != 0 ]; then
+        echo "slurm_test: FAILED (status $status); daemon logs:"
+        tail -n 20 "$work"/*.log 2>/dev/null || true
+        for f in "$work"/runs/*.slurm/*.out; do
+            [ -f "$f" ] && { echo "== $f"; cat "$f"; }
+        done
+    fi
+    rm -rf "$work"
+    exit "$status"
+}
+trap cleanup EXIT INT TERM
+
+user=$(id -un)
+host=$(hostname -s)
+cpus=$(nproc)
+mkdir -p "$work"/{munge,state,spool,runs}
+chmod 711 "$work/munge"
+
+# munge: a fresh key, its own socket (no system munged is touched)
+mungekey --create --keyfile="$work/munge/munge.key" 2>/dev/null \
+    || dd if=/dev/urandom of="$work/munge/munge.key" bs=1024 count=1 status=none
+chmod 400 "$work/munge/munge.key"
+munged --foreground --force --key-file="$work/munge/munge.key" --socket="$work/munge/munge.socket" \
+    --pid-file="$work/munge/munged.pid" --seed-file="$work/munge/munge.seed" \
+    --log-file="$work/munged.log" 2>>"$work/munged.log" &
+pids+=($!)
+
+# ports above the defaults, so that a system Slurm is not disturbed
+cat > "$work/slurm.conf" <<EOF
+ClusterName=alfdtest
+SlurmctldHost=$host
+SlurmUser=$user
+SlurmdUser=$user
+SlurmctldPort=16817
+SlurmdPort=16818
+AuthType=auth/munge
+AuthInfo=socket=$work/munge/munge.socket
+CredType=cred/munge
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+SchedulerType=sched/backfill
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+JobCompType=jobcomp/none
+MpiDefault=none
+ReturnToService=2
+KillWait=10
+StateSaveLocation=$work/state
+SlurmdSpoolDir=$work/spool
+SlurmctldPidFile=$work/slurmctld.pid
+SlurmdPidFile=$work/slurmd.pid
+SlurmctldLogFile=$work/slurmctld.log
+SlurmdLogFile=$work/slurmd.log
+NodeName=$host CPUs=$cpus State=UNKNOWN
+PartitionName=debug Nodes=$host Default=YES MaxTime=INFINITE State=UP
+EOF
+export SLURM_CONF="$work/slurm.conf"
+
+# wait until munged answers
+for _ in $(seq 50); do [ -S "$work/munge/munge.socket" ] && break; sleep 0.1; done
+slurmctld -D -i -f "$SLURM_CONF" >>"$work/slurmctld.log" 2>&1 &
+pids+=($!)
+slurmd -D -f "$SLURM_CONF" -N "$host" >>"$work/slurmd.log" 2>&1 &
+pids+=($!)
+
+deadline=$((SECONDS + 60))
+until sinfo -h -o %T 2>/dev/null | grep -qx idle; do
+    if [ $SECONDS -ge $deadline ]; then
+        echo "slurm_test: the node did not become idle within 60 s: $(sinfo -h -o '%T %E' 2>&1)"
+        exit 1
+    fi
+    sleep 1
+done
+echo "slurm_test: single-node Slurm up on $host ($cpus CPUs)"
+
+config="$work/sharded.toml"
+set_args=()
+if [ $# -gt 0 ]; then
+    config=$(realpath "$1")
+    shift
+    set_args=("$@")
+else
+    cat > "$config" <<'EOF'
+name = "slurm_test"
+seed = 17
+repetitions = 2
+threads = 1
+[design]
+kind = "subsets"
+sizes = [2, 3, 4]
+subsets = 2
+[world]
+kind = "synthetic-terrain"
+size = 64
+[evaluation]
+kind = "navigation-metrics"
+validation_pairs = 8
+[learner]
+kind = "learch"
+iterations = 5
+[seed_set]
+size = 0
+[[arms]]
+name = "expert"
+rounds = 2
+batch = 2
+[arms.strategy]
+kind = "expert-choice"
+[[arms]]
+name = "novelty"
+rounds = 2
+batch = 2
+[arms.strategy]
+kind = "novelty"
+candidates = 40
+[[arms]]
+name = "qbb"
+rounds = 1
+batch = 2
+seed_from = { arm = "novelty", count = 2 }
+[arms.strategy]
+kind = "qbb"
+bags = 3
+candidates = 40
+EOF
+fi
+
+cd "$work"
+t0=$SECONDS
+"$ALFD" run "$config" "${set_args[@]}" --out runs/single -q
+echo "slurm_test: single process: $((SECONDS - t0)) s"
+
+# submits through `alfd slurm` with N workers and waits for both jobs; prints the wall time
+sharded() {
+    local n=$1 out=runs/workers$1 start ids array merge
+    start=$(date +%s.%N)
+    ids=$("$ALFD" slurm "$config" "${set_args[@]}" --out "$out" --workers "$n" --time 00:30:00 --merge-time 00:10:00)
+    array=$(echo "$ids" | sed -n 1p)
+    merge=$(echo "$ids" | sed -n 2p)
+    local deadline=$((SECONDS + timeout_s))
+    while [ -n "$(squeue -h -j "$array,$merge" 2>/dev/null)" ]; do
+        if [ $SECONDS -ge $deadline ]; then
+            echo "slurm_test: jobs $array/$merge still queued or running after $timeout_s s"
+            squeue
+            exit 1
+        fi
+        sleep 0.5
+    done
+    local end
+    end=$(date +%s.%N)
+    if [ ! -f "$out/manifest.json" ]; then
+        echo "slurm_test: $n workers: no merged run folder"
+        exit 1
+    fi
+    diff -r runs/single "$out"
+    echo "slurm_test: $n worker(s) through Slurm: merged folder identical to the single-process run;" \
+        "wall time $(awk "BEGIN { printf \"%.1f\", $end - $start }") s (submission to the end of the merge job)"
+    grep -h "alfd worker" "$out.slurm"/*.out | sed 's/^/  /'
+}
+
+sharded 2
+sharded 1
+echo "slurm_test: ok"

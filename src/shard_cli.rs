@@ -1,0 +1,280 @@
+//! The sharded-run commands: `alfd run --workers N` (workers on this
+//! machine), `alfd worker`, `alfd merge` and `alfd slurm` (see
+//! `alfd_framework::experiment::shard`).
+
+use crate::cli::{Failure, message, print_out};
+use alfd_framework::config::ExperimentConfig;
+use alfd_framework::error::{ConfigError, Error, PluginError};
+use alfd_framework::experiment::RunOptions;
+use alfd_framework::experiment::shard::{self, WorkEnd, WorkOutcome, WorkerOptions};
+use alfd_framework::output::write_atomic;
+use alfd_framework::registry::Registry;
+use alfd_framework::slurm::{self, JobPlan, SlurmConfig};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+fn usage(message: String) -> Failure {
+    Failure::from(ConfigError::Usage(message))
+}
+
+fn lease_of(seconds: Option<f64>) -> Duration {
+    seconds.map_or(shard::DEFAULT_LEASE, Duration::from_secs_f64)
+}
+
+/// Loads a single experiment's config (a suite is refused: its members run one by one).
+fn load(config: &Path, set: &[String]) -> Result<ExperimentConfig, Failure> {
+    if alfd_framework::suite::Suite::load(config, set)?.is_some() {
+        return Err(usage(format!(
+            "{} is a suite; sharded runs take one experiment: shard each member's config",
+            config.display()
+        )));
+    }
+    Ok(ExperimentConfig::load(config, set)?)
+}
+
+/// `alfd run CONFIG --workers N`: prepares the shared folder, starts `n`
+/// workers of this program on it and waits for them; the first to finish
+/// merges.
+pub(crate) fn run_local(
+    registry: &Registry,
+    config: &Path,
+    out: Option<PathBuf>,
+    set: &[String],
+    (force, resume, quiet): (bool, bool, bool),
+    n: usize,
+    lease: Option<f64>,
+) -> Result<(), Failure> {
+    let started = std::time::Instant::now();
+    let cfg = load(config, set)?;
+    let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
+    let staging =
+        shard::prepare_sharded(&cfg, registry, &RunOptions { out: out.clone(), force, resume, progress: false })?;
+    if n == 0 {
+        message(&format!(
+            "prepared the sharded run {} in {}; start workers with `alfd worker {0}`",
+            out.display(),
+            staging.display()
+        ));
+        return Ok(());
+    }
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    let total = if cfg.threads == 0 { cores } else { cfg.threads };
+    let threads = (total / n).max(1);
+    let exe = std::env::current_exe().map_err(|e| Error::io("the alfd program", e))?;
+    let mut children = Vec::new();
+    for _ in 0..n {
+        let mut cmd = std::process::Command::new(&exe);
+        cmd.arg("worker").arg(&out).args(["--threads", &threads.to_string()]);
+        if let Some(l) = lease {
+            cmd.args(["--lease", &l.to_string()]);
+        }
+        if quiet {
+            cmd.arg("--quiet");
+        }
+        children.push(cmd.spawn().map_err(|e| Error::io(&exe, e))?);
+    }
+    let mut failed = Vec::new();
+    for (i, mut c) in children.into_iter().enumerate() {
+        let status = c.wait().map_err(|e| Error::io(&exe, e))?;
+        if !status.success() {
+            failed.push(format!("worker {i}: {status}"));
+        }
+    }
+    let merged = !staging.exists() && alfd_framework::output::is_run_folder(&out);
+    if !merged {
+        return Err(Failure::from(Error::Plugin(PluginError::failed(
+            "workers",
+            format!(
+                "the workers ended before the run was merged ({}); its finished units are kept: continue with \
+                 `alfd run {} --out {} --workers {n} --resume` (see `alfd status {2}`)",
+                if failed.is_empty() { "no failure reported".into() } else { failed.join(", ") },
+                config.display(),
+                out.display()
+            ),
+        ))));
+    }
+    if !quiet {
+        let summary =
+            std::fs::read_to_string(out.join("summary.md")).map_err(|e| Error::io(out.join("summary.md"), e))?;
+        print_out(&format!("{summary}\n"))?;
+        message(&format!("wrote {} in {:.1} s with {n} workers", out.display(), started.elapsed().as_secs_f64()));
+    }
+    Ok(())
+}
+
+/// SIGTERM and SIGINT set the returned flag: the worker then abandons its units and exits.
+fn stop_flag() -> Result<Arc<AtomicBool>, Failure> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+        signal_hook::flag::register(signal, Arc::clone(&flag)).map_err(|e| Error::io("signal handler", e))?;
+    }
+    Ok(flag)
+}
+
+/// The worker's last lines on stderr: what it did (the overhead measurements).
+fn report(outcome: &WorkOutcome, dir: &Path) {
+    let s = &outcome.stats;
+    for (unit, from) in &s.taken_over {
+        message(&format!("alfd worker {}: took over unit {unit} from {from} (its claim had lapsed)", s.owner));
+    }
+    let end = match &outcome.end {
+        WorkEnd::Merged(o) => format!("merged {}", o.dir.display()),
+        WorkEnd::LeftToOthers => "finished; another worker merges".into(),
+        WorkEnd::AlreadyMerged => {
+            message(&format!("{} is already merged; nothing to do", dir.display()));
+            return;
+        }
+    };
+    message(&format!(
+        "alfd worker {}: {end}: computed {} units in {:.2} s, waited {:.2} s for others, claims {:.3} s, \
+         merge {:.2} s, total {:.2} s",
+        s.owner, s.computed, s.compute_seconds, s.wait_seconds, s.claim_seconds, s.merge_seconds, s.total_seconds
+    ));
+}
+
+/// `alfd worker DIR`.
+pub(crate) fn worker(
+    registry: &Registry,
+    dir: PathBuf,
+    threads: Option<usize>,
+    lease: Option<f64>,
+    quiet: bool,
+) -> Result<(), Failure> {
+    let options =
+        WorkerOptions { threads, lease: lease_of(lease), terminate: Some(stop_flag()?), ..WorkerOptions::new(&dir) };
+    let outcome = shard::work(registry, &options)?;
+    if !quiet {
+        report(&outcome, &dir);
+    }
+    Ok(())
+}
+
+/// `alfd merge DIR`.
+pub(crate) fn merge(registry: &Registry, dir: PathBuf, quiet: bool) -> Result<(), Failure> {
+    let options = WorkerOptions { compute: false, terminate: Some(stop_flag()?), ..WorkerOptions::new(&dir) };
+    let outcome = shard::work(registry, &options)?;
+    if !quiet {
+        if let WorkEnd::Merged(o) = &outcome.end {
+            print_out(&format!("{}\n", o.summary))?;
+        }
+        report(&outcome, &dir);
+    }
+    Ok(())
+}
+
+/// `alfd slurm`'s resource flags (each wins over its `[slurm]` key).
+pub(crate) struct SlurmFlags {
+    pub workers: Option<usize>,
+    pub cpus_per_task: Option<usize>,
+    pub time: Option<String>,
+    pub merge_time: Option<String>,
+    pub partition: Option<String>,
+    pub mem: Option<String>,
+    pub sbatch: Vec<String>,
+    pub lease: Option<u64>,
+}
+
+impl SlurmFlags {
+    /// `table` with the flags applied, each flag checked under its own name.
+    fn apply(self, mut s: SlurmConfig) -> Result<SlurmConfig, ConfigError> {
+        if let Some(n) = self.workers {
+            slurm::check_count("--workers", n as u64, 1, 10_000)?;
+            s.workers = n;
+        }
+        if let Some(n) = self.cpus_per_task {
+            slurm::check_count("--cpus-per-task", n as u64, 1, 4096)?;
+            s.cpus_per_task = n;
+        }
+        if let Some(t) = self.time {
+            slurm::check_time("--time", &t)?;
+            s.time = t;
+        }
+        if let Some(t) = self.merge_time {
+            slurm::check_time("--merge-time", &t)?;
+            s.merge_time = t;
+        }
+        if let Some(p) = self.partition {
+            slurm::check_partition("--partition", &p)?;
+            s.partition = p;
+        }
+        if let Some(m) = self.mem {
+            slurm::check_mem("--mem", &m)?;
+            s.mem = m;
+        }
+        for e in self.sbatch {
+            slurm::check_extra("--sbatch", &e)?;
+            s.extra.push(e);
+        }
+        if let Some(l) = self.lease {
+            slurm::check_count("--lease", l, 2, 86_400)?;
+            s.lease_seconds = l;
+        }
+        s.validate("slurm.")?;
+        Ok(s)
+    }
+}
+
+/// `sbatch` on `PATH`, if it is there.
+fn find_sbatch() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path).map(|d| d.join("sbatch")).find(|p| p.is_file())
+}
+
+/// `alfd slurm CONFIG`.
+pub(crate) fn slurm(
+    registry: &Registry,
+    config: &Path,
+    out: Option<PathBuf>,
+    set: &[String],
+    flags: SlurmFlags,
+    (force, resume, dry_run): (bool, bool, bool),
+) -> Result<(), Failure> {
+    let cfg = load(config, set)?;
+    let settings = flags.apply(cfg.slurm.clone().unwrap_or_default())?;
+    let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
+    let absolute = |p: &Path| std::path::absolute(p).map_err(|e| Error::io(p, e));
+    let target = absolute(&out)?;
+    let workdir = absolute(Path::new("."))?;
+    let exe = std::env::current_exe().map_err(|e| Error::io("the alfd program", e))?;
+    let logs = slurm::jobs_folder(&target);
+    let plan =
+        JobPlan { slurm: &settings, name: &cfg.name, exe: &exe, target: &target, workdir: &workdir, logs: &logs };
+    let (array, merge) = (slurm::array_script(&plan), slurm::merge_script(&plan));
+    if dry_run {
+        // every check a submission makes, without writing anything
+        alfd_framework::experiment::validate(&cfg, registry)?;
+        return print_out(&format!(
+            "# ---- {}/worker.sbatch: submitted with `sbatch --parsable`\n{array}\n\
+             # ---- {0}/merge.sbatch: submitted with `sbatch --parsable --dependency=afterany:ARRAY_JOB_ID`\n{merge}",
+            logs.display()
+        ));
+    }
+    // before anything is written: the clear error when there is no Slurm here
+    let sbatch = find_sbatch().ok_or_else(|| {
+        Failure::from(Error::Plugin(PluginError::failed(
+            "slurm",
+            "sbatch was not found on PATH (is Slurm installed here, and is this a login node?); `alfd slurm ... \
+             --dry-run` prints the job scripts, and `alfd run CONFIG --workers N` runs the same workers on this \
+             machine",
+        )))
+    })?;
+    shard::prepare_sharded(&cfg, registry, &RunOptions { out: target.clone(), force, resume, progress: false })?;
+    std::fs::create_dir_all(&logs).map_err(|e| Error::io(&logs, e))?;
+    let (array_path, merge_path) = (logs.join("worker.sbatch"), logs.join("merge.sbatch"));
+    write_atomic(&array_path, array.as_bytes())?;
+    write_atomic(&merge_path, merge.as_bytes())?;
+    let ids = slurm::submit(&sbatch, &array_path, &merge_path)?;
+    print_out(&format!("{}\n{}\n", ids.array, ids.merge))?;
+    message(&format!(
+        "submitted job array {} ({} workers) and merge job {} (after the array); scripts and logs in {}; \
+         follow it with `alfd status {}`",
+        ids.array,
+        settings.workers,
+        ids.merge,
+        logs.display(),
+        out.display()
+    ));
+    Ok(())
+}
