@@ -218,7 +218,7 @@ impl fmt::Display for ShardStatus {
             writeln!(f, "  {w}")?;
         }
         let eta = match self.eta_seconds {
-            Some(s) if s == 0.0 => "every unit is finished (the merge is next)".to_string(),
+            Some(s) if s <= 0.0 => "every unit is finished (the merge is next)".to_string(),
             Some(s) => format!(
                 "about {} left (mean unit times over {} worker(s))",
                 duration_text(s),
