@@ -5,7 +5,7 @@
 //! as for any run) and records the resolved configuration in it
 //! (`.checkpoint/shard/config.json`). Every worker ([`work`]) then runs
 //! the same loop as a single process, through a unit store that claims a
-//! unit before computing it ([`claim`]: claim files with a lease a
+//! unit before computing it (claim files, `claim.rs`, with a lease a
 //! heartbeat thread renews; a stale claim is taken over) and saves it in the
 //! shared checkpoint. Within a phase a worker first computes every unit no
 //! one else has claimed and only then waits for the units others compute;
