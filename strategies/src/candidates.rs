@@ -15,6 +15,7 @@
 //! ([`straight_line`]), which halves the cost of scoring with both
 //! hypotheses.
 
+use crate::diversity::Diversity;
 use alfd_nav::planner::Plan;
 use alfd_nav::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -36,13 +37,17 @@ alfd_framework::params! {
         /// how the batch is drawn from the scored candidates: "proportional" (random,
         /// probability proportional to score) or "greedy" (top scores)
         pub selection: SelectionRule = SelectionRule::Proportional,
+        /// spread the batch: `{ kind = "path-overlap", weight = w }` discounts each candidate's score by
+        /// w x the share of its planned path on the batch's earlier choices, w in (0, 1]; none = off
+        pub diversity: Option<Diversity> = None,
     }
 }
 
 impl Params for Candidates {
     fn validate(&self) -> Result<(), ParamError> {
         check::at_least("candidates", self.candidates, 1)?;
-        check::count_in("starts", self.starts, 1, self.candidates)
+        check::count_in("starts", self.starts, 1, self.candidates)?;
+        self.diversity.as_ref().map_or(Ok(()), Diversity::validate)
     }
 }
 

@@ -9,7 +9,7 @@
 //! * [`from_pool`] — the next queries of a design's pool (augment: more expert paths);
 //! * [`expert_choice`] — a person's choice: routes between familiar landmarks, repeated;
 //! * [`density`] — density models for novelty: `pca-kmeans`, `gmm`;
-//! * [`pool`], [`candidates`], [`committee`], [`maps`], [`scaling`] — what the pool-based strategies share
+//! * [`pool`], [`candidates`], [`diversity`], [`committee`], [`maps`], [`scaling`] — what the pool-based strategies share
 //!   (a pool strategy writes only its `score`: [`pool::PoolScore`]).
 //!
 //! Skill domain (Lekha's thesis, §3.7):
@@ -76,6 +76,7 @@ pub mod change_point;
 pub mod committee;
 pub mod demonstrations;
 pub mod density;
+pub mod diversity;
 pub mod expert_choice;
 pub mod from_pool;
 pub mod maps;

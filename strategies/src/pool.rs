@@ -2,7 +2,8 @@
 //! and a user's own, as in `examples/custom_strategy.rs`): draw candidate
 //! start/goal pairs ([`Candidates`]), score each one, choose the batch with
 //! the selection rule (`selection`: proportional to score, or the top
-//! scores), and return the chosen pairs.
+//! scores; with `diversity`, one at a time discounted by path overlap with
+//! the batch so far, see [`crate::diversity`]), and return the chosen pairs.
 //!
 //! A strategy implements [`PoolScore`], whose only required methods are its
 //! `name` and `score`; [`Pool`] does the drawing, choosing and collecting and
@@ -38,6 +39,7 @@
 //! ```
 
 use crate::candidates::{self, Candidates};
+use crate::diversity;
 use alfd_framework::query::choose;
 use alfd_nav::prelude::*;
 
@@ -133,7 +135,16 @@ impl<S: PoolScore> QueryStrategy<Navigation> for Pool<S> {
             let message = format!("{} scores for {} candidates", scores.len(), pool.len());
             return Err(PluginError::failed(self.scorer.name(), message));
         }
-        let chosen = choose(self.candidates.selection, &scores, budget, rng);
+        let chosen = match self.candidates.diversity {
+            None => choose(self.candidates.selection, &scores, budget, rng),
+            Some(d) => {
+                // the learner's prediction of each candidate's path
+                let plans = ctx.view.planner.plan_many(&ctx.model.cost, &pool);
+                let paths = diversity::plan_cells(ctx.view.shape(), &plans);
+                let cells = ctx.view.shape().len();
+                diversity::choose_diverse(self.candidates.selection, &scores, &paths, cells, d.weight, budget, rng)
+            }
+        };
         self.scorer.chosen(ctx, &pool, &chosen, rng);
         Ok(chosen.into_iter().map(|i| pool[i]).collect())
     }
@@ -231,6 +242,78 @@ mod tests {
             QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
         let mut s = Pool::new(Candidates::default(), Rows { wrong_length: true, ..Default::default() }).unwrap();
         assert!(matches!(s.select(&ctx, 2, &mut stream(1, "s", 0)), Err(PluginError::Failed { .. })));
+    }
+
+    /// Scores each pair by closeness of its goal to one cell: the best pairs
+    /// of a start group all head to the same place along the same line.
+    struct Toward(Cell);
+    impl PoolScore for Toward {
+        fn name(&self) -> &'static str {
+            "toward"
+        }
+        fn score(
+            &mut self,
+            _ctx: &QueryContext<'_, Navigation>,
+            pool: &[PathQuery],
+            _rng: &mut StreamRng,
+        ) -> Result<Vec<f64>, PluginError> {
+            Ok(pool.iter().map(|q| 100.0 - q.goal.euclidean(self.0)).collect())
+        }
+    }
+
+    /// Mean over pairs of the batch of the share of the smaller path's cells on the other.
+    fn mean_overlap(view: &NavView, model: &NavModel, batch: &[PathQuery]) -> f64 {
+        let plans = view.planner.plan_many(&model.cost, batch);
+        let cells = diversity::plan_cells(view.shape(), &plans);
+        let mut total = (0.0, 0);
+        for a in 0..cells.len() {
+            for b in a + 1..cells.len() {
+                let (x, y) =
+                    if cells[a].len() <= cells[b].len() { (&cells[a], &cells[b]) } else { (&cells[b], &cells[a]) };
+                total.0 += x.iter().filter(|c| y.contains(c)).count() as f64 / x.len() as f64;
+                total.1 += 1;
+            }
+        }
+        total.0 / f64::from(total.1)
+    }
+
+    #[test]
+    fn diversity_spreads_a_batch_whose_top_shares_a_path_and_off_changes_nothing() {
+        let scene = two_terrain_scene(Shape::new(32, 32));
+        let data = NavDataset::default();
+        let learner = ConstantLearner(1.0);
+        let model = learner.fit(&scene.view, &data, &mut stream(0, "fit", 0)).unwrap();
+        let ctx =
+            QueryContext { view: &*scene.view, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
+        let base = Candidates { candidates: 200, starts: 1, selection: SelectionRule::Greedy, ..Default::default() };
+        let run =
+            |c: Candidates| Pool::new(c, Toward(Cell::new(30, 30))).unwrap().select(&ctx, 5, &mut stream(4, "s", 0));
+        let plain = run(base.clone()).unwrap();
+        let spread = run(Candidates {
+            diversity: Some(diversity::Diversity { kind: diversity::DiversityKind::PathOverlap, weight: 1.0 }),
+            ..base.clone()
+        })
+        .unwrap();
+        let (a, b) = (mean_overlap(&scene.view, &model, &plain), mean_overlap(&scene.view, &model, &spread));
+        assert!(a > 0.5, "the top five should share most of a path: {a}");
+        assert!(b < a / 2.0, "diversity did not spread the batch: {b} vs {a}");
+        assert_eq!(plain[0], spread[0]);
+        // off: exactly the selection rule on the scores, the same stream
+        let mut rng = stream(4, "s", 0);
+        let pool = candidates::draw(&scene.view, &base, &mut rng);
+        let scores: Vec<f64> = pool.iter().map(|q| 100.0 - q.goal.euclidean(Cell::new(30, 30))).collect();
+        let want: Vec<PathQuery> =
+            choose(SelectionRule::Greedy, &scores, 5, &mut rng).into_iter().map(|i| pool[i]).collect();
+        assert_eq!(plain, want);
+        // an invalid weight is refused by name
+        let bad = Candidates {
+            diversity: Some(diversity::Diversity { kind: diversity::DiversityKind::PathOverlap, weight: 0.0 }),
+            ..base
+        };
+        assert_eq!(
+            Pool::new(bad, Toward(Cell::new(0, 0))).err().map(|e| e.field),
+            Some("diversity.weight".to_string())
+        );
     }
 
     #[test]
