@@ -555,9 +555,9 @@ impl MaxEntState<'_> {
             *g /= total;
         }
         let mut penalty = 0.0;
-        for kk in 0..p {
-            grad[kk] += l2 * self.theta[kk];
-            penalty += 0.5 * l2 * self.theta[kk] * self.theta[kk];
+        for (g, th) in grad.iter_mut().zip(&self.theta).take(p) {
+            *g += l2 * th;
+            penalty += 0.5 * l2 * th * th;
         }
         Ok((nll / total + penalty, grad, soft))
     }
@@ -572,12 +572,13 @@ impl MaxEntState<'_> {
             self.encountered.extend(soft[u].visits.iter().filter(|&&(_, w)| w >= 0.5).map(|&(i, _)| i));
         }
         let (b1, b2, eps) = (0.9f64, 0.999f64, 1e-8);
-        for k in 0..self.theta.len() {
-            self.adam_m[k] = b1 * self.adam_m[k] + (1.0 - b1) * grad[k];
-            self.adam_v[k] = b2 * self.adam_v[k] + (1.0 - b2) * grad[k] * grad[k];
-            let mh = self.adam_m[k] / (1.0 - b1.powi(t as i32));
-            let vh = self.adam_v[k] / (1.0 - b2.powi(t as i32));
-            self.theta[k] -= self.params.step * mh / (vh.sqrt() + eps);
+        let moments = self.adam_m.iter_mut().zip(self.adam_v.iter_mut());
+        for ((th, (m, v)), g) in self.theta.iter_mut().zip(moments).zip(&grad) {
+            *m = b1 * *m + (1.0 - b1) * g;
+            *v = b2 * *v + (1.0 - b2) * g * g;
+            let mh = *m / (1.0 - b1.powi(t as i32));
+            let vh = *v / (1.0 - b2.powi(t as i32));
+            *th -= self.params.step * mh / (vh.sqrt() + eps);
         }
         self.update_cost()?;
         self.nll_first.get_or_insert(nll);

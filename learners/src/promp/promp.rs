@@ -245,13 +245,13 @@ impl Promp {
         let mut phi = vec![0.0f64; n];
         for (z, y) in observations {
             self.basis.eval(*z, &mut phi);
-            for k in 0..d {
+            for (k, yk) in y.iter().enumerate().take(d) {
                 let off = k * n;
                 for a in 0..n {
                     for b in 0..n {
                         precision[(off + a) * m + off + b] += inv * phi[a] * phi[b];
                     }
-                    r[off + a] += inv * phi[a] * y[k];
+                    r[off + a] += inv * phi[a] * yk;
                 }
             }
         }
@@ -285,8 +285,7 @@ fn cholesky(a: &mut [f64], n: usize) -> Result<(), PrompError> {
         for k in 0..j {
             s -= a[j * n + k] * a[j * n + k];
         }
-        // written so that NaN fails too
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             return Err(PrompError::NotPositiveDefinite { pivot: j });
         }
         let l = s.sqrt();
