@@ -18,6 +18,7 @@ fn traj(names: &[&str], rate: f64, secs: f64, f: impl Fn(f64, usize) -> f64) -> 
 
 /// Least squares by modified Gram–Schmidt QR of the augmented system
 /// `[Φ; √λ I] w = [y; 0]`, an independent route to the ridge solution.
+#[expect(clippy::needless_range_loop, reason = "the reference is written in the textbook's index form")]
 fn ridge_by_qr(phi: &[Vec<f64>], y: &[f64], lambda: f64) -> Vec<f64> {
     let n = phi[0].len();
     let rows = phi.len() + n;
@@ -55,6 +56,7 @@ fn ridge_by_qr(phi: &[Vec<f64>], y: &[f64], lambda: f64) -> Vec<f64> {
 }
 
 /// Solves a small dense system by Gauss–Jordan elimination with partial pivoting.
+#[expect(clippy::needless_range_loop, reason = "the reference is written in the textbook's index form")]
 fn gauss_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
     let n = b.len();
     for c in 0..n {
