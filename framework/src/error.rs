@@ -217,6 +217,14 @@ pub enum RegistryError {
         /// The tool table's config key.
         key: String,
     },
+    /// A registry table ([`Registry::add_table`](crate::registry::Registry::add_table)) that is missing or holds other plugins.
+    #[error(
+        "the registry has no table \"{key}\" of this plugin type; add it with `Registry::add_table` before its plugins"
+    )]
+    NoTable {
+        /// The table's key.
+        key: String,
+    },
 }
 
 /// Any error of an experiment run.

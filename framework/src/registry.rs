@@ -632,6 +632,7 @@ pub struct Registry {
     domains: Vec<Box<dyn AnyDomain>>,
     /// Density models (novelty).
     pub densities: PluginTable<dyn DensityModel>,
+    tables: Vec<ToolTable>,
 }
 
 impl Default for Registry {
@@ -644,7 +645,43 @@ impl Registry {
     /// An empty registry without domains (`alfd::builtin_registry()` adds the
     /// built-in domains and then every crate's plugins).
     pub fn new() -> Self {
-        Self { domains: Vec::new(), densities: PluginTable::new("density") }
+        Self { domains: Vec::new(), densities: PluginTable::new("density"), tables: Vec::new() }
+    }
+
+    /// Adds a table of plugins `T` that other plugins nest in their own
+    /// tables, as strategies nest `density` (LEARCH's `regressor` is one):
+    /// a crate adds the table it needs and its plugins, the way a domain adds
+    /// itself, and the core names none of them. `key` is the field name that
+    /// holds such a table and the role in messages; `title` heads listings.
+    pub fn add_table<T: ?Sized + 'static>(
+        &mut self,
+        key: &'static str,
+        title: &'static str,
+    ) -> Result<(), RegistryError> {
+        if key == "density" || self.tables.iter().any(|t| t.key == key) {
+            return Err(RegistryError::Duplicate { role: "table".into(), kind: key.into() });
+        }
+        self.tables.push(ToolTable { key, title, default_kind: "", table: Box::new(PluginTable::<T>::new(key)) });
+        Ok(())
+    }
+
+    /// The added tables, in the order they were added.
+    pub fn tables(&self) -> impl Iterator<Item = &ToolTable> {
+        self.tables.iter()
+    }
+
+    /// The added table `key`, if it holds plugins `T`.
+    pub fn table<T: ?Sized + 'static>(&self, key: &str) -> Option<&PluginTable<T>> {
+        self.tables.iter().find(|t| t.key == key)?.table.as_any().downcast_ref()
+    }
+
+    /// The added table `key`, mutable (to register plugins), if it holds plugins `T`.
+    pub fn table_mut<T: ?Sized + 'static>(&mut self, key: &str) -> Result<&mut PluginTable<T>, RegistryError> {
+        self.tables
+            .iter_mut()
+            .find(|t| t.key == key)
+            .and_then(|t| t.table.as_any_mut().downcast_mut())
+            .ok_or_else(|| RegistryError::NoTable { key: key.into() })
     }
 
     /// Adds a domain (its tables may already hold plugins); a domain name
@@ -685,7 +722,8 @@ impl Registry {
         self.domains().flat_map(|d| d.world_kinds()).collect()
     }
 
-    /// Every role of every domain, then the core's (density models): the
+    /// Every role of every domain, then the core's (density models), then
+    /// the added tables ([`add_table`](Self::add_table)): the
     /// one list `alfd plugins`, the guide, the manifest and the registry
     /// tests read.
     pub fn roles(&self) -> Vec<RoleInfo<'_>> {
@@ -695,6 +733,13 @@ impl Registry {
             key: "density = { kind = ... }".into(),
             table: &self.densities,
         });
+        for t in &self.tables {
+            v.push(RoleInfo {
+                title: t.title.into(),
+                key: format!("{} = {{ kind = ... }}", t.key),
+                table: t.table.as_ref(),
+            });
+        }
         v
     }
 }

@@ -518,3 +518,69 @@ mod tests {
         assert_eq!(paired_t_test(&[1.0, 2.0, 3.0], &[0.0, 1.0, 2.0]).p_value, 0.0);
     }
 }
+
+/// Hand-written special functions against statrs 0.19 on a grid of inputs:
+/// the measurement behind replacing them (docs/perf/libraries.md).
+#[cfg(test)]
+mod vs_statrs {
+    use super::*;
+    use statrs::distribution::{ContinuousCDF, FisherSnedecor, Normal, StudentsT};
+
+    fn rel(a: f64, b: f64) -> f64 {
+        if a == b { 0.0 } else { (a - b).abs() / b.abs().max(1e-300) }
+    }
+
+    #[test]
+    #[ignore = "measurement: prints the largest relative differences"]
+    fn hand_written_vs_statrs() {
+        let mut worst = [0.0f64; 6];
+        let normal = Normal::new(0.0, 1.0).unwrap();
+        for i in 0..4000 {
+            let x = -38.0 + 76.0 * f64::from(i) / 4000.0;
+            let a = normal_cdf(x);
+            if a > 1e-300 {
+                worst[0] = worst[0].max(rel(a, normal.cdf(x)));
+            }
+            let xe = -5.0 + 31.0 * f64::from(i) / 4000.0;
+            worst[1] = worst[1].max(rel(erfc(xe), statrs::function::erf::erfc(xe)));
+            let g = 0.01 + 170.0 * f64::from(i) / 4000.0;
+            worst[2] = worst[2].max(rel(ln_gamma(g), statrs::function::gamma::ln_gamma(g)));
+        }
+        for df in [1.0, 2.0, 3.0, 5.0, 8.0, 13.0, 29.0, 58.0, 100.0, 500.0, 5000.0] {
+            let t_dist = StudentsT::new(0.0, 1.0, df).unwrap();
+            for i in 0..2000 {
+                let t = 60.0 * f64::from(i) / 2000.0;
+                let a = student_t_two_sided(t, df);
+                let b = 2.0 * t_dist.sf(t);
+                if a > 1e-290 {
+                    worst[3] = worst[3].max(rel(a, b.min(1.0)));
+                }
+            }
+            for d1 in [1.0, 2.0, 4.0, 9.0] {
+                let f_dist = FisherSnedecor::new(d1, df).unwrap();
+                for i in 1..1000 {
+                    let f = 40.0 * f64::from(i) / 1000.0;
+                    let a = f_sf(f, d1, df);
+                    if a > 1e-290 {
+                        worst[4] = worst[4].max(rel(a, f_dist.sf(f)));
+                    }
+                }
+            }
+        }
+        for a in [0.5, 1.0, 2.5, 10.0, 50.0, 400.0] {
+            for b in [0.5, 1.0, 3.0, 20.0, 300.0] {
+                for i in 1..500 {
+                    let x = f64::from(i) / 500.0;
+                    let ours = incomplete_beta(x, a, b);
+                    if ours > 1e-290 {
+                        worst[5] = worst[5].max(rel(ours, statrs::function::beta::beta_reg(a, b, x)));
+                    }
+                }
+            }
+        }
+        println!(
+            "largest relative difference: normal_cdf {:.2e}, erfc {:.2e}, ln_gamma {:.2e}, t two-sided {:.2e}, F sf {:.2e}, incomplete beta {:.2e}",
+            worst[0], worst[1], worst[2], worst[3], worst[4], worst[5]
+        );
+    }
+}

@@ -13,16 +13,26 @@
 //!   generated here;
 //! * `density/kmeans_pp/1000000x3` — k-means++ seeding alone (K = 40);
 //! * `density/pca/1000000x30` — the PCA fit alone;
+//! * `density/gmm_fit/20000x10` and `density/linfa_gmm_fit/20000x10` — our
+//!   diagonal `gmm` and linfa-clustering's full-covariance `linfa-gmm`, each
+//!   with its defaults (8 components, PCA 10→3) on the same 20 000 vectors
+//!   (4 anisotropic blobs); printed once: how far their novelty rankings of
+//!   5 000 held-out vectors (with an unseen blob) agree;
 //! * with `ALFD_BENCH_LINFA=1`: `density/linfa_kmeans/100000x3` and
 //!   `density/lloyd/100000x3` — linfa-clustering 0.8.1's KMeans and ours on
-//!   the first 100 000 of those points, same init and iteration count.
+//!   the first 100 000 of those points, same init and iteration count; and
+//!   `density/linfa_pca/10000x30` vs `density/pca/10000x30` — linfa-reduction's
+//!   PCA (LOBPCG) and ours on 10 000 rows of the `pca_matrix` data (linfa's
+//!   panic, if it still does, is caught and printed).
 
 #![expect(missing_docs, reason = "criterion_group! generates an undocumented function")]
 
 use alfd_framework::density::{DensityModel, Samples};
 use alfd_framework::rng::stream;
 use alfd_strategies::density::kmeans::{self, SoaPoints};
-use alfd_strategies::density::{Pca, PcaKMeansDensity, PcaKMeansParams, PcaPrepParams};
+use alfd_strategies::density::{
+    GmmDensity, GmmParams, LinfaGmmDensity, LinfaGmmParams, Pca, PcaKMeansDensity, PcaKMeansParams, PcaPrepParams,
+};
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -167,6 +177,71 @@ fn fitted_model() -> &'static PcaKMeansDensity {
     })
 }
 
+/// 20 000 fit vectors (4 anisotropic blobs, 10-D) and 5 000 held-out ones:
+/// 4 000 from the same blobs, then 1 000 from an unseen fifth blob.
+fn gmm_data() -> (&'static [f32], &'static [f32]) {
+    static DATA: OnceLock<(Vec<f32>, Vec<f32>)> = OnceLock::new();
+    let (a, b) = DATA.get_or_init(|| {
+        let d = 10;
+        let centre = |k: usize, j: usize| {
+            if j == k {
+                6.0
+            } else if j == (k + 1) % d {
+                -3.0
+            } else {
+                0.0
+            }
+        };
+        let draw = |n: usize, blobs: &[usize], name: &str| {
+            let mut rng = stream(0, name, 0);
+            let mut out = Vec::with_capacity(n * d);
+            for i in 0..n {
+                let k = blobs[i % blobs.len()];
+                for j in 0..d {
+                    let z: f64 = StandardNormal.sample(&mut rng);
+                    // per-blob, per-axis spread: anisotropic clusters
+                    let sd = 0.3 + 0.25 * ((k + j) % 4) as f64;
+                    out.push((centre(k, j) + sd * z) as f32);
+                }
+            }
+            out
+        };
+        let fit = draw(20_000, &[0, 1, 2, 3], "bench/gmm/fit");
+        let mut held = draw(4000, &[0, 1, 2, 3], "bench/gmm/held");
+        held.extend(draw(1000, &[6], "bench/gmm/unseen"));
+        (fit, held)
+    });
+    (a, b)
+}
+
+/// Spearman rank correlation (average ranks for ties).
+fn spearman(a: &[f64], b: &[f64]) -> f64 {
+    let ranks = |v: &[f64]| {
+        let mut idx: Vec<usize> = (0..v.len()).collect();
+        idx.sort_by(|&i, &j| v[i].total_cmp(&v[j]));
+        let mut r = vec![0.0; v.len()];
+        let mut i = 0;
+        while i < idx.len() {
+            let mut j = i;
+            while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[i]] {
+                j += 1;
+            }
+            for &k in &idx[i..=j] {
+                r[k] = (i + j) as f64 / 2.0;
+            }
+            i = j + 1;
+        }
+        r
+    };
+    let (ra, rb) = (ranks(a), ranks(b));
+    let n = ra.len() as f64;
+    let (ma, mb) = (ra.iter().sum::<f64>() / n, rb.iter().sum::<f64>() / n);
+    let cov: f64 = ra.iter().zip(&rb).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = ra.iter().map(|x| (x - ma) * (x - ma)).sum();
+    let vb: f64 = rb.iter().map(|y| (y - mb) * (y - mb)).sum();
+    cov / (va * vb).sqrt()
+}
+
 fn bench(c: &mut Criterion) {
     let d = 30;
     let mut g = c.benchmark_group("density");
@@ -223,6 +298,42 @@ fn bench(c: &mut Criterion) {
         timed(b, || black_box(kmeans::kmeans_plus_plus(soa, 40, &mut stream(0, "bench/pp", 0))))
     });
 
+    {
+        let (fit, held) = gmm_data();
+        let fit_s = Samples::new(fit, 10);
+        let fit_ours = || {
+            let mut m = GmmDensity::new(GmmParams { components: 8, ..Default::default() }).expect("valid");
+            m.fit(fit_s, &mut stream(0, "bench/gmm", 0)).expect("gmm fit");
+            m
+        };
+        let fit_linfa = || {
+            let mut m = LinfaGmmDensity::new(LinfaGmmParams { components: 8, ..Default::default() }).expect("valid");
+            m.fit(fit_s, &mut stream(0, "bench/gmm", 0)).expect("linfa-gmm fit");
+            m
+        };
+        static AGREE: std::sync::Once = std::sync::Once::new();
+        AGREE.call_once(|| {
+            let score = |m: &dyn DensityModel| {
+                let mut out = vec![0.0; held.len() / 10];
+                m.score_many(Samples::new(held, 10), &mut out);
+                out
+            };
+            let (a, b) = (score(&fit_ours()), score(&fit_linfa()));
+            let rho = spearman(&a, &b);
+            // the unseen blob is the last 1000 held-out vectors: both must rank it most novel
+            let top = |v: &[f64]| {
+                let mut idx: Vec<usize> = (0..v.len()).collect();
+                idx.sort_by(|&i, &j| v[j].total_cmp(&v[i]));
+                idx[..1000].iter().filter(|&&i| i >= v.len() - 1000).count()
+            };
+            let (ta, tb) = (top(&a), top(&b));
+            assert!(rho > 0.5 && ta > 900 && tb > 900, "gmm vs linfa-gmm: spearman {rho}, unseen in top 1000: {ta} / {tb}");
+            eprintln!("gmm vs linfa-gmm on 5000 held-out vectors: spearman {rho:.3}; unseen blob in the top 1000: gmm {ta}, linfa-gmm {tb}");
+        });
+        g.bench_function("gmm_fit/20000x10", |b| timed(b, || black_box(fit_ours())));
+        g.bench_function("linfa_gmm_fit/20000x10", |b| timed(b, || black_box(fit_linfa())));
+    }
+
     if std::env::var("ALFD_BENCH_LINFA").is_ok_and(|v| v == "1") {
         use linfa::prelude::*;
         use linfa_clustering::{KMeans, KMeansInit};
@@ -251,6 +362,33 @@ fn bench(c: &mut Criterion) {
                 let mut c = first.clone();
                 black_box(kmeans::lloyd(&small, &mut c, 100, 0.0))
             })
+        });
+        let rows = 10_000;
+        let sub = &matrix()[..rows * d];
+        let outcome = std::panic::catch_unwind(|| {
+            let arr = ndarray::Array2::from_shape_fn((rows, d), |(i, j)| f64::from(sub[i * d + j]));
+            linfa_reduction::Pca::params(3).fit(&DatasetBase::from(arr)).map(|_| ())
+        });
+        match outcome {
+            Ok(Ok(())) => {
+                g.bench_function("linfa_pca/10000x30", |b| {
+                    let arr = ndarray::Array2::from_shape_fn((rows, d), |(i, j)| f64::from(sub[i * d + j]));
+                    let data = DatasetBase::from(arr);
+                    timed(b, || black_box(linfa_reduction::Pca::params(3).fit(&data).expect("linfa pca")))
+                });
+            }
+            Ok(Err(e)) => eprintln!("linfa_pca/10000x30: linfa-reduction returned an error: {e}"),
+            Err(p) => eprintln!(
+                "linfa_pca/10000x30: linfa-reduction panicked: {}",
+                p.downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default()
+            ),
+        }
+        g.bench_function("pca/10000x30", |b| {
+            let samples = Samples::new(sub, d);
+            timed(b, || black_box(Pca::fit(samples, 3, false).expect("pca")));
         });
     }
     g.finish();

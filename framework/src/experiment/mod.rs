@@ -498,6 +498,9 @@ impl PluginList {
             }
         }
         roles.push(("density".into(), registry.densities.kinds().into_iter().map(String::from).collect()));
+        for t in registry.tables() {
+            roles.push((t.key.into(), t.table.entry_docs().iter().map(|e| e.kind.into()).collect()));
+        }
         Self { roles }
     }
 }

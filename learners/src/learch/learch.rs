@@ -3,7 +3,8 @@
 //! [`super`] for the algorithm and its deviations from the paper.
 
 use super::params::{LearchParams, Regressor};
-use super::regress::{FeatureStats, Fitted, Points, RegressError, fit_ridge, fit_tree};
+use super::regress::{FeatureStats, Fitted, Points, RegressError};
+use super::regressors::{LearchRegressor, LinearRegressor, TreeRegressor};
 use alfd_framework::domain::Domain;
 use alfd_framework::error::{ParamError, PluginError};
 use alfd_framework::learner::Learner;
@@ -64,10 +65,19 @@ impl From<LearchError> for PluginError {
 /// LEARCH (Ratliff, Silver & Bagnell 2009): a log-linear costmap
 /// `cost = exp(f(features))` learned from demonstrated paths by functional
 /// gradient descent on the loss-augmented margin objective.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct LearchCostmap {
     params: LearchParams,
-    regressor: Regressor,
+    regressor: Arc<dyn LearchRegressor>,
+}
+
+impl std::fmt::Debug for LearchCostmap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LearchCostmap")
+            .field("params", &self.params)
+            .field("regressor", &self.regressor.name())
+            .finish()
+    }
 }
 
 /// What one iteration did, with wall-clock timings of its three phases.
@@ -129,7 +139,7 @@ impl Demo {
 #[derive(Clone)]
 pub struct LearchState<'a> {
     params: &'a LearchParams,
-    regressor: Regressor,
+    regressor: Arc<dyn LearchRegressor>,
     view: &'a NavView,
     stats: FeatureStats,
     /// Distinct demonstrations.
@@ -167,11 +177,37 @@ struct Planned {
 }
 
 impl LearchCostmap {
-    /// A learner with validated `params`.
+    /// A learner with validated `params` and the built-in regressor they
+    /// name. A plugin table (`regressor = { kind = ... }`) is built from the
+    /// registry (the `learch` entry does that) and given to
+    /// [`with_regressor`](Self::with_regressor); here it is an error.
     pub fn new(params: LearchParams) -> Result<Self, ParamError> {
         params.check()?;
-        let regressor = params.regressor;
+        let regressor: Arc<dyn LearchRegressor> = match &params.regressor {
+            Regressor::Linear => Arc::new(LinearRegressor),
+            Regressor::Tree => Arc::new(TreeRegressor),
+            Regressor::Plugin(spec) => {
+                return Err(ParamError::new(
+                    "regressor",
+                    toml::Value::Table(spec.table().clone()),
+                    "`linear` or `tree` here; a regressor table is built from the registry (LearchCostmap::with_regressor)",
+                ));
+            }
+        };
         Ok(Self { params, regressor })
+    }
+
+    /// A learner with validated `params` fitting `regressor` each iteration
+    /// (whatever `params.regressor` says; the registry passes the regressor
+    /// its table describes).
+    pub fn with_regressor(params: LearchParams, regressor: Arc<dyn LearchRegressor>) -> Result<Self, ParamError> {
+        params.check()?;
+        Ok(Self { params, regressor })
+    }
+
+    /// The registry kind of the regressor fitted each iteration.
+    pub fn regressor(&self) -> &'static str {
+        self.regressor.name()
     }
 
     /// The parameters.
@@ -244,7 +280,7 @@ impl LearchCostmap {
         let cost_ratio_first = mean(&ratios);
         Ok(LearchState {
             params: &self.params,
-            regressor: self.regressor,
+            regressor: Arc::clone(&self.regressor),
             view,
             stats: FeatureStats::of(&view.features),
             demos,
@@ -417,10 +453,7 @@ impl LearchState<'_> {
             let total = up + down;
             pts.w.iter_mut().for_each(|w| *w /= total);
         }
-        Ok(Some(match self.regressor {
-            Regressor::Linear => fit_ridge(pts, self.params.ridge)?,
-            Regressor::Tree => Fitted::Tree(fit_tree(pts, self.params.tree_depth, self.params.tree_min_leaf)),
-        }))
+        Ok(Some(self.regressor.fit(pts, self.params)?))
     }
 
     /// Plans P* for every distinct demonstration under the loss-augmented
@@ -698,18 +731,19 @@ mod tests {
     #[test]
     fn learns_two_terrain_training_ratio_and_road_cheaper() {
         for regressor in [Regressor::Linear, Regressor::Tree] {
+            let name = format!("{regressor:?}");
             let (scene, _, data) = two_terrain(6);
             let params = LearchParams { regressor, ..Default::default() };
             let model = fit(params, &scene.view, &data);
             let before = mean_cost_ratio(&SimpleDijkstra, &model.initial, &data.demos).unwrap();
             let after = mean_cost_ratio(&SimpleDijkstra, &model.cost, &data.demos).unwrap();
-            assert!(before > 1.05, "{regressor:?}: the demonstrations must be non-trivial, ratio {before}");
-            assert!(after < before, "{regressor:?}: training cost ratio {after} not below {before}");
-            assert!(after < 1.0 + 0.25 * (before - 1.0), "{regressor:?}: training cost ratio {after} vs {before}");
+            assert!(before > 1.05, "{name}: the demonstrations must be non-trivial, ratio {before}");
+            assert!(after < before, "{name}: training cost ratio {after} not below {before}");
+            assert!(after < 1.0 + 0.25 * (before - 1.0), "{name}: training cost ratio {after} vs {before}");
             assert!((diag(&model, "training_cost_ratio_first") - before).abs() < 1e-9);
             assert!((diag(&model, "training_cost_ratio_last") - after).abs() < 1e-9);
             let (road, grass) = road_and_grass(&scene, &model.cost);
-            assert!(road < 0.5 * grass, "{regressor:?}: road {road} vs grass {grass}");
+            assert!(road < 0.5 * grass, "{name}: road {road} vs grass {grass}");
         }
     }
 
@@ -725,6 +759,39 @@ mod tests {
     }
 
     #[test]
+    fn linfa_regressors_lower_the_validation_cost_ratio() {
+        use crate::learch::regressors::{ElasticNetParams, ElasticNetRegressor, LinfaRegressor};
+        let (scene, oracle, data) = two_terrain(6);
+        let held_out = demos(&scene, &oracle, 20, 99);
+        let regressors: Vec<Arc<dyn LearchRegressor>> = vec![
+            Arc::new(ElasticNetRegressor::new(ElasticNetParams::default()).unwrap()),
+            // linfa's elastic net through the generic adapter (unweighted: it ignores weights)
+            Arc::new(LinfaRegressor::<_, linfa_elasticnet::ElasticNetError>::new(
+                "en",
+                linfa_elasticnet::ElasticNet::<f64>::params().penalty(1e-3),
+            )),
+        ];
+        for r in regressors {
+            let name = r.name();
+            let learner = LearchCostmap::with_regressor(LearchParams::default(), r).unwrap();
+            let model = learner.fit(&scene.view, &data, &mut stream(0, "fit", 0)).unwrap();
+            // 0 iterations: the constant initial cost
+            let before = mean_cost_ratio(&SimpleDijkstra, &model.initial, &held_out.demos).unwrap();
+            let after = mean_cost_ratio(&SimpleDijkstra, &model.cost, &held_out.demos).unwrap();
+            assert!(before > 1.05, "{name}: non-trivial validation demonstrations, ratio {before}");
+            assert!(after < 1.0 + 0.5 * (before - 1.0), "{name}: validation cost ratio {after} vs {before}");
+        }
+    }
+
+    #[test]
+    fn a_regressor_table_needs_the_registry() {
+        let spec = alfd_framework::config::PluginSpec::of_kind("linfa-elasticnet");
+        let e =
+            LearchCostmap::new(LearchParams { regressor: Regressor::Plugin(spec), ..Default::default() }).unwrap_err();
+        assert_eq!(e.field, "regressor");
+    }
+
+    #[test]
     fn empty_dataset_gives_initial_hypothesis() {
         let scene = two_terrain_scene(Shape::new(8, 8));
         let params = LearchParams { initial_cost: 2.5, ..Default::default() };
@@ -737,6 +804,7 @@ mod tests {
     #[test]
     fn same_data_same_cost_whatever_the_thread_count() {
         for regressor in [Regressor::Linear, Regressor::Tree] {
+            let name = format!("{regressor:?}");
             let (scene, _, data) = two_terrain(5);
             let params = LearchParams { regressor, iterations: 8, ..Default::default() };
             let run = |threads: usize| {
@@ -747,8 +815,8 @@ mod tests {
                     .install(|| fit(params.clone(), &scene.view, &data))
             };
             let (a, b, c) = (run(1), run(2), run(2));
-            assert_eq!(a.cost.as_slice(), b.cost.as_slice(), "{regressor:?}");
-            assert_eq!(b.cost.as_slice(), c.cost.as_slice(), "{regressor:?}");
+            assert_eq!(a.cost.as_slice(), b.cost.as_slice(), "{name}");
+            assert_eq!(b.cost.as_slice(), c.cost.as_slice(), "{name}");
             assert_eq!(a.encountered, b.encountered);
             assert_eq!(a.diagnostics, b.diagnostics);
         }
@@ -967,6 +1035,7 @@ mod tests {
     #[test]
     fn first_step_is_a_descent_direction() {
         for regressor in [Regressor::Linear, Regressor::Tree] {
+            let name = format!("{regressor:?}");
             let (scene, _, data) = two_terrain(6);
             let params = LearchParams { regressor, step: 0.01, ..Default::default() };
             let learner = LearchCostmap::new(params.clone()).unwrap();
@@ -985,26 +1054,27 @@ mod tests {
                     g * before.cost.as_slice()[i] * (st.f[i] - before.f[i]) / eta
                 })
                 .sum();
-            assert!(d < 0.0, "{regressor:?}: directional derivative {d}");
+            assert!(d < 0.0, "{name}: directional derivative {d}");
             let paths: Vec<Vec<Cell>> = data.demos.iter().map(|d| d.path.clone()).collect();
             let r0 = reference_objective(&before.cost, &paths, params.loss_scale, params.loss_radius).0;
             let r1 = reference_objective(&st.cost, &paths, params.loss_scale, params.loss_radius).0;
-            assert!(r1 < r0, "{regressor:?}: objective {r1} not below {r0}");
+            assert!(r1 < r0, "{name}: objective {r1} not below {r0}");
         }
     }
 
     #[test]
     fn objective_does_not_increase_with_a_small_step() {
         for regressor in [Regressor::Linear, Regressor::Tree] {
+            let name = format!("{regressor:?}");
             let (scene, _, data) = two_terrain(6);
             let params = LearchParams { regressor, step: 0.05, step_decay: 0.0, ..Default::default() };
             let learner = LearchCostmap::new(params).unwrap();
             let mut st = learner.start(&scene.view, &data).unwrap();
             let trace: Vec<f64> = (0..15).map(|_| st.step().unwrap().objective_raw).collect();
             for w in trace.windows(2) {
-                assert!(w[1] <= w[0] * (1.0 + 1e-9), "{regressor:?}: objective rose: {trace:?}");
+                assert!(w[1] <= w[0] * (1.0 + 1e-9), "{name}: objective rose: {trace:?}");
             }
-            assert!(trace[14] < 0.9 * trace[0], "{regressor:?}: {trace:?}");
+            assert!(trace[14] < 0.9 * trace[0], "{name}: {trace:?}");
         }
     }
 

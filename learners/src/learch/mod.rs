@@ -28,7 +28,9 @@
 //!    for planning) cost up or down;
 //! 4. fit `h_t`: weighted ridge regression on the standardised features and a
 //!    bias (normal equations, faer Cholesky), or a small weighted regression
-//!    tree (`regressor = "tree"`);
+//!    tree (`regressor = "tree"`), or a plugin of the registry's `regressor`
+//!    table (`regressor = { kind = "linfa-elasticnet" }`, a user's linfa
+//!    regressor through [`LinfaRegressor`]; see [`LearchRegressor`]);
 //! 5. `f ← clamp(f + η_t h_t, f₀ ± max_log_cost)` with `η_t = step / t^step_decay`.
 //!
 //! ## The loss, and why it is a fraction of the cost
@@ -103,22 +105,52 @@
 mod learch;
 mod params;
 pub mod regress;
+mod regressors;
 pub mod synth;
 
 pub use learch::{IterationReport, KIND, LearchCostmap, LearchError, LearchState, mean_cost_ratio};
 pub use params::{LearchParams, MAX_LOG_COST, MAX_LOSS_RADIUS, MAX_LOSS_SCALE, Regressor};
+pub use regress::Hypothesis;
+pub use regressors::{
+    ELASTICNET_KIND, ElasticNetParams, ElasticNetRegressor, LearchRegressor, LinearRegressor, LinfaRegressor,
+    TABLE as REGRESSOR_TABLE, TreeRegressor, dataset as regression_dataset,
+};
 
 use alfd_framework::error::{ConfigError, RegistryError};
 use alfd_framework::registry::Registry;
 
-/// Registers the `learch` learner.
+/// Registers the `learch` learner and the `regressor` table it draws a
+/// table-form regressor from (`linfa-elasticnet`).
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
-    registry.domain_mut::<alfd_nav::Navigation>()?.learners.add(
+    regressors::register(registry)?;
+    registry.domain_mut::<alfd_nav::Navigation>()?.learners.add_staged(
         KIND,
-        "LEARCH: log-linear costmap by loss-augmented functional gradient descent (ridge or tree regressor)",
+        "LEARCH: log-linear costmap by loss-augmented functional gradient descent (ridge, tree or a regressor table)",
         |p: LearchParams, ctx| {
-            let learner = LearchCostmap::new(p).map_err(|e| ConfigError::from_param(ctx.key, e))?;
-            Ok(Box::new(learner))
+            // a regressor table is prepared once with the learner's table
+            let prepared = match &p.regressor {
+                Regressor::Plugin(spec) => {
+                    let key = ctx.key_of("regressor");
+                    let table = ctx.registry.table::<dyn LearchRegressor>(REGRESSOR_TABLE).ok_or_else(|| {
+                        ConfigError::InvalidValue {
+                            key: key.clone(),
+                            value: toml::Value::Table(spec.table().clone()).to_string(),
+                            allowed: "`linear` or `tree` (this registry has no regressor table)".into(),
+                        }
+                    })?;
+                    Some(table.prepare(spec, ctx.registry, &key)?)
+                }
+                Regressor::Linear | Regressor::Tree => None,
+            };
+            LearchCostmap::new(LearchParams { regressor: Regressor::Linear, ..p.clone() })
+                .map_err(|e| ConfigError::from_param(ctx.key, e))?;
+            Ok(Box::new(move |ctx: &alfd_framework::registry::BuildContext<'_>| {
+                let learner = match &prepared {
+                    Some(r) => LearchCostmap::with_regressor(p.clone(), std::sync::Arc::from(r.build(ctx.registry)?)),
+                    None => LearchCostmap::new(p.clone()),
+                };
+                Ok(Box::new(learner.map_err(|e| ConfigError::from_param(ctx.key, e))?) as _)
+            }))
         },
     )
 }
@@ -145,6 +177,42 @@ mod tests {
             Err(ConfigError::InvalidValue { .. })
         ));
         assert!(matches!(register(&mut r), Err(RegistryError::Duplicate { .. })));
+    }
+
+    #[test]
+    fn builds_learch_with_a_regressor_table() {
+        let mut r = Registry::new();
+        r.add_domain(alfd_nav::Navigation::domain_plugins(Default::default(), "dijkstra")).unwrap();
+        register(&mut r).unwrap();
+        let learners = &r.domain::<alfd_nav::Navigation>().unwrap().learners;
+        let spec = |s: &str| PluginSpec::from_table(toml::from_str(s).unwrap());
+        for text in [
+            "kind = 'learch'\nregressor = { kind = 'linfa-elasticnet', l1_ratio = 0.2 }",
+            "kind = 'learch'\nregressor = { kind = 'tree' }",
+            "kind = 'learch'\nregressor = 'tree'",
+            "kind = 'learch'",
+        ] {
+            let prepared = learners.prepare(&spec(text), &r, "learner").unwrap();
+            assert_eq!(prepared.build(&r).unwrap().name(), "learch", "{text}");
+            let table = prepared.spec().table();
+            assert_eq!(table.get("regressor").is_some_and(|v| v.is_str()), !text.contains('{'), "{text}");
+        }
+        match learners.build(
+            &spec("kind = 'learch'\nregressor = { kind = 'linfa-elasticnet', penalty = -1.0 }"),
+            &r,
+            "learner",
+        ) {
+            Err(ConfigError::InvalidValue { key, value, .. }) => {
+                assert_eq!(key, "learner.regressor.penalty");
+                assert_eq!(value, "-1");
+            }
+            Err(e) => panic!("{e:?}"),
+            Ok(_) => panic!("accepted penalty = -1"),
+        }
+        assert!(matches!(
+            learners.build(&spec("kind = 'learch'\nregressor = { kind = 'forest' }"), &r, "learner"),
+            Err(ConfigError::UnknownKind { .. })
+        ));
     }
 
     #[test]

@@ -1,19 +1,61 @@
 //! Parameters of [`super::LearchCostmap`].
 
+use alfd_framework::config::PluginSpec;
 use alfd_framework::error::ParamError;
 use alfd_framework::params::{Params, check};
 use alfd_nav::planner::Landmarks;
 use serde::{Deserialize, Serialize};
 
-/// The regressor fitted to the functional gradient each iteration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+/// The regressor fitted to the functional gradient each iteration: the
+/// built-in `"linear"` or `"tree"` (a string, as before), or a plugin table
+/// `{ kind = "...", ... }` of the registry's `regressor` table (linfa models,
+/// a user's own; see [`super::LearchRegressor`]). `{ kind = "linear" }` and
+/// `{ kind = "tree" }` alone mean the built-ins (their params are the
+/// `learch` table's `ridge`, `tree_depth`, `tree_min_leaf`). The built-ins are
+/// written back as strings, so configs that use them resolve as before.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub enum Regressor {
     /// Ridge regression on the standardised features.
     #[default]
     Linear,
     /// A small weighted regression tree.
     Tree,
+    /// A plugin table of the registry's `regressor` table.
+    Plugin(PluginSpec),
+}
+
+impl Serialize for Regressor {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Regressor::Linear => s.serialize_str("linear"),
+            Regressor::Tree => s.serialize_str("tree"),
+            Regressor::Plugin(spec) => spec.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Regressor {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        match toml::Value::deserialize(d)? {
+            toml::Value::String(s) if s == "linear" => Ok(Regressor::Linear),
+            toml::Value::String(s) if s == "tree" => Ok(Regressor::Tree),
+            toml::Value::String(s) => Err(D::Error::custom(format!(
+                "unknown regressor `{s}`, expected `linear` or `tree`, or a table `{{ kind = \"...\" }}` naming a registered regressor"
+            ))),
+            // `{ kind = "linear" }` alone is the built-in, as the string
+            toml::Value::Table(t) if t.len() == 1 && t.get("kind").and_then(toml::Value::as_str) == Some("linear") => {
+                Ok(Regressor::Linear)
+            }
+            toml::Value::Table(t) if t.len() == 1 && t.get("kind").and_then(toml::Value::as_str) == Some("tree") => {
+                Ok(Regressor::Tree)
+            }
+            toml::Value::Table(t) => Ok(Regressor::Plugin(PluginSpec::from_table(t))),
+            other => Err(D::Error::custom(format!(
+                "expected `linear` or `tree`, or a table `{{ kind = \"...\" }}` naming a registered regressor, got {other}"
+            ))),
+        }
+    }
 }
 
 /// Largest allowed `loss_radius`, in cells (the loss band is built cell by
@@ -45,7 +87,8 @@ alfd_framework::params! {
         pub loss_scale: f64 = 0.25,
         /// distance from the demonstration (cells) at which the loss is full, in (0, 32]
         pub loss_radius: f64 = 2.0,
-        /// regressor fitted to the functional gradient: linear (ridge) or tree
+        /// regressor fitted to the functional gradient: "linear" (ridge), "tree", or a
+        /// table { kind = ... } of the regressor table (e.g. { kind = "linfa-elasticnet" })
         pub regressor: Regressor = Regressor::Linear,
         /// ridge penalty of the linear regressor, relative to the unit total target weight (> 0)
         pub ridge: f64 = 1e-3,
@@ -154,10 +197,30 @@ mod tests {
     #[test]
     fn rejects_unknown_regressor_naming_key_value_and_choices() {
         let e = toml::from_str::<LearchParams>("regressor = \"forest\"").unwrap_err();
-        assert_eq!(e.message(), "regressor: unknown variant `forest`, expected `linear` or `tree`");
+        assert!(e.message().starts_with("regressor: unknown regressor `forest`, expected `linear` or `tree`"), "{e}");
+        let e = toml::from_str::<LearchParams>("regressor = 3").unwrap_err();
+        assert!(e.message().contains("got 3"), "{e}");
         let p: LearchParams = toml::from_str("regressor = \"tree\"").unwrap();
         assert_eq!(p.regressor, Regressor::Tree);
         p.validate().unwrap();
+        let p: LearchParams = toml::from_str("regressor = { kind = \"tree\" }").unwrap();
+        assert_eq!(p.regressor, Regressor::Tree);
+        let p: LearchParams = toml::from_str("regressor = { kind = \"linfa-elasticnet\", l1_ratio = 0.0 }").unwrap();
+        assert_eq!(
+            p.regressor,
+            Regressor::Plugin(PluginSpec::from_table(
+                toml::from_str("kind = \"linfa-elasticnet\"\nl1_ratio = 0.0").unwrap()
+            ))
+        );
+    }
+
+    #[test]
+    fn the_string_form_is_written_back_as_a_string() {
+        for (text, want) in [("regressor = \"linear\"", "\"linear\""), ("regressor = \"tree\"", "\"tree\"")] {
+            let p: LearchParams = toml::from_str(text).unwrap();
+            let t = toml::Table::try_from(&p).unwrap();
+            assert_eq!(t["regressor"].to_string(), want);
+        }
     }
 
     #[test]

@@ -9,6 +9,7 @@
 
 use alfd_nav::grid::FeatureRaster;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Cells per chunk of the parallel passes over the map. Fixed, so that the
 /// grouping of every floating-point sum is the same whatever the thread count.
@@ -34,6 +35,14 @@ pub enum RegressError {
     NotPositiveDefinite {
         /// The failing pivot.
         pivot: usize,
+    },
+    /// A plugin regressor (a linfa model) failed to fit.
+    #[error("regressor {regressor}: {message}")]
+    Plugin {
+        /// Its registry kind.
+        regressor: String,
+        /// What it reported.
+        message: String,
     },
 }
 
@@ -143,8 +152,19 @@ impl Points {
     }
 }
 
-/// A hypothesis in standardised feature space: `bias + Σ θ_k z_k`, or a tree.
-#[derive(Debug, Clone, PartialEq)]
+/// A fitted hypothesis of a plugin regressor ([`super::LearchRegressor`]),
+/// a function of standardised features. Only `predict` is required: LEARCH
+/// evaluates it over the map in fixed chunks of cells, so one call sees up to
+/// [`MAP_CHUNK`] points (a library model's batch prediction pays off).
+pub trait Hypothesis: Send + Sync {
+    /// The prediction at each of the `out.len()` points `z` (row-major,
+    /// `out.len() × p` standardised features) into `out`.
+    fn predict(&self, z: &[f64], p: usize, out: &mut [f64]);
+}
+
+/// A hypothesis in standardised feature space: `bias + Σ θ_k z_k`, a tree,
+/// or a plugin regressor's model.
+#[derive(Clone)]
 pub enum Fitted {
     /// Linear: the bias, then one weight per feature.
     Linear {
@@ -155,6 +175,32 @@ pub enum Fitted {
     },
     /// A regression tree.
     Tree(Tree),
+    /// A plugin regressor's model.
+    Model(Arc<dyn Hypothesis>),
+}
+
+impl std::fmt::Debug for Fitted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Fitted::Linear { bias, theta } => {
+                f.debug_struct("Linear").field("bias", bias).field("theta", theta).finish()
+            }
+            Fitted::Tree(t) => f.debug_tuple("Tree").field(t).finish(),
+            Fitted::Model(_) => f.write_str("Model(..)"),
+        }
+    }
+}
+
+/// Plugin models compare equal only to themselves (the same allocation).
+impl PartialEq for Fitted {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (Fitted::Linear { bias: a, theta: t }, Fitted::Linear { bias: b, theta: u }) => a == b && t == u,
+            (Fitted::Tree(a), Fitted::Tree(b)) => a == b,
+            (Fitted::Model(a), Fitted::Model(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
 }
 
 impl Fitted {
@@ -163,6 +209,11 @@ impl Fitted {
         match self {
             Fitted::Linear { bias, theta } => bias + theta.iter().zip(z).map(|(t, v)| t * v).sum::<f64>(),
             Fitted::Tree(t) => t.predict(z),
+            Fitted::Model(m) => {
+                let mut out = [0.0];
+                m.predict(z, z.len(), &mut out);
+                out[0]
+            }
         }
     }
 
@@ -202,12 +253,13 @@ impl Fitted {
                     .collect();
                 RawHypothesis::Tree(Tree { nodes })
             }
+            Fitted::Model(m) => RawHypothesis::Model { model: Arc::clone(m), stats: stats.clone() },
         }
     }
 }
 
 /// A hypothesis over raw feature vectors, evaluated on the whole map.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone)]
 pub enum RawHypothesis {
     /// `bias + Σ w_k x_k`.
     Linear {
@@ -218,6 +270,24 @@ pub enum RawHypothesis {
     },
     /// A tree with thresholds on raw band values.
     Tree(Tree),
+    /// A plugin model of standardised features, with the statistics that
+    /// standardise raw ones.
+    Model {
+        /// The model.
+        model: Arc<dyn Hypothesis>,
+        /// The feature statistics it was fitted under.
+        stats: FeatureStats,
+    },
+}
+
+impl std::fmt::Debug for RawHypothesis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RawHypothesis::Linear { bias, w } => f.debug_struct("Linear").field("bias", bias).field("w", w).finish(),
+            RawHypothesis::Tree(t) => f.debug_tuple("Tree").field(t).finish(),
+            RawHypothesis::Model { stats, .. } => f.debug_struct("Model").field("stats", stats).finish_non_exhaustive(),
+        }
+    }
 }
 
 impl RawHypothesis {
@@ -227,6 +297,13 @@ impl RawHypothesis {
         match self {
             RawHypothesis::Linear { bias, w } => bias + dot(w, x),
             RawHypothesis::Tree(t) => t.predict_raw(x),
+            RawHypothesis::Model { model, stats } => {
+                let mut z = vec![0.0; x.len()];
+                stats.standardise(x, &mut z);
+                let mut out = [0.0];
+                model.predict(&z, x.len(), &mut out);
+                out[0]
+            }
         }
     }
 
@@ -235,17 +312,33 @@ impl RawHypothesis {
     /// independently, so the result does not depend on the thread count).
     pub fn step_map(&self, features: &FeatureRaster, eta: f64, (lo, hi): (f64, f64), f: &mut [f64], cost: &mut [f64]) {
         let b = features.bands();
-        features
+        let chunks = features
             .as_slice()
             .par_chunks(MAP_CHUNK * b)
             .zip(f.par_chunks_mut(MAP_CHUNK))
-            .zip(cost.par_chunks_mut(MAP_CHUNK))
-            .for_each(|((x, f), c)| {
-                for ((x, f), c) in x.chunks_exact(b).zip(f.iter_mut()).zip(c.iter_mut()) {
-                    *f = (*f + eta * self.eval(x)).clamp(lo, hi);
+            .zip(cost.par_chunks_mut(MAP_CHUNK));
+        if let RawHypothesis::Model { model, stats } = self {
+            // one batch prediction per chunk of cells
+            chunks.for_each(|((x, f), c)| {
+                let mut z = vec![0.0f64; x.len()];
+                for (x, z) in x.chunks_exact(b).zip(z.chunks_exact_mut(b)) {
+                    stats.standardise(x, z);
+                }
+                let mut h = vec![0.0f64; f.len()];
+                model.predict(&z, b, &mut h);
+                for ((f, c), h) in f.iter_mut().zip(c.iter_mut()).zip(&h) {
+                    *f = (*f + eta * h).clamp(lo, hi);
                     *c = f.exp();
                 }
             });
+            return;
+        }
+        chunks.for_each(|((x, f), c)| {
+            for ((x, f), c) in x.chunks_exact(b).zip(f.iter_mut()).zip(c.iter_mut()) {
+                *f = (*f + eta * self.eval(x)).clamp(lo, hi);
+                *c = f.exp();
+            }
+        });
     }
 }
 

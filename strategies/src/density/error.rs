@@ -56,6 +56,14 @@ pub enum DensityError {
         /// Size of the covariance matrix.
         dim: usize,
     },
+    /// A library model (linfa) failed to fit or returned an unusable model.
+    #[error("{library}: {message}")]
+    Library {
+        /// The crate that failed.
+        library: &'static str,
+        /// Its message.
+        message: String,
+    },
 }
 
 impl DensityError {

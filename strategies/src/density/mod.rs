@@ -10,6 +10,10 @@
 //!   space, seeded from K-means and refined by EM; novelty = −log-likelihood
 //!   (shifted to be ≥ 0). It shows the trait is pluggable and gives softer,
 //!   scale-aware novelty (a wide cluster is less novel at the same distance).
+//! * `linfa-gmm` ([`LinfaGmmDensity`]) — linfa-clustering's full-covariance
+//!   Gaussian mixture in the same PCA space; novelty as `gmm`. With
+//!   [`LinfaDensity`], a user's own linfa `Fit`/`PredictInplace` model type is
+//!   a density model in one constructor call (see its docs).
 //!
 //! Both run the same preparation: data checks (dimension, NaN/infinity with
 //! the row and column, at least `clusters` distinct vectors), an optional
@@ -50,6 +54,7 @@
 mod error;
 mod gmm;
 pub mod kmeans;
+mod linfa;
 mod pca;
 mod pca_kmeans;
 mod prep;
@@ -57,6 +62,7 @@ mod prep;
 pub use error::{DensityError, in_context};
 pub use gmm::{GmmDensity, GmmParams, GmmReport};
 pub use kmeans::{LloydReport, SoaPoints};
+pub use linfa::{LinfaDensity, LinfaGmmDensity, LinfaGmmParams, MakeParams};
 pub use pca::Pca;
 pub use pca_kmeans::{PcaKMeansDensity, PcaKMeansParams, PcaKMeansReport};
 pub use prep::PcaPrepParams;
@@ -64,7 +70,7 @@ pub use prep::PcaPrepParams;
 use alfd_framework::error::{ConfigError, RegistryError};
 use alfd_framework::registry::Registry;
 
-/// Registers `pca-kmeans` and `gmm` in `registry.densities`.
+/// Registers `pca-kmeans`, `gmm` and `linfa-gmm` in `registry.densities`.
 pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     // The registry validates the params before calling these constructors;
     // `new` validates again and its error is mapped the same way.
@@ -80,6 +86,13 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
         "diagonal Gaussian mixture in PCA space seeded by K-means; novelty = -log-likelihood (>= 0)",
         |p: GmmParams, ctx| {
             GmmDensity::new(p).map(|m| Box::new(m) as _).map_err(|e| ConfigError::from_param(ctx.key, e))
+        },
+    )?;
+    registry.densities.add(
+        linfa::GMM_KIND,
+        "linfa-clustering's full-covariance Gaussian mixture in PCA space; novelty = -log-likelihood (>= 0)",
+        |p: LinfaGmmParams, ctx| {
+            LinfaGmmDensity::new(p).map(|m| Box::new(m) as _).map_err(|e| ConfigError::from_param(ctx.key, e))
         },
     )?;
     Ok(())
@@ -123,10 +136,10 @@ mod tests {
     }
 
     #[test]
-    fn registers_both_kinds_with_buildable_defaults() {
+    fn registers_every_kind_with_buildable_defaults() {
         let mut reg = Registry::new();
         register(&mut reg).unwrap();
-        assert_eq!(reg.densities.kinds(), vec!["pca-kmeans", "gmm"]);
+        assert_eq!(reg.densities.kinds(), vec!["pca-kmeans", "gmm", "linfa-gmm"]);
         for kind in reg.densities.kinds() {
             let m = reg.densities.build(&spec(&format!("kind = '{kind}'")), &reg, "density").unwrap();
             assert_eq!(m.name(), kind);

@@ -3,7 +3,7 @@
 //! File format: a header `t,<name1>,<name2>,…` (any number of dimensions
 //! ≥ 1), then one row per sample: time in seconds (strictly increasing) and
 //! one finite value per dimension. Blank lines are skipped; fields are
-//! trimmed. All files of one world must have the same header. So 2-D
+//! trimmed and may be quoted (records are split by the `csv` crate). All files of one world must have the same header. So 2-D
 //! handwriting (`t,x,y`) and 7-D arm data (`t,right_s0,…`) load the same way.
 //!
 //! Errors are [`DataError`]s naming the file, the 1-based row (the header is
@@ -41,14 +41,29 @@ fn bad(file: &Path, row: usize, column: String, message: impl Into<String>) -> D
     DataError::BadValue { file: file.to_path_buf(), row, column, message: message.into() }
 }
 
-/// Parses CSV text (see the module docs); `file` names it in errors.
+/// Parses CSV text (see the module docs); `file` names it in errors. The
+/// `csv` crate splits the records (quoted fields allowed); rows are the
+/// 1-based lines the records start on.
 pub fn parse_csv(text: &str, file: &Path) -> Result<Trajectory, DataError> {
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-    let Some((h, header)) = lines.next() else {
+    let mut reader =
+        csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(text.as_bytes());
+    let mut records = reader.records().filter_map(|r| match r {
+        // a line of blanks is one empty field: skipped, as blank lines are
+        Ok(rec) if rec.len() == 1 && rec[0].is_empty() => None,
+        other => Some(other),
+    });
+    let line_of =
+        |rec: &csv::StringRecord| rec.position().map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+    let csv_err = |e: csv::Error| {
+        let row = e.position().map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+        bad(file, row, "?".into(), e.to_string())
+    };
+    let Some(header) = records.next() else {
         return Err(DataError::Shape { file: file.into(), message: "empty file: no header `t,<name>,...`".into() });
     };
-    let header: Vec<String> = header.split(',').map(|s| s.trim().trim_matches('"').to_string()).collect();
-    let hrow = h + 1;
+    let header = header.map_err(csv_err)?;
+    let hrow = line_of(&header);
+    let header: Vec<String> = header.iter().map(str::to_string).collect();
     if header.len() < 2 {
         return Err(bad(file, hrow, "2".into(), "the header needs `t` and at least one dimension name"));
     }
@@ -71,19 +86,19 @@ pub fn parse_csv(text: &str, file: &Path) -> Result<Trajectory, DataError> {
     let width = header.len();
     let mut t: Vec<f64> = Vec::new();
     let mut data = Vec::new();
-    for (i, line) in lines {
-        let row = i + 1;
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != width {
-            let at = fields.len().min(width);
+    for rec in records {
+        let rec = rec.map_err(csv_err)?;
+        let row = line_of(&rec);
+        if rec.len() != width {
+            let at = rec.len().min(width);
             return Err(bad(
                 file,
                 row,
                 col(at, &header),
-                format!("row has {} fields, the header has {width}", fields.len()),
+                format!("row has {} fields, the header has {width}", rec.len()),
             ));
         }
-        for (j, f) in fields.iter().enumerate() {
+        for (j, f) in rec.iter().enumerate() {
             let v: f64 = f.parse().map_err(|_| bad(file, row, col(j, &header), format!("`{f}` is not a number")))?;
             if !v.is_finite() {
                 return Err(bad(file, row, col(j, &header), format!("`{f}` is not a finite number")));
@@ -405,6 +420,15 @@ mod tests {
     fn non_increasing_time_names_row_and_t() {
         assert_eq!(bad_at("t,x\n0,1\n0.1,1\n0.1,2\n"), (4, "1 (t)".into()));
         assert_eq!(bad_at("t,x\n0,1\n-0.1,1\n"), (3, "1 (t)".into()));
+    }
+
+    #[test]
+    fn quoted_fields_and_blank_lines_are_read() {
+        let tr = parse_csv("\"t\",\"x\"\n\n   \n0,\"1.5\"\n0.1, 2\n", &p()).unwrap();
+        assert_eq!((tr.t.clone(), tr.data.clone()), (vec![0.0, 0.1], vec![1.5, 2.0]));
+        assert_eq!(tr.names, vec!["x".to_string()]);
+        // rows count blank lines; a quoted comma stays in its field
+        assert_eq!(bad_at("t,x\n\n\n0,1\n0.1,\"a,b\"\n"), (5, "2 (x)".into()));
     }
 
     #[test]
