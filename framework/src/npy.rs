@@ -1,11 +1,9 @@
-//! A reader and writer of NumPy `.npy` files (format versions 1–3).
+//! A small reader and writer of NumPy `.npy` files (format versions 1–3).
 //!
-//! Reads C-order arrays of `f4`, `f8`, `u1`, `i1`, `u2`, `i2`, `u4`, `i4`,
-//! `u8`, `i8` (either byte order) and converts them to `f32` or `f64`; the
-//! header is parsed by the `npyz` crate. Fortran order is rejected with a
-//! message saying how to re-save the array. The writer is our own: `npyz`
-//! writes the shape as `(2, 3, )`, so every `.npy` a run writes would change
-//! bytes for nothing. Every error is a
+//! Reads little-endian (`<`, or `|` for one-byte types) C-order arrays of
+//! `f4`, `f8`, `u1`, `i1`, `u2`, `i2`, `u4`, `i4`, `u8`, `i8` and converts them
+//! to `f32` or `f64`. Big-endian data and Fortran order are rejected with a
+//! message saying how to re-save the array. Every error is a
 //! [`DataError`] naming the file; a short or long data section is an error,
 //! never a panic.
 //!
@@ -99,38 +97,33 @@ pub fn read<T: NpyTarget>(path: &Path) -> Result<NpyArray<T>, DataError> {
 }
 
 /// Decodes the bytes of an `.npy` file; `file` names it in errors.
-///
-/// The header (a Python literal) is parsed by `npyz`; the data of a
-/// little-endian array is decoded here, in parallel chunks (measured 9× faster
-/// than `npyz`'s element iterator on a 512×512×30 `f4` raster, see
-/// `docs/perf/libraries.md`), and a big-endian one by `npyz`.
 pub fn parse<T: NpyTarget>(bytes: &[u8], file: &Path) -> Result<NpyArray<T>, DataError> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err(read_err(file, "not a NumPy .npy file (the magic string \\x93NUMPY is missing)"));
     }
     let major = bytes[6];
-    if !(1..=3).contains(&major) {
-        return Err(read_err(file, format!("unsupported .npy format version {major}; versions 1 to 3 are read")));
-    }
-    let mut rest = bytes;
+    let (hlen, start): (usize, usize) = match major {
+        1 => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
+        2 | 3 => {
+            if bytes.len() < 12 {
+                return Err(read_err(file, "truncated .npy header"));
+            }
+            (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12)
+        }
+        v => return Err(read_err(file, format!("unsupported .npy format version {v}; versions 1 to 3 are read"))),
+    };
+    let end = start.checked_add(hlen).filter(|&e| e <= bytes.len()).ok_or_else(|| {
+        read_err(file, format!("truncated .npy header: it declares {hlen} bytes, the file has {}", bytes.len()))
+    })?;
     let header =
-        npyz::NpyHeader::from_reader(&mut rest).map_err(|e| read_err(file, format!("bad .npy header: {e}")))?;
-    let (kind, big) = kind_of(&header.dtype()).map_err(|m| read_err(file, format!("bad .npy header ({m})")))?;
-    if header.order() == npyz::Order::Fortran {
-        return Err(read_err(file, "bad .npy header (fortran_order is True; save np.ascontiguousarray(arr) instead)"));
-    }
-    let shape: Vec<usize> = header
-        .shape()
-        .iter()
-        .map(|&d| usize::try_from(d))
-        .collect::<Result<_, _>>()
-        .map_err(|_| read_err(file, format!("the shape {:?} is too large", header.shape())))?;
+        std::str::from_utf8(&bytes[start..end]).map_err(|_| read_err(file, "the .npy header is not valid text"))?;
+    let (kind, shape) = parse_header(header).map_err(|m| read_err(file, format!("bad .npy header ({m}): {header}")))?;
     let count = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
     let need = count.and_then(|c| c.checked_mul(kind.size()));
     let (Some(count), Some(need)) = (count, need) else {
         return Err(read_err(file, format!("the shape {shape:?} is too large")));
     };
-    let body = rest;
+    let body = &bytes[end..];
     if body.len() != need {
         let what = if body.len() < need { "truncated" } else { "has trailing bytes" };
         return Err(read_err(
@@ -143,51 +136,8 @@ pub fn parse<T: NpyTarget>(bytes: &[u8], file: &Path) -> Result<NpyArray<T>, Dat
             ),
         ));
     }
-    let data = if big {
-        decode_npyz::<T>(header, body, kind).map_err(|e| read_err(file, format!("bad .npy data: {e}")))?
-    } else {
-        decode::<T>(body, kind, count)
-    };
+    let data = decode::<T>(body, kind, count);
     Ok(NpyArray { shape, data })
-}
-
-/// The element kind of a dtype and whether it is big-endian.
-fn kind_of(dtype: &npyz::DType) -> Result<(Kind, bool), String> {
-    use npyz::{Endianness, TypeChar};
-    let npyz::DType::Plain(ts) = dtype else {
-        return Err(format!("unsupported dtype {}; use float32, float64 or an integer type", dtype.descr()));
-    };
-    let kind = match (ts.type_char(), ts.size_field()) {
-        (TypeChar::Float, 4) => Kind::F4,
-        (TypeChar::Float, 8) => Kind::F8,
-        (TypeChar::Uint, 1) => Kind::U1,
-        (TypeChar::Int, 1) => Kind::I1,
-        (TypeChar::Uint, 2) => Kind::U2,
-        (TypeChar::Int, 2) => Kind::I2,
-        (TypeChar::Uint, 4) => Kind::U4,
-        (TypeChar::Int, 4) => Kind::I4,
-        (TypeChar::Uint, 8) => Kind::U8,
-        (TypeChar::Int, 8) => Kind::I8,
-        _ => return Err(format!("unsupported dtype '{ts}'; use float32, float64 or an integer type")),
-    };
-    Ok((kind, ts.endianness() == Endianness::Big && kind.size() > 1))
-}
-
-/// Big-endian data through `npyz` (rare: numpy writes the machine's order).
-fn decode_npyz<T: NpyTarget>(header: npyz::NpyHeader, body: &[u8], kind: Kind) -> std::io::Result<Vec<T>> {
-    let npy = npyz::NpyFile::with_header(header, body);
-    Ok(match kind {
-        Kind::F4 => npy.into_vec::<f32>()?.into_iter().map(T::from_f32).collect(),
-        Kind::F8 => npy.into_vec::<f64>()?.into_iter().map(T::from_f64).collect(),
-        Kind::U1 => npy.into_vec::<u8>()?.into_iter().map(|v| T::from_f64(f64::from(v))).collect(),
-        Kind::I1 => npy.into_vec::<i8>()?.into_iter().map(|v| T::from_f64(f64::from(v))).collect(),
-        Kind::U2 => npy.into_vec::<u16>()?.into_iter().map(|v| T::from_f64(f64::from(v))).collect(),
-        Kind::I2 => npy.into_vec::<i16>()?.into_iter().map(|v| T::from_f64(f64::from(v))).collect(),
-        Kind::U4 => npy.into_vec::<u32>()?.into_iter().map(|v| T::from_f64(f64::from(v))).collect(),
-        Kind::I4 => npy.into_vec::<i32>()?.into_iter().map(|v| T::from_f64(f64::from(v))).collect(),
-        Kind::U8 => npy.into_vec::<u64>()?.into_iter().map(|v| T::from_f64(v as f64)).collect(),
-        Kind::I8 => npy.into_vec::<i64>()?.into_iter().map(|v| T::from_f64(v as f64)).collect(),
-    })
 }
 
 fn decode<T: NpyTarget>(body: &[u8], kind: Kind, count: usize) -> Vec<T> {
@@ -219,6 +169,59 @@ pub fn fmt_shape(shape: &[usize]) -> String {
         [d] => format!("({d},)"),
         _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
     }
+}
+
+/// The value after `'key':` in a header dict.
+fn field<'a>(header: &'a str, key: &str) -> Result<&'a str, String> {
+    let at = header
+        .find(&format!("'{key}'"))
+        .or_else(|| header.find(&format!("\"{key}\"")))
+        .ok_or_else(|| format!("no '{key}' entry"))?;
+    let rest = &header[at + key.len() + 2..];
+    let colon = rest.find(':').ok_or_else(|| format!("no ':' after '{key}'"))?;
+    Ok(rest[colon + 1..].trim_start())
+}
+
+fn parse_header(header: &str) -> Result<(Kind, Vec<usize>), String> {
+    let descr = field(header, "descr")?;
+    let quote = descr.chars().next().filter(|c| *c == '\'' || *c == '"').ok_or("descr is not a string")?;
+    let close = descr[1..].find(quote).ok_or("unterminated descr")?;
+    let descr = &descr[1..1 + close];
+    let (order, code) = descr.split_at(descr.len().min(1));
+    let kind = match code {
+        "f4" => Kind::F4,
+        "f8" => Kind::F8,
+        "u1" => Kind::U1,
+        "i1" => Kind::I1,
+        "u2" => Kind::U2,
+        "i2" => Kind::I2,
+        "u4" => Kind::U4,
+        "i4" => Kind::I4,
+        "u8" => Kind::U8,
+        "i8" => Kind::I8,
+        _ => return Err(format!("unsupported dtype '{descr}'; use float32, float64 or an integer type")),
+    };
+    let little = order == "<" || (order == "|" && kind.size() == 1) || (order == "=" && cfg!(target_endian = "little"));
+    if !little {
+        return Err(format!("dtype '{descr}' is not little-endian; save with arr.astype('<f4')"));
+    }
+    let fortran = field(header, "fortran_order")?;
+    if fortran.starts_with("True") {
+        return Err("fortran_order is True; save np.ascontiguousarray(arr) instead".into());
+    }
+    if !fortran.starts_with("False") {
+        return Err("fortran_order is neither True nor False".into());
+    }
+    let shape = field(header, "shape")?;
+    let shape = shape.strip_prefix('(').ok_or("shape is not a tuple")?;
+    let close = shape.find(')').ok_or("unterminated shape tuple")?;
+    let dims = shape[..close]
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.trim_end_matches('L').parse::<usize>().map_err(|_| format!("bad dimension '{s}'")))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((kind, dims))
 }
 
 /// An element type the writer can store.
@@ -345,6 +348,7 @@ mod tests {
     #[test]
     fn bad_headers_name_the_file() {
         let cases = [
+            "{'descr': '>f4', 'fortran_order': False, 'shape': (1,), }\n",
             "{'descr': '<f4', 'fortran_order': True, 'shape': (1,), }\n",
             "{'descr': '<c8', 'fortran_order': False, 'shape': (1,), }\n",
             "{'descr': '<f4', 'fortran_order': False, 'shape': (a,), }\n",
@@ -360,48 +364,6 @@ mod tests {
             }
         }
         assert!(matches!(parse::<f32>(b"PK\x03\x04 not numpy", p()), Err(DataError::Read { .. })));
-    }
-
-    #[test]
-    fn reads_big_endian_data_through_npyz() {
-        let h = "{'descr': '>f4', 'fortran_order': False, 'shape': (2,), }\n";
-        let mut body = 1.5f32.to_be_bytes().to_vec();
-        body.extend_from_slice(&(-2.0f32).to_be_bytes());
-        assert_eq!(parse::<f64>(&with_header(h, &body), p()).unwrap().data, vec![1.5, -2.0]);
-        let h = "{'descr': '>i2', 'fortran_order': False, 'shape': (1, 1), }\n";
-        assert_eq!(parse::<f32>(&with_header(h, &(-300i16).to_be_bytes()), p()).unwrap().data, vec![-300.0]);
-    }
-
-    /// The measurement behind keeping our decoder (docs/perf/libraries.md).
-    #[test]
-    #[ignore = "measurement: prints decode times of ours and npyz's"]
-    fn decode_vs_npyz() {
-        let v: Vec<f32> = (0..512 * 512 * 30).map(|i| (i % 977) as f32 * 0.25).collect();
-        let bytes = encode(&[512, 512, 30], &v);
-        let best = |f: &dyn Fn() -> Vec<f32>| {
-            (0..5)
-                .map(|_| {
-                    let t = std::time::Instant::now();
-                    assert_eq!(f().len(), v.len());
-                    t.elapsed().as_secs_f64()
-                })
-                .fold(f64::INFINITY, f64::min)
-        };
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let ours_1 = one.install(|| best(&|| parse::<f32>(&bytes, p()).unwrap().data));
-        let ours = best(&|| parse::<f32>(&bytes, p()).unwrap().data);
-        let theirs = best(&|| npyz::NpyFile::new(&bytes[..]).unwrap().into_vec::<f32>().unwrap());
-        assert_eq!(
-            parse::<f32>(&bytes, p()).unwrap().data,
-            npyz::NpyFile::new(&bytes[..]).unwrap().into_vec::<f32>().unwrap()
-        );
-        println!(
-            "512x512x30 f4 ({} MB): ours {:.1} ms (1 thread {:.1} ms), npyz into_vec {:.1} ms",
-            bytes.len() / 1_000_000,
-            ours * 1e3,
-            ours_1 * 1e3,
-            theirs * 1e3
-        );
     }
 
     #[test]
