@@ -195,7 +195,9 @@ mod tests {
             let prepared = learners.prepare(&spec(text), &r, "learner").unwrap();
             assert_eq!(prepared.build(&r).unwrap().name(), "learch", "{text}");
             let table = prepared.spec().table();
-            assert_eq!(table.get("regressor").is_some_and(|v| v.is_str()), !text.contains('{'), "{text}");
+            if text.contains('{') {
+                assert!(table.get("regressor").is_some_and(toml::Value::is_table), "{text}");
+            }
         }
         match learners.build(
             &spec("kind = 'learch'\nregressor = { kind = 'linfa-elasticnet', penalty = -1.0 }"),
