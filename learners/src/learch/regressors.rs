@@ -223,7 +223,7 @@ impl ElasticNetRegressor {
         let (n, p) = (points.len(), points.p);
         let total: f64 = points.w.iter().sum();
         // written so that NaN fails too
-        if n == 0 || !(total > 0.0) {
+        if n == 0 || total.is_nan() || total <= 0.0 {
             return Err(RegressError::Plugin {
                 regressor: ELASTICNET_KIND.into(),
                 message: "no points with positive weight".into(),

@@ -134,7 +134,7 @@ fn half_log_det_spd(a: &[f64], d: usize) -> Option<f64> {
             s -= l[j * d + k] * l[j * d + k];
         }
         // written so that NaN fails too
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             return None;
         }
         let ljj = s.sqrt();
@@ -313,7 +313,7 @@ impl DensityModel for LinfaGmmDensity {
             return;
         };
         let d = f.pca.dim();
-        if samples.dim != d || samples.data.len() % d != 0 {
+        if samples.dim != d || !samples.data.len().is_multiple_of(d) {
             out.fill(f64::NAN);
             return;
         }
@@ -470,7 +470,7 @@ where
             return;
         };
         let d = *dim;
-        if samples.dim != d || samples.data.len() % d != 0 {
+        if samples.dim != d || !samples.data.len().is_multiple_of(d) {
             out.fill(f64::NAN);
             return;
         }
