@@ -195,8 +195,13 @@ mod tests {
             let prepared = learners.prepare(&spec(text), &r, "learner").unwrap();
             assert_eq!(prepared.build(&r).unwrap().name(), "learch", "{text}");
             let table = prepared.spec().table();
-            if text.contains('{') {
-                assert!(table.get("regressor").is_some_and(toml::Value::is_table), "{text}");
+            let regressor = table.get("regressor");
+            if text.contains("linfa") {
+                assert!(regressor.is_some_and(toml::Value::is_table), "{text}");
+            } else if text.contains("tree") {
+                // a built-in kind alone, as a table or a string, resolves to the same regressor
+                let kind = regressor.and_then(|v| v.as_str().or_else(|| v.get("kind").and_then(toml::Value::as_str)));
+                assert_eq!(kind, Some("tree"), "{text}: {regressor:?}");
             }
         }
         match learners.build(
