@@ -278,8 +278,11 @@ fn a_navigation_run_taught_over_http_replays_byte_for_byte() {
     let d = tempfile::tempdir().unwrap();
     let config = cfg("teach_navigation.toml");
     let mut t = start(&config, &d.path().join("taught"), &[]);
+    // the world is served with the first question (409 before it: the run may
+    // still be building the world when the URL is printed)
+    t.next_question().expect("a first question");
     let (code, world) = t.get("/api/world");
-    assert_eq!(code, 200);
+    assert_eq!(code, 200, "{world}");
     let world: serde_json::Value = serde_json::from_str(&world).unwrap();
     let (rows, cols) = (world["rows"].as_u64().unwrap(), world["cols"].as_u64().unwrap());
     assert_eq!(world["rgb"].as_str().unwrap().len() as u64, (rows * cols * 3).div_ceil(3) * 4);
