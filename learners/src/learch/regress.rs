@@ -155,7 +155,7 @@ impl Points {
 /// A fitted hypothesis of a plugin regressor ([`super::LearchRegressor`]),
 /// a function of standardised features. Only `predict` is required: LEARCH
 /// evaluates it over the map in fixed chunks of cells, so one call sees up to
-/// [`MAP_CHUNK`] points (a library model's batch prediction pays off).
+/// 16 384 points (a library model's batch prediction pays off).
 pub trait Hypothesis: Send + Sync {
     /// The prediction at each of the `out.len()` points `z` (row-major,
     /// `out.len() × p` standardised features) into `out`.
