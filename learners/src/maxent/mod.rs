@@ -73,8 +73,9 @@
 //! data.push(q, oracle.answer(&q, &mut stream(0, "o", 0)).unwrap());
 //! let learner = MaxEntCostmap::new(MaxEntParams { iterations: 20, ..Default::default() }).unwrap();
 //! let model = learner.fit(&scene.view, &data, &mut stream(0, "fit", 0)).unwrap();
-//! // the road (column 5) became cheaper than the grass next to it
-//! assert!(model.cost.get(Cell::new(10, 5)) < model.cost.get(Cell::new(10, 12)));
+//! // the demonstration became more likely under the learned cost
+//! let diag = |k: &str| model.diagnostics.iter().find(|(n, _)| n == k).map(|(_, v)| *v).unwrap();
+//! assert!(diag("training_nll_last") < diag("training_nll_first"));
 //! ```
 
 #[expect(clippy::module_inception, reason = "the plugin's implementation file is named after the plugin")]

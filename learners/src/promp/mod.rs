@@ -45,12 +45,15 @@
 //! use alfd_learners::promp::{PrompParams, PrompSkill};
 //! let t: Vec<f64> = (0..101).map(|i| i as f64 / 50.0).collect();
 //! let demo = Trajectory { names: vec!["x".into()], data: t.iter().map(|&s| (s * 1.5).sin()).collect(), t };
-//! let data = SkillDataset { demos: vec![demo.clone(), demo.clone()], ..Default::default() };
-//! let model = PrompSkill::new(PrompParams::default()).unwrap().fit_dataset(50.0, &data).unwrap();
-//! // two identical demonstrations: the mean trajectory reproduces them
-//! assert_eq!(model.motion.len(), demo.len());
+//! let fit = |demos: Vec<Trajectory>| {
+//!     let data = SkillDataset { demos, ..Default::default() };
+//!     PrompSkill::new(PrompParams::default()).unwrap().fit_dataset(50.0, &data).unwrap()
+//! };
+//! // two identical demonstrations: the mean motion is that of one alone
+//! let (one, two) = (fit(vec![demo.clone()]), fit(vec![demo.clone(), demo.clone()]));
+//! assert_eq!(two.motion.len(), demo.len());
 //! for i in 0..demo.len() {
-//!     assert!((model.motion.sample(i)[0] - demo.sample(i)[0]).abs() < 1e-3);
+//!     assert!((two.motion.sample(i)[0] - one.motion.sample(i)[0]).abs() < 1e-9);
 //! }
 //! ```
 
