@@ -4,7 +4,7 @@
 //! without unwinding right after saving that many units, as `kill -9` would
 //! leave it.
 
-use crate::util::{TINY_NAV, files, outcome, root, write_config};
+use crate::util::{TINY_NAV, files, outcome, root, tiny_subsets, write_config};
 use alfd_framework::output::{KILL_AFTER_UNITS, KILLED_EXIT_CODE};
 use std::path::Path;
 use std::process::Command;
@@ -12,49 +12,6 @@ use std::process::Command;
 /// A tiny subsets design with an arm seeded from another: 3 arm units, then
 /// 2 + 2 + 1 subset units per arm of 4 examples (the full size is fitted once).
 /// Two threads, so that at most two subset fits are in flight at a kill.
-const TINY_SUBSETS: &str = r#"
-name = "tiny_subsets"
-seed = 9
-repetitions = 1
-threads = 2
-[design]
-kind = "subsets"
-sizes = [2, 3, 4]
-subsets = 2
-[world]
-kind = "synthetic-terrain"
-size = 64
-[evaluation]
-kind = "navigation-metrics"
-validation_pairs = 8
-[learner]
-kind = "learch"
-iterations = 5
-[seed_set]
-size = 0
-[[arms]]
-name = "expert"
-rounds = 2
-batch = 2
-[arms.strategy]
-kind = "expert-choice"
-[[arms]]
-name = "novelty"
-rounds = 2
-batch = 2
-[arms.strategy]
-kind = "novelty"
-candidates = 40
-[[arms]]
-name = "qbb"
-rounds = 1
-batch = 2
-seed_from = { arm = "novelty", count = 2 }
-[arms.strategy]
-kind = "qbb"
-bags = 3
-candidates = 40
-"#;
 
 /// Runs `alfd run CONFIG --out OUT -q EXTRA…`, killed after `kill_after` units if given.
 fn run(config: &str, out: &Path, extra: &[&str], kill_after: Option<usize>) -> (i32, String, String) {
@@ -123,7 +80,7 @@ fn saved_units(partial: &Path) -> usize {
 #[test]
 fn an_interrupted_subsets_run_resumes_to_the_same_files() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = write_config(d.path(), "tiny_subsets.toml", TINY_SUBSETS);
+    let cfg = write_config(d.path(), "tiny_subsets.toml", &tiny_subsets("tiny_subsets", 9, 1, 2));
     let reference = d.path().join("reference");
     let (code, _, err) = run(&cfg, &reference, &["-q"], None);
     assert_eq!(code, 0, "{err}");

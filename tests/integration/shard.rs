@@ -3,7 +3,7 @@
 //! number of workers, a worker killed mid-unit (SIGKILL), stopped (SIGTERM)
 //! or a claim left by a lost machine; and `alfd slurm`'s checks and scripts.
 
-use crate::util::{files, outcome, root, write_config};
+use crate::util::{files, outcome, root, tiny_subsets, write_config};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -11,49 +11,10 @@ use std::time::{Duration, Instant};
 /// A subsets design with an arm seeded from another: 3 arm units (qbb waits
 /// for novelty), then 2 + 2 + 1 subset units per arm of 4 examples. One
 /// thread per process, so that several workers really share the work.
-const SHARDED: &str = r#"
-name = "sharded"
-seed = 17
-repetitions = 2
-threads = 1
-[design]
-kind = "subsets"
-sizes = [2, 3, 4]
-subsets = 2
-[world]
-kind = "synthetic-terrain"
-size = 64
-[evaluation]
-kind = "navigation-metrics"
-validation_pairs = 8
-[learner]
-kind = "learch"
-iterations = 5
-[seed_set]
-size = 0
-[[arms]]
-name = "expert"
-rounds = 2
-batch = 2
-[arms.strategy]
-kind = "expert-choice"
-[[arms]]
-name = "novelty"
-rounds = 2
-batch = 2
-[arms.strategy]
-kind = "novelty"
-candidates = 40
-[[arms]]
-name = "qbb"
-rounds = 1
-batch = 2
-seed_from = { arm = "novelty", count = 2 }
-[arms.strategy]
-kind = "qbb"
-bags = 3
-candidates = 40
-"#;
+/// The sharded tests' config: three subsets-design arms, one seeded from another.
+fn sharded() -> String {
+    tiny_subsets("sharded", 17, 2, 1)
+}
 
 fn alfd() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_alfd"));
@@ -137,7 +98,7 @@ fn unit_saved(out: &Path, key: &str) -> bool {
 #[test]
 fn sharded_runs_match_a_single_process_for_1_2_and_4_workers() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = write_config(d.path(), "sharded.toml", SHARDED);
+    let cfg = write_config(d.path(), "sharded.toml", &sharded());
     let reference = single(&cfg, d.path());
     for n in ["1", "2", "4"] {
         let out = d.path().join(format!("workers{n}"));
@@ -155,7 +116,7 @@ fn sharded_runs_match_a_single_process_for_1_2_and_4_workers() {
 #[test]
 fn a_killed_worker_s_unit_is_redone_by_another() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = write_config(d.path(), "sharded.toml", SHARDED);
+    let cfg = write_config(d.path(), "sharded.toml", &sharded());
     let reference = single(&cfg, d.path());
     let out = d.path().join("killed");
     prepare(&cfg, &out);
@@ -179,7 +140,7 @@ fn a_killed_worker_s_unit_is_redone_by_another() {
 #[test]
 fn a_claim_whose_lease_ended_is_taken_over() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = write_config(d.path(), "sharded.toml", SHARDED);
+    let cfg = write_config(d.path(), "sharded.toml", &sharded());
     let reference = single(&cfg, d.path());
     let out = d.path().join("lapsed");
     prepare(&cfg, &out);
@@ -206,7 +167,7 @@ fn a_claim_whose_lease_ended_is_taken_over() {
 #[test]
 fn sigterm_releases_the_claims_and_a_later_worker_continues() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = write_config(d.path(), "sharded.toml", SHARDED);
+    let cfg = write_config(d.path(), "sharded.toml", &sharded());
     let reference = single(&cfg, d.path());
     let out = d.path().join("stopped");
     prepare(&cfg, &out);
@@ -237,7 +198,7 @@ fn sigterm_releases_the_claims_and_a_later_worker_continues() {
 #[test]
 fn status_shows_units_per_phase_and_a_single_process_refuses_a_sharded_folder() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = write_config(d.path(), "sharded.toml", SHARDED);
+    let cfg = write_config(d.path(), "sharded.toml", &sharded());
     let out = d.path().join("watched");
     prepare(&cfg, &out);
     let (code, stdout, err) = run_out(&["status", &out.to_string_lossy()]);
@@ -265,7 +226,7 @@ fn status_shows_units_per_phase_and_a_single_process_refuses_a_sharded_folder() 
 #[test]
 fn slurm_checks_its_values_and_needs_sbatch() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = write_config(d.path(), "sharded.toml", SHARDED);
+    let cfg = write_config(d.path(), "sharded.toml", &sharded());
     let out = d.path().join("cluster");
     let o = &out.to_string_lossy();
     // a bad flag names itself, its value and what is allowed
@@ -276,17 +237,17 @@ fn slurm_checks_its_values_and_needs_sbatch() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--sbatch") && err.contains("which alfd sets"), "{err}");
     // a bad [slurm] key: the same for `alfd validate`
-    let bad = write_config(d.path(), "bad.toml", &format!("{SHARDED}\n[slurm]\nmem = \"4 GB\"\n"));
+    let bad = write_config(d.path(), "bad.toml", &format!("{}\n[slurm]\nmem = \"4 GB\"\n", sharded()));
     let (code, _, err) = run_out(&["validate", &bad]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("slurm.mem") && err.contains("\"4 GB\"") && err.contains("4G"), "{err}");
-    let unknown = write_config(d.path(), "unknown.toml", &format!("{SHARDED}\n[slurm]\nnodes = 3\n"));
+    let unknown = write_config(d.path(), "unknown.toml", &format!("{}\n[slurm]\nnodes = 3\n", sharded()));
     let (code, _, err) = run_out(&["validate", &unknown]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("nodes") && err.contains("cpus_per_task"), "{err}");
     // --dry-run: the scripts, from the table and the flags; nothing written
     let table =
-        write_config(d.path(), "table.toml", &format!("{SHARDED}\n[slurm]\nworkers = 3\npartition = \"short\"\n"));
+        write_config(d.path(), "table.toml", &format!("{}\n[slurm]\nworkers = 3\npartition = \"short\"\n", sharded()));
     let (code, stdout, err) = run_out(&["slurm", &table, "--out", o, "--cpus-per-task", "2", "--dry-run"]);
     assert_eq!(code, 0, "{err}");
     for line in [
