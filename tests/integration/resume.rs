@@ -9,10 +9,6 @@ use alfd_framework::output::{KILL_AFTER_UNITS, KILLED_EXIT_CODE};
 use std::path::Path;
 use std::process::Command;
 
-/// A tiny subsets design with an arm seeded from another: 3 arm units, then
-/// 2 + 2 + 1 subset units per arm of 4 examples (the full size is fitted once).
-/// Two threads, so that at most two subset fits are in flight at a kill.
-
 /// Runs `alfd run CONFIG --out OUT -q EXTRA…`, killed after `kill_after` units if given.
 fn run(config: &str, out: &Path, extra: &[&str], kill_after: Option<usize>) -> (i32, String, String) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_alfd"));
@@ -80,6 +76,9 @@ fn saved_units(partial: &Path) -> usize {
 #[test]
 fn an_interrupted_subsets_run_resumes_to_the_same_files() {
     let d = tempfile::tempdir().unwrap();
+    // A tiny subsets design with an arm seeded from another: 3 arm units, then
+    // 2 + 2 + 1 subset units per arm of 4 examples (the full size is fitted
+    // once); two threads, so that at most two subset fits are in flight at a kill.
     let cfg = write_config(d.path(), "tiny_subsets.toml", &tiny_subsets("tiny_subsets", 9, 1, 2));
     let reference = d.path().join("reference");
     let (code, _, err) = run(&cfg, &reference, &["-q"], None);
