@@ -298,12 +298,36 @@ pub struct SubsetsDesign {
     pub sizes: Vec<usize>,
     /// Random subsets drawn per size (R); the draws are shared by all arms.
     pub subsets: usize,
+    /// How draw `r` of each size is made: `"independent"` (a fresh random
+    /// subset per size) or `"nested"` (one random permutation per draw, size
+    /// n being its first n examples, as Silver et al.'s curves).
+    pub draws: SubsetDraws,
+    /// With `draws = "nested"`: draw `r` of each size starts the learner from
+    /// draw `r`'s model of the size before (`Learner::fit_from`); the sizes
+    /// of one draw are then one checkpoint unit.
+    pub warm_start: bool,
 }
 
 impl Default for SubsetsDesign {
     fn default() -> Self {
-        Self { sizes: (1..=12).map(|k| 5 * k).collect(), subsets: 20 }
+        Self {
+            sizes: (1..=12).map(|k| 5 * k).collect(),
+            subsets: 20,
+            draws: SubsetDraws::Independent,
+            warm_start: false,
+        }
     }
+}
+
+/// How the `subsets` design draws its subsets (`design.draws`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SubsetDraws {
+    /// An independent random subset for every size and draw.
+    Independent,
+    /// Draw `r` is one random permutation; size n is its first n examples,
+    /// so each draw's subsets are nested prefixes.
+    Nested,
 }
 
 /// Parameters of the `augment` design. The world (and validation set) is the
@@ -562,6 +586,13 @@ impl ExperimentConfig {
                 }
                 if d.subsets == 0 {
                     return Err(invalid("design.subsets".into(), "0".into(), "at least 1"));
+                }
+                if d.warm_start && d.draws != SubsetDraws::Nested {
+                    return Err(invalid(
+                        "design.warm_start".into(),
+                        "true".into(),
+                        "false unless design.draws = \"nested\" (a warm start needs the smaller size's subset inside the larger one)",
+                    ));
                 }
             }
             DesignConfig::Augment(d) => {

@@ -267,3 +267,32 @@ fn slurm_checks_its_values_and_needs_sbatch() {
     assert!(err.contains("sbatch was not found on PATH") && err.contains("--dry-run"), "{err}");
     assert!(!out.exists() && !partial(&out).exists() && !d.path().join("cluster.slurm").exists());
 }
+
+/// Nested, warm-started subsets (`design.draws = "nested"`, `warm_start`):
+/// each draw's sizes are one unit, fitted in turn; 2 workers and a single
+/// process killed after 7 units and resumed give the single process's files.
+#[test]
+fn warm_started_nested_subsets_shard_and_resume_to_the_same_files() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = sharded().replace("subsets = 2\n", "subsets = 2\ndraws = \"nested\"\nwarm_start = true\n");
+    assert!(cfg.contains("warm_start = true"));
+    let cfg = write_config(d.path(), "nested.toml", &cfg);
+    let reference = single(&cfg, d.path());
+    let out = d.path().join("workers2");
+    let (code, _, err) = run_out(&["run", &cfg, "--out", &out.to_string_lossy(), "--workers", "2"]);
+    assert_eq!(code, 0, "{err}");
+    same_files(&reference, &out);
+    // killed after 7 units (the 6 arms of the 2 repetitions and a chain)
+    let out = d.path().join("resumed");
+    let o = alfd()
+        .args(["run", &cfg, "--out", &out.to_string_lossy(), "-q"])
+        .env("ALFD_TEST_KILL_AFTER_UNITS", "7")
+        .output()
+        .unwrap();
+    assert_ne!(outcome(&o).0, 0, "killed");
+    let saved = files(&partial(&out).join(".checkpoint/units"));
+    assert_eq!(saved.len(), 7, "{:?}", saved.iter().map(|(n, _)| n).collect::<Vec<_>>());
+    let (code, _, err) = run_out(&["run", &cfg, "--out", &out.to_string_lossy(), "--resume", "-q"]);
+    assert_eq!(code, 0, "{err}");
+    same_files(&reference, &out);
+}

@@ -7,6 +7,8 @@ mod augment;
 mod sequential;
 mod subsets;
 
+pub(crate) use subsets::unit_keys as subset_unit_keys;
+
 use super::arm::{Answered, ArmResult};
 use super::runner::Rep;
 use super::store::UnitStore;

@@ -71,17 +71,44 @@ impl Domain for Toy {
 }
 
 /// The midpoint between the highest point below and the lowest above.
-struct Midpoint(Arc<AtomicUsize>);
+struct Midpoint(Arc<AtomicUsize>, Arc<Mutex<Vec<Fitted>>>);
+
+/// One fit of [`Midpoint`]: its data's points (sorted), the model it
+/// started from (a warm start) and the model it gave.
+#[derive(Debug, Clone, PartialEq)]
+struct Fitted {
+    xs: Vec<f64>,
+    start: Option<f64>,
+    model: f64,
+}
+
+impl Midpoint {
+    fn midpoint(&self, data: &Labels, start: Option<f64>) -> f64 {
+        self.0.fetch_add(1, SeqCst);
+        let below = data.0.iter().filter(|l| !l.above).map(|l| l.x).fold(0.0, f64::max);
+        let above = data.0.iter().filter(|l| l.above).map(|l| l.x).fold(1.0, f64::min);
+        // a warm start moves a thousandth of the way from the start, so
+        // that the rows show whether it was used
+        let model = match start {
+            Some(s) => 0.999 * (below + above) / 2.0 + 0.001 * s,
+            None => (below + above) / 2.0,
+        };
+        let mut xs: Vec<f64> = data.0.iter().map(|l| l.x).collect();
+        xs.sort_by(f64::total_cmp);
+        self.1.lock().unwrap().push(Fitted { xs, start, model });
+        model
+    }
+}
 
 impl Learner<Toy> for Midpoint {
     fn name(&self) -> &'static str {
         "midpoint"
     }
     fn fit(&self, _: &(), data: &Labels, _: &mut StreamRng) -> Result<f64, PluginError> {
-        self.0.fetch_add(1, SeqCst);
-        let below = data.0.iter().filter(|l| !l.above).map(|l| l.x).fold(0.0, f64::max);
-        let above = data.0.iter().filter(|l| l.above).map(|l| l.x).fold(1.0, f64::min);
-        Ok((below + above) / 2.0)
+        Ok(self.midpoint(data, None))
+    }
+    fn fit_from(&self, _: &(), data: &Labels, &start: &f64, _: &mut StreamRng) -> Result<f64, PluginError> {
+        Ok(self.midpoint(data, Some(start)))
     }
 }
 
@@ -166,6 +193,7 @@ impl QueryStrategy<Toy> for Scripted {
 struct ToyParts {
     strategies: BTreeMap<String, Scripted>,
     fits: Arc<AtomicUsize>,
+    fitted: Arc<Mutex<Vec<Fitted>>>,
     answers: Arc<AtomicUsize>,
     worlds: AtomicUsize,
     /// Ask a [`Person`] instead of a simulated teacher.
@@ -194,7 +222,7 @@ impl Parts<Toy> for ToyParts {
         })
     }
     fn learner(&self, _arm: Option<usize>) -> Result<Box<dyn Learner<Toy>>, Error> {
-        Ok(Box::new(Midpoint(Arc::clone(&self.fits))))
+        Ok(Box::new(Midpoint(Arc::clone(&self.fits), Arc::clone(&self.fitted))))
     }
     fn strategy(&self, key: &str) -> Result<Box<dyn QueryStrategy<Toy>>, Error> {
         let s = self.strategies.get(key).ok_or_else(|| PluginError::failed("toy", format!("no strategy at {key}")))?;
@@ -309,7 +337,7 @@ fn the_query_budget_holds_with_follow_ups() {
 
 #[test]
 fn a_filled_unit_store_is_read_instead_of_fitting_again() {
-    let subsets = DesignConfig::Subsets(SubsetsDesign { sizes: vec![1, 2], subsets: 3 });
+    let subsets = DesignConfig::Subsets(SubsetsDesign { sizes: vec![1, 2], subsets: 3, ..Default::default() });
     for design in [DesignConfig::Sequential {}, subsets] {
         let parts = || {
             ToyParts::default()
@@ -428,7 +456,7 @@ fn subsets_measure_paired_draws_of_every_size() {
         .with("seed_set.strategy", scripted(&[&[0.5]]))
         .with("arms[0].strategy", scripted(&[&[0.25], &[0.75]]))
         .with("arms[1].strategy", scripted(&[&[0.25], &[0.75]]));
-    let design = DesignConfig::Subsets(SubsetsDesign { sizes: vec![1, 3, 4], subsets: 2 });
+    let design = DesignConfig::Subsets(SubsetsDesign { sizes: vec![1, 3, 4], subsets: 2, ..Default::default() });
     let cfg = ExperimentConfig { design, ..config(vec![arm("a", 2, 1), arm("b", 2, 1)], 1) };
     let ran = run(&cfg, &parts, &MemoryStore::default(), &Observers(Vec::new()));
     for name in ["a", "b"] {
@@ -492,4 +520,70 @@ fn a_persons_answers_are_recorded_in_order_and_come_back_with_resumed_arms() {
     // the teacher's seconds are effort: a's seed 0.5, then 0.25 + 0.75, then 0.3
     assert_eq!(values(&rows, "a", 1, "teacher_seconds"), [0.5, 1.5, 1.8]);
     assert_eq!(values(&rows, "b", 1, "teacher_seconds"), [0.125, 0.75]);
+}
+
+/// A subsets config of two arms of 5 and 4 examples, sizes 1, 2, 4 and 5.
+fn nested_config(draws: crate::config::SubsetDraws, warm_start: bool) -> (ExperimentConfig, ToyParts) {
+    let parts = ToyParts::default()
+        .with("seed_set.strategy", scripted(&[&[0.5]]))
+        .with("arms[0].strategy", scripted(&[&[0.25, 0.75], &[0.125, 0.875]]))
+        .with("arms[1].strategy", scripted(&[&[0.3, 0.6, 0.9]]));
+    let design = SubsetsDesign { sizes: vec![1, 2, 4, 5], subsets: 3, draws, warm_start };
+    let cfg =
+        ExperimentConfig { design: DesignConfig::Subsets(design), ..config(vec![arm("a", 2, 2), arm("b", 1, 3)], 1) };
+    (cfg, parts)
+}
+
+#[test]
+fn nested_draws_are_prefixes_and_warm_starts_continue_the_size_before() {
+    use crate::config::SubsetDraws::{Independent, Nested};
+    let (cfg, parts) = nested_config(Nested, true);
+    let store = MemoryStore::default();
+    let ran = run(&cfg, &parts, &store, &Observers(Vec::new()));
+    let fitted = parts.fitted.lock().unwrap().clone();
+    // per repetition: arm a (5 examples) 3 draws of 1, 2, 4 and the whole set
+    // once; arm b (4) 3 draws of 1, 2 and the whole set once
+    let subset_fits: Vec<&Fitted> = fitted.iter().filter(|f| f.start.is_some() || f.xs.len() < 4).collect();
+    assert_eq!(ran.rows.iter().filter(|m| m.metric == "error").count(), 2 * (3 * 3 + 1 + 3 * 2 + 1));
+    for f in &fitted {
+        let Some(start) = f.start else { continue };
+        // the start is the model of a fit whose points are a proper subset
+        // of this one's, of the size before
+        let from: Vec<&Fitted> = fitted
+            .iter()
+            .filter(|g| g.model == start && g.xs.len() < f.xs.len() && g.xs.iter().all(|x| f.xs.contains(x)))
+            .collect();
+        assert!(!from.is_empty(), "{f:?} starts from no smaller nested fit");
+    }
+    let warm = fitted.iter().filter(|f| f.start.is_some()).count();
+    // each chain's first size is fitted cold: a 3 chains with 4 sizes (the
+    // whole set only in chain 0), b 3 chains with 3
+    assert_eq!(warm, 2 * ((3 + 2 + 2) + (2 + 1 + 1)), "{subset_fits:?}");
+    // the warm start shows in the rows: the same draws fitted cold differ
+    let (cold_cfg, cold_parts) = nested_config(Nested, false);
+    let cold = run(&cold_cfg, &cold_parts, &MemoryStore::default(), &Observers(Vec::new()));
+    let key = |m: &Measurement| (m.arm.clone(), m.repetition, m.round, m.examples, m.metric.clone());
+    assert_eq!(ran.rows.iter().map(key).collect::<Vec<_>>(), cold.rows.iter().map(key).collect::<Vec<_>>());
+    assert!(ran.rows != cold.rows, "warm starts change the models");
+    // deterministic, and resumed from the store without fitting again
+    let (again_cfg, again_parts) = nested_config(Nested, true);
+    assert_eq!(run(&again_cfg, &again_parts, &MemoryStore::default(), &Observers(Vec::new())).rows, ran.rows);
+    let (_, resumed) = nested_config(Nested, true);
+    let b = run(&cfg, &resumed, &store, &Observers(Vec::new()));
+    assert_eq!(b.rows, ran.rows);
+    // (the seed set's strategy still fits the prior once per repetition)
+    let refitted: Vec<Fitted> = resumed.fitted.lock().unwrap().iter().filter(|f| !f.xs.is_empty()).cloned().collect();
+    assert_eq!(refitted, [], "every chain came from the store");
+    // nested and independent draws share the whole sets, not the subsets
+    let (ind_cfg, ind_parts) = nested_config(Independent, false);
+    let ind = run(&ind_cfg, &ind_parts, &MemoryStore::default(), &Observers(Vec::new()));
+    assert_eq!(ind.rows.iter().map(key).collect::<Vec<_>>(), cold.rows.iter().map(key).collect::<Vec<_>>());
+    let full = |rows: &[Measurement]| -> Vec<Measurement> {
+        rows.iter()
+            .filter(|m| (m.arm == "a" && m.examples == 5) || (m.arm == "b" && m.examples == 4))
+            .cloned()
+            .collect()
+    };
+    assert_eq!(full(&ind.rows), full(&cold.rows));
+    assert!(ind.rows != cold.rows);
 }

@@ -54,6 +54,20 @@ pub enum LearchError {
     /// that is not a finite one-to-all field of the grid).
     #[error(transparent)]
     Landmarks(#[from] LandmarkError),
+    /// The model a warm start was asked to start from does not fit.
+    #[error("cannot start from the given model: {reason}")]
+    WarmStart {
+        /// What does not fit.
+        reason: String,
+    },
+    /// The per-iteration trace (`ALFD_LEARCH_TRACE`) could not be written.
+    #[error("cannot write the LEARCH trace to {file} (ALFD_LEARCH_TRACE): {reason}")]
+    Trace {
+        /// The file named by `ALFD_LEARCH_TRACE`.
+        file: String,
+        /// The I/O error.
+        reason: String,
+    },
 }
 
 impl From<LearchError> for PluginError {
@@ -302,14 +316,136 @@ impl LearchCostmap {
 
     /// [`Learner::fit`] with the LEARCH error type.
     pub fn fit_model(&self, view: &NavView, data: &NavDataset) -> Result<NavModel, LearchError> {
+        let state = self.start(view, data)?;
+        run(state, self.params.iterations)
+    }
+
+    /// A fit of `data` that starts from `start`'s learned cost instead of the
+    /// constant initial hypothesis (a warm start: `start` is usually the model
+    /// this learner fitted to a subset of `data`) and runs `warm_iterations`
+    /// iterations. The step size continues `start`'s schedule: the first
+    /// iteration is number `k + 1`, `k` being `start`'s `iterations`
+    /// diagnostic (0 if it has none), so `η = step / (k + 1)^step_decay`.
+    pub fn fit_model_from(&self, view: &NavView, data: &NavDataset, start: &NavModel) -> Result<NavModel, LearchError> {
         let mut state = self.start(view, data)?;
-        if data.demos.is_empty() {
-            return state.finish();
+        if start.cost.shape() != view.shape() {
+            return Err(LearchError::WarmStart {
+                reason: format!(
+                    "its cost grid is {}x{}, the map {}x{}",
+                    start.cost.shape().rows,
+                    start.cost.shape().cols,
+                    view.shape().rows,
+                    view.shape().cols
+                ),
+            });
         }
-        for _ in 0..self.params.iterations {
-            state.step()?;
+        let done = start.diagnostics.iter().find(|(k, _)| k == "iterations").map_or(0.0, |(_, v)| *v);
+        // a finite non-negative count, or the model is not one of LEARCH's
+        if !(done >= 0.0 && done.fract() == 0.0 && done < 1e9) {
+            return Err(LearchError::WarmStart { reason: format!("its `iterations` diagnostic is {done}") });
         }
-        state.finish()
+        let f0 = self.params.initial_cost.ln();
+        let (lo, hi) = (f0 - self.params.max_log_cost, f0 + self.params.max_log_cost);
+        // exp was taken of a clamped f, so ln gives it back (to rounding);
+        // masked cells' wall costs clamp to the top and are masked again
+        state.f = start.cost.as_slice().iter().map(|&c| c.ln().clamp(lo, hi)).collect();
+        state.cost = Arc::clone(&start.cost);
+        state.iteration = done as usize;
+        run(state, self.params.warm_iterations)
+    }
+}
+
+/// `iterations` steps of `state` (none for an empty training set), then the
+/// model. With the environment variable `ALFD_LEARCH_TRACE` set to a file
+/// name, every iteration also plans the training demonstrations under the
+/// new cost and appends one line to that file (see [`Trace`]); results are
+/// the same with and without it.
+fn run(state: LearchState<'_>, iterations: usize) -> Result<NavModel, LearchError> {
+    let file = std::env::var("ALFD_LEARCH_TRACE").ok().filter(|f| !f.is_empty());
+    run_traced(state, iterations, file)
+}
+
+/// [`run`], tracing to `file` if given.
+fn run_traced(mut state: LearchState<'_>, iterations: usize, file: Option<String>) -> Result<NavModel, LearchError> {
+    if state.of_demo.is_empty() {
+        return state.finish();
+    }
+    let mut trace = file.map(|f| Trace::new(&state, f));
+    for _ in 0..iterations {
+        let report = state.step()?;
+        if let Some(t) = &mut trace {
+            t.record(&state, &report)?;
+        }
+    }
+    state.finish()
+}
+
+/// The opt-in per-iteration trace (`ALFD_LEARCH_TRACE=FILE`): after each
+/// iteration, the training demonstrations are planned under the new cost
+/// (plain searches, as the evaluation plans) and one line is appended to
+/// FILE:
+///
+/// ```text
+/// fit=17 demos=20 iteration=3 objective=0.0412 step=0.2887 cost_ratio=1.0731 changed=6 seconds=1.92
+/// ```
+///
+/// `fit` numbers the fits of the process, `objective` is the iteration's
+/// normalised objective (before its step), `cost_ratio` the mean training
+/// cost ratio under the cost after the step, `changed` how many distinct
+/// demonstrations' optimal paths differ from the previous iteration's (the
+/// first iteration compares with the initial cost's plans) and `seconds`
+/// the iteration's wall time without the trace's own planning.
+struct Trace {
+    file: String,
+    fit: u64,
+    queries: Vec<PathQuery>,
+    previous: Vec<Vec<Cell>>,
+}
+
+impl Trace {
+    fn new(state: &LearchState<'_>, file: String) -> Self {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static FITS: AtomicU64 = AtomicU64::new(0);
+        let queries: Vec<PathQuery> = state.demos.iter().map(|d| PathQuery::new(d.start, d.goal)).collect();
+        let plans = state.view.planner.plan_many(&state.cost, &queries);
+        let previous = plans.into_iter().map(|p| p.map(|p| p.path).unwrap_or_default()).collect();
+        Self { file, fit: FITS.fetch_add(1, Ordering::Relaxed), queries, previous }
+    }
+
+    fn record(&mut self, state: &LearchState<'_>, report: &IterationReport) -> Result<(), LearchError> {
+        use std::io::Write;
+        static FILE: Mutex<()> = Mutex::new(());
+        let plans = state.view.planner.plan_many(&state.cost, &self.queries);
+        let costs = state.cost.as_slice();
+        let (mut changed, mut ratios) = (0usize, Vec::with_capacity(state.of_demo.len()));
+        let mut per_distinct = Vec::with_capacity(plans.len());
+        for ((d, plan), prev) in state.demos.iter().zip(plans).zip(&mut self.previous) {
+            let plan = plan.ok_or(LearchError::NoPath { index: d.first })?;
+            let demo_cost: f64 = d.visits.iter().map(|&(i, w)| w * costs[i as usize]).sum();
+            per_distinct.push(ratio(demo_cost, plan.cost));
+            changed += usize::from(plan.path != *prev);
+            *prev = plan.path;
+        }
+        ratios.extend(state.of_demo.iter().map(|&u| per_distinct[u]));
+        let seconds = (report.planning + report.regression + report.cost_map).as_secs_f64();
+        let line = format!(
+            "fit={} demos={} iteration={} objective={:.6} step={:.4} cost_ratio={:.6} changed={} seconds={:.3}\n",
+            self.fit,
+            state.of_demo.len(),
+            report.iteration,
+            report.objective,
+            report.step,
+            mean(&ratios),
+            changed,
+            seconds
+        );
+        let _guard = FILE.lock().unwrap_or_else(PoisonError::into_inner);
+        let written = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&self.file)
+            .and_then(|mut f| f.write_all(line.as_bytes()));
+        written.map_err(|e| LearchError::Trace { file: self.file.clone(), reason: e.to_string() })
     }
 }
 
@@ -325,6 +461,17 @@ impl Learner<Navigation> for LearchCostmap {
         _rng: &mut StreamRng,
     ) -> Result<NavModel, PluginError> {
         Ok(self.fit_model(view, data)?)
+    }
+    /// [`LearchCostmap::fit_model_from`]: `warm_iterations` iterations from
+    /// `start`'s cost.
+    fn fit_from(
+        &self,
+        view: &NavView,
+        data: &<Navigation as Domain>::Dataset,
+        start: &NavModel,
+        _rng: &mut StreamRng,
+    ) -> Result<NavModel, PluginError> {
+        Ok(self.fit_model_from(view, data, start)?)
     }
 }
 
@@ -745,6 +892,49 @@ mod tests {
             let (road, grass) = road_and_grass(&scene, &model.cost);
             assert!(road < 0.5 * grass, "{name}: road {road} vs grass {grass}");
         }
+    }
+
+    #[test]
+    fn a_warm_start_continues_the_given_model() {
+        let (scene, _, data) = two_terrain(6);
+        let learner =
+            LearchCostmap::new(LearchParams { iterations: 8, warm_iterations: 3, ..Default::default() }).unwrap();
+        let head = NavDataset { demos: data.demos[..3].to_vec() };
+        let start = learner.fit_model(&scene.view, &head).unwrap();
+        let warm = learner.fit_model_from(&scene.view, &data, &start).unwrap();
+        assert_eq!(diag(&warm, "iterations"), 8.0 + 3.0, "the start's iterations, then warm_iterations more");
+        // three iterations from the start's cost are not three from the prior
+        let cold = LearchCostmap::new(LearchParams { iterations: 3, ..Default::default() }).unwrap();
+        let cold = cold.fit_model(&scene.view, &data).unwrap();
+        assert!(warm.cost.as_slice() != cold.cost.as_slice());
+        let before = mean_cost_ratio(&SimpleDijkstra, &start.cost, &data.demos).unwrap();
+        let after = mean_cost_ratio(&SimpleDijkstra, &warm.cost, &data.demos).unwrap();
+        assert!(after <= before + 1e-9, "warm-started fit worsened the training ratio: {before} -> {after}");
+        // a model of another map size is refused
+        let small = two_terrain_scene(Shape::new(16, 16));
+        let other = learner.fit_model(&small.view, &NavDataset::default()).unwrap();
+        let err = learner.fit_model_from(&scene.view, &data, &other).unwrap_err();
+        assert!(err.to_string().contains("16x16"), "{err}");
+    }
+
+    #[test]
+    fn the_trace_records_every_iteration_and_changes_nothing() {
+        let (scene, _, data) = two_terrain(5);
+        let learner = LearchCostmap::new(LearchParams { iterations: 4, ..Default::default() }).unwrap();
+        let file = std::env::temp_dir().join(format!("alfd-learch-trace-{}.txt", std::process::id()));
+        let _ = std::fs::remove_file(&file);
+        let traced =
+            run_traced(learner.start(&scene.view, &data).unwrap(), 4, Some(file.display().to_string())).unwrap();
+        let plain = learner.fit_model(&scene.view, &data).unwrap();
+        assert!(traced.cost.as_slice() == plain.cost.as_slice() && traced.diagnostics == plain.diagnostics);
+        let text = std::fs::read_to_string(&file).unwrap();
+        std::fs::remove_file(&file).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 4, "{text}");
+        assert!(lines[0].contains("demos=5 iteration=1 objective="), "{text}");
+        // the last iteration's ratio is the model's
+        let last = lines[3].split(' ').find_map(|w| w.strip_prefix("cost_ratio=")).unwrap();
+        assert!((last.parse::<f64>().unwrap() - diag(&plain, "training_cost_ratio_last")).abs() < 1e-5, "{text}");
     }
 
     #[test]

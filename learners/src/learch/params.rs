@@ -103,6 +103,9 @@ alfd_framework::params! {
         pub balance: bool = true,
         /// plan the demonstrations under the final cost to report training_cost_ratio_last
         pub diagnostics: bool = true,
+        /// iterations of a warm-started fit (design.warm_start: from the previous subset size's model), at least 1
+        #[max = 10_000]
+        pub warm_iterations: usize = 10,
         /// landmark fields per iteration for ALT-guided loss-augmented searches (exact), 0 = off
         #[max = Landmarks::MAX]
         pub landmarks: usize = 0,
@@ -114,6 +117,7 @@ alfd_framework::params! {
 impl Params for LearchParams {
     fn validate(&self) -> Result<(), ParamError> {
         check::at_least("iterations", self.iterations, 1)?;
+        check::at_least("warm_iterations", self.warm_iterations, 1)?;
         check::positive("step", self.step)?;
         check::in_range("step_decay", self.step_decay, 0.0, 1.0)?;
         check::in_range("initial_cost", self.initial_cost, 1e-6, 1e6)?;

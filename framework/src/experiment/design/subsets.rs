@@ -2,10 +2,13 @@
 //! training set (from its rounds, a saved file or another arm) is fitted
 //! and measured on `subsets` random subsets of each size. Draw `r` of size
 //! `n` picks the same example positions for every arm whose set has the
-//! same size (a paired design); each draw is one checkpoint unit.
+//! same size (a paired design); each draw is one checkpoint unit. With
+//! `draws = "nested"` draw `r` is one permutation whose prefixes are the
+//! sizes' subsets; with `warm_start` as well, each draw's sizes are fitted in
+//! turn, each from the model of the one before, as one unit (the chain).
 
 use super::{Design, Tally};
-use crate::config::{ExperimentConfig, SubsetsDesign};
+use crate::config::{ExperimentConfig, SubsetDraws, SubsetsDesign};
 use crate::domain::Domain;
 use crate::error::Error;
 use crate::experiment::arm::{Answered, ArmResult, push_rows};
@@ -21,6 +24,23 @@ use std::sync::Mutex;
 
 pub(crate) struct Subsets(pub SubsetsDesign);
 
+/// The checkpoint units of one arm's subset fits, given its set's size
+/// `len`: one per draw of each size, or with `warm_start` one per draw (its
+/// sizes fitted in turn). `alfd status` counts these.
+pub(crate) fn unit_keys(d: &SubsetsDesign, rep: usize, arm: &str, len: usize) -> Vec<String> {
+    let s = Subsets(d.clone());
+    if d.warm_start {
+        (0..s.chains(len)).map(|r| chain_key(rep, arm, r)).collect()
+    } else {
+        d.sizes.iter().flat_map(|&n| (0..s.draws(n, len)).map(move |r| subset_key(rep, arm, n, r))).collect()
+    }
+}
+
+/// Key of the warm-started chain of draw `r` (every size of the draw).
+fn chain_key(rep: usize, arm: &str, r: usize) -> String {
+    format!("rep{rep}/subsets/{arm}/chain-r{r}")
+}
+
 impl Subsets {
     /// Subset draws of size `n` from a training set of `len` examples. Every
     /// subset of the full size is the full set: it is trained once (repeating it
@@ -33,33 +53,136 @@ impl Subsets {
         }
     }
 
-    /// Draw `r` of size `n` (the `k`-th size) of arm `a`'s final set, fitted and measured.
+    /// The warm-started chains of a set of `len` examples: one per draw of
+    /// the size with the most draws.
+    fn chains(&self, len: usize) -> usize {
+        self.0.sizes.iter().map(|&n| self.draws(n, len)).max().unwrap_or(0)
+    }
+
+    /// Example positions (sorted) of draw `r` of size `n` from a set of `len`.
+    fn pick(&self, seed: u64, len: usize, n: usize, r: usize) -> Vec<usize> {
+        let mut idx: Vec<usize> = (0..len).collect();
+        let name = match self.0.draws {
+            SubsetDraws::Independent => format!("subsets/n{n}"),
+            SubsetDraws::Nested => "subsets/nested".to_string(),
+        };
+        idx.shuffle(&mut stream(seed, &name, r as u64));
+        idx.truncate(n);
+        idx.sort_unstable();
+        idx
+    }
+
+    /// Draw `r` of size `n` (the `k`-th size) of arm `a`'s final set, fitted
+    /// (from `warm`, the same draw's model of the size before, if given) and
+    /// measured.
     fn fit<D: Domain>(
         &self,
         rep: &Rep<'_, D>,
         a: usize,
         training: &Answered<D>,
         (k, n, r): (usize, usize, usize),
-    ) -> Result<Vec<Measurement>, Error> {
+        warm: Option<&D::Model>,
+    ) -> Result<(Vec<Measurement>, D::Model), Error> {
         let arm = &rep.run.cfg.arms[a];
-        let mut idx: Vec<usize> = (0..training.queries()).collect();
-        idx.shuffle(&mut stream(rep.seed, &format!("subsets/n{n}"), r as u64));
-        idx.truncate(n);
-        idx.sort_unstable();
-        let subset = training.pick(idx);
+        let subset = training.pick(self.pick(rep.seed, training.queries(), n, r));
         let learner = rep.run.parts.learner(Some(a))?;
-        let model = learner.fit(
-            &rep.world.scene.view,
-            &subset.data,
-            &mut stream(rep.seed, &format!("subsets/n{n}/fit"), r as u64),
-        )?;
+        let mut rng = stream(rep.seed, &format!("subsets/n{n}/fit"), r as u64);
+        let model = match warm {
+            Some(start) => learner.fit_from(&rep.world.scene.view, &subset.data, start, &mut rng)?,
+            None => learner.fit(&rep.world.scene.view, &subset.data, &mut rng)?,
+        };
         let values = rep.world.evaluator.evaluate(&model, &subset.data)?;
         let at = Subset { rep: rep.index, arm, full: n == training.queries(), data: &subset.data, world: &rep.world };
         rep.run.observer.observe(&Moment::Subset(&at, &model))?;
         let mut out = Vec::new();
         push_rows(&mut out, (&arm.name, rep.index * self.0.subsets + r, k, n), &values, &subset.effort, n);
-        Ok(out)
+        Ok((out, model))
     }
+
+    /// The warm-started chain of draw `r` of arm `a`: every size with a draw
+    /// `r`, smallest first, each started from the one before (the first
+    /// from the learner's prior).
+    fn chain<D: Domain>(
+        &self,
+        rep: &Rep<'_, D>,
+        a: usize,
+        training: &Answered<D>,
+        r: usize,
+    ) -> Result<Vec<Measurement>, Error> {
+        let mut rows = Vec::new();
+        let mut model: Option<D::Model> = None;
+        for (k, &n) in self.0.sizes.iter().enumerate() {
+            if r >= self.draws(n, training.queries()) {
+                continue;
+            }
+            let (out, m) = self.fit(rep, a, training, (k, n, r), model.as_ref())?;
+            rows.extend(out);
+            model = Some(m);
+        }
+        Ok(rows)
+    }
+
+    /// The warm-started design's subset fits: one job per arm and draw.
+    /// Rows come back in the same order as the other mode's (arm, size, draw).
+    fn after_arms_chained<D: Domain>(
+        &self,
+        rep: &Rep<'_, D>,
+        arms: &[ArmResult<D>],
+    ) -> Result<Vec<Measurement>, Error> {
+        let mut jobs = Vec::new();
+        for (a, result) in arms.iter().enumerate() {
+            jobs.extend((0..self.chains(result.training.queries())).map(|r| (a, 0, 0, r)));
+        }
+        let job = |j: usize, wait: bool| -> Result<Option<Vec<Measurement>>, Error> {
+            let (a, _, _, r) = jobs[j];
+            let training = &arms[a].training;
+            let key = chain_key(rep.index, &rep.run.cfg.arms[a].name, r);
+            let compute = || -> Result<Rows, Error> { Ok(Rows(self.chain(rep, a, training, r)?)) };
+            let store = rep.run.store;
+            let out = if wait {
+                store.get_or_compute(&key, compute)?
+            } else {
+                let Some(out) = store.try_get_or_compute(&key, &mut Some(compute))? else { return Ok(None) };
+                out
+            };
+            if r < self.0.subsets {
+                rep.run.observer.observe(&Moment::Steps(1))?;
+            }
+            Ok(Some(out.0))
+        };
+        let order = execution_order(&jobs);
+        let mut rows = run_in_order(&order, |j| job(j, false))?;
+        let busy: Vec<usize> = order.into_iter().filter(|&j| rows[j].is_none()).collect();
+        let order: Vec<usize> = (0..busy.len()).collect();
+        for (x, later) in run_in_order(&order, |x| job(busy[x], true))?.into_iter().enumerate() {
+            rows[busy[x]] = later;
+        }
+        let chains: Vec<Vec<Measurement>> = rows.into_iter().flatten().collect();
+        // an arm with fewer chains than draws (its set is no larger than any size)
+        let short = (arms.len() * self.0.subsets).saturating_sub(jobs.len());
+        if short > 0 {
+            rep.run.observer.observe(&Moment::Steps(short as u64))?;
+        }
+        Ok(by_size(&jobs, chains, self.0.sizes.len()))
+    }
+}
+
+/// The rows of chains `(arm, _, _, draw)` (`jobs`, arm by arm) in the order
+/// of the independent mode: arm, then size, then draw.
+fn by_size(jobs: &[(usize, usize, usize, usize)], chains: Vec<Vec<Measurement>>, sizes: usize) -> Vec<Measurement> {
+    let mut out = Vec::new();
+    let mut j = 0;
+    while j < jobs.len() {
+        let arm = jobs[j].0;
+        let end = j + jobs[j..].iter().take_while(|job| job.0 == arm).count();
+        for k in 0..sizes {
+            for chain in &chains[j..end] {
+                out.extend(chain.iter().filter(|m| m.round == k).cloned());
+            }
+        }
+        j = end;
+    }
+    out
 }
 
 impl<D: Domain> Design<D> for Subsets {
@@ -67,7 +190,9 @@ impl<D: Domain> Design<D> for Subsets {
         "subsets"
     }
     fn steps(&self, cfg: &ExperimentConfig) -> u64 {
-        cfg.arms.len() as u64 * self.0.sizes.len() as u64
+        // warm-started: a step per chain (one per draw)
+        let per_arm = if self.0.warm_start { self.0.subsets } else { self.0.sizes.len() };
+        cfg.arms.len() as u64 * per_arm as u64
     }
     fn reported_repetitions(&self, cfg: &ExperimentConfig) -> usize {
         cfg.repetitions * self.0.subsets
@@ -77,6 +202,9 @@ impl<D: Domain> Design<D> for Subsets {
     }
     fn after_arms(&self, rep: &Rep<'_, D>, arms: &[ArmResult<D>]) -> Result<Vec<Measurement>, Error> {
         rep.run.observer.observe(&Moment::Phase(rep.index, "subsets"))?;
+        if self.0.warm_start {
+            return self.after_arms_chained(rep, arms);
+        }
         let mut jobs = Vec::new();
         for (a, result) in arms.iter().enumerate() {
             for (k, &n) in self.0.sizes.iter().enumerate() {
@@ -90,7 +218,7 @@ impl<D: Domain> Design<D> for Subsets {
             let (a, k, n, r) = jobs[j];
             let training = &arms[a].training;
             let key = subset_key(rep.index, &rep.run.cfg.arms[a].name, n, r);
-            let compute = || -> Result<Rows, Error> { Ok(Rows(self.fit(rep, a, training, (k, n, r))?)) };
+            let compute = || -> Result<Rows, Error> { Ok(Rows(self.fit(rep, a, training, (k, n, r), None)?.0)) };
             let store = rep.run.store;
             let out = if wait {
                 store.get_or_compute(&key, compute)?
@@ -135,6 +263,21 @@ impl<D: Domain> Design<D> for Subsets {
                 continue;
             };
             let mut per_size = Vec::new();
+            if self.0.warm_start {
+                let len = saved.training.queries();
+                let chains = self.chains(len);
+                tally.total = tally.total.map(|t| t + chains);
+                let got: Vec<Option<Rows>> = (0..chains).map(|r| store.get(&chain_key(rep, &arm.name, r))).collect();
+                tally.finished += got.iter().flatten().count();
+                for (k, &n) in sizes.iter().enumerate() {
+                    let draws = &got[..self.draws(n, len)];
+                    per_size.push(draws.iter().all(Option::is_some).then(|| {
+                        draws.iter().flatten().flat_map(|c| c.0.iter().filter(|m| m.round == k).cloned()).collect()
+                    }));
+                }
+                groups.push(per_size);
+                continue;
+            }
             for &n in sizes {
                 let draws = self.draws(n, saved.training.queries());
                 tally.total = tally.total.map(|t| t + draws);
@@ -157,5 +300,59 @@ impl<D: Domain> Design<D> for Subsets {
             if done.is_empty() { "none yet".to_string() } else { done.join(", ") }
         ));
         rows
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn design(draws: SubsetDraws) -> Subsets {
+        Subsets(SubsetsDesign { sizes: vec![2, 5, 9, 20], subsets: 4, draws, warm_start: false })
+    }
+
+    #[test]
+    fn nested_draws_are_prefixes_of_one_permutation() {
+        let d = design(SubsetDraws::Nested);
+        for r in 0..4 {
+            let sets: Vec<Vec<usize>> = [2, 5, 9, 20].iter().map(|&n| d.pick(11, 20, n, r)).collect();
+            for (w, n) in sets.windows(2).zip([2, 5, 9]) {
+                assert_eq!(w[0].len(), n);
+                assert!(w[0].iter().all(|i| w[1].contains(i)), "draw {r}: {:?} not inside {:?}", w[0], w[1]);
+            }
+            assert_eq!(sets[3], (0..20).collect::<Vec<_>>());
+        }
+        assert_ne!(d.pick(11, 20, 9, 0), d.pick(11, 20, 9, 1), "each draw has its own permutation");
+    }
+
+    #[test]
+    fn independent_draws_are_as_before() {
+        // the draws of the release before `draws` existed
+        let before = |seed: u64, len: usize, n: usize, r: usize| {
+            let mut idx: Vec<usize> = (0..len).collect();
+            idx.shuffle(&mut stream(seed, &format!("subsets/n{n}"), r as u64));
+            idx.truncate(n);
+            idx.sort_unstable();
+            idx
+        };
+        let d = design(SubsetDraws::Independent);
+        for (n, r) in [(2, 0), (5, 3), (9, 1)] {
+            assert_eq!(d.pick(11, 20, n, r), before(11, 20, n, r));
+        }
+        // and not nested: some smaller draw leaves the larger one
+        let nested = (0..4).all(|r| d.pick(11, 20, 5, r).iter().all(|i| d.pick(11, 20, 9, r).contains(i)));
+        assert!(!nested);
+    }
+
+    #[test]
+    fn warm_started_units_are_one_per_draw() {
+        let mut d = SubsetsDesign { sizes: vec![2, 5, 9], subsets: 3, draws: SubsetDraws::Nested, warm_start: true };
+        assert_eq!(
+            unit_keys(&d, 0, "a", 9),
+            ["rep0/subsets/a/chain-r0", "rep0/subsets/a/chain-r1", "rep0/subsets/a/chain-r2"]
+        );
+        assert_eq!(unit_keys(&d, 1, "a", 2), ["rep1/subsets/a/chain-r0"], "the whole set alone: one chain");
+        d.warm_start = false;
+        assert_eq!(unit_keys(&d, 0, "a", 5).len(), 3 + 1);
     }
 }

@@ -106,20 +106,12 @@ pub fn status(target: &Path) -> Result<ShardStatus, Error> {
                 continue;
             };
             subsets.known_arms += 1;
-            for &n in &d.sizes {
-                let draws = match n.cmp(&len) {
-                    std::cmp::Ordering::Less => d.subsets,
-                    std::cmp::Ordering::Equal => 1,
-                    std::cmp::Ordering::Greater => 0,
-                };
-                for r in 0..draws {
-                    let key = super::super::store::subset_key(rep, &arm.name, n, r);
-                    subsets.total += 1;
-                    if units.join(format!("{key}.json")).is_file() {
-                        subsets.done += 1;
-                    } else if is_claimed(&key) {
-                        subsets.claimed += 1;
-                    }
+            for key in crate::experiment::design::subset_unit_keys(d, rep, &arm.name, len) {
+                subsets.total += 1;
+                if units.join(format!("{key}.json")).is_file() {
+                    subsets.done += 1;
+                } else if is_claimed(&key) {
+                    subsets.claimed += 1;
                 }
             }
         }
