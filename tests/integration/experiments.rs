@@ -416,3 +416,40 @@ fn raster_dem_learns_on_the_bundled_dem_and_writes_placed_geotiffs() {
     let rows = metric_rows(&out);
     assert!(rows.iter().any(|r| r.4 == "regret_mean" && r.5 >= 1.0), "{rows:?}");
 }
+
+/// Issue 18: on real terrain (the bundled USGS DEM crop, slope-threshold true
+/// cost), LEARCH's default learns: the excess over 1 of both the cost ratio
+/// and the true-cost regret (`T(P) / T(P*)`) more than halves from 2 to 10
+/// demonstrations, in every arm. With the linear regressor (the default
+/// before 2026-12-24) the regret's excess fell by less than half (1.85 →
+/// 1.50 and 1.57 over 3 repetitions; the tree: 1.86 → 1.10 and 1.12).
+#[test]
+fn default_learch_lowers_cost_ratio_and_regret_with_data_on_the_bundled_dem() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("dem");
+    let (code, _, err) = outcome(&alfd(&[
+        "run",
+        "configs/raster_dem.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        "repetitions=2",
+        "--set",
+        "output.rasters=false",
+    ]));
+    assert_eq!(code, 0, "{err}");
+    let rows = metric_rows(&out);
+    let mean = |arm: &str, examples: usize, metric: &str| {
+        let v: Vec<f64> =
+            rows.iter().filter(|r| r.0 == arm && r.3 == examples && r.4 == metric).map(|r| r.5).collect();
+        assert_eq!(v.len(), 2, "{arm} {examples} {metric}");
+        v.iter().sum::<f64>() / 2.0
+    };
+    for arm in ["random", "novelty"] {
+        for metric in ["cost_ratio_mean", "regret_mean"] {
+            let (first, last) = (mean(arm, 2, metric), mean(arm, 10, metric));
+            assert!(last - 1.0 < 0.5 * (first - 1.0), "{arm}: {metric} {first} with 2 paths, {last} with 10");
+        }
+    }
+}

@@ -1027,7 +1027,10 @@ mod tests {
     #[test]
     fn landmarks_on_and_off_learn_the_same_cost() {
         let (view, data) = smooth_world(40, 12);
-        let base = LearchParams { iterations: 6, ..Default::default() };
+        // the linear regressor keeps the costs continuous (no ties between
+        // paths, so both searches find the very same path); the tree's
+        // piecewise-constant costs tie, and tied optima may differ
+        let base = LearchParams { iterations: 6, regressor: Regressor::Linear, ..Default::default() };
         let off = fit(LearchParams { landmarks: 0, ..base.clone() }, &view, &data);
         for landmarks in [1, 4, 8] {
             let on = fit(LearchParams { landmarks, landmark_threshold: 0.0, ..base.clone() }, &view, &data);

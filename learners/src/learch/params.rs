@@ -15,10 +15,12 @@ use serde::{Deserialize, Serialize};
 /// written back as strings, so configs that use them resolve as before.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum Regressor {
-    /// Ridge regression on the standardised features.
-    #[default]
+    /// Ridge regression on the standardised features (the default until
+    /// 2026-12-24; the paper's Fig. 6 claim is not reproduced with it).
     Linear,
-    /// A small weighted regression tree.
+    /// A small weighted regression tree (depth `tree_depth`), the default:
+    /// with it the paper's Fig. 6 claim is reproduced (docs/results.md).
+    #[default]
     Tree,
     /// A plugin table of the registry's `regressor` table.
     Plugin(PluginSpec),
@@ -87,9 +89,9 @@ alfd_framework::params! {
         pub loss_scale: f64 = 0.25,
         /// distance from the demonstration (cells) at which the loss is full, in (0, 32]
         pub loss_radius: f64 = 2.0,
-        /// regressor fitted to the functional gradient: "linear" (ridge), "tree", or a
-        /// table { kind = ... } of the regressor table (e.g. { kind = "linfa-elasticnet" })
-        pub regressor: Regressor = Regressor::Linear,
+        /// regressor fitted to the functional gradient: "tree" (a weighted regression tree),
+        /// "linear" (ridge), or a table { kind = ... } of the regressor table (e.g. { kind = "linfa-elasticnet" })
+        pub regressor: Regressor = Regressor::Tree,
         /// ridge penalty of the linear regressor, relative to the unit total target weight (> 0)
         pub ridge: f64 = 1e-3,
         /// depth of the tree regressor, at least 1
