@@ -28,7 +28,8 @@ alfd_framework::params! {
         /// random candidate start/goal pairs scored per round, at least 1
         #[max = 100_000]
         pub candidates: usize = 500,
-        /// distinct start cells the candidates share (one one-to-all search each), 1 to `candidates`
+        /// distinct start cells the candidates share (one one-to-all search each, a speed option),
+        /// 1 to `candidates`; 0 = independent random pairs, each with its own start (the paper's design)
         #[max = 100_000]
         pub starts: usize = 25,
         /// minimum start-goal distance in cells (Chebyshev); 0 = the world's `min_separation`
@@ -46,7 +47,7 @@ alfd_framework::params! {
 impl Params for Candidates {
     fn validate(&self) -> Result<(), ParamError> {
         check::at_least("candidates", self.candidates, 1)?;
-        check::count_in("starts", self.starts, 1, self.candidates)?;
+        check::count_in("starts", self.starts, 0, self.candidates)?;
         self.diversity.as_ref().map_or(Ok(()), Diversity::validate)
     }
 }
@@ -122,9 +123,10 @@ pub struct Scored {
     pub plans: Vec<Option<Plan>>,
 }
 
-/// Draws `spec.candidates` pairs in `spec.starts` groups sharing a start.
+/// Draws `spec.candidates` pairs in `spec.starts` groups sharing a start
+/// (`starts = 0`: independent pairs, the same draws as `starts = candidates`).
 pub fn draw(view: &NavView, spec: &Candidates, rng: &mut StreamRng) -> Vec<PathQuery> {
-    let groups = spec.starts.clamp(1, spec.candidates.max(1));
+    let groups = if spec.starts == 0 { spec.candidates.max(1) } else { spec.starts.clamp(1, spec.candidates.max(1)) };
     let mut out = Vec::with_capacity(spec.candidates);
     for g in 0..groups {
         // spread the remainder over the first groups
@@ -232,6 +234,21 @@ mod tests {
         starts.dedup();
         assert!(starts.len() <= 4, "{starts:?}");
         assert!(q.iter().all(|x| x.start.chebyshev(x.goal) >= 5));
+    }
+
+    #[test]
+    fn zero_starts_draws_independent_pairs() {
+        // starts = 0 is one start per candidate: the same draws as starts = candidates
+        let scene = two_terrain_scene(Shape::new(30, 30));
+        let zero = Candidates { starts: 0, ..spec() };
+        let q = draw(&scene.view, &zero, &mut stream(1, "c", 0));
+        assert_eq!(q, draw(&scene.view, &Candidates { starts: 23, ..spec() }, &mut stream(1, "c", 0)));
+        let mut starts: Vec<Cell> = q.iter().map(|x| x.start).collect();
+        starts.sort();
+        starts.dedup();
+        assert!(starts.len() > 15, "{starts:?}");
+        assert!(zero.validate().is_ok());
+        assert!(Candidates { starts: 24, ..spec() }.validate().is_err());
     }
 
     #[test]
