@@ -7,7 +7,7 @@ only on the seed, the size and the draw index), so their rows pair up by
 (arm, examples, repetition). Prints, per arm and size, both means, the
 difference and the paired t-test and Wilcoxon signed-rank p-values (scipy).
 
-    .venv/bin/python docs/analysis/paired_across_runs.py runs/fig6 runs/fig6_tree cost_ratio_mean
+    .venv/bin/python docs/analysis/paired_across_runs.py runs/fig6 runs/fig6_linear cost_ratio_mean
 """
 import csv
 import sys

@@ -15,7 +15,7 @@ the two cells' costs), and reports, per arm:
   water or buildings.
 
     python3 -m venv .venv && .venv/bin/pip install numpy scipy
-    .venv/bin/python docs/analysis/regret_by_terrain.py runs/fig6_tree
+    .venv/bin/python docs/analysis/regret_by_terrain.py runs/fig6_linear
 
 The pairs are not the run's own validation pairs, so the regret means differ
 a little from the run's `regret_mean`.
