@@ -4,8 +4,8 @@
 //! similar smooth random grid generated here.
 //!
 //! ```text
-//! ALFD_PEER_DATA=DIR cargo bench -p alfd-learners --bench planner
-//! ALFD_BENCH_SIZES=1024 cargo bench -p alfd-learners --bench planner -- one_to_all
+//! ALFD_PEER_DATA=DIR cargo bench -p alfd-learners --features bench --bench planner
+//! ALFD_BENCH_SIZES=1024 cargo bench -p alfd-learners --features bench --bench planner -- one_to_all
 //! ```
 //!
 //! Ids: `one_to_all/<planner>/<n>x<n>`, `pair/<planner>/<n>x<n>/{corner,center}`
