@@ -64,6 +64,14 @@ pub trait QueryStrategy<D: Domain>: Send {
     fn min_training_set(&self) -> usize {
         0
     }
+    /// Numbers about the last selection that the loop records in
+    /// `metrics.csv`, in the rows of the round the selected queries are
+    /// answered in (the `bandit` strategy: which sub-strategy chose them,
+    /// as `chose_<i>_<kind>` = 1 or 0). Default: none, so a strategy
+    /// without notes adds no rows.
+    fn notes(&self) -> Vec<crate::metrics::MetricValue> {
+        Vec::new()
+    }
 }
 
 /// How a batch is drawn from scored candidates.

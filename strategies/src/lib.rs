@@ -7,6 +7,7 @@
 //! * [`qbb`] — query by bagging: where bootstrap-trained costmaps disagree;
 //! * [`plan_divergence`] — where plans under lower and upper cost bounds differ;
 //! * [`from_pool`] — the next queries of a design's pool (augment: more expert paths);
+//! * [`bandit`] — picks each round which of several strategies proposes the queries (ALBL);
 //! * [`expert_choice`] — a person's choice: routes between familiar landmarks, repeated;
 //! * [`density`] — density models for novelty: `pca-kmeans`, `gmm`;
 //! * [`pool`], [`candidates`], [`diversity`], [`committee`], [`maps`], [`scaling`] — what the pool-based strategies share
@@ -71,6 +72,7 @@
 use alfd_framework::error::RegistryError;
 use alfd_framework::registry::Registry;
 
+pub mod bandit;
 pub mod candidates;
 pub mod change_point;
 pub mod committee;
@@ -105,5 +107,6 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     change_point::register(registry)?;
     variance_points::register(registry)?;
     random_points::register(registry)?;
+    bandit::register(registry)?;
     Ok(())
 }

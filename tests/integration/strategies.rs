@@ -173,3 +173,38 @@ fn fig4_novelty_round_makes_the_burns_familiar_and_improves_the_cost_ratio() {
         "novelty per answer: proportional {proportional}, greedy {greedy}, random {random}"
     );
 }
+
+/// The shipped bandit config at tiny size: every round of a bandit arm
+/// records which sub-strategy chose its queries (exactly one), the summary
+/// counts them, and the same seed gives the same files.
+#[test]
+fn bandit_records_its_choices_and_repeats_itself() {
+    let tiny = [
+        "world.size=48",
+        "repetitions=1",
+        "learner.iterations=3",
+        "evaluation.validation_pairs=6",
+        "evaluation.validation_starts=2",
+        "output.plots=false",
+        "output.maps=\"none\"",
+    ];
+    let (cfg, a, _da) = run("configs/bandit_strategies.toml", &tiny);
+    let (_, b, _db) = run("configs/bandit_strategies.toml", &tiny);
+    for arm in cfg.arms.iter().filter(|arm| arm.strategy.kind() == Some("bandit")) {
+        for round in 1..=arm.rounds {
+            let chosen: Vec<(&str, f64)> = a
+                .measurements
+                .iter()
+                .filter(|m| m.arm == arm.name && m.round == round && m.metric.starts_with("chose_"))
+                .map(|m| (m.metric.as_str(), m.value))
+                .collect();
+            assert_eq!(chosen.len(), 3, "{} round {round}: {chosen:?}", arm.name);
+            assert_eq!(chosen.iter().map(|c| c.1).sum::<f64>(), 1.0, "{} round {round}", arm.name);
+        }
+        assert!(a.summary.contains(&format!("| {} | 0_random |", arm.name)), "{}", a.summary);
+    }
+    assert!(a.measurements.iter().all(|m| !m.metric.starts_with("chose_") || m.arm.starts_with("bandit")));
+    assert!(a.summary.contains("## Strategy choices"));
+    assert_eq!(a.measurements, b.measurements);
+    assert_eq!(a.summary, b.summary);
+}

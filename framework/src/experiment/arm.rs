@@ -148,6 +148,8 @@ pub(crate) fn run_arm<D: Domain>(
     let mut training = start;
     let mut rows = Vec::new();
     let mut log = Vec::new();
+    // the strategy's notes on a selection go with the rows of the round its queries are answered in
+    let mut notes: Vec<MetricValue> = Vec::new();
 
     for round in 0..=arm.rounds {
         let last = round == arm.rounds || training.queries() >= limit;
@@ -162,6 +164,16 @@ pub(crate) fn run_arm<D: Domain>(
             let values = rep.world.evaluator.evaluate(&model, &training.data)?;
             let key = (name.as_str(), rep.index, round, training.data.len());
             push_rows(&mut rows, key, &values, &training.effort, training.queries());
+            for n in std::mem::take(&mut notes) {
+                rows.push(Measurement {
+                    arm: name.clone(),
+                    repetition: rep.index,
+                    round,
+                    examples: training.data.len(),
+                    metric: n.name,
+                    value: n.value,
+                });
+            }
             obs.observe(&Moment::Steps(1))?;
         }
         obs.observe(&Moment::Fitted(&at, &model))?;
@@ -179,6 +191,7 @@ pub(crate) fn run_arm<D: Domain>(
         };
         let budget = arm.batch.min(limit - training.queries());
         let queries = strategy.select(&ctx, budget, &mut stream_of("select", round))?;
+        notes = strategy.notes();
         obs.observe(&Moment::Selected(&at, strategy.as_ref()))?;
         if queries.is_empty() {
             obs.observe(&Moment::Ended(&at, Some(&model), strategy.as_ref()))?;

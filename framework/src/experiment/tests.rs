@@ -165,6 +165,9 @@ struct Scripted {
     follow: Vec<(f64, f64)>,
     /// The pool each selection was offered, shared with the test.
     pools: Arc<Mutex<Vec<Vec<f64>>>>,
+    /// Note the first query of the last batch as `first_query` (when set).
+    noting: bool,
+    last_first: Option<f64>,
 }
 
 impl QueryStrategy<Toy> for Scripted {
@@ -179,9 +182,18 @@ impl QueryStrategy<Toy> for Scripted {
     ) -> Result<Vec<f64>, PluginError> {
         self.pools.lock().unwrap().push(ctx.pool.to_vec());
         if self.batches.is_empty() {
+            self.last_first = None;
             return Ok(Vec::new());
         }
-        Ok(self.batches.remove(0).into_iter().take(budget).collect())
+        let batch: Vec<f64> = self.batches.remove(0).into_iter().take(budget).collect();
+        self.last_first = batch.first().copied();
+        Ok(batch)
+    }
+    fn notes(&self) -> Vec<MetricValue> {
+        if !self.noting {
+            return Vec::new();
+        }
+        self.last_first.map(|x| MetricValue::new("first_query", x)).into_iter().collect()
     }
     fn follow_up(&mut self, _: &QueryContext<'_, Toy>, &q: &f64, _: &Label) -> Option<f64> {
         self.follow.iter().find(|(from, _)| *from == q).map(|&(_, to)| to)
@@ -311,6 +323,27 @@ fn follow_up_queries_are_asked_and_counted() {
     let ran = run(&config(vec![arm("a", 2, 1)], 0), &parts, &MemoryStore::default(), &log);
     assert_eq!(values(&ran.rows, "a", 0, "queries"), [0.0, 3.0, 4.0]);
     assert_eq!(logged(log, "a", 0), [(1, 0.1), (1, 0.15), (1, 0.12), (2, 0.2)]);
+}
+
+#[test]
+fn strategy_notes_go_to_the_round_their_queries_are_answered_in() {
+    let mut s = scripted(&[&[0.1, 0.2], &[0.3]]);
+    s.noting = true;
+    let parts = ToyParts::default().with("arms[0].strategy", s).with("arms[1].strategy", scripted(&[&[0.4]]));
+    let ran =
+        run(&config(vec![arm("a", 4, 2), arm("b", 2, 1)], 0), &parts, &MemoryStore::default(), &Observers(Vec::new()));
+    for rep in 0..2 {
+        // round 0 has no selection before it; round 3 is never reached (nothing left to ask)
+        let noted: Vec<(usize, usize, f64)> = ran
+            .rows
+            .iter()
+            .filter(|m| m.arm == "a" && m.repetition == rep && m.metric == "first_query")
+            .map(|m| (m.round, m.examples, m.value))
+            .collect();
+        assert_eq!(noted, [(1, 2, 0.1), (2, 3, 0.3)]);
+        assert_eq!(values(&ran.rows, "a", rep, "queries"), [0.0, 2.0, 3.0]);
+    }
+    assert!(ran.rows.iter().all(|m| m.arm == "a" || m.metric != "first_query"), "a strategy without notes adds none");
 }
 
 #[test]

@@ -3,6 +3,7 @@
 //! `metrics.csv` and the manifest.
 
 pub mod check;
+pub mod choices;
 pub mod compare;
 pub mod render;
 pub mod table;
@@ -121,7 +122,7 @@ pub fn format_mean_std(mean: f64, std: f64) -> String {
 fn metric_order(meta: &RunMeta, rows: &[Measurement]) -> Vec<String> {
     let mut names: Vec<String> = meta.metrics.iter().map(|m| m.name.clone()).collect();
     for r in rows {
-        if !names.contains(&r.metric) {
+        if !names.contains(&r.metric) && !choices::is_choice(&r.metric) {
             names.push(r.metric.clone());
         }
     }
@@ -231,6 +232,7 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
             let _ = writeln!(s);
         }
     }
+    s.push_str(&choices::section(&meta.arms, rows));
     let compared = meta.compared();
     for metric in &compared {
         s.push_str(&comparisons(meta, rows, metric));
