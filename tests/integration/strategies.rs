@@ -182,6 +182,12 @@ fn bandit_records_its_choices_and_repeats_itself() {
     let tiny = [
         "world.size=48",
         "repetitions=1",
+        "arms[0].rounds=1",
+        "arms[1].rounds=1",
+        "arms[2].rounds=1",
+        "arms[3].rounds=1",
+        "arms[4].rounds=3",
+        "arms[5].rounds=3",
         "learner.iterations=3",
         "evaluation.validation_pairs=6",
         "evaluation.validation_starts=2",
@@ -191,6 +197,8 @@ fn bandit_records_its_choices_and_repeats_itself() {
     let (cfg, a, _da) = run("configs/bandit_strategies.toml", &tiny);
     let (_, b, _db) = run("configs/bandit_strategies.toml", &tiny);
     for arm in cfg.arms.iter().filter(|arm| arm.strategy.kind() == Some("bandit")) {
+        let subs = arm.strategy.table()["strategies"].as_array().unwrap().len();
+        assert!(subs >= 2);
         for round in 1..=arm.rounds {
             let chosen: Vec<(&str, f64)> = a
                 .measurements
@@ -198,7 +206,7 @@ fn bandit_records_its_choices_and_repeats_itself() {
                 .filter(|m| m.arm == arm.name && m.round == round && m.metric.starts_with("chose_"))
                 .map(|m| (m.metric.as_str(), m.value))
                 .collect();
-            assert_eq!(chosen.len(), 3, "{} round {round}: {chosen:?}", arm.name);
+            assert_eq!(chosen.len(), subs, "{} round {round}: {chosen:?}", arm.name);
             assert_eq!(chosen.iter().map(|c| c.1).sum::<f64>(), 1.0, "{} round {round}", arm.name);
         }
         assert!(a.summary.contains(&format!("| {} | 0_random |", arm.name)), "{}", a.summary);
