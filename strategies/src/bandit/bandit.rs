@@ -86,7 +86,7 @@ pub struct Bandit<D: Domain> {
 }
 
 impl<D: Domain> Bandit<D> {
-    /// A bandit over `subs` (at least 2: [`BanditParams::validate`]) with the
+    /// A bandit over `subs` (at least 2, as `BanditParams` validates) with the
     /// rule of `params`, rewarded by `proxy`.
     pub fn new(params: &BanditParams, subs: Vec<Box<dyn QueryStrategy<D>>>, proxy: Box<dyn RewardProxy<D>>) -> Self {
         let rule = match params.rule {

@@ -13,8 +13,8 @@
 //!   `reward_scale`, clamped to [0, 1]. Why this proxy: it is what the
 //!   chosen queries taught the learner, on the learner's own costmaps and
 //!   the teacher's answers, so the hidden true cost stays out (the
-//!   [`QueryContext`] cannot reach it); it costs two plans per new
-//!   demonstration. Measured on *all* demonstrations so far instead (ALBL's
+//!   [`QueryContext`](alfd_framework::query::QueryContext) cannot reach
+//!   it); it costs two plans per new demonstration. Measured on *all* demonstrations so far instead (ALBL's
 //!   importance-weighted training accuracy), the new hard examples a good
 //!   strategy finds would raise the mean and count against it.
 //! * Randomness: EXP3's draw comes from the round's `arm/<name>/select`
