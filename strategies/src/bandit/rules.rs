@@ -159,9 +159,9 @@ mod tests {
         for _ in 0..20_000 {
             n[b.choose(&mut rng)] += 1;
         }
-        for i in 0..3 {
-            let share = n[i] as f64 / 20_000.0;
-            assert!((share - p[i]).abs() < 0.015, "arm {i}: {share} vs {}", p[i]);
+        for (i, (&ni, &pi)) in n.iter().zip(&p).enumerate() {
+            let share = ni as f64 / 20_000.0;
+            assert!((share - pi).abs() < 0.015, "arm {i}: {share} vs {pi}");
         }
     }
 
