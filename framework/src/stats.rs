@@ -313,7 +313,8 @@ pub fn normal_cdf(x: f64) -> f64 {
 }
 
 /// Complementary error function (W. J. Cody's rational Chebyshev
-/// approximations; relative error below 1e-15 over the real line).
+/// approximations; relative error below 2e-13 against mpmath over
+/// [-5, 26], median 5e-15: docs/perf/libraries.md).
 pub fn erfc(x: f64) -> f64 {
     if x.is_nan() {
         return f64::NAN;
@@ -519,9 +520,47 @@ mod tests {
     }
 }
 
-/// Hand-written special functions against statrs 0.19 on a grid of inputs:
-/// the measurement behind replacing them (docs/perf/libraries.md).
+/// The special functions against values computed with mpmath at 40 digits
+/// (`docs/analysis/special_functions_truth.py` computes them; the grid
+/// measurement there found alfd's within 1e-11 everywhere and statrs 0.19's
+/// 1.5-400x further from the truth, so alfd keeps its own).
 #[cfg(test)]
+mod vs_mpmath {
+    use super::*;
+
+    #[test]
+    fn special_functions_match_mpmath() {
+        let cases: [(&str, f64, f64, f64); 17] = [
+            ("erfc 0.3", erfc(0.3), 0.6713732405408726, 3e-13),
+            ("erfc 4.5", erfc(4.5), 1.9661604415428876e-10, 3e-13),
+            ("erfc 25", erfc(25.0), 8.300172571196523e-274, 3e-13),
+            ("erfc -2", erfc(-2.0), 1.9953222650189528, 3e-13),
+            ("normal_cdf -30", normal_cdf(-30.0), 4.906713927148187e-198, 5e-13),
+            ("normal_cdf 1.7", normal_cdf(1.7), 0.955434537241457, 5e-13),
+            ("ln_gamma 0.01", ln_gamma(0.01), 4.599479878042022, 3e-14),
+            ("ln_gamma 7.5", ln_gamma(7.5), 7.534364236758733, 3e-14),
+            ("ln_gamma 150.25", ln_gamma(150.25), 601.2615040324997, 3e-14),
+            ("t 2.5, 3 df", student_t_two_sided(2.5, 3.0), 0.08770664700806555, 1e-11),
+            ("t 40, 29 df", student_t_two_sided(40.0, 29.0), 6.346877329729348e-27, 1e-11),
+            ("t 1, 5000 df", student_t_two_sided(1.0, 5000.0), 0.31735889958803004, 1e-11),
+            ("F 3.2; 4, 13", f_sf(3.2, 4.0, 13.0), 0.049080671193799115, 2e-11),
+            ("F 20; 1, 58", f_sf(20.0, 1.0, 58.0), 3.660868237617483e-05, 2e-11),
+            ("I 0.3; 2.5, 20", incomplete_beta(0.3, 2.5, 20.0), 0.9886486268950913, 1e-12),
+            ("I 0.58; 400, 300", incomplete_beta(0.58, 400.0, 300.0), 0.6755371131177962, 1e-12),
+            ("I 0.02; 0.5, 0.5", incomplete_beta(0.02, 0.5, 0.5), 0.0903344706017331, 1e-12),
+        ];
+        // each tolerance is twice alfd's largest error on the grid for that
+        // function; statrs 0.19's erfc and normal CDF (1e-10) would fail
+        for (name, ours, truth, tol) in cases {
+            let rel = (ours - truth).abs() / truth.abs();
+            assert!(rel <= tol, "{name}: {ours:e} vs mpmath {truth:e}, relative error {rel:.1e} > {tol:.0e}");
+        }
+    }
+}
+
+/// Hand-written special functions against statrs 0.19 on a grid of inputs
+/// (`--features statrs-check`; docs/perf/libraries.md has the commands).
+#[cfg(all(test, feature = "statrs-check"))]
 mod vs_statrs {
     use super::*;
     use statrs::distribution::{ContinuousCDF, FisherSnedecor, Normal, StudentsT};
@@ -582,5 +621,50 @@ mod vs_statrs {
             "largest relative difference: normal_cdf {:.2e}, erfc {:.2e}, ln_gamma {:.2e}, t two-sided {:.2e}, F sf {:.2e}, incomplete beta {:.2e}",
             worst[0], worst[1], worst[2], worst[3], worst[4], worst[5]
         );
+    }
+
+    /// Writes ours and statrs's values on a grid to `$ALFD_SPECIAL_CSV`, for
+    /// `docs/analysis/special_functions_truth.py` to compare both with mpmath.
+    #[test]
+    #[ignore = "measurement: writes a CSV for the mpmath truth check"]
+    fn dump_for_mpmath() {
+        use std::fmt::Write as _;
+        let path = std::env::var("ALFD_SPECIAL_CSV").expect("set ALFD_SPECIAL_CSV to the output path");
+        let mut out = String::from("function,a,b,x,ours,statrs\n");
+        let mut row = |f: &str, a: f64, b: f64, x: f64, ours: f64, theirs: f64| {
+            writeln!(out, "{f},{a:e},{b:e},{x:e},{ours:e},{theirs:e}").unwrap();
+        };
+        let normal = Normal::new(0.0, 1.0).unwrap();
+        for i in 0..400 {
+            let x = -38.0 + 76.0 * f64::from(i) / 400.0;
+            row("normal_cdf", 0.0, 0.0, x, normal_cdf(x), normal.cdf(x));
+            let xe = -5.0 + 31.0 * f64::from(i) / 400.0;
+            row("erfc", 0.0, 0.0, xe, erfc(xe), statrs::function::erf::erfc(xe));
+            let g = 0.01 + 170.0 * f64::from(i) / 400.0;
+            row("ln_gamma", 0.0, 0.0, g, ln_gamma(g), statrs::function::gamma::ln_gamma(g));
+        }
+        for df in [1.0, 2.0, 3.0, 5.0, 8.0, 13.0, 29.0, 58.0, 100.0, 500.0, 5000.0] {
+            let t_dist = StudentsT::new(0.0, 1.0, df).unwrap();
+            for i in 0..100 {
+                let t = 60.0 * f64::from(i) / 100.0;
+                row("t_two_sided", df, 0.0, t, student_t_two_sided(t, df), (2.0 * t_dist.sf(t)).min(1.0));
+            }
+            for d1 in [1.0, 2.0, 4.0, 9.0] {
+                let f_dist = FisherSnedecor::new(d1, df).unwrap();
+                for i in 1..50 {
+                    let f = 40.0 * f64::from(i) / 50.0;
+                    row("f_sf", d1, df, f, f_sf(f, d1, df), f_dist.sf(f));
+                }
+            }
+        }
+        for a in [0.5, 1.0, 2.5, 10.0, 50.0, 400.0] {
+            for b in [0.5, 1.0, 3.0, 20.0, 300.0] {
+                for i in 1..50 {
+                    let x = f64::from(i) / 50.0;
+                    row("incomplete_beta", a, b, x, incomplete_beta(x, a, b), statrs::function::beta::beta_reg(a, b, x));
+                }
+            }
+        }
+        std::fs::write(&path, out).unwrap();
     }
 }
