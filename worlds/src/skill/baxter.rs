@@ -2,12 +2,15 @@
 //! the geometric Jacobian.
 //!
 //! # Source
-//! Rethink Robotics, `baxter_common` repository, package `baxter_description`:
-//! `urdf/baxter.urdf` (generated from `baxter.urdf.xacro`) and
+//! Rethink Robotics, `baxter_common` repository, package `baxter_description`
+//! (BSD): `urdf/baxter.urdf` (generated from `baxter.urdf.xacro`) and
 //! `urdf/baxter_base/baxter_base.xacro`; both give the same joint origins,
 //! axes and position limits for the right arm (they differ only in effort
 //! and velocity limits, which we do not use). Values are copied as numbers,
-//! with the URDF's own rounding (`1.57079632679`, `-0.7854`).
+//! with the URDF's own rounding (`1.57079632679`, `-0.7854`). The chain's
+//! joints are bundled verbatim in `worlds/testdata/baxter/baxter_right_arm.urdf`
+//! (from commit `e380eea`), and a test parses that file and checks this
+//! module's forward kinematics against it (1e-9 m).
 //!
 //! # Frame chain
 //! `base` →(`torso_t0`, fixed, identity) `torso`
@@ -16,6 +19,7 @@
 //! →(`right_e0`) `right_upper_elbow` →(`right_e1`) `right_lower_elbow`
 //! →(`right_w0`) `right_upper_forearm` →(`right_w1`) `right_lower_forearm`
 //! →(`right_w2`) `right_wrist` →(`right_hand`, fixed) `right_hand`
+//! →(`right_gripper_base`, fixed, identity) `right_gripper_base`
 //! →(`right_endpoint`, fixed, `baxter.urdf` only) `right_gripper`.
 //!
 //! Every joint's transform is `T(origin xyz) · R(origin rpy) · Rz(q)`: the
@@ -34,12 +38,17 @@
 //! | right_w1 | 0.01 0 0.2707 | −π/2 −π/2 0 | −1.57079632679 | 2.094 |
 //! | right_w2 | 0.115975 0 0 | π/2 0 π/2 | −3.059 | 3.059 |
 //! | right_hand | 0 0 0.11355 | 0 0 0 | fixed | |
-//! | right_endpoint (→ right_gripper) | 0 0 0.05 | 0 0 0 | fixed | |
+//! | right_gripper_base | 0 0 0 | 0 0 0 | fixed | |
+//! | right_endpoint (→ right_gripper) | 0 0 0.025 | 0 0 0 | fixed | |
 //!
 //! The end effector is the `right_gripper` frame by default (the URDF's
-//! endpoint, 5 cm beyond the hand flange along its `z` axis, where a
-//! gripper's fingers close); [`EndEffector::Hand`] selects the `right_hand`
-//! flange instead. All positions are in the `base` frame, in metres.
+//! endpoint, 2.5 cm beyond the hand flange along its `z` axis);
+//! [`EndEffector::Hand`] selects the `right_hand` flange instead. All
+//! positions are in the `base` frame, in metres. (Until issue 18 alfd put
+//! `right_gripper` 5 cm beyond the hand, the number of an older generated
+//! `baxter.urdf` that had no `right_gripper_base`; the released URDF says
+//! 2.5 cm. A fitted gripper's finger tips, described by
+//! `rethink_ee_description`, are further frames alfd does not model.)
 
 use alfd_skill::Kinematics;
 use serde::{Deserialize, Serialize};
@@ -71,8 +80,9 @@ pub struct JointSpec {
 pub const ARM_MOUNT: ([f64; 3], [f64; 3]) = ([0.024645, -0.219645, 0.118588], [0.0, 0.0, -0.7854]);
 /// The fixed `right_wrist → right_hand` offset along `z` (m).
 pub const HAND_Z: f64 = 0.11355;
-/// The fixed `right_hand → right_gripper` offset along `z` (m).
-pub const GRIPPER_Z: f64 = 0.05;
+/// The fixed `right_hand → right_gripper` offset along `z` (m): the URDF's
+/// `right_gripper_base` (identity) then `right_endpoint` (`xyz="0.0 0 0.025"`).
+pub const GRIPPER_Z: f64 = 0.025;
 
 /// The seven revolute joints of the right arm (see the module table).
 pub const RIGHT_ARM: [JointSpec; 7] = [
@@ -122,7 +132,7 @@ pub const NEUTRAL: [f64; 7] = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum EndEffector {
-    /// `right_gripper`: 5 cm beyond the hand flange (the URDF's endpoint).
+    /// `right_gripper`: 2.5 cm beyond the hand flange (the URDF's endpoint).
     #[default]
     Gripper,
     /// `right_hand`: the wrist flange.
@@ -373,11 +383,11 @@ mod tests {
         // Worked by hand from the URDF at q = 0: the arm points straight out
         // at −45° yaw, at shoulder height; the chain's x offsets add up along
         // (cos 45°, −sin 45°, 0) and the e1/w1 offsets drop it 0.069 + 0.01 m.
-        // right_hand = (0.7975, −0.9925, 0.3210), right_gripper 5 cm further.
+        // right_hand = (0.7975, −0.9925, 0.3210), right_gripper 2.5 cm further.
         let arm = BaxterArm::right(EndEffector::Hand);
         assert!(close(arm.fk(&[0.0; 7]).pos, [0.797466, -0.992466, 0.320976], 2e-4), "{:?}", arm.fk(&[0.0; 7]).pos);
         let g = BaxterArm::right(EndEffector::Gripper).fk(&[0.0; 7]).pos;
-        assert!(close(g, [0.832821, -1.027821, 0.320976], 2e-4), "{g:?}");
+        assert!(close(g, [0.815144, -1.010144, 0.320976], 2e-4), "{g:?}");
     }
 
     #[test]
@@ -392,9 +402,153 @@ mod tests {
         ];
         for q in &poses {
             let a = arm.fk(q).pos;
-            // right_hand 0.11355 + right_endpoint 0.05, typed from the URDF.
-            let b = reference_fk(q, 0.11355 + 0.05);
+            // right_hand 0.11355 + right_endpoint 0.025, typed from the URDF.
+            let b = reference_fk(q, 0.11355 + 0.025);
             assert!(close(a, b, 1e-12), "{q:?}: {a:?} vs {b:?}");
+        }
+    }
+
+    /// One `<joint>` of a URDF file, as far as forward kinematics needs it.
+    struct UrdfJoint {
+        name: String,
+        kind: String,
+        parent: String,
+        child: String,
+        xyz: [f64; 3],
+        rpy: [f64; 3],
+        axis: [f64; 3],
+        limits: Option<(f64, f64)>,
+    }
+
+    /// The value of attribute `key` in the tag text `tag` (`key="value"`).
+    fn attr<'a>(tag: &'a str, key: &str) -> Option<&'a str> {
+        let pat = format!(" {key}=\"");
+        let at = tag.find(&pat)? + pat.len();
+        Some(&tag[at..at + tag[at..].find('"')?])
+    }
+
+    /// The first `<elem .../>` tag inside `block`.
+    fn element<'a>(block: &'a str, elem: &str) -> Option<&'a str> {
+        let at = block.find(&format!("<{elem} "))?;
+        Some(&block[at..at + block[at..].find('>')?])
+    }
+
+    fn three(s: &str) -> [f64; 3] {
+        let v: Vec<f64> = s.split_whitespace().map(|x| x.parse().unwrap()).collect();
+        assert_eq!(v.len(), 3, "{s}");
+        [v[0], v[1], v[2]]
+    }
+
+    /// A small URDF reader: every `<joint>` (comments skipped), with the
+    /// URDF defaults (origin 0, axis `1 0 0`) where an element is missing.
+    fn parse_urdf(text: &str) -> Vec<UrdfJoint> {
+        let mut clean = String::new();
+        let mut rest = text;
+        while let Some(a) = rest.find("<!--") {
+            clean.push_str(&rest[..a]);
+            rest = &rest[a + rest[a..].find("-->").unwrap() + 3..];
+        }
+        clean.push_str(rest);
+        let mut out = Vec::new();
+        let mut rest = clean.as_str();
+        while let Some(a) = rest.find("<joint ") {
+            let end = a + rest[a..].find("</joint>").unwrap();
+            let block = &rest[a..end];
+            let head = &block[..block.find('>').unwrap()];
+            let origin = element(block, "origin");
+            let limit = element(block, "limit");
+            out.push(UrdfJoint {
+                name: attr(head, "name").unwrap().to_string(),
+                kind: attr(head, "type").unwrap().to_string(),
+                parent: attr(element(block, "parent").unwrap(), "link").unwrap().to_string(),
+                child: attr(element(block, "child").unwrap(), "link").unwrap().to_string(),
+                xyz: origin.and_then(|o| attr(o, "xyz")).map_or([0.0; 3], three),
+                rpy: origin.and_then(|o| attr(o, "rpy")).map_or([0.0; 3], three),
+                axis: element(block, "axis").and_then(|x| attr(x, "xyz")).map_or([1.0, 0.0, 0.0], three),
+                limits: limit
+                    .map(|l| (attr(l, "lower").unwrap().parse().unwrap(), attr(l, "upper").unwrap().parse().unwrap())),
+            });
+            rest = &rest[end..];
+        }
+        out
+    }
+
+    /// Rotation by `angle` about the unit `axis` (Rodrigues), as a 4×4.
+    fn rot_axis(axis: [f64; 3], angle: f64) -> H {
+        let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+        let [x, y, z] = axis.map(|a| a / n);
+        let (s, c) = angle.sin_cos();
+        let t = 1.0 - c;
+        [
+            [t * x * x + c, t * x * y - s * z, t * x * z + s * y, 0.0],
+            [t * x * y + s * z, t * y * y + c, t * y * z - s * x, 0.0],
+            [t * x * z - s * y, t * y * z + s * x, t * z * z + c, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    }
+
+    /// Forward kinematics of `link` from the URDF joints alone: the chain
+    /// found by walking child → parent up to `base`, each joint
+    /// `T(xyz) · Rz(yaw) Ry(pitch) Rx(roll) · R(axis, q)`, q by joint name.
+    fn urdf_fk(joints: &[UrdfJoint], link: &str, q: &[f64; 7]) -> H {
+        let mut chain = Vec::new();
+        let mut at = link.to_string();
+        while at != "base" {
+            let j = joints.iter().find(|j| j.child == at).unwrap_or_else(|| panic!("no joint into {at}"));
+            chain.push(j);
+            at = j.parent.clone();
+        }
+        let mut t = trans(0.0, 0.0, 0.0);
+        for j in chain.iter().rev() {
+            let [r, p, y] = j.rpy;
+            t = mul(&t, &origin(j.xyz[0], j.xyz[1], j.xyz[2], r, p, y));
+            if j.kind == "revolute" {
+                let i = JOINT_NAMES.iter().position(|n| *n == j.name).unwrap();
+                t = mul(&t, &rot_axis(j.axis, q[i]));
+            } else {
+                assert_eq!(j.kind, "fixed", "{}", j.name);
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn fk_matches_the_urdf_file() {
+        let text = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/testdata/baxter/baxter_right_arm.urdf"));
+        let joints = parse_urdf(text);
+        assert_eq!(joints.len(), 12, "torso, mount, 7 revolute, hand, gripper base, endpoint");
+        // The limits alfd uses are the file's.
+        let arm = BaxterArm::default();
+        for (i, name) in JOINT_NAMES.iter().enumerate() {
+            let j = joints.iter().find(|j| j.name == *name).unwrap();
+            assert_eq!(j.limits, Some((arm.lower()[i], arm.upper()[i])), "{name}");
+        }
+        let poses = [
+            [0.0; 7],
+            NEUTRAL,
+            [0.3, -0.8, 0.5, 1.2, -0.7, 0.9, 1.5],
+            [-1.2, 0.6, -2.0, 0.1, 2.5, -1.0, -2.9],
+            [1.7, -2.1, 3.0, 2.6, -3.0, 2.0, 3.0],
+            [-0.4, 0.2, 1.1, 0.05, -1.6, 1.9, 0.7],
+        ];
+        for (link, ee) in [("right_gripper", EndEffector::Gripper), ("right_hand", EndEffector::Hand)] {
+            let arm = BaxterArm::right(ee);
+            for q in &poses {
+                let want = urdf_fk(&joints, link, q);
+                let got = arm.fk(q);
+                for r in 0..3 {
+                    assert!((got.pos[r] - want[r][3]).abs() < 1e-9, "{link} {q:?} pos {r}: {:?} vs {want:?}", got.pos);
+                    for c in 0..3 {
+                        assert!((got.rot[r][c] - want[r][c]).abs() < 1e-9, "{link} {q:?} rot {r}{c}");
+                    }
+                }
+            }
+        }
+        // right_gripper is the file's 0.025 m past right_hand, along the hand's z axis.
+        let (h, g) = (urdf_fk(&joints, "right_hand", &NEUTRAL), urdf_fk(&joints, "right_gripper", &NEUTRAL));
+        let d: Vec<f64> = (0..3).map(|r| g[r][3] - h[r][3]).collect();
+        for r in 0..3 {
+            assert!((d[r] - 0.025 * h[r][2]).abs() < 1e-12);
         }
     }
 
