@@ -245,6 +245,10 @@ pub struct SkillView {
     pub target_instance: usize,
     /// The robot's kinematics (the learner may execute motions).
     pub kinematics: Option<Arc<dyn Kinematics>>,
+    /// Unit of the dimensions' values: `rad` for the arm's joints, a recorded
+    /// world's `units` key (`m`, `px`, …); `None` when not given (unitless or
+    /// unknown). Metric descriptions, table headers and figure axes use it.
+    pub units: Option<String>,
 }
 
 /// A named task-space goal of a task instance: where the end effector must

@@ -11,6 +11,7 @@ pub fn view_dims(dims: usize, instances: usize, target: usize, rate_hz: f64) -> 
         instances,
         target_instance: target,
         kinematics: None,
+        units: None,
     }
 }
 

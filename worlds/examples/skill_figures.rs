@@ -31,8 +31,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             .collect::<Result<Vec<_>, _>>()?;
         let data = SkillDataset { demos, ..SkillDataset::default() };
         let model = SkillModel { motion: scene.truth.ideal[0].clone(), raw_average: None };
-        let figs: Vec<Figure> =
-            figures(scene.view.kinematics.as_deref(), &scene.truth, 0, &data.demos, Some(&model.motion), None);
+        let figs: Vec<Figure> = figures(
+            scene.view.kinematics.as_deref(),
+            scene.view.units.as_deref(),
+            &scene.truth,
+            0,
+            &data.demos,
+            Some(&model.motion),
+            None,
+        );
         for f in figs {
             for (ext, bytes) in render(&f)? {
                 let path = out.join(format!("{name}_{}.{ext}", f.name()));

@@ -58,6 +58,17 @@ pub struct DbaResult {
     pub iterations: usize,
     /// True if the tolerance test stopped the loop before `max_iter`.
     pub converged: bool,
+    /// `positions[i]` = where average sample `i` sits in the sequences, in
+    /// (fractional) sample indices: for each sequence, the mean index of its
+    /// samples aligned to `i` by the alignment the final average was computed
+    /// from, then the mean of that over the sequences (each sequence counts
+    /// once, however many of its samples are aligned to `i`). Non-decreasing
+    /// (DTW paths are monotone); equal for two neighbours only if every
+    /// sequence aligns both to one and the same single sample, which makes
+    /// their barycentres equal too. Times of the average, for sequences
+    /// sampled at one rate, are `positions[i] / rate`. With `max_iter = 0`
+    /// (no alignment) the initial sequence's own indices `0, 1, …`.
+    pub positions: Vec<f64>,
 }
 
 /// Why [`dba`] was refused.
@@ -284,5 +295,29 @@ pub fn dba(seqs: &[&[f64]], dims: usize, opts: &DbaOptions) -> Result<DbaResult,
             break;
         }
     }
-    Ok(DbaResult { average, len, init_index, iterations: costs.len(), costs, converged })
+    let positions = if costs.is_empty() { (0..len).map(|i| i as f64).collect() } else { mean_positions(&slots, len) };
+    Ok(DbaResult { average, len, init_index, iterations: costs.len(), costs, converged, positions })
+}
+
+/// [`DbaResult::positions`] from the last alignments (called after at least
+/// one iteration, which filled every slot; every average sample is on every
+/// path, so no count is 0).
+fn mean_positions(slots: &[Mutex<Slot>], len: usize) -> Vec<f64> {
+    let mut positions = vec![0.0; len];
+    let mut sums = vec![0.0; len];
+    let mut counts = vec![0usize; len];
+    for slot in slots {
+        sums.fill(0.0);
+        counts.fill(0);
+        for &(i, j) in &lock(slot).path {
+            sums[i] += j as f64;
+            counts[i] += 1;
+        }
+        for ((p, s), &c) in positions.iter_mut().zip(&sums).zip(&counts) {
+            *p += s / c.max(1) as f64;
+        }
+    }
+    let inv = 1.0 / slots.len().max(1) as f64;
+    positions.iter_mut().for_each(|p| *p *= inv);
+    positions
 }

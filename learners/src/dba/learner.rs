@@ -4,6 +4,7 @@ use super::average::{DbaError, DbaOptions, dba};
 use super::params::DbaParams;
 use super::smooth::{SmoothError, gaussian_smooth};
 use super::splice::{SpliceError, splice};
+use super::timing::timed_average;
 use super::trajectory::{TrajectoryError, check_trajectory, is_sampled_at, resample};
 use crate::dtw::Band;
 use alfd_framework::error::{ParamError, PluginError};
@@ -89,7 +90,9 @@ impl DbaSkill {
     ///    finite values.
     /// 2. Resamples (linearly) every demonstration not already sampled at
     ///    `rate_hz`, so all share one rate.
-    /// 3. DBA → the raw average, given times `i / rate_hz`.
+    /// 3. DBA → the raw average, on the time axis `timing` chooses
+    ///    ([`DbaTiming`](super::DbaTiming): by default the mean time of the
+    ///    aligned demonstration samples, resampled at `rate_hz`).
     /// 4. Gaussian smoothing (σ = `smoothing_s`) → the motion.
     /// 5. Splices every correction in dataset order (each smoothed with the
     ///    same σ first: a correction is a single demonstration, as noisy as
@@ -115,11 +118,8 @@ impl DbaSkill {
         let p = &self.params;
         let opts = DbaOptions { band: self.band, init: p.init, max_iter: p.max_iter, tolerance: p.tolerance };
         let r = dba(&seqs, dims, &opts)?;
-        let raw = Trajectory {
-            names: first.names.clone(),
-            t: (0..r.len).map(|i| i as f64 / rate_hz).collect(),
-            data: r.average,
-        };
+        let lens: Vec<usize> = demos.iter().map(|d| d.len()).collect();
+        let raw = timed_average(r, &lens, &first.names, rate_hz, p.timing);
         let mut motion = gaussian_smooth(&raw, p.smoothing_s, p.smoothing_edge)?;
         for (index, (segment, correction)) in data.corrections.iter().enumerate() {
             let err = |source| DbaSkillError::Correction { index, source };

@@ -19,7 +19,15 @@
 //! * an optional Sakoe–Chiba band ([`crate::dtw::Band`]);
 //! * demonstrations not sampled at the view's `rate_hz` are linearly
 //!   resampled to it first (DTW pairs samples, so a common rate keeps the
-//!   average's timing meaningful); the average gets times `i / rate_hz`;
+//!   average's timing meaningful);
+//! * the average's time axis (`timing`, [`DbaTiming`]): by default each
+//!   average sample is timed at the mean time of the demonstration samples
+//!   aligned to it, then the average is resampled on a uniform clock, so its
+//!   timing is the demonstrations' average timing as its shape is their
+//!   average shape (issue 18: on recorded handwriting the medoid's clock
+//!   lost to a naive time-normalised mean on time-normalised RMSE in 5 of 6
+//!   shapes); `initial` keeps the paper's and alfd's earlier behaviour, the
+//!   initial sequence's clock `i / rate_hz`;
 //! * alignments run in parallel over demonstrations (rayon, longest first),
 //!   barycentres are summed in demonstration order: bit-identical results
 //!   whatever the thread count.
@@ -48,6 +56,7 @@ mod learner;
 mod params;
 pub mod smooth;
 mod splice;
+mod timing;
 mod trajectory;
 
 pub use average::{DbaError, DbaInit, DbaOptions, DbaResult, dba, medoid};
@@ -55,6 +64,7 @@ pub use learner::{DbaSkill, DbaSkillError};
 pub use params::DbaParams;
 pub use smooth::{Edge, SmoothError, gaussian_smooth};
 pub use splice::{SpliceError, splice};
+pub use timing::DbaTiming;
 pub use trajectory::{TrajectoryError, check_trajectory, is_sampled_at, resample};
 
 use alfd_framework::error::{ConfigError, RegistryError};

@@ -2,6 +2,7 @@
 
 use super::average::DbaInit;
 use super::smooth::Edge;
+use super::timing::DbaTiming;
 use alfd_framework::error::ParamError;
 use alfd_framework::params::{Params, check};
 
@@ -18,6 +19,9 @@ alfd_framework::params! {
         pub max_iter: usize = 20,
         /// stop when the summed squared DTW falls by at most this fraction in an iteration; 0 = never
         pub tolerance: f64 = 1e-4,
+        /// time axis of the average: aligned (mean time of the demonstration samples aligned to each average
+        /// sample, resampled at rate_hz) or initial (the initial sequence's clock)
+        pub timing: DbaTiming = DbaTiming::Aligned,
         /// Gaussian smoothing sigma of the average, in seconds; 0 = off
         pub smoothing_s: f64 = 0.1,
         /// window fill at the ends: point-reflect (keeps endpoints and slopes) or renormalise
@@ -73,8 +77,13 @@ mod tests {
 
     #[test]
     fn parses_names_and_rejects_unknowns() {
-        let p: DbaParams = toml::from_str("init = 'longest'\nsmoothing_edge = 'renormalise'\nband = 0.1").unwrap();
-        assert_eq!((p.init, p.smoothing_edge, p.band), (DbaInit::Longest, Edge::Renormalise, 0.1));
+        let p: DbaParams =
+            toml::from_str("init = 'longest'\nsmoothing_edge = 'renormalise'\nband = 0.1\ntiming = 'initial'").unwrap();
+        assert_eq!(
+            (p.init, p.smoothing_edge, p.band, p.timing),
+            (DbaInit::Longest, Edge::Renormalise, 0.1, DbaTiming::Initial)
+        );
+        assert!(toml::from_str::<DbaParams>("timing = 'medoid'").is_err());
         assert!(toml::from_str::<DbaParams>("init = 'mean'").is_err());
         assert!(toml::from_str::<DbaParams>("bands = 3").is_err());
     }

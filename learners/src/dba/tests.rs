@@ -173,6 +173,7 @@ fn view(d: usize) -> SkillView {
         instances: 4,
         target_instance: 0,
         kinematics: None,
+        units: None,
     }
 }
 
@@ -216,10 +217,84 @@ fn demos_at_another_rate_are_resampled() {
     let d = 2;
     let s = set(&[101, 121, 111], d, 0.02, 4);
     let data = SkillDataset { demos: s.into_iter().map(|x| demo(x, d, 50.0)).collect(), ..SkillDataset::default() };
-    let m = fit(DbaParams { init: DbaInit::Longest, ..DbaParams::default() }, d, &data).unwrap();
+    let initial = DbaParams { init: DbaInit::Longest, timing: DbaTiming::Initial, ..DbaParams::default() };
+    let m = fit(initial, d, &data).unwrap();
     // The longest demo lasts 2.4 s: 241 samples at 100 Hz.
     assert_eq!(m.motion.len(), 241);
     assert!(is_sampled_at(&m.motion, RATE));
+    // Aligned timing: the mean duration, (2.0 + 2.4 + 2.2) / 3 = 2.2 s.
+    let m = fit(DbaParams { init: DbaInit::Longest, ..DbaParams::default() }, d, &data).unwrap();
+    assert_eq!(m.motion.len(), 221);
+    assert!(is_sampled_at(&m.motion, RATE));
+}
+
+/// The motion every time-warp test copies, at phase `s` in [0, 1].
+fn phase_motion(s: f64) -> [f64; 2] {
+    [(PI * s).sin(), s * s]
+}
+
+/// Time at phase `s` of a copy lasting `dur_s` with warp amplitude `a`
+/// (|a| < 1 keeps it monotone).
+fn warp_time(s: f64, dur_s: f64, a: f64) -> f64 {
+    dur_s * (s + a * (2.0 * PI * s).sin() / (2.0 * PI))
+}
+
+/// The phase at which a monotone `time(phase)` reaches `t` (bisection).
+fn phase_at(t: f64, time: impl Fn(f64) -> f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if time(mid) < t { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi)
+}
+
+/// A copy of [`phase_motion`] lasting `dur_s` with warp `a`, sampled at `RATE`.
+fn warped_copy(dur_s: f64, a: f64) -> Trajectory {
+    let n = (dur_s * RATE + 1e-9).floor() as usize + 1;
+    let data = (0..n).flat_map(|i| phase_motion(phase_at(i as f64 / RATE, |s| warp_time(s, dur_s, a)))).collect();
+    demo(data, 2, RATE)
+}
+
+/// Largest distance between `tr` and the motion timed by `time(phase)`,
+/// computed directly (at each sample time, the phase that time reaches).
+fn timing_error(tr: &Trajectory, time: impl Fn(f64) -> f64 + Copy) -> f64 {
+    (0..tr.len())
+        .map(|i| {
+            let want = phase_motion(phase_at(tr.t[i], time));
+            let got = tr.sample(i);
+            ((got[0] - want[0]).powi(2) + (got[1] - want[1]).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn time_warped_copies_average_to_their_mean_timing() {
+    // (durations, warp amplitudes) of two copies; the average's time at
+    // phase s should be the mean of the copies' times at s.
+    let cases: [([f64; 2], [f64; 2]); 3] =
+        [([3.0, 1.5], [0.0, 0.0]), ([1.5, 3.0], [0.0, 0.0]), ([2.0, 2.8], [0.5, -0.5])];
+    for (durs, warps) in cases {
+        let data = SkillDataset {
+            demos: vec![warped_copy(durs[0], warps[0]), warped_copy(durs[1], warps[1])],
+            ..SkillDataset::default()
+        };
+        let mean_time = |s: f64| 0.5 * (warp_time(s, durs[0], warps[0]) + warp_time(s, durs[1], warps[1]));
+        let fit_with = |timing| {
+            let p = DbaParams { smoothing_s: 0.0, timing, ..DbaParams::default() };
+            DbaSkill::new(p).unwrap().fit_dataset(RATE, &data).unwrap().motion
+        };
+        let aligned = fit_with(DbaTiming::Aligned);
+        let mid = 0.5 * (durs[0] + durs[1]);
+        assert!((aligned.duration() - mid).abs() <= 1.0 / RATE, "{durs:?}: lasts {} s, want {mid}", aligned.duration());
+        let err = timing_error(&aligned, mean_time);
+        assert!(err < 0.02, "{durs:?} {warps:?}: aligned timing off by {err}");
+        // The medoid's clock (the first copy's, with two) keeps its timing instead.
+        let initial = fit_with(DbaTiming::Initial);
+        assert!((initial.duration() - durs[0]).abs() <= 1.0 / RATE);
+        let err0 = timing_error(&initial, mean_time);
+        assert!(err0 > 0.1, "{durs:?} {warps:?}: the initial clock is off by only {err0}");
+    }
 }
 
 #[test]

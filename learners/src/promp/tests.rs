@@ -247,6 +247,7 @@ fn prior_errors_and_determinism() {
         instances: 1,
         target_instance: 0,
         kinematics: None,
+        units: None,
     };
     let prior = learner.fit(&view, &SkillDataset::default(), &mut stream(0, "fit", 0)).unwrap();
     assert!(prior.motion.is_empty() && prior.raw_average.is_none());

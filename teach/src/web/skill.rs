@@ -220,6 +220,7 @@ mod tests {
             instances: 1,
             target_instance: 0,
             kinematics: None,
+            units: None,
         }
     }
 

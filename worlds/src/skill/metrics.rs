@@ -24,7 +24,17 @@
 //!   space; end-effector RMSE is `sqrt(Σ_(i,j)∈path ‖pᵢ − p̂ⱼ‖² / |path|)`
 //!   (m), aligned separately on the FK positions. DTW does not charge for
 //!   timing differences, only for shape.
+//! * Worlds without kinematics (recorded data) have no joints and no end
+//!   effector: their errors are `rmse_data` (time-normalised, the primary
+//!   metric) and `rmse_data_dtw` (DTW-aligned), over all dimensions as the
+//!   joint RMSE above, in the data's own units — the world's `units`
+//!   ([`SkillView::units`](alfd_skill::SkillView::units)), named in the
+//!   metric descriptions and table headers, "data units" when not given.
 //! * `duration_s`: the model motion's duration (no preferred direction, reported as lower is better).
+//!
+//! Only the metrics a world can produce are listed (without M_Std no RMSE,
+//! without key states no `success`), so the first one listed, the
+//! learning curves' primary metric, always exists.
 //!
 //! Figures: the demonstrations per joint (one panel per joint) with M_Std
 //! and the model motion (`joints`); the raw DBA average against the model
@@ -160,6 +170,7 @@ pub struct SkillMetrics {
     target: usize,
     names: Vec<String>,
     task: String,
+    units: Option<String>,
 }
 
 impl SkillMetrics {
@@ -172,7 +183,17 @@ impl SkillMetrics {
             target: scene.view.target_instance,
             names: scene.view.names.clone(),
             task: scene.view.task.clone(),
+            units: scene.view.units.clone(),
         }
+    }
+
+    /// The data's unit for descriptions: the world's `units`, or "data units".
+    fn unit_text(&self) -> &str {
+        self.units.as_deref().unwrap_or("data units")
+    }
+
+    fn has_key_states(&self) -> bool {
+        self.kin.is_some() && self.truth.key_states.get(self.target).is_some_and(|k| !k.is_empty())
     }
 
     fn ideal(&self) -> Option<&Trajectory> {
@@ -191,15 +212,31 @@ impl SkillMetrics {
 
 impl Evaluator<Skill> for SkillMetrics {
     fn metrics(&self) -> Vec<MetricInfo> {
-        vec![
-            MetricInfo::new("rmse_ee_m", "end-effector RMSE to M_Std, time-normalised (m)", false),
-            MetricInfo::new("rmse_joint_rad", "joint-space RMSE to M_Std, time-normalised (rad)", false),
-            MetricInfo::new("rmse_ee_dtw_m", "end-effector RMSE to M_Std, DTW-aligned (m)", false),
-            MetricInfo::new("rmse_joint_dtw_rad", "joint-space RMSE to M_Std, DTW-aligned (rad)", false),
-            MetricInfo::new("success", "1 if every key state is reached in order within tolerance", true),
-            MetricInfo::new("key_states_reached", "fraction of key states reached before the first miss", true),
-            MetricInfo::new("duration_s", "duration of the model motion (s)", false),
-        ]
+        let mut v = Vec::new();
+        if self.ideal().is_some() {
+            if self.kin.is_some() {
+                v.extend([
+                    MetricInfo::new("rmse_ee_m", "end-effector RMSE to M_Std, time-normalised (m)", false),
+                    MetricInfo::new("rmse_joint_rad", "joint-space RMSE to M_Std, time-normalised (rad)", false),
+                    MetricInfo::new("rmse_ee_dtw_m", "end-effector RMSE to M_Std, DTW-aligned (m)", false),
+                    MetricInfo::new("rmse_joint_dtw_rad", "joint-space RMSE to M_Std, DTW-aligned (rad)", false),
+                ]);
+            } else {
+                let u = self.unit_text();
+                v.extend([
+                    MetricInfo::new("rmse_data", &format!("RMSE to the reference, time-normalised ({u})"), false),
+                    MetricInfo::new("rmse_data_dtw", &format!("RMSE to the reference, DTW-aligned ({u})"), false),
+                ]);
+            }
+        }
+        if self.has_key_states() {
+            v.extend([
+                MetricInfo::new("success", "1 if every key state is reached in order within tolerance", true),
+                MetricInfo::new("key_states_reached", "fraction of key states reached before the first miss", true),
+            ]);
+        }
+        v.push(MetricInfo::new("duration_s", "duration of the model motion (s)", false));
+        v
     }
 
     fn evaluate(&self, model: &SkillModel, _data: &SkillDataset) -> Result<Vec<MetricValue>, PluginError> {
@@ -212,13 +249,18 @@ impl Evaluator<Skill> for SkillMetrics {
         }
         let mut out = Vec::new();
         if let Some(ideal) = self.ideal() {
+            let (data, data_dtw) = if self.kin.is_some() {
+                ("rmse_joint_rad", "rmse_joint_dtw_rad")
+            } else {
+                ("rmse_data", "rmse_data_dtw")
+            };
             if let Some(kin) = self.kin.as_deref()
                 && let Some(v) = rmse_ee_time_normalised(kin, m, ideal)
             {
                 out.push(MetricValue::new("rmse_ee_m", v));
             }
             if let Some(v) = rmse_time_normalised(m, ideal) {
-                out.push(MetricValue::new("rmse_joint_rad", v));
+                out.push(MetricValue::new(data, v));
             }
             if let Some(kin) = self.kin.as_deref()
                 && let Some(v) = rmse_ee_dtw(kin, m, ideal)
@@ -226,7 +268,7 @@ impl Evaluator<Skill> for SkillMetrics {
                 out.push(MetricValue::new("rmse_ee_dtw_m", v));
             }
             if let Some(v) = rmse_dtw(m, ideal) {
-                out.push(MetricValue::new("rmse_joint_dtw_rad", v));
+                out.push(MetricValue::new(data_dtw, v));
             }
         }
         if let Some(o) = self.outcome(m) {
@@ -240,6 +282,7 @@ impl Evaluator<Skill> for SkillMetrics {
     fn model_figures(&self, model: &SkillModel, data: &SkillDataset) -> Vec<Figure> {
         figures(
             self.kin.as_deref(),
+            self.units.as_deref(),
             &self.truth,
             self.target,
             &data.demos,
@@ -249,46 +292,61 @@ impl Evaluator<Skill> for SkillMetrics {
     }
 
     fn scene_figures(&self) -> Vec<Figure> {
-        figures(self.kin.as_deref(), &self.truth, self.target, &[], None, None)
+        figures(self.kin.as_deref(), self.units.as_deref(), &self.truth, self.target, &[], None, None)
     }
 
     fn result_tables(&self) -> Vec<ResultTable> {
+        let key_states = self.has_key_states();
+        let mut notes = vec![
+            "M_LfD: the motion learned from the seed demonstrations alone (round 0); final: each arm's \
+             motion at the round it ended at (an active arm stops once every segment is labelled right)."
+                .into(),
+        ];
+        if key_states {
+            notes.push(format!(
+                "success: executed on the target instance, every key state is reached in order within {} m{}.",
+                self.params.tolerance_m,
+                if self.truth.surface.is_some() {
+                    format!(" (writing: {} m, and the ink within it)", self.params.stroke_tolerance_m)
+                } else {
+                    String::new()
+                }
+            ));
+        }
+        notes.push(if self.kin.is_some() {
+            "RMSE against the ideal motion M_Std. time-norm.: both motions resampled to the same number of \
+             samples over their own durations (charges timing and shape); DTW: over the optimal DTW warping \
+             path (charges shape only). Joint RMSE over all joints and samples; EE: Euclidean end-effector \
+             distance."
+                .into()
+        } else {
+            format!(
+                "RMSE against the reference motion, over all dimensions and samples, in {}. time-norm.: both \
+                 motions resampled to the same number of samples over their own durations (charges timing and \
+                 shape); DTW: over the optimal DTW warping path (charges shape only).",
+                self.unit_text()
+            )
+        });
+        notes.push(
+            "label queries: yes/no questions about executed segments; demonstration queries: corrections of \
+             a segment; teacher demonstration: seconds demonstrated in all (whole demonstrations and \
+             corrections)."
+                .into(),
+        );
         vec![ResultTable {
             title: format!("Task {}: M_LfD and the final models (Lekha's Tables 1-2)", self.task),
             initial: "M_LfD".into(),
             finals: "final".into(),
-            columns: columns(self.kin.is_some(), self.truth.key_states.iter().any(|k| !k.is_empty())),
-            notes: vec![
-                "M_LfD: the motion learned from the seed demonstrations alone (round 0); final: each arm's \
-                 motion at the round it ended at (an active arm stops once every segment is labelled right)."
-                    .into(),
-                format!(
-                    "success: executed on the target instance, every key state is reached in order within {} m{}.",
-                    self.params.tolerance_m,
-                    if self.truth.surface.is_some() {
-                        format!(" (writing: {} m, and the ink within it)", self.params.stroke_tolerance_m)
-                    } else {
-                        String::new()
-                    }
-                ),
-                "RMSE against the ideal motion M_Std. time-norm.: both motions resampled to the same number of \
-                 samples over their own durations (charges timing and shape); DTW: over the optimal DTW warping \
-                 path (charges shape only). Joint RMSE over all joints and samples; EE: Euclidean end-effector \
-                 distance."
-                    .into(),
-                "label queries: yes/no questions about executed segments; demonstration queries: corrections of \
-                 a segment; teacher demonstration: seconds demonstrated in all (whole demonstrations and \
-                 corrections)."
-                    .into(),
-            ],
+            columns: columns(self.kin.is_some(), key_states, self.unit_text()),
+            notes,
         }]
     }
 }
 
 /// The result-table columns; without kinematics (recorded data) the RMSE
-/// is in the data's own units and there is no end-effector error, without
-/// key states no success.
-fn columns(kinematics: bool, key_states: bool) -> Vec<TableColumn> {
+/// is `rmse_data` in the data's own `units` and there is no end-effector
+/// error, without key states no success.
+fn columns(kinematics: bool, key_states: bool, units: &str) -> Vec<TableColumn> {
     let c = TableColumn::new;
     let mut v = Vec::new();
     if key_states {
@@ -300,8 +358,8 @@ fn columns(kinematics: bool, key_states: bool) -> Vec<TableColumn> {
         v.push(c("rmse_ee_m", "EE RMSE (m), time-norm.", ColumnFormat::Value));
         v.push(c("rmse_ee_dtw_m", "EE RMSE (m), DTW", ColumnFormat::Value));
     } else {
-        v.push(c("rmse_joint_rad", "RMSE (data units), time-norm.", ColumnFormat::Value));
-        v.push(c("rmse_joint_dtw_rad", "RMSE (data units), DTW", ColumnFormat::Value));
+        v.push(c("rmse_data", &format!("RMSE ({units}), time-norm."), ColumnFormat::Value));
+        v.push(c("rmse_data_dtw", &format!("RMSE ({units}), DTW"), ColumnFormat::Value));
     }
     v.push(c("label_queries", "label queries", ColumnFormat::Count));
     v.push(c("demo_queries", "demonstration queries", ColumnFormat::Count));
@@ -324,9 +382,11 @@ fn traj_series(label: &str, tr: &Trajectory, j: usize, color: [u8; 3], style: Se
 
 /// The figures of a skill world (see the module docs): `joints`,
 /// `ee_path` and, for writing, `page`. Without a model motion they show
-/// the ideal motion and the key states only.
+/// the ideal motion and the key states only. `units` labels the value axes
+/// (joint angles: `rad`); `None` = "value".
 pub fn figures(
     kin: Option<&dyn Kinematics>,
+    units: Option<&str>,
     truth: &SkillTruth,
     target: usize,
     demos: &[Trajectory],
@@ -336,8 +396,8 @@ pub fn figures(
     let ideal = truth.ideal.get(target);
     let names: Vec<String> = motion.or(ideal).or(demos.first()).map(|t| t.names.clone()).unwrap_or_default();
     let mut figs = Vec::new();
-    // Joint angles for the arm; recorded data (no kinematics) keeps its own units.
-    let unit = if kin.is_some() { "rad" } else { "value" };
+    // Joint angles for the arm; recorded data keeps its own units.
+    let unit = units.unwrap_or("value");
     // Demonstrations per joint.
     let mut panels = Vec::new();
     for (j, name) in names.iter().enumerate() {

@@ -51,7 +51,8 @@ alfd_framework::params! {
     pub struct ArmParams {
         /// sampling rate of motions (Hz), 1 to 10000
         pub rate_hz: f64 = 100.0,
-        /// end-effector frame: gripper (right_gripper, URDF endpoint; the pen tip when writing) or hand (right_hand flange)
+        /// end-effector frame: gripper (right_gripper, the URDF's endpoint 0.025 m past the hand flange; the pen tip
+        /// when writing) or hand (right_hand flange)
         pub end_effector: EndEffector = EndEffector::Gripper,
         /// down (tool z axis pointing down, fixed yaw) or free (position-only IK)
         pub orientation: Orientation = Orientation::Down,
@@ -342,6 +343,7 @@ impl BaxterTaskWorld {
             instances,
             target_instance,
             kinematics: Some(kin),
+            units: Some("rad".into()),
         };
         let truth = SkillTruth { ideal, key_states, surface, recorded: Vec::new() };
         Ok(Self { kind, view: Arc::new(view), truth: Arc::new(truth) })

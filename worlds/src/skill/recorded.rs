@@ -212,12 +212,32 @@ alfd_framework::params! {
         pub target_instance: usize = 0,
         /// sampling rate (Hz), >= 0; 0 = from the median time step of the first file
         pub rate_hz: f64 = 0.0,
+        /// unit of the recorded values (e.g. m, rad, px) for metric descriptions, table headers and figure axes;
+        /// empty = none given ("data units")
+        pub units: String = String::new(),
     }
 }
+
+/// The longest `units` text accepted.
+pub const MAX_UNITS_CHARS: usize = 16;
 
 impl Params for RecordedParams {
     fn validate(&self) -> Result<(), alfd_framework::error::ParamError> {
         check::non_negative("rate_hz", self.rate_hz)?;
+        // It lands in Markdown table headers and metric descriptions.
+        if self.units.chars().count() > MAX_UNITS_CHARS
+            || self.units.chars().any(|c| c.is_control() || matches!(c, '|' | '`' | '(' | ')'))
+            || self.units.trim() != self.units
+        {
+            return Err(alfd_framework::error::ParamError::new(
+                "units",
+                format!("{:?}", self.units),
+                format!(
+                    "at most {MAX_UNITS_CHARS} characters, no leading or trailing space, none of them a control \
+                     character, |, `, ( or )"
+                ),
+            ));
+        }
         if self.files.is_empty() && self.dir.is_empty() {
             return Err(alfd_framework::error::ParamError::new("files", "[]", "at least one file, or a dir"));
         }
@@ -315,6 +335,7 @@ impl RecordedWorld {
             instances: demos.len(),
             target_instance: self.params.target_instance,
             kinematics: None,
+            units: (!self.params.units.is_empty()).then(|| self.params.units.clone()),
         };
         let key_states = vec![Vec::new(); ideal.len()];
         let truth = SkillTruth { ideal, key_states, surface: None, recorded: demos };
@@ -500,6 +521,61 @@ mod tests {
             other => panic!("{:?}", other.map(|_| ())),
         }
         assert!(RecordedWorld::checked(params(1), "world").is_ok());
+    }
+
+    /// A recorded world over three 2-D files, the last the reference.
+    fn recorded_scene(units: &str) -> (tempfile::TempDir, Scene<Skill>) {
+        let dir = tempfile::tempdir().unwrap();
+        let mut files = Vec::new();
+        for i in 0..3 {
+            let path = dir.path().join(format!("s{i}.csv"));
+            std::fs::write(&path, format!("t,x,y\n0,0,0\n0.1,{},1\n0.2,2,{}\n", 1 + i, 2 + i)).unwrap();
+            files.push(path.display().to_string());
+        }
+        let reference = files.pop().unwrap();
+        let params = RecordedParams { files, reference, units: units.into(), ..RecordedParams::default() };
+        params.validate().unwrap();
+        let scene = RecordedWorld::new(params).load().unwrap();
+        (dir, scene)
+    }
+
+    #[test]
+    fn issue_18_recorded_metrics_are_named_without_units_and_described_with_them() {
+        use super::super::metrics::{SkillMetrics, SkillMetricsParams};
+        use alfd_framework::evaluator::Evaluator;
+        use alfd_skill::{SkillDataset, SkillModel};
+        for (units, shown) in [("px", "px"), ("", "data units")] {
+            let (_dir, scene) = recorded_scene(units);
+            assert_eq!(scene.view.units.as_deref(), (!units.is_empty()).then_some(units));
+            let ev = SkillMetrics::new(SkillMetricsParams::default(), &scene);
+            let infos = ev.metrics();
+            let names: Vec<&str> = infos.iter().map(|m| m.name.as_str()).collect();
+            // The primary (first) metric is one the world produces; no joint, EE or success metrics.
+            assert_eq!(names, ["rmse_data", "rmse_data_dtw", "duration_s"]);
+            assert!(infos[0].description.ends_with(&format!("({shown})")), "{}", infos[0].description);
+            let model = SkillModel { motion: scene.truth.recorded[0].clone(), raw_average: None };
+            let values = ev.evaluate(&model, &SkillDataset::default()).unwrap();
+            let got: Vec<&str> = values.iter().map(|v| v.name.as_str()).collect();
+            assert_eq!(got, names, "every listed metric is produced");
+            // s0 vs the reference s2: x differs by 2 at t = 0.1, y by 2 at 0.2.
+            assert!((values[0].value - (8.0f64 / 6.0).sqrt()).abs() < 1e-12, "{}", values[0].value);
+            let table = &ev.result_tables()[0];
+            let headers: Vec<&str> = table.columns.iter().map(|c| c.header.as_str()).collect();
+            assert!(headers.contains(&format!("RMSE ({shown}), time-norm.").as_str()), "{headers:?}");
+            let text = format!("{headers:?} {:?}", table.notes);
+            assert!(!text.contains("(rad)") && !text.contains(" m.") && !text.contains("within"), "{text}");
+        }
+    }
+
+    #[test]
+    fn issue_18_units_key_is_checked() {
+        let p = |u: &str| RecordedParams { files: vec!["a.csv".into()], units: u.into(), ..RecordedParams::default() };
+        for ok in ["", "m", "px", "rad", "mm/s"] {
+            assert!(p(ok).validate().is_ok(), "{ok}");
+        }
+        for bad in ["a|b", "m\n", " m", "seventeen-chars-x", "(m)"] {
+            assert_eq!(p(bad).validate().unwrap_err().field, "units", "{bad:?}");
+        }
     }
 
     #[test]
