@@ -538,17 +538,16 @@ mod tests {
                 let got = arm.fk(q);
                 for r in 0..3 {
                     assert!((got.pos[r] - want[r][3]).abs() < 1e-9, "{link} {q:?} pos {r}: {:?} vs {want:?}", got.pos);
-                    for c in 0..3 {
-                        assert!((got.rot[r][c] - want[r][c]).abs() < 1e-9, "{link} {q:?} rot {r}{c}");
+                    for (c, (g, w)) in got.rot[r].iter().zip(&want[r]).enumerate() {
+                        assert!((g - w).abs() < 1e-9, "{link} {q:?} rot {r}{c}");
                     }
                 }
             }
         }
         // right_gripper is the file's 0.025 m past right_hand, along the hand's z axis.
         let (h, g) = (urdf_fk(&joints, "right_hand", &NEUTRAL), urdf_fk(&joints, "right_gripper", &NEUTRAL));
-        let d: Vec<f64> = (0..3).map(|r| g[r][3] - h[r][3]).collect();
-        for r in 0..3 {
-            assert!((d[r] - 0.025 * h[r][2]).abs() < 1e-12);
+        for (hr, gr) in h.iter().zip(&g).take(3) {
+            assert!((gr[3] - hr[3] - 0.025 * hr[2]).abs() < 1e-12);
         }
     }
 
