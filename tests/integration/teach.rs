@@ -614,7 +614,10 @@ fn a_skill_run_is_taught_through_files_and_replays_byte_for_byte() {
         "{text}"
     );
     let metrics = std::fs::read_to_string(a.join("metrics.csv")).unwrap();
-    assert!(metrics.contains(",teacher_seconds,") && metrics.contains(",rmse_joint_rad,"), "{metrics}");
+    assert!(
+        metrics.contains(",teacher_seconds,") && metrics.contains(",rmse_data,") && !metrics.contains("rmse_joint"),
+        "{metrics}"
+    );
     let replay = replay_table(&a.join("answers.jsonl"));
     let set: Vec<&str> = replay.iter().map(String::as_str).collect();
     let b = ok(&cfg, &d.path().join("b"), &set);
