@@ -661,7 +661,14 @@ mod vs_statrs {
             for b in [0.5, 1.0, 3.0, 20.0, 300.0] {
                 for i in 1..50 {
                     let x = f64::from(i) / 50.0;
-                    row("incomplete_beta", a, b, x, incomplete_beta(x, a, b), statrs::function::beta::beta_reg(a, b, x));
+                    row(
+                        "incomplete_beta",
+                        a,
+                        b,
+                        x,
+                        incomplete_beta(x, a, b),
+                        statrs::function::beta::beta_reg(a, b, x),
+                    );
                 }
             }
         }

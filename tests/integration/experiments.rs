@@ -441,8 +441,7 @@ fn default_learch_lowers_cost_ratio_and_regret_with_data_on_the_bundled_dem() {
     assert_eq!(code, 0, "{err}");
     let rows = metric_rows(&out);
     let mean = |arm: &str, examples: usize, metric: &str| {
-        let v: Vec<f64> =
-            rows.iter().filter(|r| r.0 == arm && r.3 == examples && r.4 == metric).map(|r| r.5).collect();
+        let v: Vec<f64> = rows.iter().filter(|r| r.0 == arm && r.3 == examples && r.4 == metric).map(|r| r.5).collect();
         assert_eq!(v.len(), 2, "{arm} {examples} {metric}");
         v.iter().sum::<f64>() / 2.0
     };
