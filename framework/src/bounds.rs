@@ -154,12 +154,17 @@ impl RunEstimate {
                 (Some(s), None) => s.size as u64,
                 (None, None) => shared_seed,
             };
-            let mut asked = seed.saturating_add((a.rounds as u64).saturating_mul(a.batch as u64));
+            // the stream design asks at most one query per mission and fits after each answer
+            let (asked_after, fits_after) = match &cfg.design {
+                DesignConfig::Stream(d) => (d.missions as u64, d.missions as u64),
+                _ => ((a.rounds as u64).saturating_mul(a.batch as u64), a.rounds as u64),
+            };
+            let mut asked = seed.saturating_add(asked_after);
             if a.max_queries > 0 {
                 asked = asked.min(a.max_queries as u64);
             }
             queries = queries.saturating_add(asked);
-            fits = fits.saturating_add(a.rounds as u64 + 1).saturating_add(per_fit_design);
+            fits = fits.saturating_add(fits_after + 1).saturating_add(per_fit_design);
         }
         Self { queries: queries.saturating_mul(reps).saturating_add(pool), fits: fits.saturating_mul(reps) }
     }
@@ -188,7 +193,8 @@ pub fn check_experiment(cfg: &ExperimentConfig) -> Result<(), ConfigError> {
         // issue 15: an arm without a single example learns nothing, and in
         // the skill domain its rows held only `duration_s` and `queries`
         let seed = a.seed_set.as_ref().map_or(shared_seed, |s| s.size);
-        if a.rounds == 0 && a.seed_from.is_none() && seed == 0 {
+        let stream = matches!(cfg.design, DesignConfig::Stream(_));
+        if a.rounds == 0 && a.seed_from.is_none() && seed == 0 && !stream {
             let key = if a.seed_set.is_some() { format!("arms[{i}].seed_set.size") } else { "seed_set.size".into() };
             return Err(ConfigError::InvalidValue {
                 key,
@@ -226,6 +232,10 @@ pub fn check_experiment(cfg: &ExperimentConfig) -> Result<(), ConfigError> {
         DesignConfig::Augment(d) => {
             at_most("design.pool_size".into(), d.pool_size, MAX_SET_SIZE)?;
             at_most("design.base_size".into(), d.base_size, MAX_SET_SIZE)?;
+        }
+        DesignConfig::Stream(d) => {
+            at_most("design.missions".into(), d.missions, MAX_SET_SIZE)?;
+            at_most("design.evaluate_every".into(), d.evaluate_every, MAX_SET_SIZE)?;
         }
         DesignConfig::Sequential {} => {}
     }

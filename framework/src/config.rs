@@ -253,6 +253,36 @@ pub struct ArmConfig {
     pub seed_set: Option<SeedSetConfig>,
     /// Start from another arm's or a saved training set instead of a seed set.
     pub seed_from: Option<SeedFrom>,
+    /// When to ask the teacher about a mission (the `stream` design only, where it is required).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ask: Option<AskRule>,
+}
+
+/// `arms[i].ask` in the `stream` design: when a mission goes to the teacher.
+/// The score is the arm's strategy's score of the mission
+/// ([`crate::query::QueryStrategy::score_queries`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum AskRule {
+    /// `"always"`: every mission (the strategy need not score).
+    Always,
+    /// `"never"`: no mission; the robot executes every plan.
+    Never,
+    /// `{ threshold = t }`: when the mission's score is at least `t` (≥ 0;
+    /// `t = 0` asks every mission, `t = inf` none).
+    Threshold(f64),
+    /// `{ budget = q }`: at most a share `q` in [0, 1] of the missions, online:
+    /// mission `i` (0-based) is asked when fewer than ⌈q·(i+1)⌉ were asked
+    /// before it and its score is at least the ⌈(1−q)·(i+1)⌉-th smallest of
+    /// the `i+1` scores seen so far (the running (1−q)-quantile).
+    Budget(f64),
+}
+
+impl AskRule {
+    /// True when the rule reads the strategy's scores.
+    pub fn needs_scores(&self) -> bool {
+        matches!(self, AskRule::Threshold(_) | AskRule::Budget(_))
+    }
 }
 
 impl Default for ArmConfig {
@@ -266,6 +296,7 @@ impl Default for ArmConfig {
             learner: None,
             seed_set: None,
             seed_from: None,
+            ask: None,
         }
     }
 }
@@ -282,6 +313,10 @@ pub enum DesignConfig {
     /// From random base subsets of a fixed pool of expert paths, active rounds
     /// per strategy versus more paths from the pool (Silver et al. Fig. 7).
     Augment(AugmentDesign),
+    /// Missions one at a time: plan each under the current model, ask the
+    /// teacher only when the arm's `ask` rule says so, else execute the plan
+    /// and measure its true-cost regret (online query filtering).
+    Stream(StreamDesign),
 }
 
 impl Default for DesignConfig {
@@ -346,6 +381,33 @@ pub struct AugmentDesign {
 impl Default for AugmentDesign {
     fn default() -> Self {
         Self { pool_size: 60, pool_strategy: PluginSpec::of_kind("expert-choice"), base_size: 30 }
+    }
+}
+
+/// Parameters of the `stream` design. Each repetition draws `missions`
+/// missions (one at a time, from the stream `stream/missions`, shared by
+/// every arm); each arm plans every mission under its current model, asks
+/// the teacher when its `ask` rule passes (and learns from the answer at
+/// once), else executes its plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StreamDesign {
+    /// Missions per repetition, at least 1.
+    pub missions: usize,
+    /// The strategy drawing each mission (one query per mission, under the
+    /// learner's prior; navigation: `random` start/goal pairs).
+    pub mission_strategy: PluginSpec,
+    /// An executed mission is unsafe when its path crosses a cell whose true
+    /// cost is above this quantile of the world's true cell costs, in (0, 1).
+    pub unsafe_quantile: f64,
+    /// Measure the model on the validation set every this many missions
+    /// (and always before the first and after the last); 0 = only those two.
+    pub evaluate_every: usize,
+}
+
+impl Default for StreamDesign {
+    fn default() -> Self {
+        Self { missions: 40, mission_strategy: PluginSpec::of_kind("random"), unsafe_quantile: 0.95, evaluate_every: 0 }
     }
 }
 
@@ -604,7 +666,43 @@ impl ExperimentConfig {
                     ));
                 }
             }
+            DesignConfig::Stream(d) => {
+                if d.missions == 0 {
+                    return Err(invalid("design.missions".into(), "0".into(), "at least 1"));
+                }
+                if !(d.unsafe_quantile > 0.0 && d.unsafe_quantile < 1.0) {
+                    return Err(invalid(
+                        "design.unsafe_quantile".into(),
+                        d.unsafe_quantile.to_string(),
+                        "a number strictly between 0 and 1",
+                    ));
+                }
+            }
             DesignConfig::Sequential {} => {}
+        }
+        let stream = matches!(self.design, DesignConfig::Stream(_));
+        for (i, a) in self.arms.iter().enumerate() {
+            let key = format!("arms[{i}].ask");
+            match a.ask {
+                None if stream => {
+                    return Err(invalid(
+                        key,
+                        "(missing)".into(),
+                        "\"always\", \"never\", { threshold = t } with t >= 0, or { budget = q } with q in [0, 1] \
+                         (the stream design asks per mission)",
+                    ));
+                }
+                Some(_) if !stream => {
+                    return Err(invalid(key, "{..}".into(), "absent: only the stream design asks per mission"));
+                }
+                Some(AskRule::Threshold(t)) if t.is_nan() || t < 0.0 => {
+                    return Err(invalid(format!("{key}.threshold"), t.to_string(), "a number >= 0 (inf: never ask)"));
+                }
+                Some(AskRule::Budget(q)) if !(0.0..=1.0).contains(&q) => {
+                    return Err(invalid(format!("{key}.budget"), q.to_string(), "a share of missions in [0, 1]"));
+                }
+                _ => {}
+            }
         }
         if let MapRounds::Named(s) = &self.output.maps
             && !["none", "final", "all"].contains(&s.as_str())

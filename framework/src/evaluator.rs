@@ -35,11 +35,35 @@ pub trait Evaluator<D: Domain>: Send + Sync {
     fn result_tables(&self) -> Vec<ResultTable> {
         Vec::new()
     }
+    /// Executes `query` under `model` as the robot would on its own (the
+    /// `stream` design's unasked missions): what it cost against the hidden
+    /// truth. `unsafe_quantile` in (0, 1) sets what "unsafe" means (the
+    /// evaluator's own scale, navigation: cells above that quantile of the
+    /// world's true costs). `Ok(None)`: this evaluator cannot (no
+    /// reference). Default: `Ok(None)`.
+    fn execute(
+        &self,
+        _model: &D::Model,
+        _query: &D::Query,
+        _unsafe_quantile: f64,
+    ) -> Result<Option<Execution>, PluginError> {
+        Ok(None)
+    }
     /// Where the scalar maps lie on the Earth, and which of their cells
     /// have no data, for `output.rasters = "geotiff"`. Default: not placed.
     fn placement(&self) -> Placement<'_> {
         Placement::default()
     }
+}
+
+/// What executing one mission without asking cost ([`Evaluator::execute`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Execution {
+    /// Relative true-cost regret, ≥ 0: true cost of the executed plan over
+    /// the true optimum's, minus 1 (0: as good as the teacher).
+    pub regret: f64,
+    /// Cells of the executed plan on unsafe terrain (0: safe).
+    pub unsafe_cells: usize,
 }
 
 /// Builds the evaluator of one world.

@@ -57,6 +57,28 @@ pub trait QueryStrategy<D: Domain>: Send {
     fn figures(&self) -> Vec<Figure> {
         Vec::new()
     }
+    /// One score per query of `queries` (larger: more worth asking about),
+    /// for the `stream` design's filter: it asks the teacher about a mission
+    /// only when its score passes the arm's rule. `None`: this strategy
+    /// cannot score a given query (see [`QueryStrategy::scores_queries`]).
+    /// A strategy may keep what it fitted for scoring (a density model, a
+    /// committee) while `ctx.round` and the training set's size stay the
+    /// same: the stream design raises `ctx.round` with every answer.
+    /// Default: `None`.
+    fn score_queries(
+        &mut self,
+        _ctx: &QueryContext<'_, D>,
+        _queries: &[D::Query],
+        _rng: &mut StreamRng,
+    ) -> Option<Result<Vec<f64>, PluginError>> {
+        None
+    }
+    /// True when [`QueryStrategy::score_queries`] gives scores (checked
+    /// when a config is resolved, so a filter that cannot score is a config
+    /// error). Default: false.
+    fn scores_queries(&self) -> bool {
+        false
+    }
     /// The smallest training set this strategy can work from (query by
     /// bagging needs demonstrations to resample). The loop checks it against
     /// the seed set before running, so the mistake is a config error.

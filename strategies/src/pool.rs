@@ -92,13 +92,17 @@ pub fn chosen_paths(plans: &[Option<Plan>], chosen: &[usize]) -> Vec<Vec<Cell>> 
 pub struct Pool<S> {
     candidates: Candidates,
     scorer: S,
+    /// `(round, training-set size)` the scorer was last prepared at by
+    /// [`QueryStrategy::score_queries`] (the stream design scores one mission
+    /// at a time and raises the round with every answer).
+    prepared_at: Option<(usize, usize)>,
 }
 
 impl<S: PoolScore> Pool<S> {
     /// A pool strategy; the candidate params are checked first.
     pub fn new(candidates: Candidates, scorer: S) -> Result<Self, ParamError> {
         candidates.check()?;
-        Ok(Self { candidates, scorer })
+        Ok(Self { candidates, scorer, prepared_at: None })
     }
 
     /// The candidate params.
@@ -128,6 +132,7 @@ impl<S: PoolScore> QueryStrategy<Navigation> for Pool<S> {
         budget: usize,
         rng: &mut StreamRng,
     ) -> Result<Vec<PathQuery>, PluginError> {
+        self.prepared_at = None;
         self.scorer.prepare(ctx, rng)?;
         let pool = candidates::draw(ctx.view, &self.candidates, rng);
         let scores = self.scorer.score(ctx, &pool, rng)?;
@@ -147,6 +152,36 @@ impl<S: PoolScore> QueryStrategy<Navigation> for Pool<S> {
         };
         self.scorer.chosen(ctx, &pool, &chosen, rng);
         Ok(chosen.into_iter().map(|i| pool[i]).collect())
+    }
+
+    /// The scorer's scores of `queries`; it is prepared (density fitted,
+    /// committee trained) only when the round or the training set changed
+    /// since it was last prepared here.
+    fn score_queries(
+        &mut self,
+        ctx: &QueryContext<'_, Navigation>,
+        queries: &[PathQuery],
+        rng: &mut StreamRng,
+    ) -> Option<Result<Vec<f64>, PluginError>> {
+        let at = (ctx.round, ctx.data.len());
+        if self.prepared_at != Some(at) {
+            if let Err(e) = self.scorer.prepare(ctx, rng) {
+                return Some(Err(e));
+            }
+            self.prepared_at = Some(at);
+        }
+        Some(self.scorer.score(ctx, queries, rng).and_then(|scores| {
+            if scores.len() == queries.len() {
+                Ok(scores)
+            } else {
+                let message = format!("{} scores for {} queries", scores.len(), queries.len());
+                Err(PluginError::failed(self.scorer.name(), message))
+            }
+        }))
+    }
+
+    fn scores_queries(&self) -> bool {
+        true
     }
 
     fn figures(&self) -> Vec<Figure> {

@@ -89,10 +89,10 @@ pub(crate) struct SavedExample<Q, A> {
 /// One asked query, for `queries.json`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub(crate) struct QueryRecord {
-    arm: String,
-    repetition: usize,
-    round: usize,
-    query: serde_json::Value,
+    pub arm: String,
+    pub repetition: usize,
+    pub round: usize,
+    pub query: serde_json::Value,
 }
 
 /// What one arm of one repetition produced (a checkpoint unit).

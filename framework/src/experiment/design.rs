@@ -1,19 +1,20 @@
-//! The experimental designs, one file each behind [`Design`]: what a
+//! The experimental designs (`sequential`, `subsets`, `augment`, `stream`), one file each behind [`Design`]: what a
 //! repetition starts from, whether rounds are measured, what is measured
 //! after the arms, and how an interim report reads the units. A new design
 //! is one new file, a [`DesignConfig`] variant and one line of [`design_of`].
 
 mod augment;
 mod sequential;
+mod stream;
 mod subsets;
 
 pub(crate) use subsets::unit_keys as subset_unit_keys;
 
-use super::arm::{Answered, ArmResult};
+use super::arm::{Answered, ArmResult, run_arm};
 use super::runner::Rep;
 use super::store::UnitStore;
 use crate::answers::AnswerRecord;
-use crate::config::{DesignConfig, ExperimentConfig};
+use crate::config::{ArmConfig, DesignConfig, ExperimentConfig};
 use crate::domain::Domain;
 use crate::error::Error;
 use crate::metrics::Measurement;
@@ -26,7 +27,11 @@ pub(crate) trait Design<D: Domain>: Sync {
     fn name(&self) -> &'static str;
     /// Progress steps of one repetition.
     fn steps(&self, cfg: &ExperimentConfig) -> u64 {
-        cfg.arms.iter().map(|a| a.rounds as u64 + 1).sum()
+        cfg.arms.iter().map(|a| self.arm_steps(a)).sum()
+    }
+    /// Progress steps of one arm of one repetition (when the design measures rounds).
+    fn arm_steps(&self, arm: &ArmConfig) -> u64 {
+        arm.rounds as u64 + 1
     }
     /// Repetitions as the report counts them.
     fn reported_repetitions(&self, cfg: &ExperimentConfig) -> usize {
@@ -46,6 +51,18 @@ pub(crate) trait Design<D: Domain>: Sync {
         let seed_set = &rep.run.cfg.seed_set;
         let (shared, answers) = rep.answer_seed_set(seed_set, "seed_set.strategy", rep.seed, "seed-set", at)?;
         Ok(Start { shared, pool: Vec::new(), answers })
+    }
+    /// Runs arm `index` of `rep` from `start` (its training set and the
+    /// answer records of its own seed set). Default: the round loop
+    /// ([`run_arm`]), offering the strategy `pool`.
+    fn run_arm(
+        &self,
+        rep: &Rep<'_, D>,
+        index: usize,
+        start: (Answered<D>, Vec<AnswerRecord>),
+        pool: &[D::Query],
+    ) -> Result<ArmResult<D>, Error> {
+        run_arm(rep, index, start, pool, self.evaluates_rounds())
     }
     /// Rows measured once every arm of `rep` has finished.
     fn after_arms(&self, _rep: &Rep<'_, D>, _arms: &[ArmResult<D>]) -> Result<Vec<Measurement>, Error> {
@@ -92,5 +109,6 @@ pub(crate) fn design_of<D: Domain>(config: &DesignConfig) -> Box<dyn Design<D>> 
         DesignConfig::Sequential {} => Box::new(sequential::Sequential),
         DesignConfig::Subsets(d) => Box::new(subsets::Subsets(d.clone())),
         DesignConfig::Augment(d) => Box::new(augment::Augment::new(d.clone())),
+        DesignConfig::Stream(d) => Box::new(stream::Stream(d.clone())),
     }
 }

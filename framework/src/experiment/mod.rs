@@ -1,4 +1,4 @@
-//! The experiment loop and its designs (`sequential`, `subsets`, `augment`).
+//! The experiment loop and its designs (`sequential`, `subsets`, `augment`, `stream`).
 //!
 //! For every repetition: generate the world, build its oracle and evaluator
 //! (the validation set is shared by all arms of the repetition), answer the
@@ -31,7 +31,7 @@ mod store;
 mod tests;
 
 use crate::answers::{self, Asking};
-use crate::config::{ArmConfig, CompareMetrics, DesignConfig, ExperimentConfig, PluginSpec, SeedSetConfig};
+use crate::config::{ArmConfig, AskRule, CompareMetrics, DesignConfig, ExperimentConfig, PluginSpec, SeedSetConfig};
 use crate::domain::Domain;
 use crate::error::{ConfigError, DataError, Error, PluginError};
 use crate::evaluator::Evaluator;
@@ -204,6 +204,13 @@ pub(crate) fn prepare<D: Domain>(
         shared_seed_size = d.base_size;
         shared_seed_key = "design.base_size".into();
     }
+    if let DesignConfig::Stream(d) = &mut c.design {
+        let key = "design.mission_strategy";
+        let missions = checked(&p.strategies, &d.mission_strategy, registry, key)?;
+        d.mission_strategy = missions.spec().clone();
+        strategies.insert(key.into(), missions);
+    }
+    let stream = matches!(c.design, DesignConfig::Stream(_));
     let mut arm_learners = Vec::with_capacity(c.arms.len());
     for (i, arm) in c.arms.iter_mut().enumerate() {
         let key = format!("arms[{i}]");
@@ -213,6 +220,9 @@ pub(crate) fn prepare<D: Domain>(
         arm.strategy = prepared.spec().clone();
         strategies.insert(strategy_key, prepared);
         check_seed_size(arm, &key, strategy.as_ref(), (shared_seed_size, &shared_seed_key))?;
+        if stream {
+            check_filter(arm, &key, strategy.as_ref())?;
+        }
         let own = arm.learner.as_ref().map(|l| checked(&p.learners, l, registry, &format!("{key}.learner")));
         let own = own.transpose()?;
         arm.learner = own.as_ref().map(|l| l.spec().clone());
@@ -249,6 +259,29 @@ fn check_seed_size<D: Domain>(
                 "at least {need}: arm \"{}\" uses strategy {}, which needs a training set to start from",
                 arm.name,
                 strategy.name()
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// In the `stream` design: an `ask` rule that reads scores needs a strategy
+/// that scores a given mission; `{ threshold = inf }` is recorded as `"never"`
+/// (JSON, the manifest's format, has no infinity).
+fn check_filter<D: Domain>(arm: &mut ArmConfig, key: &str, strategy: &dyn QueryStrategy<D>) -> Result<(), ConfigError> {
+    if let Some(AskRule::Threshold(t)) = arm.ask
+        && t == f64::INFINITY
+    {
+        arm.ask = Some(AskRule::Never);
+    }
+    if arm.ask.is_some_and(|r| r.needs_scores()) && !strategy.scores_queries() {
+        return Err(ConfigError::InvalidValue {
+            key: format!("{key}.strategy"),
+            value: format!("\"{}\"", strategy.name()),
+            allowed: format!(
+                "a strategy that scores a given mission (novelty, qbb, plan-divergence): arm \"{}\" asks by \
+                 threshold or budget; or ask = \"always\" / \"never\", which need no scores",
+                arm.name
             ),
         });
     }

@@ -5,7 +5,7 @@
 //! them. Where plugins come from is a [`Parts`]: the registry for a real
 //! run, plain values in tests.
 
-use super::arm::{Answered, ArmResult, SavedExample, run_arm};
+use super::arm::{Answered, ArmResult, SavedExample};
 use super::design::Design;
 use super::observe::{Moment, Observer};
 use super::store::{UnitStore, arm_key};
@@ -146,7 +146,7 @@ impl<D: Domain> Runner<'_, D> {
                 let key = arm_key(rep.index, &arms[i].name);
                 let compute = || {
                     computed = true;
-                    run_arm(rep, i, self.arm_start(rep, i, shared, &finished)?, pool, evaluate)
+                    self.design.run_arm(rep, i, self.arm_start(rep, i, shared, &finished)?, pool)
                 };
                 let result = if wait {
                     Some(self.store.get_or_compute(&key, compute)?)
@@ -154,7 +154,7 @@ impl<D: Domain> Runner<'_, D> {
                     self.store.try_get_or_compute(&key, &mut Some(compute))?
                 };
                 if result.is_some() && !computed && evaluate {
-                    self.observer.observe(&Moment::Steps(arms[i].rounds as u64 + 1))?;
+                    self.observer.observe(&Moment::Steps(self.design.arm_steps(&arms[i])))?;
                 }
                 Ok(result)
             };

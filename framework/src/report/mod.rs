@@ -14,6 +14,7 @@ use crate::config::CompareMetrics;
 use crate::error::{ConfigError, DataError, Error};
 use crate::figure::{ChartFigure, Figure, Panel, Series};
 use crate::metrics::{Measurement, MetricInfo, mean_std};
+use crate::stats::{paired_t_test, wilcoxon_signed_rank};
 use crate::output::{RunDir, write_atomic};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -233,6 +234,9 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
         }
     }
     s.push_str(&choices::section(&meta.arms, rows));
+    if meta.design == "stream" {
+        s.push_str(&stream_section(meta, rows));
+    }
     let compared = meta.compared();
     for metric in &compared {
         s.push_str(&comparisons(meta, rows, metric));
@@ -344,6 +348,9 @@ pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
             columns: 1,
         }));
     }
+    if meta.design == "stream" {
+        figs.push(stream_missions(meta, rows));
+    }
     if meta.metrics.len() > 1 {
         figs.push(Figure::Chart(ChartFigure {
             name: "all_metrics".into(),
@@ -353,6 +360,117 @@ pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
         }));
     }
     figs
+}
+
+/// Each repetition's value of `metric` at `arm`'s last round.
+fn last_values(rows: &[Measurement], arm: &str, metric: &str) -> BTreeMap<usize, f64> {
+    let mut last: BTreeMap<usize, (usize, f64)> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.arm == arm && r.metric == metric) {
+        let e = last.entry(r.repetition).or_insert((r.round, r.value));
+        if r.round >= e.0 {
+            *e = (r.round, r.value);
+        }
+    }
+    last.into_iter().map(|(rep, (_, v))| (rep, v)).collect()
+}
+
+/// The `stream` design's section of `summary.md`: per arm, the missions
+/// asked, the mean regret of the executed ones, the running totals at the
+/// last mission, and paired tests of the totals against the first arm
+/// (pairs: repetitions, which share the world and the missions).
+fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "\n## Missions (stream design)\n");
+    let _ = writeln!(
+        s,
+        "Per arm over repetitions: missions it asked the teacher about, the mean true-cost regret of the missions it \
+         executed on its own (T(plan) / T(optimal) − 1), and at the last mission the summed regret, the executed \
+         missions that crossed unsafe terrain and the demonstrated cells (seed set included).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| arm | missions | asked | mean regret (executed) | cumulative_regret ↓ | unsafe_missions ↓ | demo_cells |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let totals = ["missions_asked", "cumulative_regret", "unsafe_missions", "demo_cells"];
+    for arm in &meta.arms {
+        let missions: Vec<f64> = {
+            let mut per: BTreeMap<usize, usize> = BTreeMap::new();
+            for r in rows.iter().filter(|r| &r.arm == arm && r.metric == "asked") {
+                *per.entry(r.repetition).or_default() += 1;
+            }
+            per.into_values().map(|n| n as f64).collect()
+        };
+        let executed: Vec<f64> = {
+            let mut per: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+            for r in rows.iter().filter(|r| &r.arm == arm && r.metric == "mission_regret") {
+                per.entry(r.repetition).or_default().push(r.value);
+            }
+            per.into_values().map(|v| mean_std(&v).0).collect()
+        };
+        let _ = write!(s, "| {arm} | {} |", format_values(&missions));
+        let v: Vec<String> =
+            totals.iter().map(|m| format_values(&last_values(rows, arm, m).into_values().collect::<Vec<_>>())).collect();
+        let _ = writeln!(s, " {} | {} | {} | {} | {} |", v[0], format_values(&executed), v[1], v[2], v[3]);
+    }
+    if meta.arms.len() > 1 {
+        let _ = writeln!(
+            s,
+            "\nPaired against {} (t-test p / Wilcoxon p over repetitions; not corrected for the several tests):\n",
+            meta.arms[0]
+        );
+        let _ = writeln!(s, "| arm | missions_asked | cumulative_regret | unsafe_missions |");
+        let _ = writeln!(s, "|---|---|---|---|");
+        for arm in &meta.arms[1..] {
+            let _ = write!(s, "| {arm} |");
+            for m in &totals[..3] {
+                let (a, b) = (last_values(rows, &meta.arms[0], m), last_values(rows, arm, m));
+                let reps: Vec<usize> = a.keys().filter(|k| b.contains_key(k)).copied().collect();
+                let x: Vec<f64> = reps.iter().map(|k| a[k]).collect();
+                let y: Vec<f64> = reps.iter().map(|k| b[k]).collect();
+                let (t, w) = (paired_t_test(&x, &y), wilcoxon_signed_rank(&x, &y));
+                let p = |v: f64| if v.is_nan() { "–".to_string() } else { format!("{v:.3}") };
+                let _ = write!(s, " {} / {} |", p(t.p_value), p(w.p_value));
+            }
+            let _ = writeln!(s);
+        }
+    }
+    s
+}
+
+/// The `stream` design's running totals against the mission number, one
+/// panel each (mean ± std over repetitions): the teacher's queries, the
+/// true-cost regret of the executed missions and the unsafe ones.
+fn stream_missions(meta: &RunMeta, rows: &[Measurement]) -> Figure {
+    let panel = |metric: &str, title: &str| {
+        let c = curve(rows, metric);
+        let series = meta
+            .arms
+            .iter()
+            .filter_map(|arm| {
+                let pts = c.get(arm)?;
+                let (mut x, mut y, mut err) = (Vec::new(), Vec::new(), Vec::new());
+                for (&round, p) in pts {
+                    let (ym, ys) = mean_std(&p.values);
+                    x.push(round as f64);
+                    y.push(ym);
+                    err.push(ys);
+                }
+                Some(Series::line(arm.clone(), x, y).with_err(err))
+            })
+            .collect();
+        Panel { title: title.into(), x_label: "mission".into(), y_label: metric.into(), series, ..Panel::default() }
+    };
+    Figure::Chart(ChartFigure {
+        name: "stream_missions".into(),
+        title: format!("{}: running totals per mission (mean ± std over {} repetitions)", meta.name, meta.repetitions),
+        panels: vec![
+            panel("missions_asked", "missions asked (teacher queries)"),
+            panel("cumulative_regret", "cumulative regret of executed missions (lower is better)"),
+            panel("unsafe_missions", "executed missions over unsafe terrain (lower is better)"),
+        ],
+        columns: 3,
+    })
 }
 
 /// Writes `summary.md` and (if `plots`) `plots/*.{png,svg}`; returns the summary text.

@@ -29,13 +29,17 @@
 //! between two equally cheap paths. All pairs are planned with one
 //! `planner.plan_many` call per model.
 //!
+//! For the `stream` design, [`Evaluator::execute`] plans one mission under
+//! the learned cost and prices it with the reference: relative regret
+//! `T(P) / T(P*) − 1` and the plan's cells above a quantile of the true cost.
+//!
 //! Figures: the true cost (log colour), the imagery composite and the
 //! terrain classes with a legend for each scene; the learned cost (log) with
 //! the training paths (and, with `draw_validation`, the validation paths)
 //! for each model.
 
 use alfd_framework::error::{Error, ParamError, PluginError};
-use alfd_framework::evaluator::{Evaluator, EvaluatorFactory, Placement};
+use alfd_framework::evaluator::{Evaluator, EvaluatorFactory, Execution, Placement};
 use alfd_framework::figure::{ColorMap, Figure, MapFigure, MapLayer, PALETTE, PathOverlay, Rgb};
 use alfd_framework::metrics::{MetricInfo, MetricValue};
 use alfd_framework::oracle::Oracle;
@@ -113,6 +117,8 @@ pub struct NavigationMetrics {
     reference: Option<Arc<CostGrid>>,
     /// True cost of the true optimal path of each pair (with a reference).
     best_true: Vec<f64>,
+    /// True-cost quantiles computed so far (`unsafe_cost`), by the quantile's bits.
+    quantiles: std::sync::Mutex<Vec<(u64, f64)>>,
 }
 
 const NAME: &str = "navigation-metrics";
@@ -165,7 +171,42 @@ impl NavigationMetrics {
                 .collect::<Result<Vec<_>, _>>()?,
             None => Vec::new(),
         };
-        Ok(Self { view, truth: Arc::clone(&scene.truth), params: params.clone(), queries, demos, reference, best_true })
+        Ok(Self {
+            view,
+            truth: Arc::clone(&scene.truth),
+            params: params.clone(),
+            queries,
+            demos,
+            reference,
+            best_true,
+            quantiles: std::sync::Mutex::new(Vec::new()),
+        })
+    }
+
+    /// The `q`-quantile of the reference's true cell costs (nodata cells
+    /// left out; the lower value at rank ⌈q·n⌉); infinite without a reference.
+    /// Computed once per quantile and kept.
+    pub fn unsafe_cost(&self, q: f64) -> f64 {
+        let Some(truth) = &self.reference else { return f64::INFINITY };
+        let mut cache = self.quantiles.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(&(_, v)) = cache.iter().find(|(k, _)| *k == q.to_bits()) {
+            return v;
+        }
+        let mut costs: Vec<f64> = truth
+            .as_slice()
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| !self.view.features.is_nodata(i))
+            .map(|(_, &c)| c)
+            .collect();
+        if costs.is_empty() {
+            return f64::INFINITY;
+        }
+        let rank = ((q * costs.len() as f64).ceil() as usize).clamp(1, costs.len()) - 1;
+        let (_, v, _) = costs.select_nth_unstable_by(rank, f64::total_cmp);
+        let v = *v;
+        cache.push((q.to_bits(), v));
+        v
     }
 
     /// The validation queries.
@@ -324,6 +365,31 @@ impl Evaluator<Navigation> for NavigationMetrics {
         let agree: Vec<f64> = scores.iter().map(|s| s.agree).collect();
         out.push(MetricValue::new("path_agreement", mean(&agree)));
         Ok(out)
+    }
+
+    /// Plans `query` under the learned cost and prices the plan with the
+    /// reference (true) cost: regret = T(P) / T(P*) − 1 (clamped at 0, as
+    /// `regret_mean` is at 1); unsafe cells are the plan's cells whose true
+    /// cost is above the `unsafe_quantile` quantile of the world's true
+    /// cell costs (nodata cells left out).
+    fn execute(
+        &self,
+        model: &NavModel,
+        query: &PathQuery,
+        unsafe_quantile: f64,
+    ) -> Result<Option<Execution>, PluginError> {
+        let Some(truth) = &self.reference else { return Ok(None) };
+        let cost = &*model.cost;
+        if cost.shape() != self.view.shape() {
+            return Err(PluginError::failed(NAME, "the model's cost grid does not match the world"));
+        }
+        let no_path = || PluginError::failed(NAME, format!("no path for mission {query:?}"));
+        let plan = self.view.planner.plan(cost, query.start, query.goal).ok_or_else(no_path)?;
+        let best = self.view.planner.plan(truth, query.start, query.goal).ok_or_else(no_path)?;
+        let regret = (truth.path_cost(&plan.path) / truth.path_cost(&best.path) - 1.0).max(0.0);
+        let above = self.unsafe_cost(unsafe_quantile);
+        let unsafe_cells = plan.path.iter().filter(|&&c| truth.get(c) > above).count();
+        Ok(Some(Execution { regret, unsafe_cells }))
     }
 
     fn model_figures(&self, model: &NavModel, data: &NavDataset) -> Vec<Figure> {
