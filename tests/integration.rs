@@ -50,3 +50,6 @@ mod browser;
 // Issue 17: sharded runs (local workers, killed and stopped workers, lapsed claims) and `alfd slurm`'s checks.
 #[path = "integration/shard.rs"]
 mod shard;
+// Issue 19: the stream design (online query filtering): asks, budgets, determinism, config errors.
+#[path = "integration/stream.rs"]
+mod stream;

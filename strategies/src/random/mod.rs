@@ -3,9 +3,12 @@
 //!
 //! Start and goal are drawn uniformly over the map, rejecting pairs closer
 //! than `min_separation` cells (Chebyshev distance), so that every
-//! demonstration is a real route rather than a few cells.
+//! demonstration is a real route rather than a few cells. As a `stream`
+//! design filter it scores each mission uniformly at random (a random share
+//! of the missions under a budget).
 
 use alfd_nav::prelude::*;
+use rand::Rng;
 
 alfd_framework::params! {
     /// Parameters of [`RandomPairs`].
@@ -43,6 +46,20 @@ impl QueryStrategy<Navigation> for RandomPairs {
         rng: &mut StreamRng,
     ) -> Result<Vec<PathQuery>, PluginError> {
         Ok((0..budget).map(|_| ctx.view.random_query(self.params.min_separation, rng)).collect())
+    }
+    /// Uniform scores in [0, 1), blind to the queries: as a `stream`
+    /// filter, a budget then asks a random share of the missions (the
+    /// baseline a novelty or uncertainty filter has to beat).
+    fn score_queries(
+        &mut self,
+        _ctx: &QueryContext<'_, Navigation>,
+        queries: &[PathQuery],
+        rng: &mut StreamRng,
+    ) -> Option<Result<Vec<f64>, PluginError>> {
+        Some(Ok(queries.iter().map(|_| rng.r#gen::<f64>()).collect()))
+    }
+    fn scores_queries(&self) -> bool {
+        true
     }
 }
 
