@@ -144,7 +144,9 @@ fn same_seed_same_files_on_any_thread_count() {
     for ((name, x), (_, y)) in fa.iter().zip(&fb) {
         if name == "manifest.json" {
             // it records the thread count asked for; everything else must agree
-            let strip = |b: &[u8]| String::from_utf8_lossy(b).lines().filter(|l| !l.contains("\"threads\"")).collect::<String>();
+            let strip = |b: &[u8]| {
+                String::from_utf8_lossy(b).lines().filter(|l| !l.contains("\"threads\"")).collect::<String>()
+            };
             assert_eq!(strip(x), strip(y));
         } else {
             assert!(x == y, "{name} differs between thread counts");
@@ -156,9 +158,8 @@ fn same_seed_same_files_on_any_thread_count() {
 fn stream_config_errors_name_key_value_and_what_is_allowed() {
     let d = tempfile::tempdir().unwrap();
     let design = "[design]\nkind = \"stream\"\nmissions = 5\n";
-    let arm = |ask: &str, strategy: &str| {
-        format!("[[arms]]\nname = \"a\"\n{ask}\n[arms.strategy]\nkind = \"{strategy}\"\n")
-    };
+    let arm =
+        |ask: &str, strategy: &str| format!("[[arms]]\nname = \"a\"\n{ask}\n[arms.strategy]\nkind = \"{strategy}\"\n");
     let cases: Vec<(String, &[&str])> = vec![
         (format!("{design}{}", arm("", "novelty")), &["arms[0].ask", "(missing)", "\"always\""]),
         (arm("ask = \"always\"", "novelty"), &["arms[0].ask", "only the stream design"]),
@@ -168,7 +169,10 @@ fn stream_config_errors_name_key_value_and_what_is_allowed() {
             format!("{design}{}", arm("ask = { threshold = 2.0 }", "expert-choice")),
             &["arms[0].strategy", "expert-choice", "scores a given mission"],
         ),
-        (format!("[design]\nkind = \"stream\"\nmissions = 0\n{}", arm("ask = \"never\"", "random")), &["design.missions", "0"]),
+        (
+            format!("[design]\nkind = \"stream\"\nmissions = 0\n{}", arm("ask = \"never\"", "random")),
+            &["design.missions", "0"],
+        ),
         (
             format!("{design}unsafe_quantile = 1.0\n{}", arm("ask = \"never\"", "random")),
             &["design.unsafe_quantile", "1", "between 0 and 1"],

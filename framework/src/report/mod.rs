@@ -14,8 +14,8 @@ use crate::config::CompareMetrics;
 use crate::error::{ConfigError, DataError, Error};
 use crate::figure::{ChartFigure, Figure, Panel, Series};
 use crate::metrics::{Measurement, MetricInfo, mean_std};
-use crate::stats::{paired_t_test, wilcoxon_signed_rank};
 use crate::output::{RunDir, write_atomic};
+use crate::stats::{paired_t_test, wilcoxon_signed_rank};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -409,8 +409,10 @@ fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
             per.into_values().map(|v| mean_std(&v).0).collect()
         };
         let _ = write!(s, "| {arm} | {} |", format_values(&missions));
-        let v: Vec<String> =
-            totals.iter().map(|m| format_values(&last_values(rows, arm, m).into_values().collect::<Vec<_>>())).collect();
+        let v: Vec<String> = totals
+            .iter()
+            .map(|m| format_values(&last_values(rows, arm, m).into_values().collect::<Vec<_>>()))
+            .collect();
         let _ = writeln!(s, " {} | {} | {} | {} | {} |", v[0], format_values(&executed), v[1], v[2], v[3]);
     }
     if meta.arms.len() > 1 {

@@ -191,7 +191,8 @@ impl<D: Domain> Design<D> for Stream {
                 mission.push(MetricValue::new("filter_score", score));
             }
             if ask {
-                let asked = Asked { repetition: rep.index, part: Part::Round, arm: Some(name.clone()), round: m + 1, index: 0 };
+                let asked =
+                    Asked { repetition: rep.index, part: Part::Round, arm: Some(name.clone()), round: m + 1, index: 0 };
                 let mut rng = stream_of("oracle", m);
                 let given = answers::ask(rep.world.oracle.as_ref(), &asked, &q, &mut rng, rep.record, &mut records)?;
                 let query = serde_json::to_value(&q).unwrap_or(serde_json::Value::Null);
