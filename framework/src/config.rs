@@ -175,6 +175,90 @@ pub struct OutputConfig {
     /// while false, so runs started before this key existed still resume.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub answers: bool,
+    /// The x axes of the learning curves and paired tests: `"examples"`
+    /// (training-set size, the default, always shown) and any of the
+    /// teacher-effort axes `"queries"`, `"demo_cells"`, `"demo_m"`,
+    /// `"demo_s"`, `"teacher_s"`, alone or as a list; each effort axis adds
+    /// a section comparing the arms at equal effort (curves interpolated
+    /// onto a common grid, see [`crate::report::effort`]) and a plot
+    /// `learning_curve_<axis>`. Left out of the recorded config while it is
+    /// the default, so runs started before this key existed still resume.
+    #[serde(skip_serializing_if = "XAxes::is_default")]
+    pub x_axis: XAxes,
+    /// Grid points of each effort axis (evenly spaced, at least 2). Left out
+    /// of the recorded config while it is the default.
+    #[serde(skip_serializing_if = "is_default_x_points")]
+    pub x_points: usize,
+}
+
+/// The default of `output.x_points`.
+const DEFAULT_X_POINTS: usize = 8;
+
+fn is_default_x_points(n: &usize) -> bool {
+    *n == DEFAULT_X_POINTS
+}
+
+/// `output.x_axis`: one axis word or a list of them.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum XAxes {
+    /// One word.
+    One(String),
+    /// Several words, in the order their sections appear.
+    List(Vec<String>),
+}
+
+impl Default for XAxes {
+    fn default() -> Self {
+        XAxes::One("examples".into())
+    }
+}
+
+impl XAxes {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The words, in order.
+    pub fn words(&self) -> Vec<&str> {
+        match self {
+            XAxes::One(w) => vec![w.as_str()],
+            XAxes::List(v) => v.iter().map(String::as_str).collect(),
+        }
+    }
+
+    /// The effort axes among the words (every word but `examples`), each once.
+    pub fn effort_axes(&self) -> Vec<crate::report::effort::EffortAxis> {
+        let mut out = Vec::new();
+        for a in self.words().into_iter().filter_map(crate::report::effort::EffortAxis::parse) {
+            if !out.contains(&a) {
+                out.push(a);
+            }
+        }
+        out
+    }
+
+    /// The first word that names no axis.
+    fn unknown(&self) -> Option<&str> {
+        self.words().into_iter().find(|w| *w != "examples" && crate::report::effort::EffortAxis::parse(w).is_none())
+    }
+}
+
+impl OutputConfig {
+    /// What the report needs of `x_axis` and `x_points` (`None` without effort axes).
+    pub fn effort_spec(&self) -> Option<crate::report::effort::EffortSpec> {
+        let axes = self.x_axis.effort_axes();
+        (!axes.is_empty()).then(|| crate::report::effort::EffortSpec {
+            axes: axes.iter().map(|a| a.word().to_string()).collect(),
+            points: self.x_points,
+        })
+    }
+
+    /// The counters the loop records only when an axis asks for them
+    /// (navigation's `demo_m`).
+    pub fn wants_counter(&self, name: &str) -> bool {
+        self.x_axis.effort_axes().iter().any(|a| a.counters().contains(&name))
+    }
 }
 
 impl Default for OutputConfig {
@@ -186,6 +270,8 @@ impl Default for OutputConfig {
             compare: CompareMetrics::default(),
             rasters: Rasters::Flag(false),
             answers: false,
+            x_axis: XAxes::default(),
+            x_points: DEFAULT_X_POINTS,
         }
     }
 }
@@ -732,6 +818,19 @@ impl ExperimentConfig {
                 return Err(invalid("output.compare".into(), "[]".into(), CompareMetrics::ALLOWED));
             }
             _ => {}
+        }
+        if let Some(w) = self.output.x_axis.unknown() {
+            return Err(invalid("output.x_axis".into(), format!("\"{w}\""), crate::report::effort::EffortAxis::ALLOWED));
+        }
+        if self.output.x_axis == XAxes::List(Vec::new()) {
+            return Err(invalid("output.x_axis".into(), "[]".into(), crate::report::effort::EffortAxis::ALLOWED));
+        }
+        if !(2..=1000).contains(&self.output.x_points) {
+            return Err(invalid(
+                "output.x_points".into(),
+                self.output.x_points.to_string(),
+                "an integer from 2 to 1000 (grid points of each effort axis)",
+            ));
         }
         if let Some(slurm) = &self.slurm {
             slurm.validate("slurm.")?;

@@ -57,6 +57,16 @@ pub trait Domain: Sized + Send + Sync + 'static {
     fn plugins(registry: &Registry) -> &DomainPlugins<Self> {
         registry.domain::<Self>().unwrap_or_else(|| panic!("domain {} is not registered", Self::NAME))
     }
+
+    /// Effort of the whole training set `data` that needs what the learner
+    /// sees besides the answers (navigation: the demonstrated metres, from
+    /// the cell size). The loop records an amount only when an
+    /// `output.x_axis` axis reads it
+    /// ([`crate::config::OutputConfig::wants_counter`]), so runs without
+    /// such an axis write what they always wrote. Default: none.
+    fn view_effort(_view: &Self::View, _data: &Self::Dataset) -> Effort {
+        Effort::default()
+    }
 }
 
 /// What answering a query cost the teacher, as named amounts that the loop

@@ -282,6 +282,27 @@ impl Domain for Navigation {
         let planner = table.build(&spec, registry, PLANNER)?;
         Ok(Arc::from(planner))
     }
+
+    /// `demo_m`: the demonstrated paths' length on the ground, each step
+    /// between 8-connected cells 1 (straight) or √2 (diagonal) cells long,
+    /// times the cell size.
+    fn view_effort(view: &NavView, data: &NavDataset) -> Effort {
+        let cells: f64 = data.demos.iter().map(|d| path_length_cells(&d.path)).sum();
+        Effort(vec![("demo_m", cells * view.cell_size_m)])
+    }
+}
+
+/// The length of `path` in cell widths: 1 per straight step, √2 per diagonal
+/// one (a longer jump, which a demonstration does not make, counts its
+/// Euclidean length).
+pub fn path_length_cells(path: &[Cell]) -> f64 {
+    path.windows(2)
+        .map(|w| {
+            let dr = f64::from(w[0].row.abs_diff(w[1].row));
+            let dc = f64::from(w[0].col.abs_diff(w[1].col));
+            dr.hypot(dc)
+        })
+        .sum()
 }
 
 /// The config key (and role) of navigation's shared tool: `[planner]`.
@@ -318,6 +339,20 @@ mod tests {
     use super::*;
     use crate::test_utils::two_terrain_scene;
     use alfd_framework::rng::stream;
+
+    #[test]
+    fn demo_m_counts_diagonal_steps_as_root_two_cells() {
+        let path = vec![Cell::new(0, 0), Cell::new(0, 1), Cell::new(1, 2), Cell::new(2, 2)];
+        assert!((path_length_cells(&path) - (2.0 + 2f64.sqrt())).abs() < 1e-12);
+        let mut scene = two_terrain_scene(Shape::new(4, 4));
+        scene.view.cell_size_m = 3.0;
+        let query = PathQuery::new(Cell::new(0, 0), Cell::new(2, 2));
+        let data = NavDataset { demos: vec![Demonstration { query, path: path.clone() }; 2] };
+        let Effort(e) = Navigation::view_effort(&scene.view, &data);
+        assert_eq!(e.len(), 1);
+        assert_eq!(e[0].0, "demo_m");
+        assert!((e[0].1 - 2.0 * 3.0 * (2.0 + 2f64.sqrt())).abs() < 1e-12, "{e:?}");
+    }
 
     #[test]
     fn issue_15_random_draws_end_on_worlds_too_small_for_a_pair() {

@@ -6,6 +6,7 @@
 use super::observe::{Moment, Observer, Round};
 use super::runner::Rep;
 use crate::answers::{self, AnswerRecord};
+use crate::config::OutputConfig;
 use crate::domain::{Answer, Dataset, Domain, Effort};
 use crate::error::Error;
 use crate::metrics::{Measurement, MetricValue};
@@ -104,6 +105,17 @@ pub(crate) struct ArmResult<D: Domain> {
     pub answers: Vec<AnswerRecord>,
 }
 
+/// The effort recorded for `training`: the answers' own, and the amounts of
+/// [`Domain::view_effort`] an `output.x_axis` axis reads.
+pub(crate) fn effort_of<D: Domain>(output: &OutputConfig, view: &D::View, training: &Answered<D>) -> Effort {
+    let mut effort = training.effort.clone();
+    if output.effort_spec().is_some() {
+        let extra = D::view_effort(view, &training.data);
+        effort.add(&Effort(extra.0.into_iter().filter(|(k, _)| output.wants_counter(k)).collect()));
+    }
+    effort
+}
+
 /// The rows of one evaluation: every metric, every kind of effort so far, and the queries asked.
 pub(crate) fn push_rows(
     rows: &mut Vec<Measurement>,
@@ -163,7 +175,8 @@ pub(crate) fn run_arm<D: Domain>(
         if evaluate {
             let values = rep.world.evaluator.evaluate(&model, &training.data)?;
             let key = (name.as_str(), rep.index, round, training.data.len());
-            push_rows(&mut rows, key, &values, &training.effort, training.queries());
+            let effort = effort_of(&run.cfg.output, view, &training);
+            push_rows(&mut rows, key, &values, &effort, training.queries());
             for n in std::mem::take(&mut notes) {
                 rows.push(Measurement {
                     arm: name.clone(),

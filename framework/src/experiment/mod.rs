@@ -413,6 +413,7 @@ fn run_meta<D: Domain>(
         compare,
         design: design.name().into(),
         counters: None,
+        effort: cfg.output.effort_spec(),
     })
 }
 

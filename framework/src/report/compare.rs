@@ -115,7 +115,7 @@ impl Row {
 }
 
 /// "0.012*", "< 0.001**", "–" for no test.
-fn p_text(p: f64) -> String {
+pub(crate) fn p_text(p: f64) -> String {
     let stars = TestResult { statistic: f64::NAN, p_value: p, n: 0 }.stars();
     if p.is_nan() {
         "–".to_string()

@@ -5,6 +5,7 @@
 pub mod check;
 pub mod choices;
 pub mod compare;
+pub mod effort;
 pub mod render;
 pub mod table;
 
@@ -54,6 +55,10 @@ pub struct RunMeta {
     /// recorded. `alfd report` refuses rows of any other metric.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub counters: Option<Vec<String>>,
+    /// The equal-effort sections and curves (`output.x_axis` besides
+    /// `examples`); `None`: none (and in manifests written before the key).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effort: Option<effort::EffortSpec>,
 }
 
 impl RunMeta {
@@ -241,6 +246,11 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
     for metric in &compared {
         s.push_str(&comparisons(meta, rows, metric));
     }
+    if let (Some(spec), Some(primary)) = (&meta.effort, meta.metrics.first()) {
+        for axis in effort::axes(spec) {
+            s.push_str(&effort::section(meta, rows, primary, axis, spec.points));
+        }
+    }
     if compared.len() > 1 && meta.arms.len() > 1 {
         let _ = writeln!(
             s,
@@ -350,6 +360,9 @@ pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
     }
     if meta.design == "stream" {
         figs.push(stream_missions(meta, rows));
+    }
+    if let (Some(spec), Some(primary)) = (&meta.effort, meta.metrics.first()) {
+        figs.extend(effort::axes(spec).into_iter().filter_map(|axis| effort::figure(meta, rows, primary, axis, spec.points)));
     }
     if meta.metrics.len() > 1 {
         figs.push(Figure::Chart(ChartFigure {
@@ -576,6 +589,7 @@ mod tests {
             compare: None,
             design: String::new(),
             counters: None,
+            effort: None,
         }
     }
 

@@ -11,7 +11,7 @@ use super::{Design, Tally};
 use crate::config::{ExperimentConfig, SubsetDraws, SubsetsDesign};
 use crate::domain::Domain;
 use crate::error::Error;
-use crate::experiment::arm::{Answered, ArmResult, push_rows};
+use crate::experiment::arm::{Answered, ArmResult, effort_of, push_rows};
 use crate::experiment::observe::{Moment, Subset};
 use crate::experiment::runner::Rep;
 use crate::experiment::schedule::{execution_order, run_in_order};
@@ -95,7 +95,8 @@ impl Subsets {
         let at = Subset { rep: rep.index, arm, full: n == training.queries(), data: &subset.data, world: &rep.world };
         rep.run.observer.observe(&Moment::Subset(&at, &model))?;
         let mut out = Vec::new();
-        push_rows(&mut out, (&arm.name, rep.index * self.0.subsets + r, k, n), &values, &subset.effort, n);
+        let effort = effort_of(&rep.run.cfg.output, rep.world.scene.view.as_ref(), &subset);
+        push_rows(&mut out, (&arm.name, rep.index * self.0.subsets + r, k, n), &values, &effort, n);
         Ok((out, model))
     }
 
