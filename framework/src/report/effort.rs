@@ -225,7 +225,7 @@ struct Test {
 /// The summary section of `axis` for the primary metric `metric`.
 pub fn section(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo, axis: EffortAxis, points: usize) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "\n## {} at equal {} ({})\n", metric.name, axis.word(), axis.label());
+    let _ = writeln!(s, "\n## {} at equal {}: {}\n", metric.name, axis.word(), axis.label());
     let Some(counter) = counter_of(axis, rows) else {
         let _ = writeln!(
             s,
