@@ -5,8 +5,8 @@
 use crate::cli::{Failure, message, print_out};
 use alfd_framework::config::ExperimentConfig;
 use alfd_framework::error::{ConfigError, Error, PluginError};
-use alfd_framework::experiment::RunOptions;
 use alfd_framework::experiment::shard::{self, WorkEnd, WorkOutcome, WorkerOptions};
+use alfd_framework::experiment::{RunOptions, RunOutcome};
 use alfd_framework::output::write_atomic;
 use alfd_framework::registry::Registry;
 use alfd_framework::slurm::{self, JobPlan, SlurmConfig};
@@ -36,7 +36,8 @@ fn load(config: &Path, set: &[String]) -> Result<ExperimentConfig, Failure> {
 
 /// `alfd run CONFIG --workers N`: prepares the shared folder, starts `n`
 /// workers of this program on it and waits for them; the first to finish
-/// merges.
+/// merges. A suite (`[[suite]]` or `[sweep]`) runs its members one after
+/// another, each sharded over the `n` workers, inside the suite's folder.
 pub(crate) fn run_local(
     registry: &Registry,
     config: &Path,
@@ -47,6 +48,47 @@ pub(crate) fn run_local(
     lease: Option<f64>,
 ) -> Result<(), Failure> {
     let started = std::time::Instant::now();
+    if let Some(suite) = alfd_framework::suite::Suite::load(config, set)? {
+        if n == 0 {
+            return Err(usage(format!(
+                "{} is a suite: --workers 0 (prepare only) takes one experiment; give --workers N of at least 1",
+                config.display()
+            )));
+        }
+        let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&suite.name));
+        let options = RunOptions { out: out.clone(), force, resume, progress: false };
+        let run_member = |m: &ExperimentConfig, o: &RunOptions| -> Result<RunOutcome, Error> {
+            shard::prepare_sharded(m, registry, o)?;
+            let how = Sharded { config, resume_out: &out, n, lease, quiet };
+            run_workers(m, &o.out, &how).map_err(|f| match f {
+                Failure::Error(e, _) => e,
+                Failure::ClosedPipe => {
+                    Error::Plugin(PluginError::failed("workers", "standard output closed".to_string()))
+                }
+            })?;
+            alfd_framework::suite::finished_member(&o.out)
+        };
+        let outcome = suite.run_with(registry, &options, &run_member);
+        let outcome = outcome.map_err(|e| {
+            let note = alfd_framework::output::kept_work(&out).map(|(partial, _)| {
+                format!(
+                    "note: the finished members and units of this suite are kept in {}; run the same command with \
+                     --resume to continue from them",
+                    partial.display()
+                )
+            });
+            Failure::Error(e, note)
+        })?;
+        if !quiet {
+            print_out(&format!("{}\n", outcome.summary))?;
+            message(&format!(
+                "wrote {} in {:.1} s with {n} workers per member",
+                outcome.dir.display(),
+                started.elapsed().as_secs_f64()
+            ));
+        }
+        return Ok(());
+    }
     let cfg = load(config, set)?;
     let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
     let staging =
@@ -59,6 +101,32 @@ pub(crate) fn run_local(
         ));
         return Ok(());
     }
+    run_workers(&cfg, &out, &Sharded { config, resume_out: &out, n, lease, quiet })?;
+    if !quiet {
+        let summary =
+            std::fs::read_to_string(out.join("summary.md")).map_err(|e| Error::io(out.join("summary.md"), e))?;
+        print_out(&format!("{summary}\n"))?;
+        message(&format!("wrote {} in {:.1} s with {n} workers", out.display(), started.elapsed().as_secs_f64()));
+    }
+    Ok(())
+}
+
+/// How the workers of a local sharded run are started.
+struct Sharded<'a> {
+    /// The config file (for the resume hint).
+    config: &'a Path,
+    /// The folder the resume hint names (a suite's, for a member).
+    resume_out: &'a Path,
+    n: usize,
+    lease: Option<f64>,
+    quiet: bool,
+}
+
+/// Starts `how.n` workers on the prepared run folder `out` of `cfg` and
+/// waits until they have merged it.
+fn run_workers(cfg: &ExperimentConfig, out: &Path, how: &Sharded<'_>) -> Result<(), Failure> {
+    let n = how.n;
+    let staging = alfd_framework::output::partial_folder(out);
     let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
     let total = if cfg.threads == 0 { cores } else { cfg.threads };
     let threads = (total / n).max(1);
@@ -66,11 +134,11 @@ pub(crate) fn run_local(
     let mut children = Vec::new();
     for _ in 0..n {
         let mut cmd = std::process::Command::new(&exe);
-        cmd.arg("worker").arg(&out).args(["--threads", &threads.to_string()]);
-        if let Some(l) = lease {
+        cmd.arg("worker").arg(out).args(["--threads", &threads.to_string()]);
+        if let Some(l) = how.lease {
             cmd.args(["--lease", &l.to_string()]);
         }
-        if quiet {
+        if how.quiet {
             cmd.arg("--quiet");
         }
         children.push(cmd.spawn().map_err(|e| Error::io(&exe, e))?);
@@ -82,24 +150,19 @@ pub(crate) fn run_local(
             failed.push(format!("worker {i}: {status}"));
         }
     }
-    let merged = !staging.exists() && alfd_framework::output::is_run_folder(&out);
+    let merged = !staging.exists() && alfd_framework::output::is_run_folder(out);
     if !merged {
         return Err(Failure::from(Error::Plugin(PluginError::failed(
             "workers",
             format!(
                 "the workers ended before the run was merged ({}); its finished units are kept: continue with \
-                 `alfd run {} --out {} --workers {n} --resume` (see `alfd status {2}`)",
+                 `alfd run {} --out {} --workers {n} --resume` (see `alfd status {}`)",
                 if failed.is_empty() { "no failure reported".into() } else { failed.join(", ") },
-                config.display(),
+                how.config.display(),
+                how.resume_out.display(),
                 out.display()
             ),
         ))));
-    }
-    if !quiet {
-        let summary =
-            std::fs::read_to_string(out.join("summary.md")).map_err(|e| Error::io(out.join("summary.md"), e))?;
-        print_out(&format!("{summary}\n"))?;
-        message(&format!("wrote {} in {:.1} s with {n} workers", out.display(), started.elapsed().as_secs_f64()));
     }
     Ok(())
 }

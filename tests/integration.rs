@@ -53,3 +53,6 @@ mod shard;
 // Issue 19: the stream design (online query filtering): asks, budgets, determinism, config errors.
 #[path = "integration/stream.rs"]
 mod stream;
+// Issue 19: teacher effort on the x axis, and [sweep] suites (names, resume, workers, errors).
+#[path = "integration/sweep.rs"]
+mod sweep;

@@ -42,6 +42,7 @@ pub mod rng;
 pub mod slurm;
 pub mod stats;
 pub mod suite;
+pub mod sweep;
 pub mod world;
 
 /// The names most plugins need.

@@ -30,12 +30,20 @@
 //! summaries one after the other, under a list of the members) and
 //! `OUT/suite.json`. Like a run folder, `OUT` appears only when every member
 //! has finished. `alfd report OUT` rebuilds every member and the summary.
+//!
+//! A config with a `[sweep]` table instead is a suite of the base config
+//! expanded over the sweep's values ([`crate::sweep`]); its summary also
+//! compares the members (a table of each member's final primary metric and
+//! paired tests between members that share the seed). `--resume` keeps
+//! finished members, and `alfd run --workers N` runs the members one after
+//! another, each sharded over the workers.
 
 use crate::config::{ExperimentConfig, NAME_ALLOWED, apply_entries, is_folder_name, read_config_text};
 use crate::error::{ConfigError, DataError, Error};
 use crate::experiment::{self, RunOptions, RunOutcome};
 use crate::output::{DirOptions, RunDir, write_atomic};
 use crate::registry::Registry;
+use crate::sweep::{Sweep, SweepMember};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -49,6 +57,20 @@ pub struct Suite {
     pub description: String,
     /// The members, in file order; each config's `name` is the member's.
     pub members: Vec<ExperimentConfig>,
+    /// A sweep's expansion (`None`: `[[suite]]` tables).
+    pub sweep: Option<SweepPlan>,
+}
+
+/// A `[sweep]` suite's expansion: the sweep, its members' values, and the
+/// base config the keys are checked against.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepPlan {
+    /// The parsed `[sweep]` table.
+    pub sweep: Sweep,
+    /// Each member's name and values, in member order.
+    pub members: Vec<SweepMember>,
+    /// The base config (without `[sweep]`, `--set` applied).
+    pub base: ExperimentConfig,
 }
 
 /// What `suite.json` records: enough to rebuild the summary.
@@ -58,6 +80,9 @@ struct SuiteManifest {
     name: String,
     description: String,
     members: Vec<SuiteMember>,
+    /// A sweep's members and values (absent for `[[suite]]` tables).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    sweep: Option<Vec<SweepMember>>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -92,12 +117,22 @@ impl Suite {
     pub fn parse(text: &str, file: &str, stem: &str, overrides: &[String]) -> Result<Option<Self>, ConfigError> {
         let mut base: toml::Table =
             toml::from_str(text).map_err(|e| ConfigError::Syntax { file: file.into(), message: e.to_string() })?;
-        let Some(entries) = base.remove("suite") else { return Ok(None) };
         let invalid = |key: String, value: String, allowed: &str| ConfigError::InvalidValue {
             key,
             value,
             allowed: allowed.into(),
         };
+        if let Some(sweep) = base.remove("sweep") {
+            if base.contains_key("suite") {
+                return Err(invalid(
+                    "sweep".into(),
+                    "a [sweep] table beside [[suite]] tables".into(),
+                    "one of the two in a config: a sweep expands one base config",
+                ));
+            }
+            return Self::expand(base, &Sweep::parse(&sweep)?, file, stem, overrides).map(Some);
+        }
+        let Some(entries) = base.remove("suite") else { return Ok(None) };
         let entries = match entries {
             toml::Value::Array(a) if !a.is_empty() => a,
             other => {
@@ -145,11 +180,66 @@ impl Suite {
             })?;
             members.push(cfg);
         }
-        Ok(Some(Self { name, description, members }))
+        Ok(Some(Self { name, description, members, sweep: None }))
+    }
+
+    /// The suite of `base` (a config table without `[sweep]`) expanded over `sweep`.
+    fn expand(
+        base: toml::Table,
+        sweep: &Sweep,
+        file: &str,
+        stem: &str,
+        overrides: &[String],
+    ) -> Result<Self, ConfigError> {
+        let name = match base.get("name") {
+            Some(toml::Value::String(s)) if !s.is_empty() => s.clone(),
+            _ => stem.to_string(),
+        };
+        if !is_folder_name(&name) {
+            return Err(ConfigError::InvalidValue {
+                key: "name".into(),
+                value: format!("\"{name}\""),
+                allowed: NAME_ALLOWED.into(),
+            });
+        }
+        let description = base.get("description").and_then(toml::Value::as_str).unwrap_or_default().to_string();
+        let mut scaled = base.clone();
+        for o in overrides {
+            crate::config::apply_override(&mut scaled, o)?;
+        }
+        sweep.check_scale(&scaled)?;
+        let mut base_cfg = ExperimentConfig::from_table(base.clone(), file, overrides)?;
+        base_cfg.name = name.clone();
+        let expanded = sweep.members()?;
+        let mut members = Vec::with_capacity(expanded.len());
+        let mut plan = Vec::with_capacity(expanded.len());
+        for (index, (member, entries)) in expanded.into_iter().enumerate() {
+            let mut table = base.clone();
+            table.insert("name".into(), toml::Value::String(member.name.clone()));
+            let entries: toml::Table = entries.into_iter().collect();
+            apply_entries(&mut table, &entries, "sweep", &["suite", "scale", "scales", "sweep", "name"])?;
+            let cfg = ExperimentConfig::from_table(table, file, overrides).map_err(|e| ConfigError::InMember {
+                index,
+                member: member.name.clone(),
+                source: Box::new(e),
+            })?;
+            members.push(cfg);
+            plan.push(member);
+        }
+        Ok(Self {
+            name,
+            description,
+            members,
+            sweep: Some(SweepPlan { sweep: sweep.clone(), members: plan, base: base_cfg }),
+        })
     }
 
     /// Validates (resolves) every member; the first error names its member.
     pub fn validate(&self, registry: &Registry) -> Result<Vec<experiment::ResolvedConfig>, ConfigError> {
+        if let Some(plan) = &self.sweep {
+            let base = experiment::validate(&plan.base, registry)?;
+            plan.sweep.check_keys(&base.config)?;
+        }
         self.members
             .iter()
             .enumerate()
@@ -166,6 +256,18 @@ impl Suite {
     /// Runs every member (after validating them all) and writes the suite
     /// folder `options.out` atomically.
     pub fn run(&self, registry: &Registry, options: &RunOptions) -> Result<SuiteOutcome, Error> {
+        self.run_with(registry, options, &|m, o| experiment::run(m, registry, o))
+    }
+
+    /// [`Suite::run`], each unfinished member run by `run_member` (its
+    /// config and options; `alfd run --workers N` shards it) into its
+    /// folder inside the suite's partial folder.
+    pub fn run_with(
+        &self,
+        registry: &Registry,
+        options: &RunOptions,
+        run_member: &dyn Fn(&ExperimentConfig, &RunOptions) -> Result<RunOutcome, Error>,
+    ) -> Result<SuiteOutcome, Error> {
         let resolved = self.validate(registry)?;
         let mut fingerprint = String::new();
         for r in &resolved {
@@ -184,7 +286,7 @@ impl Suite {
                 finished_member(&out)?
             } else {
                 let member = RunOptions { out, force: false, resume: options.resume, progress: options.progress };
-                experiment::run(m, registry, &member)?
+                run_member(m, &member)?
             };
             outcomes.push(outcome);
         }
@@ -195,14 +297,22 @@ impl Suite {
             members: self
                 .members
                 .iter()
-                .map(|m| SuiteMember { name: m.name.clone(), description: m.description.clone() })
+                .zip(0..)
+                .map(|(m, i)| SuiteMember {
+                    name: m.name.clone(),
+                    description: self
+                        .sweep
+                        .as_ref()
+                        .map_or_else(|| m.description.clone(), |p| crate::sweep::describe(&p.members[i].values)),
+                })
                 .collect(),
+            sweep: self.sweep.as_ref().map(|p| p.members.clone()),
         };
         let json = serde_json::to_string_pretty(&manifest)
             .map_err(|e| Error::Render { name: "suite.json".into(), message: e.to_string() })?;
         dir.write("suite.json", json.as_bytes())?;
         let texts: Vec<&str> = outcomes.iter().map(|o| o.summary.as_str()).collect();
-        let summary = summary_markdown(&manifest, &texts);
+        let summary = summary_markdown(&manifest, &texts, &sweep_section(&manifest, dir.path())?);
         dir.write("summary.md", summary.as_bytes())?;
         let out = dir.commit()?;
         for (o, m) in outcomes.iter_mut().zip(&self.members) {
@@ -212,8 +322,32 @@ impl Suite {
     }
 }
 
+/// A sweep's comparison of its members (empty for `[[suite]]` tables), read
+/// from the member folders below `dir`.
+fn sweep_section(manifest: &SuiteManifest, dir: &Path) -> Result<String, Error> {
+    let Some(members) = &manifest.sweep else { return Ok(String::new()) };
+    let mut results = Vec::with_capacity(members.len());
+    for m in members {
+        let path = dir.join(&m.name).join("manifest.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let bad = |message: String| Error::Data(DataError::Read { file: path.clone(), message });
+        let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        let meta: crate::report::RunMeta =
+            serde_json::from_value(json.get("report").cloned().ok_or_else(|| bad("no `report` entry".into()))?)
+                .map_err(|e| bad(format!("`report` entry: {e}")))?;
+        let seed = json
+            .pointer("/config/seed")
+            .and_then(serde_json::Value::as_u64)
+            .ok_or_else(|| bad("no config.seed".into()))?;
+        let primary = meta.metrics.first().map(|p| (p.name.clone(), p.higher_is_better)).unwrap_or_default();
+        let rows = crate::metrics::read_csv(&dir.join(&m.name).join("metrics.csv"))?;
+        results.push(crate::sweep::MemberResult { member: m, seed, primary, arms: meta.arms, rows });
+    }
+    Ok(crate::sweep::comparison(&results))
+}
+
 /// A member an interrupted suite run finished, read back from its folder.
-fn finished_member(dir: &Path) -> Result<RunOutcome, Error> {
+pub fn finished_member(dir: &Path) -> Result<RunOutcome, Error> {
     let path = dir.join("summary.md");
     let summary = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
     let measurements = crate::metrics::read_csv(&dir.join("metrics.csv"))?;
@@ -238,14 +372,14 @@ pub fn rebuild(dir: &Path, compare: Option<&crate::config::CompareMetrics>) -> R
         texts.push(crate::report::rebuild_with(&dir.join(&m.name), compare)?);
     }
     let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
-    let summary = summary_markdown(&manifest, &refs);
+    let summary = summary_markdown(&manifest, &refs, &sweep_section(&manifest, dir)?);
     write_atomic(&dir.join("summary.md"), summary.as_bytes())?;
     Ok(summary)
 }
 
 /// The suite's summary: a list of the members, then each member's summary
 /// with its headings one level down.
-fn summary_markdown(manifest: &SuiteManifest, member_summaries: &[&str]) -> String {
+fn summary_markdown(manifest: &SuiteManifest, member_summaries: &[&str], comparison: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}\n", manifest.name);
     if !manifest.description.trim().is_empty() {
@@ -259,6 +393,7 @@ fn summary_markdown(manifest: &SuiteManifest, member_summaries: &[&str]) -> Stri
     for m in &manifest.members {
         let _ = writeln!(s, "- [`{0}/`]({0}/summary.md): {1}", m.name, m.description.trim());
     }
+    s.push_str(comparison);
     for text in member_summaries {
         s.push('\n');
         for line in text.lines() {
@@ -352,8 +487,9 @@ name = "plain"
                 SuiteMember { name: "m1".into(), description: "one".into() },
                 SuiteMember { name: "m2".into(), description: "two".into() },
             ],
+            sweep: None,
         };
-        let s = summary_markdown(&manifest, &["# m1\n\ntext\n## Final round\n", "# m2\n"]);
+        let s = summary_markdown(&manifest, &["# m1\n\ntext\n## Final round\n", "# m2\n"], "");
         assert!(s.starts_with("# s\n\nd\n\nA suite of 2 experiments"), "{s}");
         assert!(s.contains("- [`m1/`](m1/summary.md): one\n- [`m2/`](m2/summary.md): two\n"), "{s}");
         assert!(s.contains("\n## m1\n\ntext\n### Final round\n\n## m2\n"), "{s}");
