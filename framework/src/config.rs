@@ -820,7 +820,11 @@ impl ExperimentConfig {
             _ => {}
         }
         if let Some(w) = self.output.x_axis.unknown() {
-            return Err(invalid("output.x_axis".into(), format!("\"{w}\""), crate::report::effort::EffortAxis::ALLOWED));
+            return Err(invalid(
+                "output.x_axis".into(),
+                format!("\"{w}\""),
+                crate::report::effort::EffortAxis::ALLOWED,
+            ));
         }
         if self.output.x_axis == XAxes::List(Vec::new()) {
             return Err(invalid("output.x_axis".into(), "[]".into(), crate::report::effort::EffortAxis::ALLOWED));

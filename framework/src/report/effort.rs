@@ -367,7 +367,13 @@ pub fn section(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo, axis: 
 
 /// The learning curve of `metric` by `axis`: each arm's mean ± std over the
 /// repetitions at the grid points every repetition reaches.
-pub fn figure(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo, axis: EffortAxis, points: usize) -> Option<Figure> {
+pub fn figure(
+    meta: &RunMeta,
+    rows: &[Measurement],
+    metric: &MetricInfo,
+    axis: EffortAxis,
+    points: usize,
+) -> Option<Figure> {
     let counter = counter_of(axis, rows)?;
     let g = on_grid(&effort_curves(rows, &metric.name, counter), points)?;
     let series = meta

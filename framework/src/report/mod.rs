@@ -362,7 +362,9 @@ pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
         figs.push(stream_missions(meta, rows));
     }
     if let (Some(spec), Some(primary)) = (&meta.effort, meta.metrics.first()) {
-        figs.extend(effort::axes(spec).into_iter().filter_map(|axis| effort::figure(meta, rows, primary, axis, spec.points)));
+        figs.extend(
+            effort::axes(spec).into_iter().filter_map(|axis| effort::figure(meta, rows, primary, axis, spec.points)),
+        );
     }
     if meta.metrics.len() > 1 {
         figs.push(Figure::Chart(ChartFigure {
