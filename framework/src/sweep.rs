@@ -48,6 +48,9 @@ pub struct SweepMember {
     pub values: Vec<(String, String)>,
 }
 
+/// One member's `(key, value)` entries, in the sweep's key order.
+pub type Entries = Vec<(String, toml::Value)>;
+
 /// A parsed `[sweep]` table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
@@ -143,9 +146,9 @@ impl Sweep {
     }
 
     /// The members in order: names and values; two members with one name are refused.
-    pub fn members(&self) -> Result<Vec<(SweepMember, Vec<(String, toml::Value)>)>, ConfigError> {
+    pub fn members(&self) -> Result<Vec<(SweepMember, Entries)>, ConfigError> {
         let labels = self.labels();
-        let mut out: Vec<(SweepMember, Vec<(String, toml::Value)>)> = Vec::new();
+        let mut out: Vec<(SweepMember, Entries)> = Vec::new();
         for combo in self.combinations() {
             let mut name_parts = Vec::new();
             let mut entries = Vec::new();

@@ -344,11 +344,17 @@ mod tests {
     fn demo_m_counts_diagonal_steps_as_root_two_cells() {
         let path = vec![Cell::new(0, 0), Cell::new(0, 1), Cell::new(1, 2), Cell::new(2, 2)];
         assert!((path_length_cells(&path) - (2.0 + 2f64.sqrt())).abs() < 1e-12);
-        let mut scene = two_terrain_scene(Shape::new(4, 4));
-        scene.view.cell_size_m = 3.0;
+        let scene = two_terrain_scene(Shape::new(4, 4));
+        let base = &scene.view;
+        let view = NavView {
+            features: Arc::clone(&base.features),
+            planner: Arc::clone(&base.planner),
+            cell_size_m: 3.0,
+            min_separation: base.min_separation,
+        };
         let query = PathQuery::new(Cell::new(0, 0), Cell::new(2, 2));
         let data = NavDataset { demos: vec![Demonstration { query, path: path.clone() }; 2] };
-        let Effort(e) = Navigation::view_effort(&scene.view, &data);
+        let Effort(e) = Navigation::view_effort(&view, &data);
         assert_eq!(e.len(), 1);
         assert_eq!(e[0].0, "demo_m");
         assert!((e[0].1 - 2.0 * 3.0 * (2.0 + 2f64.sqrt())).abs() < 1e-12, "{e:?}");

@@ -148,19 +148,21 @@ fn merge_ties(mut by_round: Vec<(usize, f64, f64)>) -> Vec<(f64, f64)> {
     out
 }
 
+/// Learning curves by effort: arm → repetition → (effort, value) points,
+/// sorted by effort.
+pub type Curves = BTreeMap<String, BTreeMap<usize, Vec<(f64, f64)>>>;
+
 /// The curves of `metric` against counter `counter`: arm → repetition →
 /// points. A round without a row of the counter (it had none of that effort
 /// yet) counts 0.
-pub fn effort_curves(
-    rows: &[Measurement],
-    metric: &str,
-    counter: &str,
-) -> BTreeMap<String, BTreeMap<usize, Vec<(f64, f64)>>> {
+pub fn effort_curves(rows: &[Measurement], metric: &str, counter: &str) -> Curves {
     let mut effort: BTreeMap<(&str, usize, usize), f64> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.metric == counter) {
         effort.insert((r.arm.as_str(), r.repetition, r.round), r.value);
     }
-    let mut raw: BTreeMap<String, BTreeMap<usize, Vec<(usize, f64, f64)>>> = BTreeMap::new();
+    // arm → repetition → (round, effort, value)
+    type Raw = BTreeMap<String, BTreeMap<usize, Vec<(usize, f64, f64)>>>;
+    let mut raw: Raw = BTreeMap::new();
     for r in rows.iter().filter(|r| r.metric == metric && r.value.is_finite()) {
         let x = effort.get(&(r.arm.as_str(), r.repetition, r.round)).copied().unwrap_or(0.0);
         raw.entry(r.arm.clone()).or_default().entry(r.repetition).or_default().push((r.round, x, r.value));
@@ -183,7 +185,7 @@ pub struct OnGrid {
 }
 
 /// Interpolates every curve onto `points` evenly spaced efforts spanning all of them.
-pub fn on_grid(curves: &BTreeMap<String, BTreeMap<usize, Vec<(f64, f64)>>>, points: usize) -> Option<OnGrid> {
+pub fn on_grid(curves: &Curves, points: usize) -> Option<OnGrid> {
     let all = curves.values().flat_map(BTreeMap::values).flatten();
     let lo = all.clone().map(|p| p.0).reduce(f64::min)?;
     let hi = all.map(|p| p.0).reduce(f64::max)?;
