@@ -20,7 +20,7 @@
 
 use super::compare::{holm, p_text};
 use super::{RunMeta, format_values};
-use crate::figure::{ChartFigure, Figure, Panel, Series};
+use crate::figure::{ChartFigure, Figure, PALETTE, Panel, Series, SeriesStyle};
 use crate::metrics::{Measurement, MetricInfo, mean_std};
 use crate::stats::{TestResult, paired_t_test, wilcoxon_signed_rank};
 use serde::{Deserialize, Serialize};
@@ -367,8 +367,10 @@ pub fn section(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo, axis: 
     s
 }
 
-/// The learning curve of `metric` by `axis`: each arm's mean ± std over the
-/// repetitions at the grid points every repetition reaches.
+/// The learning curve of `metric` by `axis`: each arm's mean over the
+/// repetitions with a value at each grid point, a solid line (± std) where
+/// every repetition of the arm has one, dashed in the arm's colour where
+/// only some (at least half) have one; grid points fewer reach are left out.
 pub fn figure(
     meta: &RunMeta,
     rows: &[Measurement],
@@ -378,30 +380,41 @@ pub fn figure(
 ) -> Option<Figure> {
     let counter = counter_of(axis, rows)?;
     let g = on_grid(&effort_curves(rows, &metric.name, counter), points)?;
-    let series = meta
-        .arms
-        .iter()
-        .filter_map(|arm| {
-            let at = g.values.get(arm)?;
-            let reps = at.iter().map(BTreeMap::len).max().unwrap_or(0);
-            let (mut x, mut y, mut err) = (Vec::new(), Vec::new(), Vec::new());
-            for (i, v) in at.iter().enumerate() {
-                // only points every repetition of the arm reaches: a mean
-                // over a changing subset of repetitions would jump
-                if v.len() == reps && reps > 0 {
-                    let (m, sd) = mean_std(&v.values().copied().collect::<Vec<_>>());
-                    x.push(g.grid[i]);
-                    y.push(m);
-                    err.push(sd);
-                }
+    let mut series = Vec::new();
+    for (k, arm) in meta.arms.iter().enumerate() {
+        let Some(at) = g.values.get(arm) else { continue };
+        let color = PALETTE[k % PALETTE.len()];
+        let reps = at.iter().map(BTreeMap::len).max().unwrap_or(0);
+        let (mut full, mut some) = ((Vec::new(), Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
+        for (i, v) in at.iter().enumerate() {
+            if v.is_empty() || 2 * v.len() < reps {
+                continue;
             }
-            (!x.is_empty()).then(|| Series::line(arm.clone(), x, y).with_err(err))
-        })
-        .collect();
+            let (m, sd) = mean_std(&v.values().copied().collect::<Vec<_>>());
+            some.0.push(g.grid[i]);
+            some.1.push(m);
+            if v.len() == reps {
+                full.0.push(g.grid[i]);
+                full.1.push(m);
+                full.2.push(sd);
+            }
+        }
+        let (solid, n_full) = (!full.0.is_empty(), full.0.len());
+        if solid {
+            series.push(Series::line(arm.clone(), full.0, full.1).with_err(full.2).with_color(color));
+        }
+        if some.0.len() > n_full {
+            let label = if solid { String::new() } else { arm.clone() };
+            series.push(Series::line(label, some.0, some.1).with_color(color).with_style(SeriesStyle::Dashed));
+        }
+    }
+    if series.is_empty() {
+        return None;
+    }
     Some(Figure::Chart(ChartFigure {
         name: format!("learning_curve_{}", axis.word()),
         title: format!(
-            "{}: {} by {} (interpolated; mean ± std over {} {})",
+            "{}: {} by {} (interpolated; mean ± std over {} {}; dashed: only some reach it)",
             meta.name,
             metric.name,
             axis.word(),
@@ -532,7 +545,12 @@ mod tests {
         let Figure::Chart(c) = fig else { panic!() };
         assert_eq!(c.panels[0].x_label, "demonstrated path length (cells)");
         let long = c.panels[0].series.iter().find(|s| s.label == "long").unwrap();
-        assert_eq!(long.x, vec![20.0, 60.0, 100.0], "only grid points every repetition reaches");
+        assert_eq!(long.x, vec![20.0, 60.0, 100.0], "solid: grid points every repetition reaches");
+        assert_eq!(long.style, SeriesStyle::Line);
+        // dashed, in long's colour: where 2 of its 3 repetitions reach
+        let dashed = &c.panels[0].series[c.panels[0].series.iter().position(|s| s.label == "long").unwrap() + 1];
+        assert_eq!((dashed.label.as_str(), dashed.style, dashed.color), ("", SeriesStyle::Dashed, long.color));
+        assert_eq!(dashed.x, vec![20.0, 60.0, 100.0, 140.0, 180.0]);
     }
 
     #[test]
