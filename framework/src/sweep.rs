@@ -32,11 +32,10 @@
 use crate::config::{ExperimentConfig, is_folder_name};
 use crate::error::ConfigError;
 use crate::metrics::{Measurement, mean_std};
-use crate::report::compare::{holm, p_text};
-use crate::report::format_values;
+use crate::report::compare::{common_pairs, holm, p_text};
+use crate::report::{format_values, last_values};
 use crate::stats::{paired_t_test, wilcoxon_signed_rank};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 /// One member of a sweep: its name and its values, key by key.
@@ -264,7 +263,7 @@ impl Sweep {
     }
 }
 
-/// "learner.iterations = 10, arms[0].batch = 1"
+/// `"learner.iterations = 10, arms[0].batch = 1"`
 pub fn describe(values: &[(String, String)]) -> String {
     values.iter().map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join(", ")
 }
@@ -344,18 +343,6 @@ pub struct MemberResult<'a> {
     pub rows: Vec<Measurement>,
 }
 
-/// Each repetition's final value of `metric` for `arm` (its highest round).
-fn finals(rows: &[Measurement], arm: &str, metric: &str) -> BTreeMap<usize, f64> {
-    let mut last: BTreeMap<usize, (usize, f64)> = BTreeMap::new();
-    for r in rows.iter().filter(|r| r.arm == arm && r.metric == metric) {
-        let e = last.entry(r.repetition).or_insert((r.round, r.value));
-        if r.round >= e.0 {
-            *e = (r.round, r.value);
-        }
-    }
-    last.into_iter().map(|(k, (_, v))| (k, v)).collect()
-}
-
 /// The section of the suite summary comparing the members: a table of each
 /// member's final primary metric per arm, and paired tests between members
 /// that share the seed (their repetitions draw the same worlds, seed sets
@@ -394,7 +381,7 @@ pub fn comparison(members: &[MemberResult<'_>]) -> String {
             let _ = write!(s, " {} |", v.replace('|', "\\|"));
         }
         for a in &arms {
-            let v: Vec<f64> = finals(&m.rows, a, metric).into_values().collect();
+            let v: Vec<f64> = last_values(&m.rows, a, metric).into_values().collect();
             let _ = write!(s, " {} |", format_values(&v));
         }
         let _ = writeln!(s);
@@ -418,13 +405,11 @@ pub fn comparison(members: &[MemberResult<'_>]) -> String {
                 if mi.seed != mj.seed || mi.primary.0 != mj.primary.0 {
                     continue;
                 }
-                let (va, vb) = (finals(&mi.rows, arm, metric), finals(&mj.rows, arm, metric));
-                let common: Vec<usize> = va.keys().filter(|k| vb.contains_key(k)).copied().collect();
-                if common.is_empty() {
+                let (va, vb) = (last_values(&mi.rows, arm, metric), last_values(&mj.rows, arm, metric));
+                let (xa, xb) = common_pairs(&va, &vb);
+                if xa.is_empty() {
                     continue;
                 }
-                let xa: Vec<f64> = common.iter().map(|k| va[k]).collect();
-                let xb: Vec<f64> = common.iter().map(|k| vb[k]).collect();
                 let (ma, mb) = (mean_std(&xa).0, mean_std(&xb).0);
                 tests.push(T {
                     arm: ai,

@@ -114,6 +114,15 @@ impl Row {
     }
 }
 
+/// The values of the keys (repetitions) two arms share, in key order: the
+/// pairs of a paired test.
+pub(crate) fn common_pairs(
+    a: &std::collections::BTreeMap<usize, f64>,
+    b: &std::collections::BTreeMap<usize, f64>,
+) -> (Vec<f64>, Vec<f64>) {
+    a.iter().filter_map(|(k, &x)| b.get(k).map(|&y| (x, y))).unzip()
+}
+
 /// "0.012*", "< 0.001**", "–" for no test.
 pub(crate) fn p_text(p: f64) -> String {
     let stars = TestResult { statistic: f64::NAN, p_value: p, n: 0 }.stars();

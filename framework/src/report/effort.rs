@@ -18,7 +18,7 @@
 //! of the section), and the Wilcoxon signed-rank test then run per grid
 //! point over the repetitions both arms have a value for.
 
-use super::compare::{holm, p_text};
+use super::compare::{common_pairs, holm, p_text};
 use super::{RunMeta, format_values};
 use crate::figure::{ChartFigure, Figure, PALETTE, Panel, Series, SeriesStyle};
 use crate::metrics::{Measurement, MetricInfo, mean_std};
@@ -281,12 +281,10 @@ pub fn section(meta: &RunMeta, rows: &[Measurement], metric: &MetricInfo, axis: 
         for j in i + 1..arms.len() {
             for at in 0..g.grid.len() {
                 let (va, vb) = (&g.values[arms[i]][at], &g.values[arms[j]][at]);
-                let common: Vec<usize> = va.keys().filter(|k| vb.contains_key(k)).copied().collect();
-                if common.is_empty() {
+                let (xa, xb) = common_pairs(va, vb);
+                if xa.is_empty() {
                     continue;
                 }
-                let xa: Vec<f64> = common.iter().map(|k| va[k]).collect();
-                let xb: Vec<f64> = common.iter().map(|k| vb[k]).collect();
                 let (ma, mb) = (mean_std(&xa).0, mean_std(&xb).0);
                 tests.push(Test {
                     at,

@@ -378,7 +378,7 @@ pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
 }
 
 /// Each repetition's value of `metric` at `arm`'s last round.
-fn last_values(rows: &[Measurement], arm: &str, metric: &str) -> BTreeMap<usize, f64> {
+pub(crate) fn last_values(rows: &[Measurement], arm: &str, metric: &str) -> BTreeMap<usize, f64> {
     let mut last: BTreeMap<usize, (usize, f64)> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.arm == arm && r.metric == metric) {
         let e = last.entry(r.repetition).or_insert((r.round, r.value));

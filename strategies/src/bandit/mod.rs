@@ -45,6 +45,7 @@
 //! strategies = [{ kind = "random" }, { kind = "novelty" }, { kind = "qbb", bags = 4 }]
 //! ```
 
+#[expect(clippy::module_inception, reason = "the plugin's implementation file is named after the plugin")]
 mod bandit;
 mod params;
 pub mod rules;
