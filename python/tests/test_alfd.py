@@ -255,7 +255,7 @@ def test_errors_carry_alfds_message(tmp_path):
         alfd.run(TINY, out=tmp_path / "a", set={"arms[0].strategy.kind": "no-such-kind"})
     assert str(e.value) == (
         'arms[0].strategy: unknown strategy kind "no-such-kind"; registered strategy kinds: '
-        "expert-choice, novelty, qbb, plan-divergence, random, from-pool"
+        "expert-choice, novelty, qbb, plan-divergence, random, from-pool, bandit"
     )
     with pytest.raises(alfd.ConfigError, match=r"^learner\.iterations"):
         alfd.run(TINY, out=tmp_path / "b", set={"learner.iterations": 0})
