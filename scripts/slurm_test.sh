@@ -131,49 +131,9 @@ if [ $# -gt 0 ]; then
     shift
     set_args=("$@")
 else
-    cat > "$config" <<'EOF'
-name = "slurm_test"
-seed = 17
-repetitions = 2
-threads = 1
-[design]
-kind = "subsets"
-sizes = [2, 3, 4]
-subsets = 2
-[world]
-kind = "synthetic-terrain"
-size = 64
-[evaluation]
-kind = "navigation-metrics"
-validation_pairs = 8
-[learner]
-kind = "learch"
-iterations = 5
-[seed_set]
-size = 0
-[[arms]]
-name = "expert"
-rounds = 2
-batch = 2
-[arms.strategy]
-kind = "expert-choice"
-[[arms]]
-name = "novelty"
-rounds = 2
-batch = 2
-[arms.strategy]
-kind = "novelty"
-candidates = 40
-[[arms]]
-name = "qbb"
-rounds = 1
-batch = 2
-seed_from = { arm = "novelty", count = 2 }
-[arms.strategy]
-kind = "qbb"
-bags = 3
-candidates = 40
-EOF
+    # the tests' tiny subsets config (tests/util.rs), with this script's name and seed
+    { printf 'name = "slurm_test"\nseed = 17\nrepetitions = 2\nthreads = 1\n'
+      cat "$repo/tests/data/tiny_subsets_body.toml"; } > "$config"
 fi
 
 cd "$work"

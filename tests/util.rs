@@ -86,41 +86,4 @@ pub fn tiny_subsets(name: &str, seed: u64, repetitions: usize, threads: usize) -
     format!("name = \"{name}\"\nseed = {seed}\nrepetitions = {repetitions}\nthreads = {threads}\n{}", TINY_SUBSETS_BODY)
 }
 
-const TINY_SUBSETS_BODY: &str = r#"[design]
-kind = "subsets"
-sizes = [2, 3, 4]
-subsets = 2
-[world]
-kind = "synthetic-terrain"
-size = 64
-[evaluation]
-kind = "navigation-metrics"
-validation_pairs = 8
-[learner]
-kind = "learch"
-iterations = 5
-[seed_set]
-size = 0
-[[arms]]
-name = "expert"
-rounds = 2
-batch = 2
-[arms.strategy]
-kind = "expert-choice"
-[[arms]]
-name = "novelty"
-rounds = 2
-batch = 2
-[arms.strategy]
-kind = "novelty"
-candidates = 40
-[[arms]]
-name = "qbb"
-rounds = 1
-batch = 2
-seed_from = { arm = "novelty", count = 2 }
-[arms.strategy]
-kind = "qbb"
-bags = 3
-candidates = 40
-"#;
+const TINY_SUBSETS_BODY: &str = include_str!("data/tiny_subsets_body.toml");
