@@ -11,7 +11,7 @@
 //!   `alfd.AlfdError` (code 1), with alfd's message unchanged.
 //! * [`register_strategy`] / [`register_oracle`]: a Python factory added to
 //!   the navigation domain's strategy or oracle table under a name chosen in
-//!   Python (see [`plugins`]).
+//!   Python (see [`plugins`]), or to the skill domain's (see [`skill`]).
 //! * what a Python plugin may look at (the terrain, the model), handed over
 //!   as dicts of raw bytes and small functions that the wrapper turns into
 //!   numpy arrays.
@@ -27,6 +27,7 @@
 //! release artifacts.
 
 mod plugins;
+mod skill;
 
 use alfd_framework::config::ExperimentConfig;
 use alfd_framework::error::{ConfigError as AlfdConfigError, Error};

@@ -1,4 +1,5 @@
-//! Python plugins in alfd's registry: navigation query strategies and oracles.
+//! Python plugins in alfd's registry: navigation query strategies and
+//! oracles (this module), and those of the skill domain ([`crate::skill`]).
 //!
 //! **The seams.** A Python strategy rates candidates and nothing else: it is
 //! the `score` of a [`PoolScore`], and [`Pool`] draws the candidates (keys
@@ -64,9 +65,34 @@ impl Role {
     }
 }
 
+/// Which domain a Python plugin belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PyDomain {
+    Navigation,
+    Skill,
+}
+
+impl PyDomain {
+    fn word(self) -> &'static str {
+        match self {
+            PyDomain::Navigation => "navigation",
+            PyDomain::Skill => "skill",
+        }
+    }
+
+    fn parse(word: &str) -> PyResult<Self> {
+        match word {
+            "navigation" => Ok(PyDomain::Navigation),
+            "skill" => Ok(PyDomain::Skill),
+            other => Err(PyValueError::new_err(format!("domain must be \"navigation\" or \"skill\", got {other:?}"))),
+        }
+    }
+}
+
 /// A plugin registered from Python.
 struct Registered {
     role: Role,
+    domain: PyDomain,
     kind: &'static str,
     summary: &'static str,
     /// The wrapper's factory: called with no arguments (strategy) or with
@@ -104,7 +130,7 @@ pub fn take_python_error() -> Option<PyErr> {
 
 /// A plugin error for a Python exception raised by `kind`'s `what`; the
 /// exception is kept as the cause of the error `run` raises.
-fn python_failure(kind: &str, what: &str, err: PyErr) -> PluginError {
+pub(crate) fn python_failure(kind: &str, what: &str, err: PyErr) -> PluginError {
     let message = format!("Python {what} raised {err}");
     *lock(&LAST_ERROR) = Some(err);
     PluginError::failed(kind, message)
@@ -120,10 +146,17 @@ pub fn registry() -> Result<Registry, Error> {
     Ok(registry)
 }
 
-/// Adds `p` to the navigation domain of `registry`.
+/// Adds `p` to its domain's table of `registry`.
 fn add(registry: &mut Registry, p: &Registered) -> Result<(), RegistryError> {
-    let nav = registry.domain_mut::<Navigation>()?;
     let (kind, factory) = (p.kind, Arc::clone(&p.factory));
+    if p.domain == PyDomain::Skill {
+        let skill = registry.domain_mut::<alfd_skill::Skill>()?;
+        return match p.role {
+            Role::Strategy => crate::skill::add_strategy(skill, kind, p.summary, factory),
+            Role::Oracle => crate::skill::add_oracle(skill, kind, p.summary, factory),
+        };
+    }
+    let nav = registry.domain_mut::<Navigation>()?;
     match p.role {
         Role::Strategy => nav.strategies.add(kind, p.summary, move |c: Candidates, ctx| {
             let obj = Python::attach(|py| factory.call0(py)).map_err(|e| ConfigError::Schema {
@@ -147,48 +180,59 @@ fn add(registry: &mut Registry, p: &Registered) -> Result<(), RegistryError> {
     }
 }
 
-/// Registers (or replaces) `kind` in `role`'s table; refused, naming the
-/// reason, when the registry does not take it (a built-in kind, a name that
-/// is not kebab-case).
-fn register(role: Role, kind: &str, summary: &str, factory: Py<PyAny>) -> PyResult<()> {
-    let entry = Registered { role, kind: leak(kind), summary: leak(summary), factory: Arc::new(factory) };
+/// Registers (or replaces) `kind` in `role`'s table of `domain`; refused,
+/// naming the reason, when the registry does not take it (a built-in kind,
+/// a name that is not kebab-case).
+fn register(role: Role, domain: PyDomain, kind: &str, summary: &str, factory: Py<PyAny>) -> PyResult<()> {
+    let entry = Registered { role, domain, kind: leak(kind), summary: leak(summary), factory: Arc::new(factory) };
     let mut all = lock(&REGISTERED);
-    let before = all.iter().position(|p| p.role == role && p.kind == kind).map(|i| all.remove(i));
+    let before = all.iter().position(|p| p.role == role && p.domain == domain && p.kind == kind).map(|i| all.remove(i));
     all.push(entry);
     drop(all);
     if let Err(e) = registry() {
         let mut all = lock(&REGISTERED);
         all.pop();
         all.extend(before);
-        return Err(crate::ConfigError::new_err(format!("cannot register the Python {} \"{kind}\": {e}", role.word())));
+        return Err(crate::ConfigError::new_err(format!(
+            "cannot register the Python {} {} \"{kind}\": {e}",
+            domain.word(),
+            role.word()
+        )));
     }
     Ok(())
 }
 
-/// `register_strategy(kind, summary, factory)`: a navigation query
-/// strategy; `factory()` returns an object with `_alfd_score(candidates:
-/// bytes, terrain: dict, model: dict) -> list[float]` (the wrapper's adapter
-/// around the user's `score`).
+/// `register_strategy(kind, summary, factory, domain)`: a query strategy
+/// of `domain` ("navigation" or "skill"); `factory()` returns an object
+/// with `_alfd_score(candidates: bytes, terrain: dict, model: dict) ->
+/// list[float]` (navigation) or `_alfd_score_skill(candidates: list[dict],
+/// view: dict) -> list[float]` (skill), the wrapper's adapters around the
+/// user's `score`.
 pub fn register_strategy(_py: Python<'_>, args: &Bound<'_, PyTuple>) -> PyResult<Py<PyAny>> {
     let (kind, summary): (String, String) = (args.get_item(0)?.extract()?, args.get_item(1)?.extract()?);
-    register(Role::Strategy, &kind, &summary, args.get_item(2)?.unbind())?;
+    let domain = PyDomain::parse(&args.get_item(3)?.extract::<String>()?)?;
+    register(Role::Strategy, domain, &kind, &summary, args.get_item(2)?.unbind())?;
     Ok(args.py().None())
 }
 
-/// `register_oracle(kind, summary, factory)`: a navigation oracle;
-/// `factory(terrain: dict)` returns an object with `_alfd_answer(start:
-/// tuple, goal: tuple, seed: int) -> list[tuple]`.
+/// `register_oracle(kind, summary, factory, domain)`: an oracle of
+/// `domain`; `factory(world: dict)` returns an object with
+/// `_alfd_answer(start: tuple, goal: tuple, seed: int) -> list[tuple]`
+/// (navigation) or `_alfd_answer_skill(query: dict, seed: int) ->
+/// ("label", bool) | ("trajectory", times, samples)` (skill).
 pub fn register_oracle(_py: Python<'_>, args: &Bound<'_, PyTuple>) -> PyResult<Py<PyAny>> {
     let (kind, summary): (String, String) = (args.get_item(0)?.extract()?, args.get_item(1)?.extract()?);
-    register(Role::Oracle, &kind, &summary, args.get_item(2)?.unbind())?;
+    let domain = PyDomain::parse(&args.get_item(3)?.extract::<String>()?)?;
+    register(Role::Oracle, domain, &kind, &summary, args.get_item(2)?.unbind())?;
     Ok(args.py().None())
 }
 
-/// `unregister(role, kind)`: removes a plugin registered from Python; true
-/// if there was one.
+/// `unregister(role, kind, domain)`: removes a plugin registered from
+/// Python (of any domain when `domain` is None); true if there was one.
 pub fn unregister(py: Python<'_>, args: &Bound<'_, PyTuple>) -> PyResult<Py<PyAny>> {
     let role: String = args.get_item(0)?.extract()?;
     let kind: String = args.get_item(1)?.extract()?;
+    let domain = args.get_item(2)?.extract::<Option<String>>()?.map(|d| PyDomain::parse(&d)).transpose()?;
     let role = match role.as_str() {
         "strategy" => Role::Strategy,
         "oracle" => Role::Oracle,
@@ -196,18 +240,18 @@ pub fn unregister(py: Python<'_>, args: &Bound<'_, PyTuple>) -> PyResult<Py<PyAn
     };
     let mut all = lock(&REGISTERED);
     let n = all.len();
-    all.retain(|p| !(p.role == role && p.kind == kind));
+    all.retain(|p| !(p.role == role && p.kind == kind && domain.is_none_or(|d| d == p.domain)));
     (all.len() < n).into_py_any(py)
 }
 
-/// `registered()`: the plugins registered from Python, `(role, kind)` pairs
-/// in registration order.
+/// `registered()`: the plugins registered from Python, `(role, kind,
+/// domain)` triples in registration order.
 pub fn registered(py: Python<'_>, _args: &Bound<'_, PyTuple>) -> PyResult<Py<PyAny>> {
-    lock(&REGISTERED).iter().map(|p| (p.role.word(), p.kind)).collect::<Vec<_>>().into_py_any(py)
+    lock(&REGISTERED).iter().map(|p| (p.role.word(), p.kind, p.domain.word())).collect::<Vec<_>>().into_py_any(py)
 }
 
 /// `values` as native-endian bytes.
-fn ne_bytes<T: Copy, const N: usize>(values: &[T], to: impl Fn(T) -> [u8; N]) -> Vec<u8> {
+pub(crate) fn ne_bytes<T: Copy, const N: usize>(values: &[T], to: impl Fn(T) -> [u8; N]) -> Vec<u8> {
     values.iter().flat_map(|&v| to(v)).collect()
 }
 

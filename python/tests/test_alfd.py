@@ -303,7 +303,7 @@ def test_registration_refuses_built_in_and_bad_names():
         alfd.register_strategy("Not_Kebab", Raiser)
     assert alfd.registered() == []
     alfd.register_strategy("raiser", Raiser, summary="raises on purpose")
-    assert alfd.registered() == [("strategy", "raiser")]
+    assert alfd.registered() == [("strategy", "raiser", "navigation")]
     assert "raiser: raises on purpose" in alfd.plugins()
     assert alfd.unregister("strategy", "raiser") and not alfd.unregister("strategy", "raiser")
 
@@ -352,7 +352,256 @@ def test_docs_python_md_runs_as_shown(tmp_path, monkeypatch):
             verbose=False,
         )
     finally:
-        for role, name in alfd.registered():
-            alfd.unregister(role, name)
+        for role, name, domain in alfd.registered():
+            alfd.unregister(role, name, domain)
     assert result.attempted > 10
     assert result.failed == 0
+
+
+# ---- the skill domain -------------------------------------------------------
+
+TINY_SKILL = HERE / "tiny_skill.toml"
+
+
+def skill_key(q):
+    """(kind, instance, segment) of a queries.json / answers.jsonl skill query
+    (serde's externally tagged enum) or of an alfd.SkillQuery."""
+    if isinstance(q, alfd.SkillQuery):
+        return (q.kind, q.instance, q.segment)
+    (kind, body), = q.items()
+    seg = body.get("segment")
+    return (kind.lower(), body["instance"], None if seg is None else (seg["start_s"], seg["end_s"]))
+
+
+def skill_asked(run_dir, arm):
+    """The queries `arm` asked, by round, as skill_key tuples."""
+    by_round = {}
+    for rec in json.loads((Path(run_dir) / "queries.json").read_text()):
+        if rec["arm"] == arm and rec["round"] > 0:
+            by_round.setdefault(rec["round"], []).append(skill_key(rec["query"]))
+    return by_round
+
+
+def skill_answers(run_dir, arm=None):
+    """(at, query key, answer) of every answers.jsonl record (of `arm`)."""
+    out = []
+    for line in (Path(run_dir) / "answers.jsonl").read_text().splitlines():
+        r = json.loads(line)
+        if arm is None or r["arm"] == arm:
+            out.append((r, skill_key(r["query"]), r["answer"]))
+    return out
+
+
+def skill_arm(kind, **table):
+    """Overrides replacing the `lfd` arm by a Python strategy arm `py`."""
+    return {"arms[1].name": "py", "arms[1].rounds": 4, "arms[1].strategy": {"kind": kind, **table}}
+
+
+class Picker:
+    """Scores the candidates so that `pick(n)` wins; keeps what it was shown."""
+
+    instances = []
+
+    def __init__(self, pick):
+        self.pick = pick
+        self.calls = []
+        Picker.instances.append(self)
+
+    def score(self, candidates, view):
+        self.calls.append((view.round, list(candidates), view.segments, view.confirmed, len(view.labels)))
+        assert view.motion.q.shape == (len(view.motion.t), len(view.names)) == (len(view.motion.t), 7)
+        assert view.forward(view.motion.q[:2]).shape == (2, 3)
+        s = np.zeros(len(candidates))
+        s[self.pick(len(candidates))] = 1.0
+        return s
+
+
+def _used(cls):
+    used = [p for p in cls.instances if p.calls]
+    assert len(used) == 1, "one Python arm, one repetition: one strategy object scores"
+    return used[0]
+
+
+def test_python_skill_strategy_last_candidate_gives_the_recorded_queries(tmp_path):
+    alfd.register_strategy("last", lambda: Picker(lambda n: n - 1), domain="skill")
+    try:
+        for demos in (True, False):
+            Picker.instances.clear()
+            r = alfd.run(TINY_SKILL, out=tmp_path / f"demos-{demos}", set=skill_arm("last", demonstrations=demos))
+            p = _used(Picker)
+            asked = skill_asked(r.dir, "py")
+            assert sorted(asked) == [c[0] for c in p.calls] == [1, 2, 3, 4]
+            for rd, candidates, segments, confirmed, _ in p.calls:
+                open_segments = [s for s, c in zip(segments, confirmed) if not c]
+                kinds = [("label", s) for s in open_segments for _ in (0, 1)]
+                assert [(c.kind if c.kind == "demonstration" else "label", c.segment) for c in candidates][: len(kinds)] \
+                    == kinds
+                assert all(c.kind == ("label" if i % 2 == 0 else "correction")
+                           for i, c in enumerate(candidates[: len(kinds)]))
+                n_demo = sum(c.kind == "demonstration" for c in candidates)
+                assert n_demo == (4 if demos else 0)
+                # the last candidate, and nothing else: no follow-up after a demonstration or a correction
+                assert asked[rd] == [skill_key(candidates[-1])], f"round {rd}"
+            if demos:
+                assert all(q == [("demonstration", 3, None)] for q in asked.values())
+            else:
+                assert all(q[0][0] == "correction" for q in asked.values())
+            last = r.metrics[(r.metrics["arm"] == "py") & (r.metrics["round"] == 4)].set_index("metric")["value"]
+            assert last["demonstrations"] == (8 if demos else 4)
+            assert last["demo_queries"] == (0 if demos else 4)
+    finally:
+        alfd.unregister("strategy", "last")
+
+
+def test_python_skill_strategy_labels_are_followed_by_corrections_on_no(tmp_path):
+    alfd.register_strategy("first", lambda: Picker(lambda n: 0), domain="skill")
+    try:
+        Picker.instances.clear()
+        r = alfd.run(TINY_SKILL, out=tmp_path / "run", set=skill_arm("first"))
+        p = _used(Picker)
+        asked = skill_asked(r.dir, "py")
+        answers = {(a["round"], a["index"]): ans for a, _, ans in skill_answers(r.dir, "py")}
+        saw_no = False
+        for rd, candidates, segments, confirmed, n_labels in p.calls:
+            first = candidates[0]
+            assert first.kind == "label" and first.segment == segments[confirmed.index(False)]
+            label = answers[(rd, 0)]["Label"]
+            follow = [] if label else [("correction", first.instance, first.segment)]
+            assert asked[rd] == [skill_key(first)] + follow, f"round {rd}"
+            saw_no |= not label
+        assert saw_no, "the varying box makes M_LfD miss a subtask: some label is no"
+        # a yes confirms its segment: it is offered no more
+        for (_, _, segs, conf, _), (_, cands, _, _, _) in zip(p.calls, p.calls[1:]):
+            assert sum(conf) <= len(segs)
+    finally:
+        alfd.unregister("strategy", "first")
+
+
+class IdealTeacher:
+    """A skill oracle in Python: the ideal motion plus seeded noise; labels
+    say no to the first segment once, yes to everything else."""
+
+    given = []
+
+    def __init__(self, world):
+        assert len(world.ideal) == world.instances == 4 and world.key_states[0]
+        assert world.ideal[0].names == world.names
+        self.world = world
+        self.said_no = False
+
+    def answer(self, query, seed):
+        rng = np.random.default_rng(seed)
+        if query.kind == "label":
+            assert query.executed is not None and query.executed.t[-1] <= query.motion_s + query.executed.t[0]
+            no = query.segment[0] == 0.0 and not self.said_no
+            self.said_no |= no
+            a = not no
+        elif query.kind == "demonstration":
+            ideal = self.world.ideal[query.instance]
+            a = alfd.Trajectory(ideal.names, ideal.t * 1.1, ideal.q + rng.normal(0.0, 1e-3, ideal.q.shape))
+        else:
+            ideal = self.world.ideal[query.instance]
+            scale = ideal.duration / query.motion_s
+            keep = (ideal.t >= query.segment[0] * scale) & (ideal.t <= query.segment[1] * scale)
+            a = (ideal.t[keep], ideal.q[keep] + rng.normal(0.0, 1e-3, ideal.q[keep].shape))  # a (t, q) pair
+        IdealTeacher.given.append((skill_key(query), a))
+        return a
+
+
+def _same_answer(recorded, given):
+    if isinstance(given, bool):
+        return recorded == {"Label": given}
+    (kind, traj), = recorded.items()
+    t, q = (given.t, given.q) if isinstance(given, alfd.Trajectory) else given
+    shift = traj["t"][0] - t[0] if kind == "Correction" else 0.0
+    return np.array_equal(np.asarray(traj["t"]), t + shift) and np.array_equal(
+        np.asarray(traj["data"]).reshape(q.shape), q)
+
+
+def test_python_skill_oracle_answers_are_used_and_recorded(tmp_path):
+    alfd.register_oracle("ideal-teacher", IdealTeacher, domain="skill")
+    try:
+        IdealTeacher.given.clear()
+        r = alfd.run(TINY_SKILL, out=tmp_path / "py", set={"oracle.kind": "ideal-teacher"})
+        records = skill_answers(r.dir)
+        assert len(records) == len(IdealTeacher.given) > 4
+        # every answer alfd recorded is one the Python oracle gave (arms ask in parallel: match by query)
+        for at, key, answer in records:
+            assert any(k == key and _same_answer(answer, g) for k, g in IdealTeacher.given), (at, key)
+        # ... and the loop used them: 4 demonstrations 1.1 x the ideal's length, one no label, one correction
+        m = r.metrics.set_index(["arm", "round", "metric"])["value"]
+        seed_demos = [g for k, g in IdealTeacher.given if k[0] == "demonstration"][:4]
+        assert m[("change-point", 0, "demo_seconds")] == pytest.approx(sum(g.duration for g in seed_demos))
+        last = r.metrics[r.metrics["arm"] == "change-point"]["round"].max()
+        labels = [g for k, g in IdealTeacher.given if k[0] == "label"]
+        assert m[("change-point", last, "label_queries")] == len(labels) and labels.count(False) == 1
+        assert m[("change-point", last, "demo_queries")] == 1
+        # replayed without Python: the same run
+        replay = {"oracle": {"kind": "replay", "file": str(r.dir / "answers.jsonl")}}
+        alfd.unregister("oracle", "ideal-teacher")
+        again = alfd.run(TINY_SKILL, out=tmp_path / "replayed", set=replay)
+        assert (again.dir / "metrics.csv").read_bytes() == (r.dir / "metrics.csv").read_bytes()
+    finally:
+        alfd.unregister("oracle", "ideal-teacher")
+
+
+class BadTeacher:
+    def __init__(self, world):
+        self.names = world.names
+
+    def answer(self, query, seed):
+        t = np.array([0.0, 1.0, 1.0])  # not strictly increasing
+        return (t, np.zeros((3, len(self.names))))
+
+
+class LabelForDemo:
+    def __init__(self, world):
+        pass
+
+    def answer(self, query, seed):
+        return True
+
+
+class ScoreRaiser:
+    def score(self, candidates, view):
+        raise RuntimeError("this skill strategy is broken on purpose")
+
+
+class TooFewScores:
+    def score(self, candidates, view):
+        return [1.0]
+
+
+def test_python_skill_plugin_errors_name_the_plugin(tmp_path):
+    alfd.register_oracle("bad-teacher", BadTeacher, domain="skill")
+    alfd.register_oracle("label-for-demo", LabelForDemo, domain="skill")
+    alfd.register_strategy("score-raiser", ScoreRaiser, domain="skill")
+    alfd.register_strategy("too-few", TooFewScores, domain="skill")
+    try:
+        with pytest.raises(alfd.AlfdError) as e:
+            alfd.run(TINY_SKILL, out=tmp_path / "a", set={"oracle.kind": "bad-teacher"})
+        assert ("bad-teacher: the answer to the demonstration query of instance 0: times must increase "
+                "strictly: sample 2 (t = 1) follows t = 1") in str(e.value)
+        with pytest.raises(alfd.AlfdError) as e:
+            alfd.run(TINY_SKILL, out=tmp_path / "b", set={"oracle.kind": "label-for-demo"})
+        assert ("label-for-demo: the answer to the demonstration query of instance 0: this query is answered "
+                "with a trajectory, got true") in str(e.value)
+        with pytest.raises(alfd.AlfdError) as e:
+            alfd.run(TINY_SKILL, out=tmp_path / "c", set=skill_arm("score-raiser"))
+        assert "score-raiser: Python score raised RuntimeError: this skill strategy is broken on purpose" in str(e.value)
+        assert isinstance(e.value.__cause__, RuntimeError)
+        with pytest.raises(alfd.AlfdError) as e:
+            alfd.run(TINY_SKILL, out=tmp_path / "d", set=skill_arm("too-few"))
+        assert "too-few: score returned 1 scores for" in str(e.value)
+        with pytest.raises(alfd.ConfigError) as e:
+            alfd.run(TINY_SKILL, out=tmp_path / "e", set=skill_arm("too-few", window_s=0))
+        assert str(e.value).startswith("arms[1].strategy.window_s")
+        # a skill kind is no navigation kind
+        with pytest.raises(alfd.ConfigError, match='unknown strategy kind "too-few"'):
+            alfd.run(TINY, out=tmp_path / "f", set=python_arm("too-few"))
+        with pytest.raises(ValueError, match="domain must be"):
+            alfd.register_strategy("x", TooFewScores, domain="skills")
+        assert ("strategy", "too-few", "skill") in alfd.registered()
+    finally:
+        for role, name, domain in alfd.registered():
+            alfd.unregister(role, name, domain)

@@ -1,5 +1,6 @@
 """alfd from Python: run experiments, read their metrics and maps, and write
-navigation query strategies and oracles in Python that the Rust loop calls.
+query strategies and oracles in Python (navigation or skill domain) that the
+Rust loop calls.
 
 >>> import alfd
 >>> r = alfd.run("configs/quickstart.toml", seed=3, set={"repetitions": 1}, out="runs/py")  # doctest: +SKIP
@@ -49,6 +50,18 @@ repetition, once per world for an oracle): the same config and seed then
 give the same run folder, byte for byte. A Python oracle's answers are
 recorded in ``answers.jsonl``, so ``[oracle] kind = "replay"`` reproduces
 its run without Python.
+
+Skill domain (``domain="skill"``): a strategy rates the round's candidate
+queries (:class:`SkillQuery`: a label or correction query for each segment
+of the learned motion not yet confirmed, cut at its change points, and a
+whole demonstration per task instance), and an oracle answers a
+:class:`SkillQuery` with ``True``/``False`` or a :class:`Trajectory`::
+
+    class LastCandidate:
+        def score(self, candidates, view):      # list of SkillQuery, SkillView
+            return range(len(candidates))       # the last one wins
+
+    alfd.register_strategy("last", LastCandidate, domain="skill")
 """
 
 from __future__ import annotations
@@ -71,6 +84,12 @@ __all__ = [
     "Oracle",
     "QueryStrategy",
     "Run",
+    "SkillOracle",
+    "SkillQuery",
+    "SkillStrategy",
+    "SkillView",
+    "SkillWorld",
+    "Trajectory",
     "View",
     "World",
     "plugins",
@@ -226,6 +245,246 @@ class Oracle(Protocol):
         ...
 
 
+@dataclasses.dataclass(frozen=True)
+class Trajectory:
+    """A motion: ``q[i]`` (one value per dimension of ``names``) at time
+    ``t[i]`` (s, strictly increasing). An oracle may answer with one, or
+    with a ``(t, q)`` pair of arrays."""
+
+    names: Tuple[str, ...]
+    """Dimension names (joints ``right_s0`` ..., or ``x``, ``y``)."""
+    t: np.ndarray
+    """float64 ``(n,)``: sample times (s)."""
+    q: np.ndarray
+    """float64 ``(n, dims)``: the samples."""
+
+    @property
+    def duration(self) -> float:
+        """``t[-1] - t[0]`` (0 for fewer than 2 samples)."""
+        return float(self.t[-1] - self.t[0]) if len(self.t) > 1 else 0.0
+
+    @staticmethod
+    def _from(raw: Mapping[str, Any]) -> "Trajectory":
+        names = tuple(raw["names"])
+        t = np.frombuffer(raw["t"], dtype=np.float64)
+        q = np.frombuffer(raw["data"], dtype=np.float64).reshape(len(t), len(names))
+        return Trajectory(names, t, q)
+
+
+@dataclasses.dataclass(frozen=True)
+class SkillQuery:
+    """A question to the skill teacher.
+
+    ``kind``: ``"label"`` (was this segment of the executed motion done
+    right?), ``"correction"`` (show me this segment again) or
+    ``"demonstration"`` (show me the whole task of ``instance``)."""
+
+    kind: str
+    instance: int
+    """Task instance (e.g. the box position)."""
+    segment: Optional[Tuple[float, float]] = None
+    """``(start_s, end_s)`` of the executed motion (label and correction)."""
+    motion_s: Optional[float] = None
+    """Duration of the whole executed motion (s; label and correction)."""
+    executed: Optional[Trajectory] = None
+    """The executed motion over the segment (given to oracles)."""
+
+    @staticmethod
+    def _from(raw: Mapping[str, Any]) -> "SkillQuery":
+        seg = raw.get("segment")
+        ex = raw.get("executed")
+        return SkillQuery(
+            kind=str(raw["kind"]),
+            instance=int(raw["instance"]),
+            segment=None if seg is None else (float(seg[0]), float(seg[1])),
+            motion_s=None if raw.get("motion_s") is None else float(raw["motion_s"]),
+            executed=None if ex is None else Trajectory._from(ex),
+        )
+
+
+class _SkillTask:
+    """What every skill plugin sees of the task."""
+
+    def __init__(self, raw: Mapping[str, Any]) -> None:
+        self._raw = raw
+
+    @property
+    def task(self) -> str:
+        """Task name (``pick-place``, ``pick-place-varying``, ``write``, ``recorded``)."""
+        return str(self._raw["task"])
+
+    @property
+    def names(self) -> Tuple[str, ...]:
+        """Dimension names of the motions."""
+        return tuple(self._raw["names"])
+
+    @property
+    def rate_hz(self) -> float:
+        """Sampling rate (Hz)."""
+        return float(self._raw["rate_hz"])
+
+    @property
+    def instances(self) -> int:
+        """Task instances a demonstration can be asked for."""
+        return int(self._raw["instances"])
+
+    @property
+    def target_instance(self) -> int:
+        """The instance the learned motion is executed on."""
+        return int(self._raw["target_instance"])
+
+    @property
+    def units(self) -> Optional[str]:
+        """Unit of the dimensions' values (``rad`` for the arm), if known."""
+        return self._raw["units"]
+
+    def forward(self, q: Any) -> np.ndarray:
+        """End-effector positions (m, base frame) of joint vectors ``q``
+        (``(dims,)`` or ``(n, dims)``): float64 ``(n, 3)``. Raises
+        ``ValueError`` when the world has no kinematics."""
+        f = self._raw["forward"]
+        if f is None:
+            raise ValueError(f"the {self.task} world has no kinematics")
+        a = np.ascontiguousarray(q, dtype=np.float64).reshape(-1, len(self.names))
+        return np.asarray(f(a.tobytes()), dtype=np.float64).reshape(-1, 3)
+
+
+class SkillView(_SkillTask):
+    """What a skill strategy sees when it scores: the task, this round's
+    motion, the segments the candidates are about and the training set."""
+
+    @property
+    def round(self) -> int:
+        """The round (1 for the first active round)."""
+        return int(self._raw["round"])
+
+    @property
+    def seed(self) -> int:
+        """A seed for this call's random draws, from the arm's selection stream."""
+        return int(self._raw["seed"])
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """``numpy.random.default_rng(self.seed)`` (a fresh one each access)."""
+        return np.random.default_rng(self.seed)
+
+    @property
+    def motion(self) -> Trajectory:
+        """The motion learned this round (corrections spliced in)."""
+        return Trajectory._from(self._raw["motion"])
+
+    @property
+    def initial_motion(self) -> Trajectory:
+        """M_LfD, learned from the whole demonstrations alone: the motion the segments were cut on."""
+        return Trajectory._from(self._raw["initial_motion"])
+
+    @property
+    def segments(self) -> List[Tuple[float, float]]:
+        """Every segment ``(start_s, end_s)`` of M_LfD, in time order."""
+        return [(float(a), float(b)) for a, b in self._raw["segments"]]
+
+    @property
+    def confirmed(self) -> List[bool]:
+        """Per segment: its latest label is yes (confirmed segments get no candidates)."""
+        return [bool(c) for c in self._raw["confirmed"]]
+
+    @property
+    def demonstrations(self) -> List[Trajectory]:
+        """The whole demonstrations of the training set."""
+        return [Trajectory._from(d) for d in self._raw["demonstrations"]]
+
+    @property
+    def labels(self) -> List[Tuple[Tuple[float, float], bool]]:
+        """Answered label queries: ``(segment, answer)``, in order."""
+        return [((float(s[0]), float(s[1])), bool(y)) for s, y in self._raw["labels"]]
+
+    @property
+    def corrections(self) -> List[Tuple[Tuple[float, float], Trajectory]]:
+        """Corrections: ``(segment, the teacher's demonstration of it)``, in order."""
+        return [((float(s[0]), float(s[1])), Trajectory._from(t)) for s, t in self._raw["corrections"]]
+
+
+class SkillWorld(_SkillTask):
+    """What a skill oracle knows: the task, and the truth a simulated
+    teacher answers from."""
+
+    @property
+    def ideal(self) -> List[Trajectory]:
+        """M_Std, the ideal motion of each instance (empty for a recorded world without a reference)."""
+        return [Trajectory._from(t) for t in self._raw["ideal"]]
+
+    @property
+    def key_states(self) -> List[List[Dict[str, Any]]]:
+        """Per instance, the task-space goals in time order: ``name``,
+        ``t_s`` (time in the ideal motion), ``position`` (m), ``hold_s``."""
+        return [
+            [{"name": n, "t_s": t, "position": tuple(p), "hold_s": h} for n, t, p, h in ks]
+            for ks in self._raw["key_states"]
+        ]
+
+    @property
+    def recorded(self) -> List[Trajectory]:
+        """A recorded world's demonstrations, one per instance (else empty)."""
+        return [Trajectory._from(t) for t in self._raw["recorded"]]
+
+
+class SkillStrategy(Protocol):
+    """A skill query strategy written in Python (structural)."""
+
+    def score(self, candidates: List[SkillQuery], view: SkillView) -> Sequence[float]:
+        """One score per candidate (larger: more worth asking about; ≥ 0
+        for ``proportional``); ``-inf`` for a candidate never to ask. When
+        every candidate scores ``-inf`` the arm stops."""
+        ...
+
+
+class SkillOracle(Protocol):
+    """A skill oracle written in Python (structural)."""
+
+    def answer(self, query: SkillQuery, seed: int) -> Any:
+        """``True``/``False`` for a label query; a :class:`Trajectory` (or a
+        ``(t, q)`` pair) of the world's dimensions for a demonstration or a
+        correction (its clock is shifted to start at the segment's start).
+        ``seed`` comes from this answer's random stream."""
+        ...
+
+
+class _SkillStrategyAdapter:
+    def __init__(self, inner: SkillStrategy) -> None:
+        self.inner = inner
+
+    def _alfd_score_skill(self, candidates: Sequence[Mapping[str, Any]], view: Mapping[str, Any]) -> List[float]:
+        qs = [SkillQuery._from(c) for c in candidates]
+        scores = np.asarray(list(self.inner.score(qs, SkillView(view))), dtype=np.float64).reshape(-1)
+        return scores.tolist()
+
+
+class _SkillOracleAdapter:
+    def __init__(self, inner: SkillOracle) -> None:
+        self.inner = inner
+
+    def _alfd_answer_skill(self, query: Mapping[str, Any], seed: int) -> Tuple[Any, ...]:
+        q = SkillQuery._from(query)
+        a = self.inner.answer(q, int(seed))
+        if isinstance(a, (bool, np.bool_)):
+            return ("label", bool(a))
+        if a is None:
+            raise ValueError(f"answer returned None to a {q.kind} query")
+        t, samples = (a.t, a.q) if isinstance(a, Trajectory) else a
+        t = np.asarray(t, dtype=np.float64).reshape(-1)
+        samples = np.asarray(samples, dtype=np.float64).reshape(-1)
+        return ("trajectory", t.tolist(), samples.tolist())
+
+
+_DOMAINS = ("navigation", "skill")
+
+
+def _domain(domain: str) -> str:
+    if domain not in _DOMAINS:
+        raise ValueError(f'domain must be "navigation" or "skill", got {domain!r}')
+    return domain
+
+
 class _StrategyAdapter:
     """What the Rust side calls: bytes in, the user's ``score``, floats out."""
 
@@ -252,41 +511,58 @@ class _OracleAdapter:
         return [(int(r), int(c)) for r, c in cells]
 
 
-def register_strategy(name: str, factory: Callable[[], QueryStrategy], summary: str = "") -> None:
-    """Adds a navigation query strategy under ``name`` (kebab-case; a
-    built-in kind is refused). ``factory()`` (a class, or any callable
-    without arguments) makes a fresh strategy for every arm and repetition.
-    Registering a name again replaces it. The table of ``name`` takes the
-    candidate keys (``candidates``, ``starts``, ``min_separation``,
-    ``selection``) and nothing else."""
+def register_strategy(
+    name: str, factory: Callable[[], Any], summary: str = "", domain: str = "navigation"
+) -> None:
+    """Adds a query strategy of ``domain`` ("navigation" or "skill") under
+    ``name`` (kebab-case; a built-in kind is refused). ``factory()`` (a
+    class, or any callable without arguments) makes a fresh strategy for
+    every arm and repetition. Registering a name again replaces it.
+
+    Navigation: the object's ``score(candidates, view)`` rates start/goal
+    pairs; the table of ``name`` takes the candidate keys (``candidates``,
+    ``starts``, ``min_separation``, ``selection``). Skill: its
+    ``score(candidates, view)`` rates :class:`SkillQuery` candidates (a
+    :class:`SkillView`); the table takes ``window_s``, ``min_segment_s``
+    (how M_LfD is cut into segments, as ``change-point``), ``selection``
+    (default "greedy"), ``demonstrations`` (offer whole demonstrations,
+    default true) and ``correct_on_no`` (a no label is followed by that
+    segment's correction, default true)."""
+    adapter = _StrategyAdapter if _domain(domain) == "navigation" else _SkillStrategyAdapter
     _alfd.register_strategy(
         name,
         summary or f"a Python strategy ({_describe(factory)})",
-        lambda: _StrategyAdapter(factory()),
+        lambda: adapter(factory()),
+        domain,
     )
 
 
-def register_oracle(name: str, factory: Callable[[World], Oracle], summary: str = "") -> None:
-    """Adds a navigation oracle under ``name``; ``factory(world)`` makes the
-    oracle of each world. Its table takes one optional key, ``reference``
-    (a simulated oracle table whose true cost ``world.true_cost`` holds and
-    the metrics use)."""
-    _alfd.register_oracle(
-        name,
-        summary or f"a Python oracle ({_describe(factory)})",
-        lambda terrain: _OracleAdapter(factory(World(terrain))),
-    )
+def register_oracle(
+    name: str, factory: Callable[[Any], Any], summary: str = "", domain: str = "navigation"
+) -> None:
+    """Adds an oracle of ``domain`` under ``name``; ``factory(world)`` makes
+    the oracle of each world. Navigation: ``world`` is a :class:`World`,
+    and the table takes one optional key, ``reference`` (a simulated oracle
+    table whose true cost ``world.true_cost`` holds and the metrics use).
+    Skill: ``world`` is a :class:`SkillWorld` (the ideal motions and key
+    states); the table takes no keys."""
+    if _domain(domain) == "navigation":
+        make = lambda raw: _OracleAdapter(factory(World(raw)))  # noqa: E731
+    else:
+        make = lambda raw: _SkillOracleAdapter(factory(SkillWorld(raw)))  # noqa: E731
+    _alfd.register_oracle(name, summary or f"a Python oracle ({_describe(factory)})", make, domain)
 
 
-def unregister(role: str, name: str) -> bool:
+def unregister(role: str, name: str, domain: Optional[str] = None) -> bool:
     """Removes a plugin registered from Python (``role``: "strategy" or
-    "oracle"); True if there was one."""
-    return _alfd.unregister(role, name)
+    "oracle"; of ``domain``, or of any domain when None); True if there
+    was one."""
+    return _alfd.unregister(role, name, None if domain is None else _domain(domain))
 
 
-def registered() -> List[Tuple[str, str]]:
-    """``(role, name)`` of every plugin registered from Python."""
-    return list(_alfd.registered())
+def registered() -> List[Tuple[str, str, str]]:
+    """``(role, name, domain)`` of every plugin registered from Python."""
+    return [tuple(r) for r in _alfd.registered()]
 
 
 def plugins() -> str:
