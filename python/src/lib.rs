@@ -9,7 +9,7 @@
 //!   interpreter released while Rust works. An alfd error becomes
 //!   `alfd.ConfigError` (what `alfd` exits with code 2 for) or
 //!   `alfd.AlfdError` (code 1), with alfd's message unchanged.
-//! * [`register_strategy`] / [`register_oracle`]: a Python factory added to
+//! * [`register_strategy`](plugins::register_strategy) / [`register_oracle`](plugins::register_oracle): a Python factory added to
 //!   the navigation domain's strategy or oracle table under a name chosen in
 //!   Python (see [`plugins`]), or to the skill domain's (see [`skill`]).
 //! * what a Python plugin may look at (the terrain, the model), handed over
@@ -25,6 +25,13 @@
 //! closures made with `PyCFunction::new_closure`, and the module's entry
 //! point is written out (`entry`), so the build reuses the workspace's
 //! release artifacts.
+
+// The crate has no public Rust API (Python is its user): its docs are those
+// of its private items, built with `cargo doc --document-private-items`.
+#![allow(
+    rustdoc::private_intra_doc_links,
+    reason = "the crate docs link the private functions they describe; see above"
+)]
 
 mod plugins;
 mod skill;

@@ -363,6 +363,9 @@ struct PySkillOracleFactory {
     factory: Arc<Py<PyAny>>,
 }
 
+/// A key state for Python: name, time in the ideal motion (s), position (m), hold (s).
+type KeyStateTuple = (String, f64, [f64; 3], f64);
+
 /// What a Python skill oracle knows of its world: the task, `ideal` (M_Std
 /// per instance), `key_states` (per instance: name, t_s, position, hold_s),
 /// `recorded` (a recorded world's demonstrations).
@@ -370,7 +373,7 @@ fn world_dict<'py>(py: Python<'py>, view: &SkillView, truth: &SkillTruth) -> PyR
     let d = task_dict(py, view)?;
     let ideal = truth.ideal.iter().map(|t| trajectory_dict(py, t)).collect::<PyResult<Vec<_>>>()?;
     d.set_item("ideal", ideal)?;
-    let keys: Vec<Vec<(String, f64, [f64; 3], f64)>> = truth
+    let keys: Vec<Vec<KeyStateTuple>> = truth
         .key_states
         .iter()
         .map(|ks| ks.iter().map(|k| (k.name.clone(), k.t_s, k.position, k.hold_s)).collect())
