@@ -13,6 +13,8 @@
 //! they share.
 
 pub mod expert;
+#[cfg(feature = "gdal")]
+pub mod gdal_raster;
 pub mod metrics;
 pub mod noise;
 pub mod ops;

@@ -5,6 +5,11 @@
 //! (`bands`: H×W `.npy`, 8/16-bit greyscale PNG whose grey levels are used as
 //! they are, or GeoTIFF, one band or several). All bands must share one H×W.
 //!
+//! With the cargo feature `gdal`, any other raster format GDAL reads
+//! (`.asc`, `.img`, `.vrt`, `.nc`, `.jp2`, ...) is accepted in `features`
+//! and `bands` too, with its georeferencing and nodata
+//! (module `gdal_raster`; needs the system GDAL library).
+//!
 //! GeoTIFFs are read by [`alfd_framework::geotiff`]: integer or float
 //! samples, interleaved or planar, with their georeferencing. With
 //! `cell_size_m = "auto"` (the default) the cell size comes from the first
@@ -97,9 +102,9 @@ alfd_framework::params! {
     /// Parameters of the `raster` world.
     #[derive(Debug, Clone, PartialEq)]
     pub struct RasterParams {
-        /// path of an HxWxC (or HxW) float .npy, or a (multi-band) GeoTIFF, of feature bands; "" = none
+        /// path of an HxWxC (or HxW) float .npy, or a (multi-band) GeoTIFF (with the gdal feature: any GDAL raster), of feature bands; "" = none
         pub features: String = String::new(),
-        /// paths of band files (HxW .npy, 8/16-bit greyscale .png, GeoTIFF of one or more bands), appended after `features`
+        /// paths of band files (HxW .npy, 8/16-bit greyscale .png, GeoTIFF of one or more bands; with the gdal feature any GDAL raster), appended after `features`
         pub bands: Vec<String> = Vec::new(),
         /// names of all bands in order; empty = band_0.. for `features` and file stems (stem_1.. for multi-band files) for `bands`
         pub band_names: Vec<String> = Vec::new(),
@@ -332,17 +337,33 @@ fn is_tif(file: &Path) -> bool {
     matches!(ext.as_deref(), Some("tif" | "tiff"))
 }
 
+fn is_npy(file: &Path) -> bool {
+    file.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+}
+
 fn read_band_file(file: &Path) -> Result<Stack, DataError> {
     let ext = file.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("png") => read_png(file),
         Some("npy") => split_bands(file, npy::read::<f32>(file)?, 2),
         Some("tif" | "tiff") => read_tif(file),
+        #[cfg(feature = "gdal")]
+        _ => read_gdal(file),
+        #[cfg(not(feature = "gdal"))]
         _ => Err(DataError::Read {
             file: file.to_path_buf(),
-            message: "unknown band file type; use .npy, .png, .tif or .tiff".into(),
+            message: "unknown band file type; use .npy, .png, .tif or .tiff (or build alfd with `--features gdal` \
+                      for every raster format GDAL reads)"
+                .into(),
         }),
     }
+}
+
+/// Any other raster, through GDAL (feature `gdal`, [`super::gdal_raster`]).
+#[cfg(feature = "gdal")]
+fn read_gdal(file: &Path) -> Result<Stack, DataError> {
+    let t = super::gdal_raster::read(file)?;
+    Ok(Stack { file: file.to_path_buf(), shape: t.shape, bands: t.bands, nodata: t.nodata, georef: t.georef })
 }
 
 /// The first non-finite value of a band outside `mask`, as a [`DataError::BadValue`].
@@ -394,7 +415,13 @@ fn load(p: &RasterParams) -> Result<Loaded, Error> {
     let mut stacks: Vec<Stack> = Vec::new();
     if !p.features.is_empty() {
         let f = Path::new(&p.features);
-        stacks.push(if is_tif(f) { read_tif(f)? } else { split_bands(f, npy::read::<f32>(f)?, 3)? });
+        stacks.push(if is_tif(f) {
+            read_tif(f)?
+        } else if cfg!(feature = "gdal") && !is_npy(f) {
+            read_band_file(f)?
+        } else {
+            split_bands(f, npy::read::<f32>(f)?, 3)?
+        });
     }
     for b in &p.bands {
         stacks.push(read_band_file(Path::new(b))?);
