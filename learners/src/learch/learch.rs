@@ -371,13 +371,51 @@ fn run_traced(mut state: LearchState<'_>, iterations: usize, file: Option<String
         return state.finish();
     }
     let mut trace = file.map(|f| Trace::new(&state, f));
+    let mut stop = EarlyStop::new(state.params);
     for _ in 0..iterations {
         let report = state.step()?;
         if let Some(t) = &mut trace {
             t.record(&state, &report)?;
         }
+        if stop.after(report.objective) {
+            break;
+        }
     }
     state.finish()
+}
+
+/// The opt-in early stop (`stop_tol > 0`; inexact, off by default): after
+/// at least `min_iterations` iterations of this run, the fit ends once the
+/// last `stop_window + 1` objectives (each taken before its iteration's
+/// step) spread by at most `stop_tol` times the largest of them. The spread
+/// of a window rather than the change between two iterations, because late
+/// objectives oscillate in the third decimal (docs/performance.md).
+struct EarlyStop {
+    tol: f64,
+    window: usize,
+    min_iterations: usize,
+    objectives: Vec<f64>,
+}
+
+impl EarlyStop {
+    fn new(p: &LearchParams) -> Self {
+        Self { tol: p.stop_tol, window: p.stop_window, min_iterations: p.min_iterations, objectives: Vec::new() }
+    }
+
+    /// Records one iteration's objective; true when the fit should end here.
+    fn after(&mut self, objective: f64) -> bool {
+        if self.tol <= 0.0 {
+            return false;
+        }
+        self.objectives.push(objective);
+        let n = self.objectives.len();
+        if n < self.min_iterations || n <= self.window {
+            return false;
+        }
+        let last = &self.objectives[n - self.window - 1..];
+        let (lo, hi) = last.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        hi - lo <= self.tol * hi
+    }
 }
 
 /// The opt-in per-iteration trace (`ALFD_LEARCH_TRACE=FILE`): after each
@@ -935,6 +973,44 @@ mod tests {
         // the last iteration's ratio is the model's
         let last = lines[3].split(' ').find_map(|w| w.strip_prefix("cost_ratio=")).unwrap();
         assert!((last.parse::<f64>().unwrap() - diag(&plain, "training_cost_ratio_last")).abs() < 1e-5, "{text}");
+    }
+
+    #[test]
+    fn the_early_stop_fires_on_a_flat_window_only() {
+        let p = |tol, window, min| LearchParams {
+            stop_tol: tol,
+            stop_window: window,
+            min_iterations: min,
+            ..Default::default()
+        };
+        let fires = |params: &LearchParams, objectives: &[f64]| {
+            let mut stop = EarlyStop::new(params);
+            objectives.iter().position(|&o| stop.after(o)).map(|i| i + 1)
+        };
+        let falling = [0.4, 0.3, 0.27, 0.26, 0.2551, 0.2549, 0.2552, 0.2550, 0.2550];
+        // off: never, even on a constant objective
+        assert_eq!(fires(&p(0.0, 1, 1), &[0.3; 20]), None);
+        // spread of the last 3 objectives <= 0.5 % of their largest: first at iteration 7
+        assert_eq!(fires(&p(0.005, 2, 1), &falling), Some(7));
+        // min_iterations holds it back; a longer window needs more flat objectives
+        assert_eq!(fires(&p(0.005, 2, 8), &falling), Some(8));
+        assert_eq!(fires(&p(0.005, 4, 1), &falling), Some(8));
+        // an oscillation wider than the tolerance never stops
+        assert_eq!(fires(&p(0.005, 2, 1), &[0.3, 0.29, 0.3, 0.29, 0.3, 0.29, 0.3]), None);
+    }
+
+    #[test]
+    fn an_early_stopped_fit_is_a_shorter_fit() {
+        let (scene, _, data) = two_terrain(5);
+        let stopping =
+            LearchParams { iterations: 30, stop_tol: 0.5, stop_window: 1, min_iterations: 3, ..Default::default() };
+        let stopped = LearchCostmap::new(stopping).unwrap().fit_model(&scene.view, &data).unwrap();
+        let n = diag(&stopped, "iterations") as usize;
+        assert!((3..30).contains(&n), "a 50 % tolerance stops early, after min_iterations: {n}");
+        // the same as a fit with that many iterations and no early stop
+        let short = LearchCostmap::new(LearchParams { iterations: n, ..Default::default() }).unwrap();
+        let plain = short.fit_model(&scene.view, &data).unwrap();
+        assert!(stopped.cost.as_slice() == plain.cost.as_slice() && stopped.diagnostics == plain.diagnostics);
     }
 
     #[test]

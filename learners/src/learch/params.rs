@@ -113,6 +113,15 @@ alfd_framework::params! {
         pub landmarks: usize = 0,
         /// use landmarks only with at least landmark_threshold x landmarks distinct demonstrations, in [0, 1e6]
         pub landmark_threshold: f64 = 4.0,
+        /// early stop (inexact, opt-in): end a fit once the objective's spread over the last stop_window + 1
+        /// iterations is at most stop_tol x their largest value, in [0, 1]; 0 = off (always run iterations)
+        pub stop_tol: f64 = 0.0,
+        /// iterations compared by the early stop (stop_tol), at least 1
+        #[max = 10_000]
+        pub stop_window: usize = 3,
+        /// iterations every fit runs before the early stop (stop_tol) may end it, at least 1
+        #[max = 10_000]
+        pub min_iterations: usize = 10,
     }
 }
 
@@ -131,6 +140,9 @@ impl Params for LearchParams {
         check::in_half_open("tree_min_leaf", self.tree_min_leaf, 0.0, 0.5)?;
         check::in_half_open("max_log_cost", self.max_log_cost, 0.0, MAX_LOG_COST)?;
         check::in_range("landmark_threshold", self.landmark_threshold, 0.0, 1e6)?;
+        check::in_range("stop_tol", self.stop_tol, 0.0, 1.0)?;
+        check::at_least("stop_window", self.stop_window, 1)?;
+        check::at_least("min_iterations", self.min_iterations, 1)?;
         // the largest cost must stay finite
         let top = self.initial_cost.ln() + self.max_log_cost;
         if top >= 700.0 {
@@ -156,6 +168,16 @@ mod tests {
     #[test]
     fn defaults_are_valid() {
         LearchParams::default().validate().unwrap();
+    }
+
+    #[test]
+    fn rejects_bad_early_stop() {
+        assert_eq!(field_of(LearchParams { stop_tol: -0.1, ..Default::default() }), "stop_tol");
+        assert_eq!(field_of(LearchParams { stop_tol: 1.5, ..Default::default() }), "stop_tol");
+        assert_eq!(field_of(LearchParams { stop_tol: f64::NAN, ..Default::default() }), "stop_tol");
+        assert_eq!(field_of(LearchParams { stop_window: 0, ..Default::default() }), "stop_window");
+        assert_eq!(field_of(LearchParams { min_iterations: 0, ..Default::default() }), "min_iterations");
+        LearchParams { stop_tol: 0.01, stop_window: 1, min_iterations: 1, ..Default::default() }.validate().unwrap();
     }
 
     #[test]

@@ -149,63 +149,114 @@ struct Shared<'a> {
     meet: Meet,
 }
 
-/// Settles the current bucket of side `S` (see `dijkstra_bucket_kernel` in
-/// `search.rs` for the bucket invariants), moves to the next one and returns
-/// the side's new lower bound on pending keys (`+inf` when none is left).
-#[inline(always)]
-fn scan_bucket<'q, const S: usize, B: Buckets<'q>>(sh: &mut Shared<'_>, q: &mut B) -> f64 {
-    let (h, w) = (sh.h, sh.w);
-    let Shared { d, p, touched, meet, .. } = sh;
-    let mut mu = meet.mu;
-    while let Some(it) = q.pop_current() {
-        let u = it.node as usize;
-        let du = d[u][S];
-        if it.key > du {
-            continue;
-        }
-        let hu = h[u];
-        macro_rules! relax {
-            ($k:expr, $v:expr, $step:expr) => {{
-                let v = $v;
-                let nd = du + (hu + h[v]) * $step;
-                let dv = d[v];
-                // The border's NaN edge cost fails both comparisons.
-                let through = nd + dv[1 - S];
-                if through < mu {
-                    mu = through;
-                    if S == FWD {
-                        (meet.a, meet.b) = (u, v);
-                    } else {
-                        (meet.a, meet.b) = (v, u);
-                    }
-                }
-                if nd < dv[S] {
-                    if dv[S] == INF && dv[1 - S] == INF {
-                        touched.push(v as u32);
-                    }
-                    d[v][S] = nd;
-                    p[v][S] = $k;
-                    q.push(nd, v as u32);
-                }
-            }};
-        }
-        // Interior cells have index >= w + 1, so none of these underflow.
-        relax!(0, u - w - 1, SQRT2);
-        relax!(1, u - w, 1.0);
-        relax!(2, u - w + 1, SQRT2);
-        relax!(3, u - 1, 1.0);
-        relax!(4, u + 1, 1.0);
-        relax!(5, u + w - 1, SQRT2);
-        relax!(6, u + w, 1.0);
-        relax!(7, u + w + 1, SQRT2);
-    }
-    meet.mu = mu;
-    if q.advance() { q.floor() } else { INF }
+/// How a side's current bucket is settled: [`Unchecked`] in the planner,
+/// the plain indexed original in the tests (`reference`), which the tests
+/// compare it with bit for bit.
+trait ScanBucket {
+    /// Settles the current bucket of side `S` (see `dijkstra_bucket_kernel`
+    /// in `search.rs` for the bucket invariants), moves to the next one and
+    /// returns the side's new lower bound on pending keys (`+inf` when none
+    /// is left).
+    fn scan<'q, const S: usize, B: Buckets<'q>>(sh: &mut Shared<'_>, q: &mut B) -> f64;
 }
 
-/// Bidirectional Dijkstra with a bucket queue per side.
+/// [`ScanBucket`] with one bounds check per settled cell instead of four
+/// per neighbour, and the labels, meeting edge and buffers in locals.
+///
+/// Callgrind on the LEARCH pair searches (docs/perf/learch.md) put 60 % of
+/// the kernel's instructions in the neighbour loads, their bounds checks and
+/// the reloads of slice pointers and lengths through `&mut Shared` after
+/// every store; the searches do the very same operations in the same order
+/// as before, so their results are identical bit for bit.
+struct Unchecked;
+
+impl ScanBucket for Unchecked {
+    #[inline(always)]
+    #[expect(
+        unsafe_code,
+        reason = "the hot loop of every LEARCH pair search: 8 unchecked neighbour accesses per settled cell, after one range check of the cell"
+    )]
+    fn scan<'q, const S: usize, B: Buckets<'q>>(sh: &mut Shared<'_>, q: &mut B) -> f64 {
+        let (h, w) = (sh.h, sh.w);
+        let d: &mut [[f64; 2]] = sh.d;
+        let p: &mut [[u8; 2]] = sh.p;
+        let touched: &mut Vec<u32> = sh.touched;
+        let n = d.len();
+        assert!(h.len() == n && p.len() == n, "labels, predecessors and costs cover the same padded grid");
+        // Interior cells u are those with w < u < n − w − 1, i.e.
+        // u − (w + 1) < n − 2w − 2 (one comparison; the grid has ≥ 3 rows).
+        let interior = n.checked_sub(2 * w + 2).expect("a padded grid has at least 3 rows");
+        // `mu` in a register; the meeting edge, rarely updated, in memory
+        // (as locals they turn every neighbour's test into two `cmov`s).
+        let meet = &mut sh.meet;
+        let mut mu = meet.mu;
+        while let Some(it) = q.pop_current() {
+            let u = it.node as usize;
+            // Only interior cells are ever queued (the border's NaN costs
+            // make every edge into it fail `nd < dv`), so this never fires;
+            // it is what makes the unchecked accesses below sound.
+            assert!(u.wrapping_sub(w + 1) < interior, "queued cell {u} is interior (padded width {w}, {n} cells)");
+            // SAFETY: u < n (just checked).
+            let du = unsafe { d.get_unchecked(u)[S] };
+            if it.key > du {
+                continue;
+            }
+            // SAFETY: u < n = h.len().
+            let hu = unsafe { *h.get_unchecked(u) };
+            macro_rules! relax {
+                ($k:expr, $v:expr, $step:expr) => {{
+                    let v = $v;
+                    // SAFETY: v is u's neighbour u ± {0, 1, w − 1, w, w + 1}
+                    // with w < u and u + w + 1 < n (checked), so v < n = h.len() =
+                    // d.len() = p.len() (asserted above).
+                    let nd = du + (hu + unsafe { *h.get_unchecked(v) }) * $step;
+                    // SAFETY: as above.
+                    let dv = unsafe { *d.get_unchecked(v) };
+                    // The border's NaN edge cost fails both comparisons.
+                    let through = nd + dv[1 - S];
+                    if through < mu {
+                        mu = through;
+                        if S == FWD {
+                            (meet.a, meet.b) = (u, v);
+                        } else {
+                            (meet.a, meet.b) = (v, u);
+                        }
+                    }
+                    if nd < dv[S] {
+                        if dv[S] == INF && dv[1 - S] == INF {
+                            touched.push(v as u32);
+                        }
+                        // SAFETY: as above.
+                        unsafe {
+                            d.get_unchecked_mut(v)[S] = nd;
+                            p.get_unchecked_mut(v)[S] = $k;
+                        }
+                        q.push(nd, v as u32);
+                    }
+                }};
+            }
+            relax!(0, u - w - 1, SQRT2);
+            relax!(1, u - w, 1.0);
+            relax!(2, u - w + 1, SQRT2);
+            relax!(3, u - 1, 1.0);
+            relax!(4, u + 1, 1.0);
+            relax!(5, u + w - 1, SQRT2);
+            relax!(6, u + w, 1.0);
+            relax!(7, u + w + 1, SQRT2);
+        }
+        meet.mu = mu;
+        if q.advance() { q.floor() } else { INF }
+    }
+}
+
+/// Bidirectional Dijkstra with a bucket queue per side, settling buckets with `K`.
 #[inline(never)]
-fn bucket_kernel<'q, B: Buckets<'q>>(mut sh: Shared<'_>, qs: &'q mut [BucketQueue; 2], s: usize, t: usize) -> Meet {
+fn bucket_kernel<'q, B: Buckets<'q>, K: ScanBucket>(
+    mut sh: Shared<'_>,
+    qs: &'q mut [BucketQueue; 2],
+    s: usize,
+    t: usize,
+) -> Meet {
     let [qf, qb] = qs;
     let (mut f, mut b) = (B::open(qf), B::open(qb));
     f.push(0.0, s as u32);
@@ -214,9 +265,9 @@ fn bucket_kernel<'q, B: Buckets<'q>>(mut sh: Shared<'_>, qs: &'q mut [BucketQueu
     while lbf + lbb < sh.meet.mu {
         let (nf, nb) = (f.pending(), b.pending());
         if nf > 0 && (nb == 0 || nf <= nb) {
-            lbf = scan_bucket::<FWD, _>(&mut sh, &mut f);
+            lbf = K::scan::<FWD, _>(&mut sh, &mut f);
         } else if nb > 0 {
-            lbb = scan_bucket::<BWD, _>(&mut sh, &mut b);
+            lbb = K::scan::<BWD, _>(&mut sh, &mut b);
         } else {
             break;
         }
@@ -300,6 +351,17 @@ pub(crate) fn bidirectional_pair(
     start: Cell,
     goal: Cell,
 ) -> Option<(Vec<Cell>, f64)> {
+    pair_with::<Unchecked>(pool, cost, kind, start, goal)
+}
+
+/// [`bidirectional_pair`] with bucket queues settled by `K`.
+fn pair_with<K: ScanBucket>(
+    pool: &BiPool,
+    cost: &CostGrid,
+    kind: QueueKind,
+    start: Cell,
+    goal: Cell,
+) -> Option<(Vec<Cell>, f64)> {
     if start == goal {
         return Some((vec![start], 0.0));
     }
@@ -319,8 +381,8 @@ pub(crate) fn bidirectional_pair(
         let BiWorkspace { d, p, touched, bucket, radix, binary, .. } = ws;
         let sh = Shared { h: &pad.half, w: pad.width, d, p, touched, meet: Meet { mu: INF, a: s, b: t } };
         let meet = match which {
-            Chosen::Bucket => bucket_kernel::<Dial<'_>>(sh, bucket, s, t),
-            Chosen::TwoLevel => bucket_kernel::<TwoLevel<'_>>(sh, bucket, s, t),
+            Chosen::Bucket => bucket_kernel::<Dial<'_>, K>(sh, bucket, s, t),
+            Chosen::TwoLevel => bucket_kernel::<TwoLevel<'_>, K>(sh, bucket, s, t),
             Chosen::Radix => {
                 let [qf, qb] = radix;
                 heap_kernel(sh, qf, qb, s, t)
@@ -369,6 +431,63 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     const KINDS: [QueueKind; 3] = [QueueKind::Bucket, QueueKind::Radix, QueueKind::Binary];
+
+    /// The kernel before `Unchecked` (main until 2026-12-24), kept as the
+    /// reference the tests compare it with bit for bit.
+    struct Reference;
+
+    impl ScanBucket for Reference {
+        #[inline(always)]
+        fn scan<'q, const S: usize, B: Buckets<'q>>(sh: &mut Shared<'_>, q: &mut B) -> f64 {
+            let (h, w) = (sh.h, sh.w);
+            let Shared { d, p, touched, meet, .. } = sh;
+            let mut mu = meet.mu;
+            while let Some(it) = q.pop_current() {
+                let u = it.node as usize;
+                let du = d[u][S];
+                if it.key > du {
+                    continue;
+                }
+                let hu = h[u];
+                macro_rules! relax {
+                    ($k:expr, $v:expr, $step:expr) => {{
+                        let v = $v;
+                        let nd = du + (hu + h[v]) * $step;
+                        let dv = d[v];
+                        // The border's NaN edge cost fails both comparisons.
+                        let through = nd + dv[1 - S];
+                        if through < mu {
+                            mu = through;
+                            if S == FWD {
+                                (meet.a, meet.b) = (u, v);
+                            } else {
+                                (meet.a, meet.b) = (v, u);
+                            }
+                        }
+                        if nd < dv[S] {
+                            if dv[S] == INF && dv[1 - S] == INF {
+                                touched.push(v as u32);
+                            }
+                            d[v][S] = nd;
+                            p[v][S] = $k;
+                            q.push(nd, v as u32);
+                        }
+                    }};
+                }
+                // Interior cells have index >= w + 1, so none of these underflow.
+                relax!(0, u - w - 1, SQRT2);
+                relax!(1, u - w, 1.0);
+                relax!(2, u - w + 1, SQRT2);
+                relax!(3, u - 1, 1.0);
+                relax!(4, u + 1, 1.0);
+                relax!(5, u + w - 1, SQRT2);
+                relax!(6, u + w, 1.0);
+                relax!(7, u + w + 1, SQRT2);
+            }
+            meet.mu = mu;
+            if q.advance() { q.floor() } else { INF }
+        }
+    }
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
@@ -421,6 +540,44 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_unchecked_kernel_matches_the_reference_bit_for_bit() {
+        // Smooth log-normal grids (one ring, and two levels for e^±8), random
+        // two-valued and constant grids (many ties: equal keys and
+        // equal-cost paths, where any change of order would change the
+        // path), thin corridors; pairs anywhere, including the border and
+        // neighbours. Same path, same cost bits, same labelled cells.
+        let mut grids: Vec<CostGrid> = Vec::new();
+        for (seed, spread) in [(11, 8.0), (12, 0.5), (13, 3.0), (14, 12.0)] {
+            grids.push(log_grid(37, 45, seed, spread));
+        }
+        for (seed, costs) in [(15, &[1.0][..]), (16, &[1.0, 2.0][..]), (17, &[0.25, 1.0, 1.0, 64.0][..])] {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let v = (0..33 * 29).map(|_| costs[rng.gen_range(0..costs.len())]).collect();
+            grids.push(CostGrid::new(Shape::new(33, 29), v).unwrap());
+        }
+        grids.push(CostGrid::new(Shape::new(1, 40), (1..=40).map(f64::from).collect()).unwrap());
+        grids.push(CostGrid::new(Shape::new(23, 2), vec![3.0; 46]).unwrap());
+        let (fast, reference) = (BiPool::default(), BiPool::default());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(18);
+        let mut two_level = false;
+        for g in &grids {
+            let sh = g.shape();
+            two_level |= dijkstra_ring(g).is_some_and(|r| r.shift > 0);
+            for _ in 0..60 {
+                let s = sh.cell(rng.gen_range(0..sh.len()));
+                let t = sh.cell(rng.gen_range(0..sh.len()));
+                let a = pair_with::<Unchecked>(&fast, g, QueueKind::Bucket, s, t).unwrap();
+                let b = pair_with::<Reference>(&reference, g, QueueKind::Bucket, s, t).unwrap();
+                assert_eq!(a.0, b.0, "{sh:?} {s:?}->{t:?}: paths differ");
+                assert_eq!(a.1.to_bits(), b.1.to_bits(), "{sh:?} {s:?}->{t:?}: costs differ");
+                let labels = |pool: &BiPool| pool.with(sh, |ws| (ws.d.clone(), ws.touched.clone()));
+                assert!(labels(&fast) == labels(&reference), "{sh:?} {s:?}->{t:?}: labels differ");
+            }
+        }
+        assert!(two_level, "the e^±8 and e^±12 grids use the two-level queue");
     }
 
     #[test]
