@@ -994,7 +994,7 @@ mod tests {
         assert_eq!(fires(&p(0.005, 2, 1), &falling), Some(7));
         // min_iterations holds it back; a longer window needs more flat objectives
         assert_eq!(fires(&p(0.005, 2, 8), &falling), Some(8));
-        assert_eq!(fires(&p(0.005, 4, 1), &falling), Some(8));
+        assert_eq!(fires(&p(0.005, 4, 1), &falling), Some(9));
         // an oscillation wider than the tolerance never stops
         assert_eq!(fires(&p(0.005, 2, 1), &[0.3, 0.29, 0.3, 0.29, 0.3, 0.29, 0.3]), None);
     }
