@@ -342,6 +342,11 @@ pub struct ArmConfig {
     /// When to ask the teacher about a mission (the `stream` design only, where it is required).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ask: Option<AskRule>,
+    /// Stopping rules ([`crate::stop`]), checked in order after every
+    /// round's fit; the first that fires ends the arm. Empty: the arm runs
+    /// its `rounds` (and `max_queries`). The `sequential` design only.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stop: Vec<PluginSpec>,
 }
 
 /// `arms[i].ask` in the `stream` design: when a mission goes to the teacher.
@@ -383,6 +388,7 @@ impl Default for ArmConfig {
             seed_set: None,
             seed_from: None,
             ask: None,
+            stop: Vec::new(),
         }
     }
 }

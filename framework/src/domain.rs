@@ -67,6 +67,30 @@ pub trait Domain: Sized + Send + Sync + 'static {
     fn view_effort(_view: &Self::View, _data: &Self::Dataset) -> Effort {
         Effort::default()
     }
+
+    /// A learner-visible number named `name` about `model` fitted to `data`
+    /// (navigation: `training_cost_ratio`, or any of the learner's own
+    /// diagnostics): what the `plateau` stopping rule watches
+    /// ([`crate::stop`]). `Err`: the domain or model has no such number; the
+    /// message lists the names it has. Default: no proxies.
+    fn proxy(_view: &Self::View, _data: &Self::Dataset, _model: &Self::Model, name: &str) -> Result<f64, String> {
+        Err(format!("the {} domain has no learner-visible proxy (asked for {name})", Self::NAME))
+    }
+
+    /// A vector summarising `model`'s predictions (navigation: the learned
+    /// costmap; skills: the learned motion resampled), whose relative change
+    /// between consecutive rounds the `stable-predictions` stopping rule
+    /// watches ([`crate::stop::relative_change`]). Default: `None`, none.
+    fn model_signature(_view: &Self::View, _model: &Self::Model) -> Option<Vec<f64>> {
+        None
+    }
+
+    /// `n` queries drawn from what the learner sees, as a probe set whose
+    /// scores the `max-score` stopping rule reads (navigation: random
+    /// start–goal pairs). Default: none.
+    fn probe_queries(_view: &Self::View, _n: usize, _rng: &mut StreamRng) -> Vec<Self::Query> {
+        Vec::new()
+    }
 }
 
 /// What answering a query cost the teacher, as named amounts that the loop

@@ -41,6 +41,7 @@ pub mod report;
 pub mod rng;
 pub mod slurm;
 pub mod stats;
+pub mod stop;
 pub mod suite;
 pub mod sweep;
 pub mod world;
@@ -61,5 +62,6 @@ pub mod prelude {
     pub use crate::query::{QueryContext, QueryStrategy, SelectionRule};
     pub use crate::registry::{BuildContext, DomainDefaults, DomainPlugins, Entry, Registry};
     pub use crate::rng::{StreamRng, stream};
+    pub use crate::stop::{StopContext, StopDecision, StopRule};
     pub use crate::world::{Scene, World};
 }

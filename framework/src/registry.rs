@@ -47,6 +47,7 @@ use crate::oracle::OracleFactory;
 use crate::output::PartialRun;
 use crate::params::Params;
 use crate::query::QueryStrategy;
+use crate::stop::StopRule;
 use crate::world::World;
 use std::any::Any;
 use std::path::Path;
@@ -451,7 +452,7 @@ pub struct ToolTable {
     pub table: Box<dyn RoleTable>,
 }
 
-/// The plugins of one domain: its five role tables, its default kinds and
+/// The plugins of one domain: its role tables, its default kinds and
 /// its shared-tool tables. A domain adds itself to a [`Registry`] with
 /// [`Registry::add_domain`], the way a plugin adds itself to a table.
 pub struct DomainPlugins<D: Domain> {
@@ -465,6 +466,8 @@ pub struct DomainPlugins<D: Domain> {
     pub strategies: PluginTable<dyn QueryStrategy<D>>,
     /// Metric sets.
     pub evaluators: PluginTable<dyn EvaluatorFactory<D>>,
+    /// Stopping rules (`arms[i].stop`).
+    pub stops: PluginTable<dyn StopRule<D>>,
     /// Kinds used when the config omits a table.
     pub defaults: DomainDefaults,
     tools: Vec<ToolTable>,
@@ -479,6 +482,7 @@ impl<D: Domain> DomainPlugins<D> {
             learners: PluginTable::new("learner"),
             strategies: PluginTable::new("strategy"),
             evaluators: PluginTable::new("evaluator"),
+            stops: PluginTable::new("stop"),
             defaults,
             tools: Vec::new(),
         }
@@ -513,7 +517,8 @@ impl<D: Domain> DomainPlugins<D> {
     }
 
     /// Every role of the domain, in listing order: world, oracle, learner,
-    /// strategy, evaluator, then the tool tables. The one list `alfd
+    /// strategy, evaluator, the stopping rules (when any is registered),
+    /// then the tool tables. The one list `alfd
     /// plugins`, the guide, the manifest and the registry tests read.
     pub fn roles(&self) -> Vec<RoleInfo<'_>> {
         let domain = capitalised(D::NAME);
@@ -524,6 +529,10 @@ impl<D: Domain> DomainPlugins<D> {
             RoleInfo { title: format!("{domain} strategies"), key: "[arms.strategy]".into(), table: &self.strategies },
             RoleInfo { title: format!("{domain} evaluators"), key: "[evaluation]".into(), table: &self.evaluators },
         ];
+        if !self.stops.entries().is_empty() {
+            let key = "arms.stop = [{ kind = ... }]".into();
+            v.push(RoleInfo { title: format!("{domain} stopping rules"), key, table: &self.stops });
+        }
         for t in &self.tools {
             v.push(RoleInfo { title: t.title.into(), key: format!("[{}]", t.key), table: t.table.as_ref() });
         }

@@ -290,7 +290,52 @@ impl Domain for Navigation {
         let cells: f64 = data.demos.iter().map(|d| path_length_cells(&d.path)).sum();
         Effort(vec![("demo_m", cells * view.cell_size_m)])
     }
+
+    /// `training_cost_ratio`: the mean over the demonstrations of their
+    /// cost ratio under the learned cost, C(demonstrated path) ÷ C(planned
+    /// path) (≥ 1; 1 = the learner would plan every demonstration itself;
+    /// demonstrations without a plan, or whose plan costs nothing, are left
+    /// out; 1 with none left). Any other name: the learner's diagnostic of
+    /// that name (LEARCH: `training_objective_last`, ...).
+    fn proxy(view: &NavView, data: &NavDataset, model: &NavModel, name: &str) -> Result<f64, String> {
+        if name == TRAINING_COST_RATIO {
+            let queries: Vec<PathQuery> = data.demos.iter().map(|d| d.query).collect();
+            let plans = view.planner.plan_many(&model.cost, &queries);
+            let ratios: Vec<f64> = data
+                .demos
+                .iter()
+                .zip(plans)
+                .filter_map(|(d, p)| {
+                    let p = p?;
+                    (p.cost > 0.0).then(|| model.cost.path_cost(&d.path) / p.cost)
+                })
+                .collect();
+            return Ok(if ratios.is_empty() { 1.0 } else { ratios.iter().sum::<f64>() / ratios.len() as f64 });
+        }
+        match model.diagnostics.iter().find(|(n, _)| n == name) {
+            Some(&(_, v)) => Ok(v),
+            None => {
+                let mut known = vec![TRAINING_COST_RATIO.to_string()];
+                known.extend(model.diagnostics.iter().map(|(n, _)| n.clone()));
+                Err(format!("no proxy {name} in this round's model; known: {}", known.join(", ")))
+            }
+        }
+    }
+
+    /// The learned cost of every cell.
+    fn model_signature(_view: &NavView, model: &NavModel) -> Option<Vec<f64>> {
+        Some(model.cost.as_slice().to_vec())
+    }
+
+    /// Random start–goal pairs at the world's `min_separation`.
+    fn probe_queries(view: &NavView, n: usize, rng: &mut StreamRng) -> Vec<PathQuery> {
+        (0..n).map(|_| view.random_query(view.min_separation, rng)).collect()
+    }
 }
+
+/// The navigation proxy computed from the model and the demonstrations
+/// ([`Domain::proxy`]).
+pub const TRAINING_COST_RATIO: &str = "training_cost_ratio";
 
 /// The length of `path` in cell widths: 1 per straight step, √2 per diagonal
 /// one (a longer jump, which a demonstration does not make, counts its

@@ -342,7 +342,16 @@ impl Domain for Skill {
     fn tools(_config: &ExperimentConfig, _registry: &Registry) -> Result<(), ConfigError> {
         Ok(())
     }
+
+    /// The learned motion resampled to [`SIGNATURE_SAMPLES`] samples over its
+    /// duration (time-normalised, so motions of different lengths compare).
+    fn model_signature(_view: &SkillView, model: &SkillModel) -> Option<Vec<f64>> {
+        Some(model.motion.resample(SIGNATURE_SAMPLES).data)
+    }
 }
+
+/// Samples of a skill model's signature ([`Domain::model_signature`]).
+pub const SIGNATURE_SAMPLES: usize = 64;
 
 impl Skill {
     /// The skill domain's part of a registry: its five empty role tables

@@ -13,6 +13,7 @@ use crate::metrics::{Measurement, MetricValue};
 use crate::oracle::{Asked, Part};
 use crate::query::QueryContext;
 use crate::rng::stream;
+use crate::stop::{StopContext, StopDecision};
 use serde::{Deserialize, Serialize};
 
 /// A training set, the (query, answer) pairs it was built from, the
@@ -96,6 +97,28 @@ pub(crate) struct QueryRecord {
     pub query: serde_json::Value,
 }
 
+/// Where and why an arm stopped early (a line of `stops.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct StopRecord {
+    pub arm: String,
+    pub repetition: usize,
+    /// The round whose model is the arm's last.
+    pub round: usize,
+    /// Queries asked up to it.
+    pub queries: usize,
+    /// The rule's position in the arm's `stop` list.
+    pub rule: usize,
+    /// The rule's kind.
+    pub kind: String,
+    /// The rule's reason.
+    pub reason: String,
+}
+
+/// The metric of the row that marks an arm's stop round: `stop_<index>_<kind>` (value 1).
+pub(crate) fn stop_metric(rule: usize, kind: &str) -> String {
+    format!("{}{rule}_{kind}", crate::report::stopping::PREFIX)
+}
+
 /// What one arm of one repetition produced (a checkpoint unit).
 pub(crate) struct ArmResult<D: Domain> {
     pub rows: Vec<Measurement>,
@@ -103,6 +126,8 @@ pub(crate) struct ArmResult<D: Domain> {
     pub training: Answered<D>,
     /// Answer records of the arm's own seed set and rounds (when recording).
     pub answers: Vec<AnswerRecord>,
+    /// Where a stopping rule ended the arm, if one did.
+    pub stop: Option<StopRecord>,
 }
 
 /// The effort recorded for `training`: the answers' own, and the amounts of
@@ -162,6 +187,19 @@ pub(crate) fn run_arm<D: Domain>(
     let mut log = Vec::new();
     // the strategy's notes on a selection go with the rows of the round its queries are answered in
     let mut notes: Vec<MetricValue> = Vec::new();
+    let mut rules = run.parts.stops(index)?;
+    let probe_count = rules.iter().map(|r| r.probes()).max().unwrap_or(0);
+    // drawn once per arm and repetition: every round scores the same probes
+    let probes: Vec<D::Query> = if probe_count > 0 {
+        D::probe_queries(view, probe_count, &mut stream_of("stop-probes", 0))
+    } else {
+        Vec::new()
+    };
+    if probe_count > 0 && probes.is_empty() {
+        let message = format!("the {} domain draws no probe queries for the strategy to score", D::NAME);
+        return Err(Error::Plugin(crate::error::PluginError::precondition("stop", message)));
+    }
+    let mut stop = None;
 
     for round in 0..=arm.rounds {
         let last = round == arm.rounds || training.queries() >= limit;
@@ -202,6 +240,60 @@ pub(crate) fn run_arm<D: Domain>(
             round: round + 1,
             pool,
         };
+        if !rules.is_empty() {
+            let scores = match probes.is_empty() {
+                true => None,
+                false => {
+                    let scored = strategy.score_queries(&ctx, &probes, &mut stream_of("stop-score", round));
+                    let none = || {
+                        crate::error::PluginError::precondition(strategy.name(), "this strategy cannot score queries")
+                    };
+                    Some(scored.ok_or_else(none)??)
+                }
+            };
+            let mut effort = training.effort.clone();
+            effort.add(&D::view_effort(view, &training.data));
+            let sc = StopContext {
+                view,
+                data: &training.data,
+                model: &model,
+                round,
+                queries: training.queries(),
+                effort: &effort,
+                scores: scores.as_deref(),
+            };
+            let fired = rules
+                .iter_mut()
+                .enumerate()
+                .map(|(j, r)| Ok((j, r.name(), r.check(&sc)?)))
+                .find(|d: &Result<_, Error>| !matches!(d, Ok((_, _, StopDecision::Continue))))
+                .transpose()?;
+            if let Some((j, kind, StopDecision::Stop(reason))) = fired {
+                rows.push(Measurement {
+                    arm: name.clone(),
+                    repetition: rep.index,
+                    round,
+                    examples: training.data.len(),
+                    metric: stop_metric(j, kind),
+                    value: 1.0,
+                });
+                let (repetition, queries) = (rep.index, training.queries());
+                stop = Some(StopRecord {
+                    arm: name.clone(),
+                    repetition,
+                    round,
+                    queries,
+                    rule: j,
+                    kind: kind.into(),
+                    reason,
+                });
+                obs.observe(&Moment::Ended(&at, Some(&model), strategy.as_ref()))?;
+                if evaluate {
+                    obs.observe(&Moment::Steps((arm.rounds - round) as u64))?;
+                }
+                break;
+            }
+        }
         let budget = arm.batch.min(limit - training.queries());
         let queries = strategy.select(&ctx, budget, &mut stream_of("select", round))?;
         notes = strategy.notes();
@@ -235,5 +327,5 @@ pub(crate) fn run_arm<D: Domain>(
             training.push(q, g.answer, g.teacher_seconds);
         }
     }
-    Ok(ArmResult { rows, queries: log, training, answers: records })
+    Ok(ArmResult { rows, queries: log, training, answers: records, stop })
 }

@@ -45,6 +45,7 @@ use crate::query::QueryStrategy;
 use crate::registry::{AnyDomain, InterimRun, PluginTable, Prepared, Registry};
 use crate::report::{self, RunMeta};
 use crate::rng::stream;
+use crate::stop::StopRule;
 use crate::world::World;
 use design::design_of;
 pub(crate) use interim::interim_domain;
@@ -146,6 +147,8 @@ pub(crate) struct PreparedPlugins<D: Domain> {
     learner: Prepared<dyn Learner<D>>,
     arm_learners: Vec<Option<Prepared<dyn Learner<D>>>>,
     strategies: BTreeMap<String, Prepared<dyn QueryStrategy<D>>>,
+    /// Each arm's stopping rules, in config order.
+    stops: Vec<Vec<Prepared<dyn StopRule<D>>>>,
     tools: D::Tools,
 }
 
@@ -212,6 +215,7 @@ pub(crate) fn prepare<D: Domain>(
     }
     let stream = matches!(c.design, DesignConfig::Stream(_));
     let mut arm_learners = Vec::with_capacity(c.arms.len());
+    let mut stops = Vec::with_capacity(c.arms.len());
     for (i, arm) in c.arms.iter_mut().enumerate() {
         let key = format!("arms[{i}]");
         let strategy_key = format!("{key}.strategy");
@@ -230,9 +234,57 @@ pub(crate) fn prepare<D: Domain>(
         if let Some(s) = &arm.seed_set {
             arm.seed_set = Some(resolve_seed(s, &format!("{key}.seed_set"), &mut strategies)?);
         }
+        stops.push(prepare_stops(&p.stops, arm, &key, strategy.as_ref(), &config.design, registry)?);
     }
     let resolved = ResolvedConfig { domain: D::NAME.into(), config: c };
-    Ok((resolved, PreparedPlugins { world, oracle, evaluation, learner, arm_learners, strategies, tools }))
+    Ok((resolved, PreparedPlugins { world, oracle, evaluation, learner, arm_learners, strategies, stops, tools }))
+}
+
+/// An arm's stopping rules, prepared (their tables resolved in `arm`):
+/// refused outside the `sequential` design (a `subsets` arm's final set is
+/// evaluated by size, an `augment` arm is compared with more pool paths at
+/// equal sizes, a `stream` arm answers missions one at a time: an arm
+/// stopping early would leave those comparisons without their pairs), and a
+/// rule that reads scores needs a strategy that scores given queries.
+fn prepare_stops<D: Domain>(
+    table: &PluginTable<dyn StopRule<D>>,
+    arm: &mut ArmConfig,
+    key: &str,
+    strategy: &dyn QueryStrategy<D>,
+    design: &DesignConfig,
+    registry: &Registry,
+) -> Result<Vec<Prepared<dyn StopRule<D>>>, ConfigError> {
+    if arm.stop.is_empty() {
+        return Ok(Vec::new());
+    }
+    if !matches!(design, DesignConfig::Sequential {}) {
+        return Err(ConfigError::InvalidValue {
+            key: format!("{key}.stop"),
+            value: format!("{} rule(s)", arm.stop.len()),
+            allowed: "no stopping rules outside the sequential design (subsets, augment and stream compare arms \
+                      at sizes or missions an arm that stops early would not reach); remove the arm's `stop` list"
+                .into(),
+        });
+    }
+    let mut out = Vec::with_capacity(arm.stop.len());
+    for (j, spec) in arm.stop.iter_mut().enumerate() {
+        let k = format!("{key}.stop[{j}]");
+        let prepared = checked(table, spec, registry, &k)?;
+        if prepared.build(registry)?.probes() > 0 && !strategy.scores_queries() {
+            return Err(ConfigError::InvalidValue {
+                key: format!("{key}.strategy"),
+                value: format!("\"{}\"", strategy.name()),
+                allowed: format!(
+                    "a strategy that scores given queries (novelty, qbb, plan-divergence): {k} ({}) reads the \
+                     strategy's scores of a probe set",
+                    prepared.kind()
+                ),
+            });
+        }
+        *spec = prepared.spec().clone();
+        out.push(prepared);
+    }
+    Ok(out)
 }
 
 /// An arm's training set to start from is at least what its strategy needs
@@ -342,6 +394,10 @@ impl<D: Domain> Parts<D> for Plugins<'_, D> {
         })?;
         Ok(prepared.build(self.registry)?)
     }
+    fn stops(&self, arm: usize) -> Result<Vec<Box<dyn StopRule<D>>>, Error> {
+        let rules = self.prepared.stops.get(arm).map(Vec::as_slice).unwrap_or_default();
+        Ok(rules.iter().map(|p| p.build(self.registry)).collect::<Result<_, _>>()?)
+    }
 }
 
 pub(crate) fn run_domain<D: Domain>(
@@ -382,7 +438,11 @@ fn finish<D: Domain>(
     meta.counters = Some(report::check::counter_names(&meta, &ran.rows));
     write_manifest::<D>(&dir, cfg, registry, &meta)?;
     dir.write("metrics.csv", &crate::metrics::write_csv(&ran.rows)?)?;
-    dir.write("queries.json", log.json()?.as_bytes())?;
+    let (queries, stops) = log.json()?;
+    dir.write("queries.json", queries.as_bytes())?;
+    if cfg.arms.iter().any(|a| !a.stop.is_empty()) {
+        dir.write("stops.csv", &observe::stops_csv(&stops)?)?;
+    }
     if let Some(jsonl) = answer_log.jsonl() {
         dir.write(answers::FILE, &jsonl)?;
     }
@@ -414,6 +474,12 @@ fn run_meta<D: Domain>(
         design: design.name().into(),
         counters: None,
         effort: cfg.output.effort_spec(),
+        stopping: cfg
+            .arms
+            .iter()
+            .filter(|a| !a.stop.is_empty())
+            .map(|a| (a.name.clone(), a.stop.iter().map(|s| s.kind().unwrap_or_default().to_string()).collect()))
+            .collect(),
     })
 }
 

@@ -3,7 +3,7 @@
 //! fixed moments.
 //! Each observer reacts to the kinds of [`Moment`] it needs.
 
-use super::arm::{ArmResult, QueryRecord};
+use super::arm::{ArmResult, QueryRecord, StopRecord};
 use super::runner::BuiltWorld;
 use crate::answers::{self, AnswerRecord};
 use crate::config::{ArmConfig, ExperimentConfig, MapRounds, OutputConfig};
@@ -251,13 +251,17 @@ impl<D: Domain> Observer<D> for TrainingSets<'_> {
 }
 
 /// `queries.json`: every asked query, repetition by repetition, arm by arm.
+/// Also collects where stopping rules ended arms, for `stops.csv`.
 #[derive(Default)]
-pub(crate) struct QueryLog(Mutex<Vec<QueryRecord>>);
+pub(crate) struct QueryLog(Mutex<(Vec<QueryRecord>, Vec<StopRecord>)>);
 
 impl QueryLog {
-    pub fn json(self) -> Result<String, Error> {
-        let log = self.0.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
-        serde_json::to_string(&log).map_err(|e| Error::Render { name: "queries.json".into(), message: e.to_string() })
+    /// `queries.json`, and the stops in repetition and arm order.
+    pub fn json(self) -> Result<(String, Vec<StopRecord>), Error> {
+        let (log, stops) = self.0.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let json = serde_json::to_string(&log)
+            .map_err(|e| Error::Render { name: "queries.json".into(), message: e.to_string() })?;
+        Ok((json, stops))
     }
 }
 
@@ -265,9 +269,24 @@ impl<D: Domain> Observer<D> for QueryLog {
     fn observe(&self, moment: &Moment<'_, D>) -> Result<(), Error> {
         let Moment::Repetition(_, arms) = *moment else { return Ok(()) };
         let mut log = self.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        arms.iter().for_each(|a| log.extend(a.queries.iter().cloned()));
+        arms.iter().for_each(|a| log.0.extend(a.queries.iter().cloned()));
+        log.1.extend(arms.iter().filter_map(|a| a.stop.clone()));
         Ok(())
     }
+}
+
+/// `stops.csv`: one line per arm and repetition that a stopping rule ended
+/// (`arm,repetition,round,queries,rule,kind,reason`).
+pub(crate) fn stops_csv(stops: &[StopRecord]) -> Result<Vec<u8>, Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let render = |e: csv::Error| Error::Render { name: "stops.csv".into(), message: e.to_string() };
+    w.write_record(["arm", "repetition", "round", "queries", "rule", "kind", "reason"]).map_err(render)?;
+    for s in stops {
+        let (rep, round, queries, rule) =
+            (s.repetition.to_string(), s.round.to_string(), s.queries.to_string(), s.rule.to_string());
+        w.write_record([s.arm.as_str(), &rep, &round, &queries, &rule, &s.kind, &s.reason]).map_err(render)?;
+    }
+    w.into_inner().map_err(|e| Error::Render { name: "stops.csv".into(), message: e.to_string() })
 }
 
 /// `answers.jsonl`: every recorded answer, repetition by repetition: the

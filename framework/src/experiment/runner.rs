@@ -54,6 +54,10 @@ pub(crate) trait Parts<D: Domain>: Sync {
     /// A new strategy of the table at config key `key` (`arms[0].strategy`,
     /// `seed_set.strategy`, `design.pool_strategy`, ...).
     fn strategy(&self, key: &str) -> Result<Box<dyn QueryStrategy<D>>, Error>;
+    /// New stopping rules of arm `arm`, in config order. Default: none.
+    fn stops(&self, _arm: usize) -> Result<Vec<Box<dyn crate::stop::StopRule<D>>>, Error> {
+        Ok(Vec::new())
+    }
 }
 
 /// One run of the loop.

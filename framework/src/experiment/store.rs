@@ -12,7 +12,7 @@
 //! [`get_or_compute`]: UnitStore::get_or_compute
 //! [`try_get_or_compute`]: UnitStore::try_get_or_compute
 
-use super::arm::{Answered, ArmResult, QueryRecord, SavedExample};
+use super::arm::{Answered, ArmResult, QueryRecord, SavedExample, StopRecord};
 use crate::answers::AnswerRecord;
 use crate::domain::Domain;
 use crate::error::{ConfigError, Error};
@@ -199,12 +199,16 @@ struct SavedArm<L, E, R> {
     queries: L,
     training: Vec<E>,
     answers: R,
+    /// Absent when no stopping rule fired (and in units saved before stopping rules existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    stop: Option<StopRecord>,
 }
 
 impl<D: Domain> Serialize for ArmResult<D> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let (rows, queries, answers) = (saved_rows(&self.rows), &self.queries, &self.answers);
-        SavedArm { rows, queries, training: self.training.saved(), answers }.serialize(s)
+        let stop = self.stop.clone();
+        SavedArm { rows, queries, training: self.training.saved(), answers, stop }.serialize(s)
     }
 }
 
@@ -216,6 +220,7 @@ impl<'de, D: Domain> Deserialize<'de> for ArmResult<D> {
             queries: saved.queries,
             training: Answered::from_saved(saved.training),
             answers: saved.answers,
+            stop: saved.stop,
         })
     }
 }

@@ -16,6 +16,7 @@ use crate::oracle::{Asked, Given, Oracle};
 use crate::query::{QueryContext, QueryStrategy};
 use crate::registry::Registry;
 use crate::rng::{StreamRng, stream};
+use crate::stop::{StopContext, StopDecision, StopRule};
 use crate::world::Scene;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -210,6 +211,21 @@ struct ToyParts {
     worlds: AtomicUsize,
     /// Ask a [`Person`] instead of a simulated teacher.
     person: bool,
+    /// Arm 0 stops at the first round with at least this many labels.
+    stop_at_labels: Option<f64>,
+}
+
+/// Stops at the first round whose effort has `labels` ≥ the limit.
+struct LabelLimit(f64);
+
+impl StopRule<Toy> for LabelLimit {
+    fn name(&self) -> &'static str {
+        "label-limit"
+    }
+    fn check(&mut self, ctx: &StopContext<'_, Toy>) -> Result<StopDecision, PluginError> {
+        let labels = ctx.effort.0.iter().find(|(k, _)| *k == "labels").map_or(0.0, |e| e.1);
+        Ok(if labels >= self.0 { StopDecision::Stop(format!("{labels} labels")) } else { StopDecision::Continue })
+    }
 }
 
 impl ToyParts {
@@ -239,6 +255,14 @@ impl Parts<Toy> for ToyParts {
     fn strategy(&self, key: &str) -> Result<Box<dyn QueryStrategy<Toy>>, Error> {
         let s = self.strategies.get(key).ok_or_else(|| PluginError::failed("toy", format!("no strategy at {key}")))?;
         Ok(Box::new(s.clone()))
+    }
+    fn stops(&self, arm: usize) -> Result<Vec<Box<dyn StopRule<Toy>>>, Error> {
+        Ok(self
+            .stop_at_labels
+            .filter(|_| arm == 0)
+            .map(|n| Box::new(LabelLimit(n)) as Box<dyn StopRule<Toy>>)
+            .into_iter()
+            .collect())
     }
 }
 
@@ -281,7 +305,7 @@ fn values(rows: &[Measurement], arm: &str, rep: usize, metric: &str) -> Vec<f64>
 
 /// `(round, query)` of every logged query of `arm` in repetition `rep`.
 fn logged(log: QueryLog, arm: &str, rep: usize) -> Vec<(u64, f64)> {
-    let all: Vec<serde_json::Value> = serde_json::from_str(&log.json().unwrap()).unwrap();
+    let all: Vec<serde_json::Value> = serde_json::from_str(&log.json().unwrap().0).unwrap();
     all.iter()
         .filter(|q| q["arm"] == arm && q["repetition"] == rep)
         .map(|q| (q["round"].as_u64().unwrap(), q["query"].as_f64().unwrap()))
@@ -352,6 +376,35 @@ fn a_strategy_with_nothing_to_ask_stops_its_arm() {
     let ran = run(&config(vec![arm("a", 5, 1)], 0), &parts, &MemoryStore::default(), &Observers(Vec::new()));
     assert_eq!(values(&ran.rows, "a", 0, "queries"), [0.0, 1.0], "rounds 0 and 1, then nothing to ask");
     assert_eq!(parts.fits.load(SeqCst), 2 * 2);
+}
+
+#[test]
+fn a_stop_rule_ends_the_arm_at_its_round_and_is_recorded_and_reloaded() {
+    let parts = || {
+        let p = ToyParts { stop_at_labels: Some(3.0), ..ToyParts::default() };
+        p.with("arms[0].strategy", scripted(&[&[0.1, 0.9], &[0.3, 0.7], &[0.4, 0.6]]))
+            .with("arms[1].strategy", scripted(&[&[0.1, 0.9], &[0.3, 0.7], &[0.4, 0.6]]))
+    };
+    let cfg = config(vec![arm("a", 3, 2), arm("b", 3, 2)], 0);
+    let store = MemoryStore::default();
+    let (first, log) = (parts(), QueryLog::default());
+    let ran = run(&cfg, &first, &store, &log);
+    // labels 0, 2, 4: the rule fires at round 2; arm b (no rule) runs its 3 rounds
+    assert_eq!(values(&ran.rows, "a", 0, "queries"), [0.0, 2.0, 4.0]);
+    assert_eq!(values(&ran.rows, "b", 0, "queries"), [0.0, 2.0, 4.0, 6.0]);
+    assert_eq!(values(&ran.rows, "a", 1, "stop_0_label-limit"), [1.0]);
+    let marked: Vec<usize> = ran.rows.iter().filter(|r| r.metric.starts_with("stop_")).map(|r| r.round).collect();
+    assert_eq!(marked, [2, 2], "one row per repetition, at the stop round, arm a only");
+    let (_, stops) = log.json().unwrap();
+    assert_eq!(stops.len(), 2);
+    assert_eq!((stops[0].arm.as_str(), stops[0].round, stops[0].queries), ("a", 2, 4));
+    assert_eq!((stops[1].kind.as_str(), stops[1].reason.as_str()), ("label-limit", "4 labels"));
+    // a resumed run reads the units, the stops included, without fitting again
+    let (again, log) = (parts(), QueryLog::default());
+    let reran = run(&cfg, &again, &store, &log);
+    assert_eq!(again.fits.load(SeqCst), 0);
+    assert_eq!(reran.rows, ran.rows);
+    assert_eq!(log.json().unwrap().1, stops);
 }
 
 #[test]

@@ -482,6 +482,7 @@ mod tests {
             design: String::new(),
             counters: None,
             effort: None,
+            stopping: BTreeMap::new(),
         }
     }
 

@@ -7,6 +7,7 @@ pub mod choices;
 pub mod compare;
 pub mod effort;
 pub mod render;
+pub mod stopping;
 pub mod table;
 
 pub use compare::comparisons;
@@ -59,6 +60,10 @@ pub struct RunMeta {
     /// `examples`); `None`: none (and in manifests written before the key).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub effort: Option<effort::EffortSpec>,
+    /// The arms with stopping rules (`arms[i].stop`): arm → its rules'
+    /// kinds, in config order, for the "Stopping" section; empty: none.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub stopping: BTreeMap<String, Vec<String>>,
 }
 
 impl RunMeta {
@@ -128,7 +133,7 @@ pub fn format_mean_std(mean: f64, std: f64) -> String {
 fn metric_order(meta: &RunMeta, rows: &[Measurement]) -> Vec<String> {
     let mut names: Vec<String> = meta.metrics.iter().map(|m| m.name.clone()).collect();
     for r in rows {
-        if !names.contains(&r.metric) && !choices::is_choice(&r.metric) {
+        if !names.contains(&r.metric) && !choices::is_choice(&r.metric) && !stopping::is_stop(&r.metric) {
             names.push(r.metric.clone());
         }
     }
@@ -239,6 +244,7 @@ pub fn summary_markdown(meta: &RunMeta, rows: &[Measurement]) -> String {
         }
     }
     s.push_str(&choices::section(&meta.arms, rows));
+    s.push_str(&stopping::section(&meta.arms, &meta.stopping, rows));
     if meta.design == "stream" {
         s.push_str(&stream_section(meta, rows));
     }
@@ -340,7 +346,12 @@ pub fn learning_curves(meta: &RunMeta, rows: &[Measurement]) -> Vec<Figure> {
                 meta.repetitions,
                 meta.replicate_noun().1
             ),
-            panels: vec![panel(primary)],
+            panels: vec![{
+                let mut p = panel(primary);
+                let with_curve: Vec<String> = p.series.iter().map(|s| s.label.clone()).collect();
+                p.series.extend(stopping::markers(&with_curve, rows, &primary.name));
+                p
+            }],
             columns: 1,
         }));
     }
@@ -592,6 +603,7 @@ mod tests {
             design: String::new(),
             counters: None,
             effort: None,
+            stopping: BTreeMap::new(),
         }
     }
 

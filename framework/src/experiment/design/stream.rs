@@ -230,7 +230,7 @@ impl<D: Domain> Design<D> for Stream {
         let end = round_at(rep, arm, (reached, true), &training.data);
         obs.observe(&Moment::Fitted(&end, &model))?;
         obs.observe(&Moment::Ended(&end, Some(&model), filter.as_ref()))?;
-        Ok(ArmResult { rows, queries: log, training, answers: records })
+        Ok(ArmResult { rows, queries: log, training, answers: records, stop: None })
     }
 }
 
