@@ -56,3 +56,6 @@ mod stream;
 // Issue 19: teacher effort on the x axis, and [sweep] suites (names, resume, workers, errors).
 #[path = "integration/sweep.rs"]
 mod sweep;
+// Issue 19: stopping rules end arms early; stops.csv, the summary's Stopping table, determinism, config errors.
+#[path = "integration/stopping.rs"]
+mod stopping;

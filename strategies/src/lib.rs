@@ -21,6 +21,9 @@
 //! * [`random_points`] — the same loop at random instants (baseline);
 //! * [`segment_loop`] — the label-and-correction loop the skill label strategies share;
 //!
+//! Both domains: [`stopping`] — the stopping rules of `arms[i].stop`
+//! (`max-queries`, `max-effort`, `plateau`, `max-score`, `stable-predictions`).
+//!
 //! Each plugin is one module with its params, implementation and unit
 //! tests; [`register`] adds them all to a registry.
 //!
@@ -92,6 +95,7 @@ pub mod scaling;
 pub mod segment_loop;
 #[cfg(test)]
 mod skill_test_utils;
+pub mod stopping;
 pub mod variance_points;
 
 /// Adds every strategy and density model of this crate to `registry`.
@@ -108,5 +112,6 @@ pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
     variance_points::register(registry)?;
     random_points::register(registry)?;
     bandit::register(registry)?;
+    stopping::register(registry)?;
     Ok(())
 }

@@ -97,9 +97,9 @@ fn every_registered_plugin_is_documented_buildable_and_used() {
     let configs = config_text();
     let mut problems = Vec::new();
     let roles = r.roles();
-    // every role of both built-in domains, the planner table, the densities and the regressor table
+    // every role of both built-in domains (their stopping rules too), the planner table, the densities and the regressor table
     let keys: Vec<String> = roles.iter().map(|role| format!("{} {}", role.title, role.table.role())).collect();
-    assert_eq!(roles.len(), 13, "{keys:?}");
+    assert_eq!(roles.len(), 15, "{keys:?}");
     for role in &roles {
         check_table(role.table, &r, &configs, &mut problems);
     }
