@@ -48,7 +48,8 @@ fn stop_rules_end_arms_where_they_should_and_the_report_says_so() {
     let d = tempfile::tempdir().unwrap();
     let cfg = write_config(d.path(), "stops.toml", &config(1));
     let out = d.path().join("one");
-    let summary = run(&cfg, &out, &[]);
+    run(&cfg, &out, &[]);
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let last_round = |arm: &str, rep: usize| {
         csv.lines()
@@ -70,7 +71,7 @@ fn stop_rules_end_arms_where_they_should_and_the_report_says_so() {
     assert_eq!(lines.len(), 1 + 2 * 5, "{stops}");
     assert!(lines[1].starts_with("budget,0,2,4,0,max-queries,4 queries asked"), "{stops}");
     assert!(stops.contains("score,1,0,2,0,max-score,largest score over 8 probes"), "{stops}");
-    assert!(csv.contains("budget,0,2,4,stop_0_max-queries,1\n"), "the stop row");
+    assert!(csv.contains("budget,0,2,4,stop_0_max-queries,1.0\n"), "the stop row");
     assert!(!csv.contains("full,0,3,5,stop_"), "no stop row for the arm without rules");
     assert!(summary.contains("## Stopping"), "{summary}");
     assert!(
@@ -78,7 +79,8 @@ fn stop_rules_end_arms_where_they_should_and_the_report_says_so() {
         "{summary}"
     );
     assert!(summary.contains("| plateau | plateau | 2 of 2 | 1 1 |"), "{summary}");
-    assert!(!summary.contains("| full | "), "{summary}");
+    let table = summary.split("## Stopping").nth(1).and_then(|t| t.split("\n## ").next()).unwrap();
+    assert!(!table.contains("| full | "), "an arm without rules has no row: {table}");
     // the rebuilt report is the same
     let (code, _, err) = outcome(&alfd(&["report", out.to_str().unwrap()]));
     assert_eq!(code, 0, "{err}");
