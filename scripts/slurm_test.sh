@@ -8,7 +8,9 @@
 # folder is byte for byte the folder of a single-process run (`diff -r`,
 # nothing excluded). Then it does the same with 1 worker and prints the wall
 # times and each worker's own accounting (units, compute, waiting, claims,
-# merge), the measurement of docs/performance.md.
+# merge), the measurement of docs/performance.md. Last, preemption: the
+# running array is cancelled (SIGTERM to each task) after its first finished
+# units, and a resubmission with --resume finishes the run, identical again.
 #
 # It installs nothing: without Debian's slurm-wlm and munge (`.ci/run`
 # installs them) it says what is missing and exits 0. Usage:
@@ -169,6 +171,75 @@ sharded() {
     grep -h "alfd worker" "$out.slurm"/*.out | sed 's/^/  /'
 }
 
+# waits until none of the given jobs is queued or running
+wait_jobs() {
+    local deadline=$((SECONDS + timeout_s))
+    while [ -n "$(squeue -h -j "$1" 2>/dev/null)" ]; do
+        if [ $SECONDS -ge $deadline ]; then
+            echo "slurm_test: jobs $1 still queued or running after $timeout_s s"
+            squeue
+            exit 1
+        fi
+        sleep 0.5
+    done
+}
+
+# Preemption: Slurm cancels the running array (SIGTERM to each task, as on a
+# time limit or preemption) after some units have finished; the merge job
+# that follows must leave the unfinished run alone, and submitting again
+# with --resume must finish it, redoing only the abandoned units, with the
+# merged folder identical to a single-process run. Bigger than the default
+# config so that units are still running when the signal comes.
+preempted() {
+    local big=("${set_args[@]}" --set world.size=256 --set learner.iterations=30 --set design.subsets=3)
+    local out=runs/preempted ids array merge total done_units
+    t0=$SECONDS
+    "$ALFD" run "$config" "${big[@]}" --out runs/single_big -q
+    echo "slurm_test: preemption config, single process: $((SECONDS - t0)) s"
+    ids=$("$ALFD" slurm "$config" "${big[@]}" --out "$out" --workers 2 --time 00:30:00 --merge-time 00:10:00)
+    array=$(echo "$ids" | sed -n 1p)
+    merge=$(echo "$ids" | sed -n 2p)
+    # wait for the first finished unit (the arms phase has 6)
+    local deadline=$((SECONDS + timeout_s))
+    until "$ALFD" status "$out" 2>/dev/null | awk '$1 == "arms" && $2 >= 1 { ok = 1 } END { exit !ok }'; do
+        if [ $SECONDS -ge $deadline ] || [ -z "$(squeue -h -j "$array" 2>/dev/null)" ]; then
+            echo "slurm_test: the array ended or timed out before a unit finished"
+            exit 1
+        fi
+        sleep 0.2
+    done
+    "$ALFD" status "$out" | sed 's/^/  before the signal: /'
+    scancel "$array"
+    wait_jobs "$array,$merge"
+    if [ -f "$out/manifest.json" ]; then
+        echo "slurm_test: the run finished before the cancel; nothing was preempted (make the config bigger)"
+        exit 1
+    fi
+    if ! grep -q "stopped (SIGTERM or SIGINT)" "$out.slurm"/worker-*.out; then
+        echo "slurm_test: no worker reported stopping on SIGTERM:"
+        cat "$out.slurm"/worker-*.out
+        exit 1
+    fi
+    "$ALFD" status "$out" | sed 's/^/  after the cancel: /'
+    done_units=$("$ALFD" status "$out" | awk '$1 == "arms" || $1 == "subsets" { s += $2 } END { print s + 0 }')
+    mkdir -p "$work/first"
+    mv "$out.slurm"/*.out "$work/first/"
+    sed 's/^/  merge job after the cancel: /' "$work/first"/merge-*.out
+    ids=$("$ALFD" slurm "$config" "${big[@]}" --out "$out" --workers 2 --time 00:30:00 --merge-time 00:10:00 --resume)
+    wait_jobs "$(echo "$ids" | paste -sd,)"
+    if [ ! -f "$out/manifest.json" ]; then
+        echo "slurm_test: resubmitted array: no merged run folder"
+        cat "$out.slurm"/*.out
+        exit 1
+    fi
+    diff -r runs/single_big "$out"
+    total=$(grep -ho "computed [0-9]* units" "$out.slurm"/worker-*.out | awk '{ s += $2 } END { print s + 0 }')
+    echo "slurm_test: preempted after ${done_units:-?} unit(s) finished (SIGTERM via scancel); the resubmitted" \
+        "array computed $total more and its merged folder is identical to the single-process run"
+    grep -h "alfd worker" "$out.slurm"/*.out | sed 's/^/  /'
+}
+
 sharded 2
 sharded 1
+preempted
 echo "slurm_test: ok"
