@@ -50,6 +50,11 @@ pub const TOP_LEVEL: &[(&str, u64, &str)] = &[
     ("design.sizes (each)", MAX_SET_SIZE as u64, "subset size"),
     ("design.sizes (how many), design.subsets", MAX_SUBSETS as u64, "sizes, and subsets per size"),
     ("design.pool_size, design.base_size", MAX_SET_SIZE as u64, "augment pool and base subset"),
+    (
+        "design.missions, design.evaluate_every",
+        MAX_SET_SIZE as u64,
+        "missions of the stream design, and missions between evaluations",
+    ),
     ("output.map_repetitions", MAX_REPETITIONS as u64, "repetitions with maps"),
     (
         "repetitions x sum over arms of (seed set + rounds x batch)",
@@ -303,6 +308,11 @@ mod tests {
         assert_eq!(key_of_error(&["design={kind=\"subsets\", sizes=[1], subsets=100000000}"]), "design.subsets");
         let augment = "design={kind=\"augment\", pool_size=1000000000, base_size=3}";
         assert_eq!(key_of_error(&[augment]), "design.pool_size");
+        let ask = "arms[0].ask=\"always\"";
+        let missions = "design={kind=\"stream\", missions=1000000000}";
+        assert_eq!(key_of_error(&[missions, ask]), "design.missions");
+        let every = "design={kind=\"stream\", missions=10, evaluate_every=1000000000}";
+        assert_eq!(key_of_error(&[every, ask]), "design.evaluate_every");
         assert!(ExperimentConfig::parse(BASE, "t.toml", &["threads=1024".into(), "repetitions=10000".into()]).is_ok());
     }
 
