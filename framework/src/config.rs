@@ -347,6 +347,23 @@ pub struct ArmConfig {
     /// its `rounds` (and `max_queries`). The `sequential` design only.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub stop: Vec<PluginSpec>,
+    /// What an asked mission's question is (the `stream` design only):
+    /// `"demonstration"` (the default) or `"permission"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub answer: Option<MissionAnswer>,
+}
+
+/// `arms[i].answer` in the `stream` design: what the teacher is asked for
+/// when a mission is asked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MissionAnswer {
+    /// A demonstration of the mission, learned at once.
+    #[default]
+    Demonstration,
+    /// Permission to execute the robot's own plan ([`crate::oracle::Oracle::permit`]);
+    /// refused, the teacher demonstrates the mission instead.
+    Permission,
 }
 
 /// `arms[i].ask` in the `stream` design: when a mission goes to the teacher.
@@ -389,6 +406,7 @@ impl Default for ArmConfig {
             seed_from: None,
             ask: None,
             stop: Vec::new(),
+            answer: None,
         }
     }
 }
@@ -794,6 +812,13 @@ impl ExperimentConfig {
                     return Err(invalid(format!("{key}.budget"), q.to_string(), "a share of missions in [0, 1]"));
                 }
                 _ => {}
+            }
+            if a.answer.is_some() && !stream {
+                return Err(invalid(
+                    format!("arms[{i}].answer"),
+                    "{..}".into(),
+                    "absent: only the stream design asks per mission",
+                ));
             }
         }
         if let MapRounds::Named(s) = &self.output.maps

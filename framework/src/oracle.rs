@@ -68,6 +68,16 @@ pub trait Oracle<D: Domain>: Send + Sync {
     fn external(&self) -> bool {
         false
     }
+    /// A permission question (the `stream` design with `arms[i].answer =
+    /// "permission"`): may the robot execute its own plan for `query`?
+    /// `execution` is what executing that plan would cost, priced by the
+    /// evaluator against the truth the teacher knows. `None`: this teacher
+    /// cannot answer permission questions (the default; a person, a file
+    /// exchange), and such an arm stops with an error naming the oracle.
+    fn permit(&self, query: &D::Query, execution: &crate::evaluator::Execution) -> Option<bool> {
+        let _ = (query, execution);
+        None
+    }
 }
 
 /// Where in a run the loop asks a query. Together with the order of asking

@@ -178,6 +178,8 @@ fn stream_config_errors_name_key_value_and_what_is_allowed() {
             &["design.unsafe_quantile", "1", "between 0 and 1"],
         ),
         (format!("{design}{}", arm("ask = \"sometimes\"", "random")), &["ask", "sometimes"]),
+        (arm("answer = \"permission\"", "random"), &["arms[0].answer", "only the stream design"]),
+        (format!("{design}{}", arm("ask = \"always\"\nanswer = \"leave\"", "random")), &["answer", "leave"]),
     ];
     for (i, (body, wants)) in cases.iter().enumerate() {
         let cfg = write_config(d.path(), &format!("bad{i}.toml"), &format!("name = \"bad\"\n{WORLD}{body}"));
@@ -187,4 +189,74 @@ fn stream_config_errors_name_key_value_and_what_is_allowed() {
             assert!(err.contains(w), "case {i}: {w:?} not in {err}");
         }
     }
+}
+
+/// Missions asked as permission questions: every arm asks every mission.
+const PERMISSION: &str = r#"
+[design]
+kind = "stream"
+missions = 10
+[oracle]
+kind = "optimal-expert"
+[[arms]]
+name = "demonstrate"
+ask = "always"
+[arms.strategy]
+kind = "novelty"
+[[arms]]
+name = "permission"
+ask = "always"
+answer = "permission"
+[arms.strategy]
+kind = "novelty"
+"#;
+
+/// `(arm, repetition, round) → value` of `metric`.
+fn rows(out: &Path, metric: &str) -> BTreeMap<(String, usize, usize), f64> {
+    let text = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let mut at = BTreeMap::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f[4] == metric {
+            at.insert((f[0].to_string(), f[1].parse().unwrap(), f[2].parse().unwrap()), f[5].parse().unwrap());
+        }
+    }
+    at
+}
+
+#[test]
+fn a_granted_permission_executes_the_plan_and_a_refused_one_is_demonstrated() {
+    let d = tempfile::tempdir().unwrap();
+    // a lenient teacher grants every plan: nothing is learned, every mission is executed
+    let lenient = run(d.path(), "lenient", PERMISSION, &["repetitions=2", "oracle.permit_regret=1e9"]);
+    let queries = last(&lenient, "queries");
+    for rep in 0..2 {
+        assert_eq!(queries[&("demonstrate".to_string(), rep)], 12.0, "2 seed paths + 10 demonstrations");
+        assert_eq!(queries[&("permission".to_string(), rep)], 2.0, "only the seed paths");
+        assert_eq!(last(&lenient, "permissions_granted")[&("permission".to_string(), rep)], 10.0);
+        assert_eq!(last(&lenient, "missions_asked")[&("permission".to_string(), rep)], 10.0);
+    }
+    assert!(mean(&last(&lenient, "cumulative_regret"), "permission") > 0.0, "granted plans are priced");
+    assert_eq!(mean(&last(&lenient, "cumulative_regret"), "demonstrate"), 0.0);
+    assert!(
+        rows(&lenient, "permitted").keys().all(|(arm, _, _)| arm == "permission"),
+        "demonstration arm rows unchanged"
+    );
+    // a strict teacher grants only plans within 5 % of its own true cost and demonstrates the rest
+    let strict = run(d.path(), "strict", PERMISSION, &["repetitions=2", "oracle.permit_regret=0.05"]);
+    let permitted = rows(&strict, "permitted");
+    let regret = rows(&strict, "mission_regret");
+    assert_eq!(permitted.len(), 20, "one permission row per mission");
+    let mut granted = 0;
+    for (key, &p) in &permitted {
+        if p == 1.0 {
+            granted += 1;
+            assert!(regret[key] <= 0.05, "{key:?}: a strict teacher granted a plan with regret {}", regret[key]);
+        } else {
+            assert!(!regret.contains_key(key), "{key:?}: a refused mission is demonstrated, not executed");
+        }
+    }
+    let learned: f64 = (0..2).map(|rep| last(&strict, "queries")[&("permission".to_string(), rep)] - 2.0).sum();
+    assert_eq!(learned + f64::from(granted), 20.0, "every mission is either granted or demonstrated");
+    assert!(learned > 0.0 && granted > 0, "the strict teacher refused no plan or granted none ({granted} granted)");
 }

@@ -29,6 +29,7 @@
 
 use crate::nav::noise::{self, fbm};
 use alfd_framework::error::{ConfigError, Error, ParamError, PluginError};
+use alfd_framework::evaluator::Execution;
 use alfd_framework::oracle::{Oracle, OracleFactory};
 use alfd_framework::params::{Params, check};
 use alfd_framework::rng::StreamRng;
@@ -83,6 +84,8 @@ alfd_framework::params! {
         pub noise: f64 = 0.0,
         /// correlation length of the cost noise field in metres (> 0)
         pub noise_scale_m: f64 = 150.0,
+        /// permission questions (stream design): the expert lets the robot execute its plan when its true-cost regret is at most this, >= 0
+        pub permit_regret: f64 = 0.1,
     }
 }
 
@@ -93,7 +96,8 @@ impl Params for OptimalExpertParams {
         }
         check::non_negative("slope_weight", self.slope_weight)?;
         check::in_range("noise", self.noise, 0.0, 5.0)?;
-        check::positive("noise_scale_m", self.noise_scale_m)
+        check::positive("noise_scale_m", self.noise_scale_m)?;
+        check::non_negative("permit_regret", self.permit_regret)
     }
 }
 
@@ -188,6 +192,7 @@ pub struct OptimalExpert {
     planner: Arc<dyn Planner>,
     noise: f64,
     noise_scale_cells: f64,
+    permit_regret: f64,
 }
 
 impl OptimalExpert {
@@ -200,6 +205,7 @@ impl OptimalExpert {
             planner: Arc::clone(&scene.view.planner),
             noise: params.noise,
             noise_scale_cells: (params.noise_scale_m / scene.view.cell_size_m).max(2.0),
+            permit_regret: params.permit_regret,
         })
     }
 
@@ -252,6 +258,13 @@ impl Oracle<Navigation> for OptimalExpert {
             PluginError::failed("optimal-expert", format!("planner {} found no path for {q:?}", self.planner.name()))
         })?;
         Ok(Demonstration { query: *q, path: plan.path })
+    }
+
+    /// Permits the plan when its true-cost regret is at most `permit_regret`
+    /// (judged on the noise-free true cost: the expert's noise models how
+    /// it draws paths, not how it reads a drawn one).
+    fn permit(&self, _query: &PathQuery, execution: &Execution) -> Option<bool> {
+        Some(execution.regret <= self.permit_regret)
     }
 
     fn answer_many(&self, queries: &[PathQuery], rngs: &mut [StreamRng]) -> Result<Vec<Demonstration>, PluginError> {

@@ -15,7 +15,15 @@
 //!   [`crate::learner::Learner::fit`]; no learner has a warm start yet);
 //! * not asked: the robot executes its own plan, and the evaluator measures
 //!   what that cost against the hidden truth ([`Evaluator::execute`]):
-//!   relative true-cost regret, and whether it crossed unsafe terrain.
+//!   relative true-cost regret, and whether it crossed unsafe terrain;
+//! * asked with `arms[i].answer = "permission"`: the teacher is shown the
+//!   robot's plan and either lets it go ([`Oracle::permit`]; the plan is
+//!   executed and priced as above, nothing is learned) or refuses and
+//!   demonstrates the mission, as in the first case. The simulated
+//!   `optimal-expert` permits plans whose true-cost regret is at most its
+//!   `permit_regret`; a teacher that cannot judge plans stops the arm with
+//!   an error naming it. Extra rows: `permitted` (asked missions) and the
+//!   running `permissions_granted`.
 //!
 //! Rows per mission (round `m + 1`; round 0 is the starting set): `asked`
 //! (1 or 0), `filter_score` (when the strategy scored it), `mission_regret`
@@ -31,12 +39,14 @@
 //!
 //! [`QueryStrategy::score_queries`]: crate::query::QueryStrategy::score_queries
 //! [`Evaluator::execute`]: crate::evaluator::Evaluator::execute
+//! [`Oracle::permit`]: crate::oracle::Oracle::permit
 
 use super::Design;
 use crate::answers::{self, AnswerRecord};
-use crate::config::{ArmConfig, AskRule, StreamDesign};
+use crate::config::{ArmConfig, AskRule, MissionAnswer, StreamDesign};
 use crate::domain::{Dataset, Domain};
 use crate::error::{ConfigError, Error, PluginError};
+use crate::evaluator::Execution;
 use crate::experiment::arm::{Answered, ArmResult, QueryRecord, push_rows};
 use crate::experiment::observe::{Moment, Round};
 use crate::experiment::runner::Rep;
@@ -96,6 +106,18 @@ struct Totals {
     asked: usize,
     regret: f64,
     unsafe_missions: usize,
+    /// Permission questions the teacher granted (permission arms only).
+    permitted: usize,
+}
+
+impl Totals {
+    /// Adds an executed mission.
+    fn executed(&mut self, done: &Execution, mission: &mut Vec<MetricValue>) {
+        self.regret += done.regret;
+        self.unsafe_missions += usize::from(done.unsafe_cells > 0);
+        mission.push(MetricValue::new("mission_regret", done.regret));
+        mission.push(MetricValue::new("mission_unsafe_cells", done.unsafe_cells as f64));
+    }
 }
 
 impl<D: Domain> Design<D> for Stream {
@@ -127,6 +149,17 @@ impl<D: Domain> Design<D> for Stream {
         let view: &D::View = &rep.world.scene.view;
         let evaluator = rep.world.evaluator.as_ref();
         let limit = if arm.max_queries == 0 { usize::MAX } else { arm.max_queries };
+        let permission = arm.answer == Some(MissionAnswer::Permission);
+        let execute = |model: &D::Model, q: &D::Query| -> Result<Execution, Error> {
+            evaluator.execute(model, q, d.unsafe_quantile)?.ok_or_else(|| {
+                PluginError::failed(
+                    "design.kind = \"stream\"",
+                    "the evaluator cannot execute a mission against the truth (no reference cost, or a domain \
+                     without execution)",
+                )
+                .into()
+            })
+        };
         // the missions are drawn under the experiment learner's prior, the same for every arm
         let prior_learner = run.parts.learner(None)?;
         let empty = D::Dataset::default();
@@ -154,6 +187,9 @@ impl<D: Domain> Design<D> for Stream {
             values.push(MetricValue::new("missions_asked", totals.asked as f64));
             values.push(MetricValue::new("cumulative_regret", totals.regret));
             values.push(MetricValue::new("unsafe_missions", totals.unsafe_missions as f64));
+            if permission {
+                values.push(MetricValue::new("permissions_granted", totals.permitted as f64));
+            }
             let key = (name.as_str(), rep.index, m, training.data.len());
             push_rows(rows, key, &values, &training.effort, training.queries());
             Ok(())
@@ -190,7 +226,31 @@ impl<D: Domain> Design<D> for Stream {
             if !score.is_nan() {
                 mission.push(MetricValue::new("filter_score", score));
             }
-            if ask {
+            // a permission question: the teacher sees the plan and lets the robot go, or demonstrates
+            let permitted = if ask && permission {
+                let done = execute(&model, &q)?;
+                let oracle = rep.world.oracle.as_ref();
+                let granted = oracle.permit(&q, &done).ok_or_else(|| {
+                    PluginError::failed(
+                        oracle.name(),
+                        format!(
+                            "this teacher cannot answer permission questions (arms[{index}].answer = \
+                             \"permission\"); a simulated teacher that judges plans can (optimal-expert), or use \
+                             answer = \"demonstration\""
+                        ),
+                    )
+                })?;
+                mission.push(MetricValue::new("permitted", if granted { 1.0 } else { 0.0 }));
+                if granted {
+                    totals.asked += 1;
+                    totals.permitted += 1;
+                    totals.executed(&done, &mut mission);
+                }
+                granted
+            } else {
+                false
+            };
+            if ask && !permitted {
                 let asked =
                     Asked { repetition: rep.index, part: Part::Round, arm: Some(name.clone()), round: m + 1, index: 0 };
                 let mut rng = stream_of("oracle", m);
@@ -200,18 +260,8 @@ impl<D: Domain> Design<D> for Stream {
                 training.push(q, given.answer, given.teacher_seconds);
                 totals.asked += 1;
                 model = learner.fit(view, &training.data, &mut stream_of("fit", totals.asked))?;
-            } else {
-                let done = evaluator.execute(&model, &q, d.unsafe_quantile)?.ok_or_else(|| {
-                    PluginError::failed(
-                        "design.kind = \"stream\"",
-                        "the evaluator cannot execute a mission against the truth (no reference cost, or a domain \
-                         without execution)",
-                    )
-                })?;
-                totals.regret += done.regret;
-                totals.unsafe_missions += usize::from(done.unsafe_cells > 0);
-                mission.push(MetricValue::new("mission_regret", done.regret));
-                mission.push(MetricValue::new("mission_unsafe_cells", done.unsafe_cells as f64));
+            } else if !ask {
+                totals.executed(&execute(&model, &q)?, &mut mission);
             }
             let evaluated = m + 1 == d.missions || (every > 0 && (m + 1) % every == 0);
             measure(&mut rows, (m + 1, evaluated), &training, &model, &totals, &mission)?;
