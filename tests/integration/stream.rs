@@ -242,6 +242,12 @@ fn a_granted_permission_executes_the_plan_and_a_refused_one_is_demonstrated() {
         rows(&lenient, "permitted").keys().all(|(arm, _, _)| arm == "permission"),
         "demonstration arm rows unchanged"
     );
+    let summary = std::fs::read_to_string(lenient.join("summary.md")).unwrap();
+    assert!(summary.contains("| queries | permissions_granted |"), "{summary}");
+    // `alfd report` reads a stream run's folder back (its rounds are missions) and writes the same summary
+    let (code, _, err) = outcome(&alfd(&["report", lenient.to_str().unwrap()]));
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_to_string(lenient.join("summary.md")).unwrap(), summary);
     // a strict teacher grants only plans within 5 % of its own true cost and demonstrates the rest
     let strict = run(d.path(), "strict", PERMISSION, &["repetitions=2", "oracle.permit_regret=0.05"]);
     let permitted = rows(&strict, "permitted");

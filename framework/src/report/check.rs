@@ -31,7 +31,15 @@ impl Expected {
     /// From the manifest (`manifest`: the whole `manifest.json`; `meta`: its
     /// `report` entry).
     pub fn of(manifest: &serde_json::Value, meta: &RunMeta) -> Self {
+        // in the stream design an arm's rounds are its missions
+        let design = |key: &str| manifest.pointer(&format!("/config/design/{key}"));
+        let missions = (design("kind").and_then(serde_json::Value::as_str) == Some("stream"))
+            .then(|| design("missions").and_then(serde_json::Value::as_u64).and_then(|m| usize::try_from(m).ok()))
+            .flatten();
         let arm_rounds = |name: &str| {
+            if missions.is_some() {
+                return missions;
+            }
             manifest.pointer("/config/arms").and_then(serde_json::Value::as_array).and_then(|arms| {
                 arms.iter()
                     .find(|a| a.get("name").and_then(serde_json::Value::as_str) == Some(name))

@@ -413,11 +413,15 @@ fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
          executed on its own (T(plan) / T(optimal) − 1), and at the last mission the summed regret, the executed \
          missions that crossed unsafe terrain and the demonstrated cells (seed set included).\n"
     );
+    // permission arms: how many demonstrations were learned and how many plans the teacher let go
+    let permission = rows.iter().any(|r| r.metric == "permissions_granted");
+    let (extra_head, extra_rule) = if permission { (" queries | permissions_granted |", "---|---|") } else { ("", "") };
     let _ = writeln!(
         s,
-        "| arm | missions | asked | mean regret (executed) | cumulative_regret ↓ | unsafe_missions ↓ | demo_cells |"
+        "| arm | missions | asked | mean regret (executed) | cumulative_regret ↓ | unsafe_missions ↓ | demo_cells \
+         |{extra_head}"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|{extra_rule}");
     let totals = ["missions_asked", "cumulative_regret", "unsafe_missions", "demo_cells"];
     for arm in &meta.arms {
         let missions: Vec<f64> = {
@@ -439,7 +443,13 @@ fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
             .iter()
             .map(|m| format_values(&last_values(rows, arm, m).into_values().collect::<Vec<_>>()))
             .collect();
-        let _ = writeln!(s, " {} | {} | {} | {} | {} |", v[0], format_values(&executed), v[1], v[2], v[3]);
+        let _ = write!(s, " {} | {} | {} | {} | {} |", v[0], format_values(&executed), v[1], v[2], v[3]);
+        if permission {
+            for m in ["queries", "permissions_granted"] {
+                let _ = write!(s, " {} |", format_values(&last_values(rows, arm, m).into_values().collect::<Vec<_>>()));
+            }
+        }
+        let _ = writeln!(s);
     }
     if meta.arms.len() > 1 {
         let _ = writeln!(
@@ -447,11 +457,12 @@ fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
             "\nPaired against {} (t-test p / Wilcoxon p over repetitions; not corrected for the several tests):\n",
             meta.arms[0]
         );
-        let _ = writeln!(s, "| arm | missions_asked | cumulative_regret | unsafe_missions |");
-        let _ = writeln!(s, "|---|---|---|---|");
+        let paired: Vec<&str> = totals[..3].iter().copied().chain(permission.then_some("queries")).collect();
+        let _ = writeln!(s, "| arm | {} |", paired.join(" | "));
+        let _ = writeln!(s, "|---|{}", "---|".repeat(paired.len()));
         for arm in &meta.arms[1..] {
             let _ = write!(s, "| {arm} |");
-            for m in &totals[..3] {
+            for m in &paired {
                 let (a, b) = (last_values(rows, &meta.arms[0], m), last_values(rows, arm, m));
                 let reps: Vec<usize> = a.keys().filter(|k| b.contains_key(k)).copied().collect();
                 let x: Vec<f64> = reps.iter().map(|k| a[k]).collect();
@@ -468,7 +479,8 @@ fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
 
 /// The `stream` design's running totals against the mission number, one
 /// panel each (mean ± std over repetitions): the teacher's queries, the
-/// true-cost regret of the executed missions and the unsafe ones.
+/// true-cost regret of the executed missions and the unsafe ones; with
+/// permission arms also the demonstrations learned.
 fn stream_missions(meta: &RunMeta, rows: &[Measurement]) -> Figure {
     let panel = |metric: &str, title: &str| {
         let c = curve(rows, metric);
@@ -489,15 +501,22 @@ fn stream_missions(meta: &RunMeta, rows: &[Measurement]) -> Figure {
             .collect();
         Panel { title: title.into(), x_label: "mission".into(), y_label: metric.into(), series, ..Panel::default() }
     };
+    let mut panels = vec![
+        panel("missions_asked", "missions asked (teacher queries)"),
+        panel("cumulative_regret", "cumulative regret of executed missions (lower is better)"),
+        panel("unsafe_missions", "executed missions over unsafe terrain (lower is better)"),
+    ];
+    let mut columns = 3;
+    if rows.iter().any(|r| r.metric == "permissions_granted") {
+        // permission arms ask as often but learn less: the demonstrations learned, seed set included
+        panels.insert(1, panel("queries", "demonstrations learned (seed set included)"));
+        columns = 2;
+    }
     Figure::Chart(ChartFigure {
         name: "stream_missions".into(),
         title: format!("{}: running totals per mission (mean ± std over {} repetitions)", meta.name, meta.repetitions),
-        panels: vec![
-            panel("missions_asked", "missions asked (teacher queries)"),
-            panel("cumulative_regret", "cumulative regret of executed missions (lower is better)"),
-            panel("unsafe_missions", "executed missions over unsafe terrain (lower is better)"),
-        ],
-        columns: 3,
+        panels,
+        columns,
     })
 }
 
