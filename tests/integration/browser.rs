@@ -8,7 +8,7 @@
 //! to be PNGs.
 
 use crate::util::root;
-use crate::web::{Taught, detour, http, pen_stroke, replay_matches, start};
+use crate::web::{Taught, detour, http, http_within, pen_stroke, replay_matches, start};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -70,7 +70,9 @@ impl Browser {
     fn call(&self, method: &str, path: &str, body: &Value) -> Value {
         let path = if self.session.is_empty() { path.to_string() } else { format!("/session/{}{path}", self.session) };
         let bytes = if method == "GET" { Vec::new() } else { body.to_string().into_bytes() };
-        let (code, text) = http(&self.addr, method, &path, &[("Content-Type", "application/json")], &bytes);
+        // WebDriver calls start Chromium and render pages: generous under a loaded machine
+        let headers = [("Content-Type", "application/json")];
+        let (code, text) = http_within(&self.addr, (method, &path), &headers, &bytes, Duration::from_secs(180));
         let v: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}: {text}"));
         assert_eq!(code, 200, "{method} {path}: {v}");
         v["value"].clone()

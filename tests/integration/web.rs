@@ -120,12 +120,35 @@ impl Taught {
 
 /// One HTTP/1.1 request on a fresh connection: status and body.
 pub fn http(addr: &str, method: &str, path: &str, headers: &[(&str, &str)], body: &[u8]) -> (u16, String) {
-    try_http(addr, method, path, headers, body).unwrap_or_else(|| panic!("{method} {path}: no response"))
+    http_within(addr, (method, path), headers, body, Duration::from_secs(20))
+}
+
+/// [`http`] waiting up to `timeout` for the answer (a WebDriver call that
+/// starts Chromium can take longer than 20 s while the whole suite runs on 2 cores).
+pub fn http_within(
+    addr: &str,
+    (method, path): (&str, &str),
+    headers: &[(&str, &str)],
+    body: &[u8],
+    timeout: Duration,
+) -> (u16, String) {
+    try_http_within(addr, (method, path), headers, body, timeout)
+        .unwrap_or_else(|| panic!("{method} {path}: no response within {} s", timeout.as_secs()))
 }
 
 fn try_http(addr: &str, method: &str, path: &str, headers: &[(&str, &str)], body: &[u8]) -> Option<(u16, String)> {
+    try_http_within(addr, (method, path), headers, body, Duration::from_secs(20))
+}
+
+fn try_http_within(
+    addr: &str,
+    (method, path): (&str, &str),
+    headers: &[(&str, &str)],
+    body: &[u8],
+    timeout: Duration,
+) -> Option<(u16, String)> {
     let mut s = TcpStream::connect(addr).ok()?;
-    s.set_read_timeout(Some(Duration::from_secs(20))).ok()?;
+    s.set_read_timeout(Some(timeout)).ok()?;
     let mut req =
         format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n", body.len());
     for (k, v) in headers {
