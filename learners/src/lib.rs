@@ -21,6 +21,7 @@ pub mod dba;
 pub mod dtw;
 pub mod learch;
 pub mod maxent;
+mod paths;
 pub mod planner;
 pub mod promp;
 

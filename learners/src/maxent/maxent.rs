@@ -4,6 +4,8 @@
 use super::params::MaxEntParams;
 use crate::learch::mean_cost_ratio;
 use crate::learch::regress::FeatureStats;
+pub use crate::paths::visit_weights;
+use crate::paths::{check_path, mean};
 use alfd_framework::domain::Domain;
 use alfd_framework::error::{ParamError, PluginError};
 use alfd_framework::learner::Learner;
@@ -617,53 +619,4 @@ impl MaxEntState<'_> {
         diagnostics.push(("iterations".to_string(), self.iteration as f64));
         Ok(NavModel { cost: self.cost, initial: self.initial, encountered: Arc::new(self.encountered), diagnostics })
     }
-}
-
-/// Sequential mean (fixed order); NaN when empty.
-fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
-}
-
-/// Checks that `path` is a non-empty 8-connected path inside `shape`.
-fn check_path(shape: Shape, path: &[Cell]) -> Result<(), String> {
-    if path.is_empty() {
-        return Err("the path is empty".into());
-    }
-    for (k, &c) in path.iter().enumerate() {
-        if !shape.contains(c) {
-            return Err(format!(
-                "cell {k} (row {}, column {}) is outside the {}x{} grid",
-                c.row, c.col, shape.rows, shape.cols
-            ));
-        }
-        if k > 0 && path[k - 1].chebyshev(c) != 1 {
-            return Err(format!("cells {} and {k} are not 8-neighbours", k - 1));
-        }
-    }
-    Ok(())
-}
-
-/// Visit weights of a path (as LEARCH's): each step of length s gives s/2
-/// to both its cells, so `Σ w · cost` is the planner's path cost.
-pub fn visit_weights(shape: Shape, cells: &[u32]) -> Vec<(u32, f64)> {
-    let mut out = Vec::with_capacity(cells.len());
-    if cells.len() < 2 {
-        return out;
-    }
-    let cols = shape.cols as u32;
-    let half_step = |a: u32, b: u32| {
-        let diag = a / cols != b / cols && a % cols != b % cols;
-        if diag { 0.5 * std::f64::consts::SQRT_2 } else { 0.5 }
-    };
-    for k in 0..cells.len() {
-        let mut w = 0.0;
-        if k > 0 {
-            w += half_step(cells[k - 1], cells[k]);
-        }
-        if k + 1 < cells.len() {
-            w += half_step(cells[k], cells[k + 1]);
-        }
-        out.push((cells[k], w));
-    }
-    out
 }
