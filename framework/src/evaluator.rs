@@ -36,10 +36,11 @@ pub trait Evaluator<D: Domain>: Send + Sync {
         Vec::new()
     }
     /// Executes `query` under `model` as the robot would on its own (the
-    /// `stream` design's unasked missions): what it cost against the hidden
-    /// truth. `unsafe_quantile` in (0, 1) sets what "unsafe" means (the
-    /// evaluator's own scale, navigation: cells above that quantile of the
-    /// world's true costs). `Ok(None)`: this evaluator cannot (no
+    /// `stream` design's unasked mission steps): what it cost against the
+    /// hidden truth. `unsafe_quantile` in (0, 1) sets what "unsafe" means
+    /// where the evaluator has a scale for it (navigation: cells above that
+    /// quantile of the world's true costs; skills judge by the task's key
+    /// states and ignore it). `Ok(None)`: this evaluator cannot (no
     /// reference). Default: `Ok(None)`.
     fn execute(
         &self,
@@ -49,6 +50,11 @@ pub trait Evaluator<D: Domain>: Send + Sync {
     ) -> Result<Option<Execution>, PluginError> {
         Ok(None)
     }
+    /// What [`Execution::unsafe_parts`] counts, as the suffix of the stream
+    /// design's `mission_unsafe_<unit>` rows. Default: `cells`.
+    fn unsafe_unit(&self) -> &'static str {
+        "cells"
+    }
     /// Where the scalar maps lie on the Earth, and which of their cells
     /// have no data, for `output.rasters = "geotiff"`. Default: not placed.
     fn placement(&self) -> Placement<'_> {
@@ -56,14 +62,18 @@ pub trait Evaluator<D: Domain>: Send + Sync {
     }
 }
 
-/// What executing one mission without asking cost ([`Evaluator::execute`]).
+/// What executing one mission step without asking cost ([`Evaluator::execute`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Execution {
-    /// Relative true-cost regret, ≥ 0: true cost of the executed plan over
-    /// the true optimum's, minus 1 (0: as good as the teacher).
+    /// Regret, ≥ 0, 0 = as good as the teacher, in the evaluator's terms
+    /// (navigation: relative true-cost regret, the true cost of the executed
+    /// plan over the true optimum's, minus 1; skills: the end-effector RMSE
+    /// of the executed segment against the ideal motion's, m).
     pub regret: f64,
-    /// Cells of the executed plan on unsafe terrain (0: safe).
-    pub unsafe_cells: usize,
+    /// Unsafe parts of the execution, 0 = safe, counted in
+    /// [`Evaluator::unsafe_unit`]s (navigation: cells of the plan on unsafe
+    /// terrain; skills: key states of the segment missed).
+    pub unsafe_parts: usize,
 }
 
 /// Builds the evaluator of one world.

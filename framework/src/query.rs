@@ -79,6 +79,42 @@ pub trait QueryStrategy<D: Domain>: Send {
     fn scores_queries(&self) -> bool {
         false
     }
+    /// The `stream` design's step `step` (0-based) of `mission`: the next
+    /// question the robot may ask while it carries the mission out under
+    /// `ctx.model`, or `None` when the mission is over. The design calls it
+    /// with `step` = 0, 1, … and, between calls, scores the step
+    /// ([`QueryStrategy::score_queries`]), then asks the teacher (and refits,
+    /// so `ctx.model` may change between steps) or executes it.
+    ///
+    /// Default: the mission itself is the one step (navigation: "show me
+    /// this route", or the route is driven). Skills' label-query strategies
+    /// return a label query for each segment of the executed motion not yet
+    /// confirmed, in time order.
+    ///
+    /// # Errors
+    /// Whatever keeps the strategy from forming the step.
+    fn mission_step(
+        &mut self,
+        _ctx: &QueryContext<'_, D>,
+        mission: &D::Query,
+        step: usize,
+        _rng: &mut StreamRng,
+    ) -> Result<Option<D::Query>, PluginError> {
+        Ok((step == 0).then(|| mission.clone()))
+    }
+    /// In the `stream` design, the question that completes the answer to an
+    /// asked step (skills: "show me this part again" after a *no* label),
+    /// asked at once and learned from with it. Unlike
+    /// [`QueryStrategy::follow_up`] it is never the next step: the design
+    /// decides each step itself. Default: none.
+    fn mission_follow_up(
+        &mut self,
+        _ctx: &QueryContext<'_, D>,
+        _step: &D::Query,
+        _answer: &D::Answer,
+    ) -> Option<D::Query> {
+        None
+    }
     /// The smallest training set this strategy can work from (query by
     /// bagging needs demonstrations to resample). The loop checks it against
     /// the seed set before running, so the mistake is a config error.

@@ -45,6 +45,7 @@
 use alfd_framework::figure::{ChartFigure, Figure, Panel, Series, SeriesStyle, project};
 use alfd_skill::prelude::*;
 use alfd_skill::{Kinematics, Segment};
+use rand::Rng;
 use std::sync::Arc;
 
 /// Query points and, for figures, the score they were chosen by.
@@ -151,6 +152,9 @@ struct Plan {
     initial: Trajectory,
     points: QueryPoints,
     segments: Vec<Segment>,
+    /// Per sample of `initial`: the demonstrations' aligned variance
+    /// (computed when the stream design first scores a segment).
+    spread: Option<Vec<f64>>,
 }
 
 /// What the last `select` saw, for figures.
@@ -189,18 +193,37 @@ pub trait PointFinder: Send {
     ) -> Result<QueryPoints, PluginError>;
 }
 
+/// How the `stream` design scores a segment's label query: the uncertainty
+/// a filter thresholds (larger: more worth asking about). A confirmed
+/// segment scores 0 either way. The segment strategies' `stream_score`
+/// parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SegmentScore {
+    /// The demonstrations' disagreement over the segment: the variance
+    /// across demonstrations of their DTW-aligned states, summed over
+    /// dimensions ([`crate::variance_points::aligned_variance`] on M_LfD),
+    /// averaged over the segment's samples (squared units of the data).
+    #[default]
+    Spread,
+    /// A uniform draw in [0, 1) from the scoring stream: the baseline a
+    /// filter must beat.
+    Random,
+}
+
 /// A label-and-correction query strategy: a [`PointFinder`] driving the
 /// [`SegmentLoop`].
 pub struct SegmentQueries<F> {
     finder: F,
     lp: SegmentLoop,
+    score: SegmentScore,
 }
 
 impl<F: PointFinder> SegmentQueries<F> {
     /// The strategy asking where `finder` says, dropping boundaries closer
-    /// than `min_segment_s` (s).
-    pub fn from_finder(finder: F, min_segment_s: f64, names: FigureNames) -> Self {
-        Self { lp: SegmentLoop::new(F::KIND, min_segment_s, names), finder }
+    /// than `min_segment_s` (s); the stream design scores its segments by `score`.
+    pub fn from_finder(finder: F, min_segment_s: f64, score: SegmentScore, names: FigureNames) -> Self {
+        Self { lp: SegmentLoop::new(F::KIND, min_segment_s, names), finder, score }
     }
 
     /// The point finder.
@@ -241,6 +264,35 @@ impl<F: PointFinder> QueryStrategy<Skill> for SegmentQueries<F> {
     fn min_training_set(&self) -> usize {
         1
     }
+    fn mission_step(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        _mission: &SkillQuery,
+        step: usize,
+        rng: &mut StreamRng,
+    ) -> Result<Option<SkillQuery>, PluginError> {
+        let finder = &self.finder;
+        self.lp.mission_step(ctx, step, rng, |m, ctx, rng| finder.find(m, ctx, rng))
+    }
+    fn mission_follow_up(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        step: &SkillQuery,
+        answer: &SkillAnswer,
+    ) -> Option<SkillQuery> {
+        self.lp.correction_after(ctx, step, answer)
+    }
+    fn score_queries(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        queries: &[SkillQuery],
+        rng: &mut StreamRng,
+    ) -> Option<Result<Vec<f64>, PluginError>> {
+        Some(self.lp.score_labels(ctx, queries, self.score, rng))
+    }
+    fn scores_queries(&self) -> bool {
+        true
+    }
 }
 
 /// The loop's state (see the module docs). A strategy owns one and passes
@@ -252,13 +304,15 @@ pub struct SegmentLoop {
     plan: Option<Plan>,
     /// Next segment of the current pass.
     cursor: usize,
+    /// Next segment of the current stream mission.
+    mission_cursor: usize,
     snapshot: Option<Snapshot>,
 }
 
 impl SegmentLoop {
     /// A loop for strategy `plugin` (named in errors).
     pub fn new(plugin: &'static str, min_segment_s: f64, names: FigureNames) -> Self {
-        Self { plugin, min_segment_s, names, plan: None, cursor: 0, snapshot: None }
+        Self { plugin, min_segment_s, names, plan: None, cursor: 0, mission_cursor: 0, snapshot: None }
     }
 
     /// The segments of the current plan (empty before the first `select`).
@@ -281,19 +335,14 @@ impl SegmentLoop {
         Ok(ctx.learner.fit(ctx.view, &demos, rng)?.motion)
     }
 
-    /// The label query of `select` (see the module docs). `find` returns the
-    /// query points of M_LfD.
-    ///
-    /// # Errors
-    /// A motion with fewer than 2 samples, or an error of `find` or of
-    /// refitting M_LfD.
-    pub fn select(
+    /// Makes the plan for M_LfD (again when the demonstrations or the
+    /// motion's length changed) and remembers the round for figures.
+    fn prepare(
         &mut self,
         ctx: &QueryContext<'_, Skill>,
-        budget: usize,
         rng: &mut StreamRng,
         find: impl FnOnce(&Trajectory, &QueryContext<'_, Skill>, &mut StreamRng) -> Result<QueryPoints, PluginError>,
-    ) -> Result<Vec<SkillQuery>, PluginError> {
+    ) -> Result<(), PluginError> {
         let motion = &ctx.model.motion;
         if motion.len() < 2 {
             return Err(PluginError::precondition(
@@ -307,14 +356,132 @@ impl SegmentLoop {
             let points = find(&initial, ctx, rng)?;
             let boundaries: Vec<f64> = points.windows.iter().map(|&w| slowest_instant(&initial, w)).collect();
             let segments = segments_between(&boundaries, initial.duration(), self.min_segment_s);
-            self.plan = Some(Plan { key, initial, points, segments });
+            self.plan = Some(Plan { key, initial, points, segments, spread: None });
             self.cursor = 0;
+            self.mission_cursor = 0;
         }
         self.snapshot = Some(Snapshot {
             current: motion.clone(),
             labels: ctx.data.labels.clone(),
             kinematics: ctx.view.kinematics.clone(),
         });
+        Ok(())
+    }
+
+    /// The `stream` design's step `step` of a mission
+    /// ([`QueryStrategy::mission_step`]): the label query, on the current
+    /// motion, of the next segment not yet confirmed; step 0 starts from the
+    /// motion's beginning. `None`: the mission has no unconfirmed segment left.
+    ///
+    /// # Errors
+    /// As [`SegmentLoop::select`].
+    pub fn mission_step(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        step: usize,
+        rng: &mut StreamRng,
+        find: impl FnOnce(&Trajectory, &QueryContext<'_, Skill>, &mut StreamRng) -> Result<QueryPoints, PluginError>,
+    ) -> Result<Option<SkillQuery>, PluginError> {
+        self.prepare(ctx, rng, find)?;
+        if step == 0 {
+            self.mission_cursor = 0;
+        }
+        let confirmed = self.confirmed(ctx.data);
+        let next = (self.mission_cursor..confirmed.len()).find(|&k| !confirmed[k]);
+        Ok(next.map(|k| {
+            self.mission_cursor = k + 1;
+            self.label(ctx, k)
+        }))
+    }
+
+    /// The correction that completes a *no* to the label query `step` (the
+    /// stream design's [`QueryStrategy::mission_follow_up`]); nothing after a
+    /// *yes*.
+    pub fn correction_after(
+        &self,
+        ctx: &QueryContext<'_, Skill>,
+        step: &SkillQuery,
+        answer: &SkillAnswer,
+    ) -> Option<SkillQuery> {
+        let (SkillQuery::Label { segment, .. }, SkillAnswer::Label(false)) = (step, answer) else { return None };
+        let (executed, motion_s) = Self::executed(ctx, segment);
+        Some(SkillQuery::Correction { instance: ctx.view.target_instance, segment: *segment, motion_s, executed })
+    }
+
+    /// One score per label query of `queries` for the stream design's
+    /// filter ([`SegmentScore`]): 0 for a confirmed segment, else the
+    /// segment's spread or a random draw. A query that is not a label
+    /// query of the current plan's segments scores NaN (never asked).
+    ///
+    /// # Errors
+    /// The demonstrations cannot be aligned to M_LfD (another dimension,
+    /// non-finite values).
+    pub fn score_labels(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        queries: &[SkillQuery],
+        how: SegmentScore,
+        rng: &mut StreamRng,
+    ) -> Result<Vec<f64>, PluginError> {
+        let confirmed = self.confirmed(ctx.data);
+        let plugin = self.plugin;
+        let Some(plan) = self.plan.as_mut() else { return Ok(vec![f64::NAN; queries.len()]) };
+        if how == SegmentScore::Spread && plan.spread.is_none() {
+            let spread =
+                crate::variance_points::aligned_variance(&plan.initial, &ctx.data.demos, Default::default())
+                    .map_err(|e| PluginError::failed(plugin, format!("aligning the demonstrations to M_LfD: {e}")))?;
+            plan.spread = Some(spread);
+        }
+        let t0 = plan.initial.t.first().copied().unwrap_or(0.0);
+        let mut out = Vec::with_capacity(queries.len());
+        for q in queries {
+            let SkillQuery::Label { segment, .. } = q else {
+                out.push(f64::NAN);
+                continue;
+            };
+            let Some(k) = plan.segments.iter().position(|s| same(s, segment)) else {
+                out.push(f64::NAN);
+                continue;
+            };
+            // the draw is made for every scored segment, so the stream does not depend on which are confirmed
+            let draw: f64 = if how == SegmentScore::Random { rng.r#gen() } else { 0.0 };
+            if confirmed[k] {
+                out.push(0.0);
+                continue;
+            }
+            out.push(match (how, &plan.spread) {
+                (SegmentScore::Random, _) => draw,
+                (SegmentScore::Spread, Some(spread)) => {
+                    let inside: Vec<f64> = plan
+                        .initial
+                        .t
+                        .iter()
+                        .zip(spread)
+                        .filter(|&(t, _)| (t - t0) >= segment.start_s && (t - t0) <= segment.end_s)
+                        .map(|(_, &v)| v)
+                        .collect();
+                    if inside.is_empty() { 0.0 } else { inside.iter().sum::<f64>() / inside.len() as f64 }
+                }
+                (SegmentScore::Spread, None) => f64::NAN,
+            });
+        }
+        Ok(out)
+    }
+
+    /// The label query of `select` (see the module docs). `find` returns the
+    /// query points of M_LfD.
+    ///
+    /// # Errors
+    /// A motion with fewer than 2 samples, or an error of `find` or of
+    /// refitting M_LfD.
+    pub fn select(
+        &mut self,
+        ctx: &QueryContext<'_, Skill>,
+        budget: usize,
+        rng: &mut StreamRng,
+        find: impl FnOnce(&Trajectory, &QueryContext<'_, Skill>, &mut StreamRng) -> Result<QueryPoints, PluginError>,
+    ) -> Result<Vec<SkillQuery>, PluginError> {
+        self.prepare(ctx, rng, find)?;
         if budget == 0 {
             return Ok(Vec::new());
         }
@@ -375,13 +542,7 @@ impl SegmentLoop {
             }
             SkillAnswer::Label(false) => {
                 self.cursor = k + 1;
-                let (executed, motion_s) = Self::executed(ctx, segment);
-                Some(SkillQuery::Correction {
-                    instance: ctx.view.target_instance,
-                    segment: *segment,
-                    motion_s,
-                    executed,
-                })
+                self.correction_after(ctx, query, answer)
             }
             _ => None,
         }

@@ -266,3 +266,117 @@ fn a_granted_permission_executes_the_plan_and_a_refused_one_is_demonstrated() {
     assert_eq!(learned + f64::from(granted), 20.0, "every mission is either granted or demonstrated");
     assert!(learned > 0.0 && granted > 0, "the strict teacher refused no plan or granted none ({granted} granted)");
 }
+
+/// The skill stream: the varying box, on which M_LfD fails; change-point
+/// segments; 2 repetitions of 4 missions.
+const SKILL_STREAM: &str = r#"
+seed = 19
+repetitions = 2
+[design]
+kind = "stream"
+missions = 4
+mission_strategy = { kind = "demonstrations", instances = "target" }
+[world]
+kind = "baxter-pick-place-varying"
+[oracle]
+kind = "simulated-teacher"
+[learner]
+kind = "dba"
+[evaluation]
+kind = "skill-metrics"
+[seed_set]
+size = 4
+strategy = { kind = "demonstrations" }
+[[arms]]
+name = "always"
+ask = "always"
+strategy = { kind = "change-point" }
+[[arms]]
+name = "never"
+ask = "never"
+strategy = { kind = "change-point" }
+[[arms]]
+name = "spread"
+ask = { threshold = 0.02 }
+strategy = { kind = "change-point" }
+"#;
+
+fn run_skill(dir: &Path, name: &str, sets: &[&str]) -> PathBuf {
+    let cfg = write_config(dir, &format!("{name}.toml"), &format!("name = \"{name}\"\n{SKILL_STREAM}"));
+    let out = dir.join(name);
+    let mut args = vec!["run", cfg.as_str(), "--out", out.to_str().unwrap(), "--force", "-q"];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let (code, _, err) = outcome(&alfd(&args));
+    assert_eq!(code, 0, "{err}");
+    out
+}
+
+#[test]
+fn a_skill_stream_asks_labels_only_where_the_demonstrations_disagree() {
+    let d = tempfile::tempdir().unwrap();
+    let out = run_skill(d.path(), "skill", &[]);
+    let (labels, unsafe_m, success) =
+        (last(&out, "label_queries"), last(&out, "unsafe_missions"), last(&out, "success"));
+    for rep in 0..2 {
+        let at = |m: &BTreeMap<(String, usize), f64>, arm: &str| m[&(arm.to_string(), rep)];
+        // never asking executes the failing M_LfD every mission: each one misses key states
+        assert_eq!(at(&labels, "never"), 0.0);
+        assert_eq!(at(&unsafe_m, "never"), 4.0, "rep {rep}");
+        assert_eq!(at(&success, "never"), 0.0, "rep {rep}");
+        // asking about every unconfirmed segment fixes the task and never executes a wrong one
+        assert_eq!(at(&unsafe_m, "always"), 0.0, "rep {rep}");
+        assert_eq!(at(&success, "always"), 1.0, "rep {rep}");
+        // the filter skips the segments the demonstrations agree on: fewer labels, the same outcome
+        assert!(at(&labels, "spread") < at(&labels, "always"), "rep {rep}: {labels:?}");
+        assert_eq!(at(&unsafe_m, "spread"), 0.0, "rep {rep}");
+        assert_eq!(at(&success, "spread"), 1.0, "rep {rep}");
+    }
+    // the questions of a mission: labels about change-point segments in time order, each
+    // "no" followed at once by a correction of the same segment
+    let log: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("queries.json")).unwrap()).unwrap();
+    let asked: Vec<&serde_json::Value> =
+        log.as_array().unwrap().iter().filter(|r| r["arm"] == "always" && r["repetition"] == 0).collect();
+    let mut by_round: BTreeMap<u64, Vec<&serde_json::Value>> = BTreeMap::new();
+    for r in &asked {
+        by_round.entry(r["round"].as_u64().unwrap()).or_default().push(&r["query"]);
+    }
+    let first = &by_round[&1];
+    assert!(first[0].get("Label").is_some(), "{first:?}");
+    let mut last_start = -1.0;
+    let mut corrections = 0;
+    for (i, q) in first.iter().enumerate() {
+        if let Some(c) = q.get("Correction") {
+            corrections += 1;
+            let before = first[i - 1].get("Label").expect("a correction follows a label");
+            assert_eq!(c["segment"], before["segment"]);
+        } else {
+            let s = q["Label"]["segment"]["start_s"].as_f64().unwrap();
+            assert!(s > last_start, "labels in time order: {first:?}");
+            last_start = s;
+        }
+    }
+    assert!(corrections >= 1, "M_LfD fails, so some label is answered no: {first:?}");
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("| label_queries | demo_queries |"), "{summary}");
+    assert!(summary.contains("missing key states unasked"), "{summary}");
+}
+
+#[test]
+fn a_skill_stream_gives_the_same_files_on_any_thread_count() {
+    let d = tempfile::tempdir().unwrap();
+    let sets = ["repetitions=1", "design.missions=3"];
+    let a = run_skill(d.path(), "same", &[&sets[..], &["threads=1"]].concat());
+    let other = d.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    let b = run_skill(&other, "same", &[&sets[..], &["threads=2"]].concat());
+    let (fa, fb) = (files(&a), files(&b));
+    assert_eq!(fa.iter().map(|f| &f.0).collect::<Vec<_>>(), fb.iter().map(|f| &f.0).collect::<Vec<_>>());
+    for ((name, x), (_, y)) in fa.iter().zip(&fb) {
+        if name != "manifest.json" {
+            assert!(x == y, "{name} differs between thread counts");
+        }
+    }
+}

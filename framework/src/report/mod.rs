@@ -407,22 +407,42 @@ pub(crate) fn last_values(rows: &[Measurement], arm: &str, metric: &str) -> BTre
 fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "\n## Missions (stream design)\n");
-    let _ = writeln!(
-        s,
-        "Per arm over repetitions: missions it asked the teacher about, the mean true-cost regret of the missions it \
-         executed on its own (T(plan) / T(optimal) − 1), and at the last mission the summed regret, the executed \
-         missions that crossed unsafe terrain and the demonstrated cells (seed set included).\n"
-    );
+    let unit = stream_unsafe_unit(rows);
+    // the teacher's effort: demonstrated cells (navigation), else the label and demonstration queries
+    let effort: Vec<&str> = if unit == "cells" {
+        vec!["demo_cells"]
+    } else {
+        ["label_queries", "demo_queries"].into_iter().filter(|m| rows.iter().any(|r| r.metric == *m)).collect()
+    };
+    if unit == "cells" {
+        let _ = writeln!(
+            s,
+            "Per arm over repetitions: missions it asked the teacher about, the mean true-cost regret of the missions \
+             it executed on its own (T(plan) / T(optimal) − 1), and at the last mission the summed regret, the \
+             executed missions that crossed unsafe terrain and the demonstrated cells (seed set included).\n"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "Per arm over repetitions: missions on which it asked the teacher at least once, the mean regret of the \
+             mission steps it executed on its own (`mission_regret`, the evaluator's measure; skills: end-effector \
+             RMSE of the executed segment against the ideal motion, m), and at the last mission the summed regret, \
+             the missions that executed a step missing {} unasked, and the teacher's queries ({}).\n",
+            unit.replace('_', " "),
+            effort.join(", ")
+        );
+    }
     // permission arms: how many demonstrations were learned and how many plans the teacher let go
     let permission = rows.iter().any(|r| r.metric == "permissions_granted");
     let (extra_head, extra_rule) = if permission { (" queries | permissions_granted |", "---|---|") } else { ("", "") };
     let _ = writeln!(
         s,
-        "| arm | missions | asked | mean regret (executed) | cumulative_regret ↓ | unsafe_missions ↓ | demo_cells \
-         |{extra_head}"
+        "| arm | missions | asked | mean regret (executed) | cumulative_regret ↓ | unsafe_missions ↓ | {} \
+         |{extra_head}",
+        effort.join(" | ")
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|{extra_rule}");
-    let totals = ["missions_asked", "cumulative_regret", "unsafe_missions", "demo_cells"];
+    let _ = writeln!(s, "|---|---|---|---|---|---|{}{extra_rule}", "---|".repeat(effort.len()));
+    let totals = ["missions_asked", "cumulative_regret", "unsafe_missions"];
     for arm in &meta.arms {
         let missions: Vec<f64> = {
             let mut per: BTreeMap<usize, usize> = BTreeMap::new();
@@ -438,15 +458,16 @@ fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
             }
             per.into_values().map(|v| mean_std(&v).0).collect()
         };
+        let last = |m: &str| format_values(&last_values(rows, arm, m).into_values().collect::<Vec<_>>());
         let _ = write!(s, "| {arm} | {} |", format_values(&missions));
-        let v: Vec<String> = totals
-            .iter()
-            .map(|m| format_values(&last_values(rows, arm, m).into_values().collect::<Vec<_>>()))
-            .collect();
-        let _ = write!(s, " {} | {} | {} | {} | {} |", v[0], format_values(&executed), v[1], v[2], v[3]);
+        let v: Vec<String> = totals.iter().map(|m| last(m)).collect();
+        let _ = write!(s, " {} | {} | {} | {} |", v[0], format_values(&executed), v[1], v[2]);
+        for m in &effort {
+            let _ = write!(s, " {} |", last(m));
+        }
         if permission {
             for m in ["queries", "permissions_granted"] {
-                let _ = write!(s, " {} |", format_values(&last_values(rows, arm, m).into_values().collect::<Vec<_>>()));
+                let _ = write!(s, " {} |", last(m));
             }
         }
         let _ = writeln!(s);
@@ -457,7 +478,12 @@ fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
             "\nPaired against {} (t-test p / Wilcoxon p over repetitions; not corrected for the several tests):\n",
             meta.arms[0]
         );
-        let paired: Vec<&str> = totals[..3].iter().copied().chain(permission.then_some("queries")).collect();
+        let paired: Vec<&str> = totals
+            .iter()
+            .copied()
+            .chain(effort.iter().copied().filter(|_| unit != "cells"))
+            .chain(permission.then_some("queries"))
+            .collect();
         let _ = writeln!(s, "| arm | {} |", paired.join(" | "));
         let _ = writeln!(s, "|---|{}", "---|".repeat(paired.len()));
         for arm in &meta.arms[1..] {
@@ -475,6 +501,12 @@ fn stream_section(meta: &RunMeta, rows: &[Measurement]) -> String {
         }
     }
     s
+}
+
+/// What a stream run's unsafe parts are (`mission_unsafe_<unit>` rows):
+/// `cells` (navigation) unless the rows say otherwise.
+fn stream_unsafe_unit(rows: &[Measurement]) -> &str {
+    rows.iter().find_map(|r| r.metric.strip_prefix("mission_unsafe_")).unwrap_or("cells")
 }
 
 /// The `stream` design's running totals against the mission number, one
@@ -504,9 +536,18 @@ fn stream_missions(meta: &RunMeta, rows: &[Measurement]) -> Figure {
     let mut panels = vec![
         panel("missions_asked", "missions asked (teacher queries)"),
         panel("cumulative_regret", "cumulative regret of executed missions (lower is better)"),
-        panel("unsafe_missions", "executed missions over unsafe terrain (lower is better)"),
+        if stream_unsafe_unit(rows) == "cells" {
+            panel("unsafe_missions", "executed missions over unsafe terrain (lower is better)")
+        } else {
+            panel("unsafe_missions", "missions that executed an unsafe step (lower is better)")
+        },
     ];
     let mut columns = 3;
+    if stream_unsafe_unit(rows) != "cells" && rows.iter().any(|r| r.metric == "label_queries") {
+        // a mission asks several questions (skills): the labels asked, seed set aside
+        panels.insert(1, panel("label_queries", "label queries asked"));
+        columns = 2;
+    }
     if rows.iter().any(|r| r.metric == "permissions_granted") {
         // permission arms ask as often but learn less: the demonstrations learned, seed set included
         panels.insert(1, panel("queries", "demonstrations learned (seed set included)"));

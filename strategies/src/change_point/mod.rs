@@ -76,7 +76,7 @@ impl ChangePointQueries {
             points: "change_points",
             points_title: "Change points of M_LfD: windows whose second-derivative std is above the mean",
         };
-        Ok(Self::from_finder(ChangePoints { params: params.clone() }, params.min_segment_s, names))
+        Ok(Self::from_finder(ChangePoints { params: params.clone() }, params.min_segment_s, params.stream_score, names))
     }
 
     /// The query points of `motion` (the detector's change points), with the window scores.

@@ -14,6 +14,9 @@ alfd_framework::params! {
         pub combine: Combine = Combine::Norm,
         /// boundaries closer than this to the previous one or to the motion's end are dropped (s)
         pub min_segment_s: f64 = 0.2,
+        /// stream design: a segment's label query scores its demonstrations' aligned variance (spread) or a
+        /// uniform random draw (random); a confirmed segment scores 0
+        pub stream_score: crate::segment_loop::SegmentScore = Default::default(),
     }
 }
 

@@ -24,6 +24,9 @@ alfd_framework::params! {
         pub window_s: f64 = 0.5,
         /// boundaries closer than this to the previous one or to the motion's end are dropped (s)
         pub min_segment_s: f64 = 0.2,
+        /// stream design: a segment's label query scores its demonstrations' aligned variance (spread) or a
+        /// uniform random draw (random); a confirmed segment scores 0
+        pub stream_score: crate::segment_loop::SegmentScore = Default::default(),
     }
 }
 
@@ -63,7 +66,12 @@ impl RandomPoints {
     pub fn new(params: RandomPointsParams) -> Result<Self, ParamError> {
         params.check()?;
         let names = FigureNames { points: "random_points", points_title: "Query points of M_LfD: random instants" };
-        Ok(Self::from_finder(RandomInstants { params: params.clone() }, params.min_segment_s, names))
+        Ok(Self::from_finder(
+            RandomInstants { params: params.clone() },
+            params.min_segment_s,
+            params.stream_score,
+            names,
+        ))
     }
 }
 

@@ -159,7 +159,12 @@ impl VariancePoints {
             points: "variance_points",
             points_title: "Query points of M_LfD: windows where the DTW-aligned demonstrations vary most",
         };
-        Ok(Self::from_finder(HighestVariance { params: params.clone(), band }, params.min_segment_s, names))
+        Ok(Self::from_finder(
+            HighestVariance { params: params.clone(), band },
+            params.min_segment_s,
+            params.stream_score,
+            names,
+        ))
     }
 }
 

@@ -389,7 +389,7 @@ impl Evaluator<Navigation> for NavigationMetrics {
         let regret = (truth.path_cost(&plan.path) / truth.path_cost(&best.path) - 1.0).max(0.0);
         let above = self.unsafe_cost(unsafe_quantile);
         let unsafe_cells = plan.path.iter().filter(|&&c| truth.get(c) > above).count();
-        Ok(Some(Execution { regret, unsafe_cells }))
+        Ok(Some(Execution { regret, unsafe_parts: unsafe_cells }))
     }
 
     fn model_figures(&self, model: &NavModel, data: &NavDataset) -> Vec<Figure> {

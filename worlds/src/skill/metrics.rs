@@ -43,8 +43,9 @@
 //! for writing, the ink on the page seen along the page normal (`page`).
 
 use super::check::{directed_hausdorff, ink_strokes, reach_in_order};
+use super::judge::{Judge, JudgeParams};
 use alfd_framework::error::{Error, ParamError, PluginError};
-use alfd_framework::evaluator::{Evaluator, EvaluatorFactory};
+use alfd_framework::evaluator::{Evaluator, EvaluatorFactory, Execution};
 use alfd_framework::figure::{ChartFigure, Figure, PALETTE, Panel, Series, SeriesStyle, project};
 use alfd_framework::metrics::{MetricInfo, MetricValue};
 use alfd_framework::oracle::Oracle;
@@ -52,7 +53,9 @@ use alfd_framework::params::{Params, check};
 use alfd_framework::report::table::{ColumnFormat, ResultTable, TableColumn};
 use alfd_framework::rng::StreamRng;
 use alfd_framework::world::Scene;
-use alfd_skill::{KeyState, Kinematics, Skill, SkillDataset, SkillModel, SkillTruth, Trajectory, WritingSurface};
+use alfd_skill::{
+    KeyState, Kinematics, Skill, SkillDataset, SkillModel, SkillQuery, SkillTruth, Trajectory, WritingSurface,
+};
 use std::sync::Arc;
 
 alfd_framework::params! {
@@ -63,13 +66,17 @@ alfd_framework::params! {
         pub tolerance_m: f64 = 0.015,
         /// success of writing: key states and ink within this distance (m), > 0
         pub stroke_tolerance_m: f64 = 0.01,
+        /// stream design: an unasked segment's ends map to ideal time by phase, then to the nearest ideal
+        /// end-effector state within +- this (s), as the simulated teacher's align_window_s; 0 = phase only
+        pub align_window_s: f64 = 1.5,
     }
 }
 
 impl Params for SkillMetricsParams {
     fn validate(&self) -> Result<(), ParamError> {
         check::positive("tolerance_m", self.tolerance_m)?;
-        check::positive("stroke_tolerance_m", self.stroke_tolerance_m)
+        check::positive("stroke_tolerance_m", self.stroke_tolerance_m)?;
+        check::non_negative("align_window_s", self.align_window_s)
     }
 }
 
@@ -171,19 +178,31 @@ pub struct SkillMetrics {
     names: Vec<String>,
     task: String,
     units: Option<String>,
+    /// Judges the stream design's unasked segments (worlds with kinematics and ideal motions).
+    judge: Option<Judge>,
 }
 
 impl SkillMetrics {
     /// The evaluator of `scene`.
     pub fn new(params: SkillMetricsParams, scene: &Scene<Skill>) -> Self {
+        let truth = Arc::clone(&scene.truth);
+        let judge = scene.view.kinematics.as_ref().filter(|_| !truth.ideal.is_empty()).map(|kin| {
+            let judged = JudgeParams {
+                tolerance_m: params.tolerance_m,
+                stroke_tolerance_m: params.stroke_tolerance_m,
+                align_window_s: params.align_window_s,
+            };
+            Judge::new(judged, Arc::clone(&truth), Arc::clone(kin), scene.view.rate_hz)
+        });
         Self {
             params,
-            truth: Arc::clone(&scene.truth),
+            truth,
             kin: scene.view.kinematics.clone(),
             target: scene.view.target_instance,
             names: scene.view.names.clone(),
             task: scene.view.task.clone(),
             units: scene.view.units.clone(),
+            judge,
         }
     }
 
@@ -293,6 +312,52 @@ impl Evaluator<Skill> for SkillMetrics {
 
     fn scene_figures(&self) -> Vec<Figure> {
         figures(self.kin.as_deref(), self.units.as_deref(), &self.truth, self.target, &[], None, None)
+    }
+
+    /// An unasked step of the `stream` design, executed: a label or
+    /// correction query's segment of the executed motion, or (a whole
+    /// demonstration query) the model motion on that instance. Judged as
+    /// the simulated teacher judges a label ([`super::judge`]): unsafe parts
+    /// are the key states of the segment's ideal window missed (plus one
+    /// for stray ink); regret is the end-effector RMSE (m, time-normalised)
+    /// of the executed segment against the ideal motion over that window.
+    /// `unsafe_quantile` has no meaning here and is ignored. `None` for a
+    /// world without kinematics or ideal motions (recorded data).
+    fn execute(
+        &self,
+        model: &SkillModel,
+        query: &SkillQuery,
+        _unsafe_quantile: f64,
+    ) -> Result<Option<Execution>, PluginError> {
+        let (Some(judge), Some(kin)) = (&self.judge, self.kin.as_deref()) else { return Ok(None) };
+        let whole;
+        let (instance, segment, motion_s, executed) = match query {
+            SkillQuery::Label { instance, segment, motion_s, executed }
+            | SkillQuery::Correction { instance, segment, motion_s, executed } => {
+                (*instance, (segment.start_s, segment.end_s), *motion_s, executed)
+            }
+            SkillQuery::Demonstration { instance } => {
+                whole = model.motion.clone();
+                let d = whole.duration();
+                (*instance, (0.0, d), d, &whole)
+            }
+        };
+        if executed.len() < 2 {
+            return Err(PluginError::precondition(
+                "skill-metrics",
+                format!("an executed segment needs at least 2 samples, got {}", executed.len()),
+            ));
+        }
+        let verdict = judge.verdict(instance, segment, motion_s, executed)?;
+        let ideal = judge.ideal(instance)?;
+        let t0 = ideal.t.first().copied().unwrap_or(0.0);
+        let part = ideal.slice(t0 + verdict.window.0, t0 + verdict.window.1);
+        let regret = if part.len() >= 2 { rmse_ee_time_normalised(kin, executed, &part).unwrap_or(0.0) } else { 0.0 };
+        Ok(Some(Execution { regret, unsafe_parts: verdict.missed + usize::from(verdict.stray_ink) }))
+    }
+
+    fn unsafe_unit(&self) -> &'static str {
+        "key_states"
     }
 
     fn result_tables(&self) -> Vec<ResultTable> {

@@ -24,6 +24,7 @@
 pub mod baxter;
 pub mod check;
 pub mod ik;
+pub mod judge;
 pub mod metrics;
 pub mod minjerk;
 pub mod recorded;

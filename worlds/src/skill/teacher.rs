@@ -14,36 +14,29 @@
 //! differ (as in Lekha's Figs. 10, 14 and 19). Joints are clamped into their
 //! limits.
 //!
-//! **Which part of the task a segment is.** A segment `[a, b]` of an
-//! executed motion of duration `T` is first mapped by phase to the ideal
-//! times `[a, b] · T_ideal / T`; then, as a person watching would, each end
-//! is moved to the ideal instant whose end-effector position is nearest to
-//! the executed one at that end, within `±align_window_s` of the phase
-//! estimate (ties, e.g. a dwell, go to the instant nearest the estimate; a
-//! segment starting at 0 or ending at `T` keeps that end). A learned motion's
-//! timing is not proportional to the ideal one (DBA averages time-warped
-//! demonstrations; here by up to ~1 s in 14 s), so phase alone would judge
-//! and redo the wrong stretch of the task. The result is `[a', b']`.
-//!
-//! **Label query**: the answer is *yes* iff every key state whose ideal time lies
-//! in `(a', b']` (`[0, b']` for a segment starting at 0) is reached, in
-//! order, by the executed segment within `tolerance_m`
-//! ([`super::check::reach_in_order`], holds included), and, for a writing
-//! task, the segment's ink strays at most `stroke_tolerance_m` from the
-//! ideal ink (key states of writing use `stroke_tolerance_m` too).
+//! **Which part of the task a segment is**, and the **label query**'s
+//! answer (*yes* iff the segment reaches its key states in order within
+//! `tolerance_m` and, writing, its ink stays within `stroke_tolerance_m`):
+//! [`super::judge`], which the evaluation shares, so an unasked segment of
+//! the `stream` design is priced by the teacher's own judgement. A learned
+//! motion's timing is not proportional to the ideal one (DBA averages
+//! time-warped demonstrations; here by up to ~1 s in 14 s), so phase alone
+//! would judge and redo the wrong stretch of the task: each segment end is
+//! moved to the nearest ideal instant within `±align_window_s`; the result
+//! is the segment's ideal window `[a', b']`.
 //!
 //! **Correction query**: a fresh demonstration (warped, offset and noised as
 //! above) of the ideal motion over the segment's ideal times `[a', b']`,
 //! blended over its first `blend_s` from the executed motion's first sample,
 //! on the executed clock (it starts at `segment.start_s`).
 
-use super::check::{directed_hausdorff, ink_strokes, reach_in_order};
+use super::judge::{Judge, JudgeParams};
 use alfd_framework::error::{Error, ParamError, PluginError};
 use alfd_framework::oracle::{Oracle, OracleFactory};
 use alfd_framework::params::{Params, check};
 use alfd_framework::rng::StreamRng;
 use alfd_framework::world::Scene;
-use alfd_skill::{KeyState, Kinematics, Skill, SkillAnswer, SkillQuery, SkillTruth, Trajectory};
+use alfd_skill::{Skill, SkillAnswer, SkillQuery, SkillTruth, Trajectory};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -232,15 +225,12 @@ pub struct SimulatedTeacher {
     params: TeacherParams,
     var: Variability,
     truth: Arc<SkillTruth>,
-    kin: Arc<dyn Kinematics>,
     limits: Option<Vec<(f64, f64)>>,
     rate_hz: f64,
     /// Per instance: ideal-time intervals performed carefully.
     careful: Vec<Vec<(f64, f64)>>,
-    /// Per instance: the ideal ink (writing) in page coordinates, flattened.
-    ideal_ink: Vec<Vec<[f64; 2]>>,
-    /// Per instance: the end-effector positions of the ideal motion.
-    ideal_ee: Vec<Vec<[f64; 3]>>,
+    /// Which part of the task a segment is, and whether it was done right.
+    judge: Judge,
 }
 
 impl SimulatedTeacher {
@@ -260,7 +250,6 @@ impl SimulatedTeacher {
             ));
         }
         let mut careful = Vec::new();
-        let mut ideal_ink = Vec::new();
         for (ideal, keys) in truth.ideal.iter().zip(&truth.key_states) {
             let mut iv: Vec<(f64, f64)> = keys.iter().map(|k| (k.t_s - k.hold_s, k.t_s)).collect();
             // A dwell (consecutive key states at one position) is careful throughout.
@@ -269,7 +258,6 @@ impl SimulatedTeacher {
                     iv.push((w[0].t_s, w[1].t_s));
                 }
             }
-            let mut ink = Vec::new();
             if let Some(s) = &truth.surface {
                 let ee: Vec<[f64; 3]> = (0..ideal.len()).map(|i| kin.forward(ideal.sample(i))).collect();
                 let mut start: Option<f64> = None;
@@ -295,34 +283,25 @@ impl SimulatedTeacher {
                     // ... and while lowering the pen for the first stroke.
                     iv.push(((first - DESCENT_S).max(0.0), last));
                 }
-                ink = ink_strokes(&ee, s).concat();
             }
             careful.push(iv);
-            ideal_ink.push(ink);
         }
         let limits = kin.joint_limits();
-        let ideal_ee =
-            truth.ideal.iter().map(|tr| (0..tr.len()).map(|i| kin.forward(tr.sample(i))).collect()).collect();
-        Ok(Self {
-            var: params.variability(),
-            params,
-            truth,
-            kin,
-            limits,
-            rate_hz: scene.view.rate_hz,
-            careful,
-            ideal_ink,
-            ideal_ee,
-        })
+        let judge = Judge::new(
+            JudgeParams {
+                tolerance_m: params.tolerance_m,
+                stroke_tolerance_m: params.stroke_tolerance_m,
+                align_window_s: params.align_window_s,
+            },
+            Arc::clone(&truth),
+            Arc::clone(&kin),
+            scene.view.rate_hz,
+        );
+        Ok(Self { var: params.variability(), params, truth, limits, rate_hz: scene.view.rate_hz, careful, judge })
     }
 
     fn ideal(&self, instance: usize) -> Result<&Trajectory, PluginError> {
-        self.truth.ideal.get(instance).ok_or_else(|| {
-            PluginError::precondition(
-                "simulated-teacher",
-                format!("instance {instance} does not exist (the world has {})", self.truth.ideal.len()),
-            )
-        })
+        self.judge.ideal(instance)
     }
 
     /// Envelope of offset and noise at ideal time `t` of `instance`.
@@ -422,66 +401,10 @@ impl SimulatedTeacher {
         self.perform(instance, 0.0, dur, 0.0, rng)
     }
 
-    /// The ideal time of the executed end-effector position `p` near ideal
-    /// time `tp`: the ideal sample within `±align_window_s` of `tp` nearest to
-    /// `p`, ties (a dwell) going to the one nearest `tp` in time.
-    fn locate(&self, instance: usize, tp: f64, p: [f64; 3]) -> f64 {
-        let w = self.params.align_window_s;
-        let (ideal, ee) = (&self.truth.ideal[instance], &self.ideal_ee[instance]);
-        let t0 = ideal.t.first().copied().unwrap_or(0.0);
-        let lo = ideal.t.partition_point(|&t| t - t0 < tp - w);
-        let hi = ideal.t.partition_point(|&t| t - t0 <= tp + w);
-        // 1 mm per 10 s of time difference: breaks ties only.
-        let score = |i: usize| super::baxter::dist(ee[i], p) + 1e-4 * (ideal.t[i] - t0 - tp).abs();
-        (lo..hi).min_by(|&i, &j| score(i).total_cmp(&score(j))).map_or(tp, |i| ideal.t[i] - t0)
-    }
-
-    /// The ideal-time window of a segment (see the module docs), clamped to the ideal motion.
-    fn window(
-        &self,
-        instance: usize,
-        start_s: f64,
-        end_s: f64,
-        motion_s: f64,
-        executed: &Trajectory,
-    ) -> Result<(f64, f64), PluginError> {
-        let ti = self.ideal(instance)?.duration();
-        if !(motion_s > 0.0 && start_s.is_finite() && end_s >= start_s) {
-            return Err(PluginError::precondition(
-                "simulated-teacher",
-                format!("segment [{start_s}, {end_s}] of a motion of {motion_s} s is not a valid time range"),
-            ));
-        }
-        let scale = ti / motion_s;
-        let (pa, pb) = ((start_s * scale).clamp(0.0, ti), (end_s * scale).clamp(0.0, ti));
-        if self.params.align_window_s <= 0.0 || executed.is_empty() {
-            return Ok((pa, pb));
-        }
-        let a = if start_s <= 0.0 { 0.0 } else { self.locate(instance, pa, self.kin.forward(executed.sample(0))) };
-        // The end is located only if `executed` reaches it (a correction query may hold just the first state).
-        let reaches_end = executed.duration() >= end_s - start_s - 1.5 / self.rate_hz;
-        let b = if end_s >= motion_s - 1e-9 {
-            ti
-        } else if reaches_end {
-            self.locate(instance, pb, self.kin.forward(executed.sample(executed.len() - 1)))
-        } else {
-            pb
-        };
-        Ok(if b > a { (a, b) } else { (pa, pb) })
-    }
-
-    /// The key states a segment is judged on, with the tolerance that applies.
-    fn judged(&self, instance: usize, a: f64, b: f64) -> (Vec<KeyState>, f64) {
-        let tol = if self.truth.surface.is_some() { self.params.stroke_tolerance_m } else { self.params.tolerance_m };
-        let keys = self.truth.key_states[instance]
-            .iter()
-            .filter(|k| (k.t_s > a || (a <= 0.0 && k.t_s >= 0.0)) && k.t_s <= b)
-            .cloned()
-            .collect();
-        (keys, tol)
-    }
-
     /// The yes/no answer for an executed segment (see the module docs).
+    ///
+    /// # Errors
+    /// No such instance, or not a valid time range.
     pub fn label(
         &self,
         instance: usize,
@@ -490,19 +413,7 @@ impl SimulatedTeacher {
         motion_s: f64,
         executed: &Trajectory,
     ) -> Result<bool, PluginError> {
-        let (a, b) = self.window(instance, start_s, end_s, motion_s, executed)?;
-        let (keys, tol) = self.judged(instance, a, b);
-        let ee: Vec<[f64; 3]> = (0..executed.len()).map(|i| self.kin.forward(executed.sample(i))).collect();
-        if reach_in_order(&ee, &executed.t, &keys, tol).iter().any(Option::is_none) {
-            return Ok(false);
-        }
-        if let Some(s) = &self.truth.surface {
-            let ink = ink_strokes(&ee, s).concat();
-            if !ink.is_empty() && directed_hausdorff(&ink, &self.ideal_ink[instance]) > self.params.stroke_tolerance_m {
-                return Ok(false);
-            }
-        }
-        Ok(true)
+        Ok(self.judge.verdict(instance, (start_s, end_s), motion_s, executed)?.right())
     }
 
     /// A corrective demonstration of a segment (see the module docs).
@@ -515,7 +426,7 @@ impl SimulatedTeacher {
         executed: &Trajectory,
         rng: &mut StreamRng,
     ) -> Result<Trajectory, PluginError> {
-        let (a, b) = self.window(instance, start_s, end_s, motion_s, executed)?;
+        let (a, b) = self.judge.window(instance, start_s, end_s, motion_s, executed)?;
         let mut c = self.perform(instance, a, b, start_s, rng)?;
         if executed.is_empty() || executed.dims() != c.dims() {
             return Err(PluginError::precondition(

@@ -524,3 +524,43 @@ strategy = { kind = "each-instance" }
         assert!(out.join(format!("maps/rep0/passive/round1_{f}.png")).exists(), "{f}");
     }
 }
+
+#[test]
+fn an_unasked_segment_is_unsafe_exactly_when_the_teacher_would_say_no() {
+    // The stream design prices an unasked segment with the evaluator; it must
+    // judge as the simulated teacher answers a label about the same segment.
+    let scene = pick_place_scene();
+    let t = teacher(scene);
+    let eval = SkillMetrics::new(SkillMetricsParams::default(), scene);
+    let (mut right, mut wrong) = (0, 0);
+    for instance in 0..4 {
+        // demonstrations of every box position, executed on the target's (instance 0)
+        for demo in demos(&t, instance, 7 + instance as u64) {
+            let dur = demo.duration();
+            let t0 = demo.t[0];
+            let cuts = [0.0, 0.21 * dur, 0.4 * dur, 0.55 * dur, 0.8 * dur, dur];
+            for w in cuts.windows(2) {
+                let segment = Segment { start_s: w[0], end_s: w[1] };
+                let executed = demo.slice(t0 + w[0], t0 + w[1]);
+                let label = t.label(0, w[0], w[1], dur, &executed).unwrap();
+                let q = SkillQuery::Label { instance: 0, segment, motion_s: dur, executed };
+                let model = SkillModel { motion: demo.clone(), raw_average: None };
+                let done = eval.execute(&model, &q, 0.95).unwrap().expect("a world with kinematics executes");
+                assert_eq!(done.unsafe_parts == 0, label, "instance {instance}, segment {w:?}: {done:?}");
+                assert!(done.regret.is_finite() && done.regret >= 0.0);
+                if label { right += 1 } else { wrong += 1 }
+            }
+        }
+    }
+    // both verdicts occur, so the agreement is not vacuous
+    assert!(right >= 10 && wrong >= 5, "{right} right, {wrong} wrong");
+    // a whole demonstration query executes the model motion on that instance
+    let demo = demos(&t, 0, 3).remove(0);
+    let model = SkillModel { motion: demo, raw_average: None };
+    let whole = eval.execute(&model, &SkillQuery::Demonstration { instance: 0 }, 0.95).unwrap().unwrap();
+    assert_eq!(whole.unsafe_parts, 0, "a demonstration of the target does the task: {whole:?}");
+    let moved = demos(&t, 3, 3).remove(0);
+    let off = SkillModel { motion: moved, raw_average: None };
+    let miss = eval.execute(&off, &SkillQuery::Demonstration { instance: 0 }, 0.95).unwrap().unwrap();
+    assert!(miss.unsafe_parts > 0 && miss.regret > whole.regret, "the box 15 cm away is missed: {miss:?}");
+}

@@ -5,38 +5,59 @@
 //! Each repetition draws `missions` missions one at a time from the design's
 //! `mission_strategy` under the learner's prior, mission `m` from the stream
 //! `stream/missions` (index `m`), so every arm meets the same missions in
-//! the same order (a paired design). For each mission an arm scores it with
-//! its strategy's [`QueryStrategy::score_queries`] (novelty or uncertainty
-//! of the terrain its plan crosses, the pool strategies' own scores) under
-//! the current model, and applies its `ask` rule ([`AskRule`]):
+//! the same order (a paired design). A mission is carried out in *steps*,
+//! which the arm's strategy forms under the current model
+//! ([`QueryStrategy::mission_step`]): navigation has one step, the mission
+//! itself (the route the robot plans); skills have one per segment of the
+//! executed motion not yet confirmed, in time order (a label query "was
+//! this subtask done right?"). The arm scores each step with its strategy's
+//! [`QueryStrategy::score_queries`] (navigation: novelty or uncertainty of
+//! the terrain the plan crosses, the pool strategies' own scores; skills:
+//! how much the demonstrations disagree over the segment) and applies its
+//! `ask` rule ([`AskRule`]) to the step:
 //!
-//! * asked: the teacher answers (a demonstration), the answer joins the
-//!   training set and the model is refitted at once (a full refit through
-//!   [`crate::learner::Learner::fit`]; no learner has a warm start yet);
-//! * not asked: the robot executes its own plan, and the evaluator measures
-//!   what that cost against the hidden truth ([`Evaluator::execute`]):
-//!   relative true-cost regret, and whether it crossed unsafe terrain;
+//! * asked: the teacher answers (navigation: a demonstration; skills: the
+//!   label, followed at once by a corrective demonstration of the segment
+//!   after a *no*, [`QueryStrategy::mission_follow_up`]), the answers join
+//!   the training set and the model is refitted at once (a full refit
+//!   through [`crate::learner::Learner::fit`]; no learner has a warm start
+//!   yet), so the next step is formed on the new model;
+//! * not asked: the robot executes the step on its own, and the evaluator
+//!   measures what that cost against the hidden truth
+//!   ([`Evaluator::execute`]): navigation, relative true-cost regret and
+//!   cells on unsafe terrain; skills, the segment's end-effector error and
+//!   the key states it misses, judged as the simulated teacher judges a label;
 //! * asked with `arms[i].answer = "permission"`: the teacher is shown the
 //!   robot's plan and either lets it go ([`Oracle::permit`]; the plan is
 //!   executed and priced as above, nothing is learned) or refuses and
 //!   demonstrates the mission, as in the first case. The simulated
 //!   `optimal-expert` permits plans whose true-cost regret is at most its
 //!   `permit_regret`; a teacher that cannot judge plans stops the arm with
-//!   an error naming it. Extra rows: `permitted` (asked missions) and the
-//!   running `permissions_granted`.
+//!   an error naming it. Extra rows: `permitted` (granted steps of a
+//!   mission that asked) and the running `permissions_granted`.
 //!
 //! Rows per mission (round `m + 1`; round 0 is the starting set): `asked`
-//! (1 or 0), `filter_score` (when the strategy scored it), `mission_regret`
-//! (executed missions only), and the running totals `missions_asked`,
-//! `cumulative_regret` and `unsafe_missions`, besides the usual `queries`
-//! and teacher effort. The evaluator's metrics (validation set) are measured
-//! at round 0, every `evaluate_every` missions and after the last.
-//! `max_queries` stops asking once that many queries were asked.
+//! (steps asked: 1 or 0 in navigation), `filter_score` (the largest step
+//! score, when the strategy scored), `mission_regret` (mean over the steps
+//! executed, when any was) and `mission_unsafe_<unit>` (their unsafe parts
+//! summed, [`Evaluator::unsafe_unit`]: `cells`, `key_states`), and the
+//! running totals `missions_asked` (missions with a step asked),
+//! `cumulative_regret` (of `mission_regret`) and `unsafe_missions`
+//! (missions with an unsafe part executed), besides the usual `queries` and
+//! teacher effort. The evaluator's metrics (validation set) are measured at
+//! round 0, every `evaluate_every` missions and after the last. An ask
+//! rule's budget counts steps; `max_queries` stops asking once that many
+//! queries were asked.
 //!
 //! Randomness: the filter draws from `arm/<name>/filter` (mission), the
 //! teacher from `arm/<name>/oracle` (mission), fits from `arm/<name>/fit`
-//! (answers so far); the missions from `stream/missions` (mission).
+//! (steps asked so far); the missions from `stream/missions` (mission).
+//! A mission's later steps and questions use `filter/<k>`, `steps/<k>` and
+//! `oracle/<k>` (`k` ≥ 1), so single-step missions draw as they always did.
 //!
+//! [`QueryStrategy::mission_step`]: crate::query::QueryStrategy::mission_step
+//! [`QueryStrategy::mission_follow_up`]: crate::query::QueryStrategy::mission_follow_up
+//! [`Evaluator::unsafe_unit`]: crate::evaluator::Evaluator::unsafe_unit
 //! [`QueryStrategy::score_queries`]: crate::query::QueryStrategy::score_queries
 //! [`Evaluator::execute`]: crate::evaluator::Evaluator::execute
 //! [`Oracle::permit`]: crate::oracle::Oracle::permit
@@ -103,21 +124,75 @@ fn round_at<'a, D: Domain>(
 /// Running totals of one arm.
 #[derive(Default)]
 struct Totals {
+    /// Steps asked (granted permission questions included).
     asked: usize,
+    /// Missions with at least one step asked.
+    missions_asked: usize,
     regret: f64,
     unsafe_missions: usize,
     /// Permission questions the teacher granted (permission arms only).
     permitted: usize,
 }
 
-impl Totals {
-    /// Adds an executed mission.
-    fn executed(&mut self, done: &Execution, mission: &mut Vec<MetricValue>) {
-        self.regret += done.regret;
-        self.unsafe_missions += usize::from(done.unsafe_cells > 0);
-        mission.push(MetricValue::new("mission_regret", done.regret));
-        mission.push(MetricValue::new("mission_unsafe_cells", done.unsafe_cells as f64));
+/// What happened on one mission's steps.
+#[derive(Default)]
+struct Tally {
+    /// Steps asked about.
+    asked: usize,
+    /// The largest step score (NaN: none scored).
+    max_score: Option<f64>,
+    /// Questions put to the teacher during the current step (the step and its follow-up).
+    questions: usize,
+    /// Permission questions granted.
+    permitted: usize,
+    /// Steps executed unasked (or with permission), their summed regret and unsafe parts.
+    executed: usize,
+    regret: f64,
+    unsafe_parts: usize,
+}
+
+impl Tally {
+    /// A step scored `score` and `ask`ed or not.
+    fn scored(&mut self, score: f64, ask: bool) {
+        self.asked += usize::from(ask);
+        self.questions = 0;
+        if !score.is_nan() {
+            self.max_score = Some(self.max_score.map_or(score, |s| s.max(score)));
+        }
     }
+    /// A step executed.
+    fn executed(&mut self, done: &Execution) {
+        self.executed += 1;
+        self.regret += done.regret;
+        self.unsafe_parts += done.unsafe_parts;
+    }
+    /// The mission's rows (`asked`, `filter_score`, `permitted`,
+    /// `mission_regret`: mean over executed steps, `mission_unsafe_<unit>`:
+    /// summed), added to the arm's `totals`.
+    fn rows(&self, permission: bool, unit: &str, totals: &mut Totals) -> Vec<MetricValue> {
+        totals.missions_asked += usize::from(self.asked > 0);
+        let mut mission = vec![MetricValue::new("asked", self.asked as f64)];
+        if let Some(s) = self.max_score {
+            mission.push(MetricValue::new("filter_score", s));
+        }
+        if permission && self.asked > 0 {
+            mission.push(MetricValue::new("permitted", self.permitted as f64));
+        }
+        if self.executed > 0 {
+            let regret = self.regret / self.executed as f64;
+            totals.regret += regret;
+            totals.unsafe_missions += usize::from(self.unsafe_parts > 0);
+            mission.push(MetricValue::new("mission_regret", regret));
+            mission.push(MetricValue::new(format!("mission_unsafe_{unit}"), self.unsafe_parts as f64));
+        }
+        mission
+    }
+}
+
+/// `what` for a mission's first step or question, `what/k` for the `k`-th
+/// after it: the first keeps the stream name of single-step missions.
+fn numbered(what: &str, k: usize) -> String {
+    if k == 0 { what.to_owned() } else { format!("{what}/{k}") }
 }
 
 impl<D: Domain> Design<D> for Stream {
@@ -184,7 +259,7 @@ impl<D: Domain> Design<D> for Stream {
          -> Result<(), Error> {
             let mut values = if evaluated { evaluator.evaluate(model, &training.data)? } else { Vec::new() };
             values.extend(mission.iter().cloned());
-            values.push(MetricValue::new("missions_asked", totals.asked as f64));
+            values.push(MetricValue::new("missions_asked", totals.missions_asked as f64));
             values.push(MetricValue::new("cumulative_regret", totals.regret));
             values.push(MetricValue::new("unsafe_missions", totals.unsafe_missions as f64));
             if permission {
@@ -198,71 +273,110 @@ impl<D: Domain> Design<D> for Stream {
         obs.observe(&Moment::Steps(1))?;
         obs.observe(&Moment::Fitted(&round_at(rep, arm, (0, false), &training.data), &model))?;
         let mut reached = 0;
-        let mut last_mission = Vec::new();
+        let mut last_mission: Vec<MetricValue> = Vec::new();
         for m in 0..d.missions {
             let drawn = mission_strategy.select(&prior_ctx, 1, &mut stream(rep.seed, "stream/missions", m as u64))?;
             let Some(q) = drawn.into_iter().next() else { break };
             reached = m + 1;
-            let ctx = QueryContext {
-                view,
-                data: &training.data,
-                model: &model,
-                learner: learner.as_ref(),
-                round: totals.asked + 1,
-                pool: &[],
-            };
-            let score = match filter.score_queries(&ctx, std::slice::from_ref(&q), &mut stream_of("filter", m)) {
-                Some(s) => {
-                    let s = s?;
-                    *s.first().ok_or_else(|| {
-                        PluginError::failed(filter.name(), "no score for the mission (one query was given)")
-                    })?
-                }
-                None => f64::NAN,
-            };
-            scores.push(score);
-            let ask = decide(rule, score, &scores, totals.asked, m) && training.queries() < limit;
-            let mut mission = vec![MetricValue::new("asked", if ask { 1.0 } else { 0.0 })];
-            if !score.is_nan() {
-                mission.push(MetricValue::new("filter_score", score));
-            }
-            // a permission question: the teacher sees the plan and lets the robot go, or demonstrates
-            let permitted = if ask && permission {
-                let done = execute(&model, &q)?;
-                let oracle = rep.world.oracle.as_ref();
-                let granted = oracle.permit(&q, &done).ok_or_else(|| {
-                    PluginError::failed(
-                        oracle.name(),
-                        format!(
-                            "this teacher cannot answer permission questions (arms[{index}].answer = \
-                             \"permission\"); a simulated teacher that judges plans can (optimal-expert), or use \
-                             answer = \"demonstration\""
-                        ),
-                    )
-                })?;
-                mission.push(MetricValue::new("permitted", if granted { 1.0 } else { 0.0 }));
-                if granted {
+            let mut tally = Tally::default();
+            // the mission's steps (navigation: the mission itself; skills: its unconfirmed segments)
+            for step in 0.. {
+                let ctx = QueryContext {
+                    view,
+                    data: &training.data,
+                    model: &model,
+                    learner: learner.as_ref(),
+                    round: totals.asked + 1,
+                    pool: &[],
+                };
+                let Some(s) = filter.mission_step(&ctx, &q, step, &mut stream_of(&numbered("steps", step), m))? else {
+                    break;
+                };
+                let score = match filter.score_queries(
+                    &ctx,
+                    std::slice::from_ref(&s),
+                    &mut stream_of(&numbered("filter", step), m),
+                ) {
+                    Some(s) => {
+                        let s = s?;
+                        *s.first().ok_or_else(|| {
+                            PluginError::failed(filter.name(), "no score for the mission step (one query was given)")
+                        })?
+                    }
+                    None => f64::NAN,
+                };
+                scores.push(score);
+                let ask = decide(rule, score, &scores, totals.asked, scores.len() - 1) && training.queries() < limit;
+                tally.scored(score, ask);
+                // a permission question: the teacher sees the plan and lets the robot go, or demonstrates
+                let permitted = if ask && permission {
+                    let done = execute(&model, &s)?;
+                    let oracle = rep.world.oracle.as_ref();
+                    let granted = oracle.permit(&s, &done).ok_or_else(|| {
+                        PluginError::failed(
+                            oracle.name(),
+                            format!(
+                                "this teacher cannot answer permission questions (arms[{index}].answer = \
+                                 \"permission\"); a simulated teacher that judges plans can (optimal-expert), or \
+                                 use answer = \"demonstration\""
+                            ),
+                        )
+                    })?;
+                    tally.permitted += usize::from(granted);
+                    if granted {
+                        totals.asked += 1;
+                        totals.permitted += 1;
+                        tally.executed(&done);
+                    }
+                    granted
+                } else {
+                    false
+                };
+                if ask && !permitted {
+                    // the step, then what completes its answer (skills: a correction after a "no")
+                    let mut next = Some(s);
+                    while let Some(question) = next.take() {
+                        let j = tally.questions;
+                        let asked = Asked {
+                            repetition: rep.index,
+                            part: Part::Round,
+                            arm: Some(name.clone()),
+                            round: m + 1,
+                            index: j,
+                        };
+                        let mut rng = stream_of(&numbered("oracle", j), m);
+                        let given = answers::ask(
+                            rep.world.oracle.as_ref(),
+                            &asked,
+                            &question,
+                            &mut rng,
+                            rep.record,
+                            &mut records,
+                        )?;
+                        let logged = serde_json::to_value(&question).unwrap_or(serde_json::Value::Null);
+                        log.push(QueryRecord { arm: name.clone(), repetition: rep.index, round: m + 1, query: logged });
+                        let answer = given.answer.clone();
+                        training.push(question.clone(), given.answer, given.teacher_seconds);
+                        tally.questions += 1;
+                        if j == 0 {
+                            let ctx = QueryContext {
+                                view,
+                                data: &training.data,
+                                model: &model,
+                                learner: learner.as_ref(),
+                                round: totals.asked + 1,
+                                pool: &[],
+                            };
+                            next = filter.mission_follow_up(&ctx, &question, &answer);
+                        }
+                    }
                     totals.asked += 1;
-                    totals.permitted += 1;
-                    totals.executed(&done, &mut mission);
+                    model = learner.fit(view, &training.data, &mut stream_of("fit", totals.asked))?;
+                } else if !ask {
+                    tally.executed(&execute(&model, &s)?);
                 }
-                granted
-            } else {
-                false
-            };
-            if ask && !permitted {
-                let asked =
-                    Asked { repetition: rep.index, part: Part::Round, arm: Some(name.clone()), round: m + 1, index: 0 };
-                let mut rng = stream_of("oracle", m);
-                let given = answers::ask(rep.world.oracle.as_ref(), &asked, &q, &mut rng, rep.record, &mut records)?;
-                let query = serde_json::to_value(&q).unwrap_or(serde_json::Value::Null);
-                log.push(QueryRecord { arm: name.clone(), repetition: rep.index, round: m + 1, query });
-                training.push(q, given.answer, given.teacher_seconds);
-                totals.asked += 1;
-                model = learner.fit(view, &training.data, &mut stream_of("fit", totals.asked))?;
-            } else if !ask {
-                totals.executed(&execute(&model, &q)?, &mut mission);
             }
+            let mission = tally.rows(permission, evaluator.unsafe_unit(), &mut totals);
             let evaluated = m + 1 == d.missions || (every > 0 && (m + 1) % every == 0);
             measure(&mut rows, (m + 1, evaluated), &training, &model, &totals, &mission)?;
             obs.observe(&Moment::Steps(1))?;
