@@ -68,6 +68,15 @@ pub(crate) trait Design<D: Domain>: Sync {
     fn after_arms(&self, _rep: &Rep<'_, D>, _arms: &[ArmResult<D>]) -> Result<Vec<Measurement>, Error> {
         Ok(Vec::new())
     }
+    /// Work of [`Design::after_arms`] that needs only the arms finished so
+    /// far (`finished[i]`: arm `i`, if done), done by a process that would
+    /// otherwise wait for an arm another process computes (a sharded run):
+    /// free units only, each saved in the unit store, where `after_arms`
+    /// later finds them, so the output is the same. The subsets design fits
+    /// the finished arms' subsets. Default: nothing.
+    fn while_arms_run(&self, _rep: &Rep<'_, D>, _finished: &[Option<&ArmResult<D>>]) -> Result<(), Error> {
+        Ok(())
+    }
     /// An interim report's rows of repetition `rep` from its finished `arms`
     /// (`None`: not finished) and the other units in `store`.
     fn interim(

@@ -171,6 +171,13 @@ impl<D: Domain> Runner<'_, D> {
                     None => busy.push(i),
                 }
             }
+            if !busy.is_empty() {
+                // another process computes the busy arms: meanwhile, the design's work on the finished ones
+                let known: Vec<Option<&ArmResult<D>>> = (0..arms.len())
+                    .map(|i| finished[i].as_ref().or_else(|| done.iter().find(|(j, _)| *j == i).map(|(_, r)| r)))
+                    .collect();
+                self.design.while_arms_run(rep, &known)?;
+            }
             let later: Vec<Result<Option<ArmResult<D>>, Error>> = busy.par_iter().map(|&i| unit(i, true)).collect();
             for (&i, r) in busy.iter().zip(later) {
                 done.extend(r?.map(|result| (i, result)));

@@ -5,7 +5,7 @@
 use super::design::design_of;
 use super::observe::{AnswerLog, Moment, Observer, Observers, QueryLog, Round};
 use super::runner::{BuiltWorld, Parts, Ran, Runner};
-use super::store::UnitStore;
+use super::store::{Reserved, UnitStore};
 use crate::config::{ArmConfig, AugmentDesign, DesignConfig, ExperimentConfig, SeedFrom, SeedSetConfig, SubsetsDesign};
 use crate::domain::{Answer, Dataset, Domain, Effort};
 use crate::error::{ConfigError, Error, PluginError};
@@ -672,4 +672,66 @@ fn nested_draws_are_prefixes_and_warm_starts_continue_the_size_before() {
     };
     assert_eq!(full(&ind.rows), full(&cold.rows));
     assert!(ind.rows != cold.rows);
+}
+
+/// Units in memory, with the arm unit of `busy_arm` reported busy (another
+/// process computing it) the first `busy_for` times it is asked for; the
+/// order units are saved in.
+#[derive(Debug, Default)]
+struct SharedStore {
+    units: MemoryStore,
+    busy_arm: String,
+    busy_for: Mutex<usize>,
+    saved: Mutex<Vec<String>>,
+}
+
+impl UnitStore for SharedStore {
+    fn load(&self, key: &str) -> Option<Vec<u8>> {
+        self.units.load(key)
+    }
+    fn save(&self, key: &str, bytes: &[u8]) -> Result<(), Error> {
+        self.saved.lock().unwrap().push(key.to_string());
+        self.units.save(key, bytes)
+    }
+    fn reserve(&self, key: &str) -> Result<Reserved, Error> {
+        let mut left = self.busy_for.lock().unwrap();
+        if key == super::store::arm_key(0, &self.busy_arm) && *left > 0 {
+            *left -= 1;
+            return Ok(Reserved::Busy);
+        }
+        Ok(Reserved::Ours)
+    }
+}
+
+#[test]
+fn a_worker_fits_the_finished_arms_subsets_while_another_computes_an_arm() {
+    use crate::config::SubsetDraws::{Independent, Nested};
+    for (draws, warm) in [(Independent, false), (Nested, false), (Nested, true)] {
+        let (cfg, parts) = nested_config(draws, warm);
+        let plain = MemoryStore::default();
+        let expected = run(&cfg, &parts, &plain, &Observers(Vec::new()));
+        // arm b is "being computed elsewhere" while this process finishes arm a
+        let store = SharedStore { busy_arm: "b".into(), busy_for: Mutex::new(1), ..SharedStore::default() };
+        let (cfg, parts) = nested_config(draws, warm);
+        let ran = run(&cfg, &parts, &store, &Observers(Vec::new()));
+        assert_eq!(ran.rows, expected.rows, "{draws:?}, warm {warm}: the same rows");
+        let saved = store.saved.lock().unwrap().clone();
+        let at = |k: &str| saved.iter().position(|s| s == k).unwrap_or_else(|| panic!("{k} not saved: {saved:?}"));
+        let b_arm = at("rep0/arm/b");
+        let a_subsets: Vec<usize> =
+            saved.iter().enumerate().filter(|(_, k)| k.starts_with("rep0/subsets/a/")).map(|(i, _)| i).collect();
+        assert!(!a_subsets.is_empty());
+        assert!(a_subsets.iter().all(|&i| i < b_arm), "{draws:?}, warm {warm}: a's subsets first: {saved:?}");
+        assert!(saved.iter().skip(b_arm).any(|k| k.starts_with("rep0/subsets/b/")), "then b's: {saved:?}");
+        // every unit computed once
+        let unique: std::collections::BTreeSet<&String> = saved.iter().collect();
+        assert_eq!(unique.len(), saved.len(), "{saved:?}");
+        // without a busy arm nothing is done early: a plain run saves b's arm before any subset
+        let store = SharedStore { busy_arm: "b".into(), ..SharedStore::default() };
+        let (cfg, parts) = nested_config(draws, warm);
+        run(&cfg, &parts, &store, &Observers(Vec::new()));
+        let saved = store.saved.lock().unwrap().clone();
+        let first_subset = saved.iter().position(|k| k.contains("/subsets/")).unwrap();
+        assert!(saved.iter().position(|k| k == "rep0/arm/b").unwrap() < first_subset, "{saved:?}");
+    }
 }

@@ -123,20 +123,83 @@ impl Subsets {
         Ok(rows)
     }
 
-    /// The warm-started design's subset fits: one job per arm and draw.
-    /// Rows come back in the same order as the other mode's (arm, size, draw).
-    fn after_arms_chained<D: Domain>(
+    /// The subset fits of the arms in `arms` (`None`: not finished, left
+    /// out), one unit per draw of each size. `all`: every unit, waiting for
+    /// those other processes compute, with progress steps, the rows in
+    /// order (arm, size, draw); else only the units no one has claimed, in
+    /// the execution order, saved in the store and not returned (the work a
+    /// sharded worker does while it waits for an arm).
+    fn subset_fits<D: Domain>(
         &self,
         rep: &Rep<'_, D>,
-        arms: &[ArmResult<D>],
+        arms: &[Option<&ArmResult<D>>],
+        all: bool,
     ) -> Result<Vec<Measurement>, Error> {
         let mut jobs = Vec::new();
         for (a, result) in arms.iter().enumerate() {
+            let Some(result) = result else { continue };
+            for (k, &n) in self.0.sizes.iter().enumerate() {
+                jobs.extend((0..self.draws(n, result.training.queries())).map(|r| (a, k, n, r)));
+            }
+        }
+        let done = Mutex::new(BTreeSet::new());
+        // `wait`: for a unit another process computes (a sharded run); else
+        // such a unit is left for the second pass, after every free one
+        let job = |j: usize, wait: bool| -> Result<Option<Vec<Measurement>>, Error> {
+            let (a, k, n, r) = jobs[j];
+            let Some(arm) = arms[a] else { return Ok(None) };
+            let training = &arm.training;
+            let key = subset_key(rep.index, &rep.run.cfg.arms[a].name, n, r);
+            let compute = || -> Result<Rows, Error> { Ok(Rows(self.fit(rep, a, training, (k, n, r), None)?.0)) };
+            let store = rep.run.store;
+            let out = if wait {
+                store.get_or_compute(&key, compute)?
+            } else {
+                let Some(out) = store.try_get_or_compute(&key, &mut Some(compute))? else { return Ok(None) };
+                out
+            };
+            if all {
+                let mut d = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                d.insert((a, k, r));
+                if (0..self.draws(n, training.queries())).all(|rr| d.contains(&(a, k, rr))) {
+                    rep.run.observer.observe(&Moment::Steps(1))?;
+                }
+            }
+            Ok(Some(out.0))
+        };
+        let order = execution_order(&jobs);
+        let mut rows = run_in_order(&order, |j| job(j, false))?;
+        if !all {
+            return Ok(Vec::new());
+        }
+        let busy: Vec<usize> = order.into_iter().filter(|&j| rows[j].is_none()).collect();
+        let order: Vec<usize> = (0..busy.len()).collect();
+        for (x, later) in run_in_order(&order, |x| job(busy[x], true))?.into_iter().enumerate() {
+            rows[busy[x]] = later;
+        }
+        Ok(rows.into_iter().flatten().flatten().collect())
+    }
+
+    /// The warm-started design's subset fits: one job per arm and draw, of
+    /// the arms in `arms` (`None`: left out), as [`Subsets::subset_fits`]
+    /// does the single fits (`all`: every chain, waiting, with progress
+    /// steps, rows in the same order as the other mode's: arm, size, draw;
+    /// else only free ones, saved).
+    fn chained_fits<D: Domain>(
+        &self,
+        rep: &Rep<'_, D>,
+        arms: &[Option<&ArmResult<D>>],
+        all: bool,
+    ) -> Result<Vec<Measurement>, Error> {
+        let mut jobs = Vec::new();
+        for (a, result) in arms.iter().enumerate() {
+            let Some(result) = result else { continue };
             jobs.extend((0..self.chains(result.training.queries())).map(|r| (a, 0, 0, r)));
         }
         let job = |j: usize, wait: bool| -> Result<Option<Vec<Measurement>>, Error> {
             let (a, _, _, r) = jobs[j];
-            let training = &arms[a].training;
+            let Some(arm) = arms[a] else { return Ok(None) };
+            let training = &arm.training;
             let key = chain_key(rep.index, &rep.run.cfg.arms[a].name, r);
             let compute = || -> Result<Rows, Error> { Ok(Rows(self.chain(rep, a, training, r)?)) };
             let store = rep.run.store;
@@ -146,13 +209,16 @@ impl Subsets {
                 let Some(out) = store.try_get_or_compute(&key, &mut Some(compute))? else { return Ok(None) };
                 out
             };
-            if r < self.0.subsets {
+            if all && r < self.0.subsets {
                 rep.run.observer.observe(&Moment::Steps(1))?;
             }
             Ok(Some(out.0))
         };
         let order = execution_order(&jobs);
         let mut rows = run_in_order(&order, |j| job(j, false))?;
+        if !all {
+            return Ok(Vec::new());
+        }
         let busy: Vec<usize> = order.into_iter().filter(|&j| rows[j].is_none()).collect();
         let order: Vec<usize> = (0..busy.len()).collect();
         for (x, later) in run_in_order(&order, |x| job(busy[x], true))?.into_iter().enumerate() {
@@ -203,45 +269,16 @@ impl<D: Domain> Design<D> for Subsets {
     }
     fn after_arms(&self, rep: &Rep<'_, D>, arms: &[ArmResult<D>]) -> Result<Vec<Measurement>, Error> {
         rep.run.observer.observe(&Moment::Phase(rep.index, "subsets"))?;
+        let known: Vec<Option<&ArmResult<D>>> = arms.iter().map(Some).collect();
+        if self.0.warm_start { self.chained_fits(rep, &known, true) } else { self.subset_fits(rep, &known, true) }
+    }
+    fn while_arms_run(&self, rep: &Rep<'_, D>, finished: &[Option<&ArmResult<D>>]) -> Result<(), Error> {
         if self.0.warm_start {
-            return self.after_arms_chained(rep, arms);
+            self.chained_fits(rep, finished, false)?;
+        } else {
+            self.subset_fits(rep, finished, false)?;
         }
-        let mut jobs = Vec::new();
-        for (a, result) in arms.iter().enumerate() {
-            for (k, &n) in self.0.sizes.iter().enumerate() {
-                jobs.extend((0..self.draws(n, result.training.queries())).map(|r| (a, k, n, r)));
-            }
-        }
-        let done = Mutex::new(BTreeSet::new());
-        // `wait`: for a unit another process computes (a sharded run); else
-        // such a unit is left for the second pass, after every free one
-        let job = |j: usize, wait: bool| -> Result<Option<Vec<Measurement>>, Error> {
-            let (a, k, n, r) = jobs[j];
-            let training = &arms[a].training;
-            let key = subset_key(rep.index, &rep.run.cfg.arms[a].name, n, r);
-            let compute = || -> Result<Rows, Error> { Ok(Rows(self.fit(rep, a, training, (k, n, r), None)?.0)) };
-            let store = rep.run.store;
-            let out = if wait {
-                store.get_or_compute(&key, compute)?
-            } else {
-                let Some(out) = store.try_get_or_compute(&key, &mut Some(compute))? else { return Ok(None) };
-                out
-            };
-            let mut d = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-            d.insert((a, k, r));
-            if (0..self.draws(n, training.queries())).all(|rr| d.contains(&(a, k, rr))) {
-                rep.run.observer.observe(&Moment::Steps(1))?;
-            }
-            Ok(Some(out.0))
-        };
-        let order = execution_order(&jobs);
-        let mut rows = run_in_order(&order, |j| job(j, false))?;
-        let busy: Vec<usize> = order.into_iter().filter(|&j| rows[j].is_none()).collect();
-        let order: Vec<usize> = (0..busy.len()).collect();
-        for (x, later) in run_in_order(&order, |x| job(busy[x], true))?.into_iter().enumerate() {
-            rows[busy[x]] = later;
-        }
-        Ok(rows.into_iter().flatten().flatten().collect())
+        Ok(())
     }
     /// Every size whose draws are finished for every arm of the repetition
     /// (so that the paired tests compare the same draws).
