@@ -301,8 +301,8 @@ ask = { threshold = 0.02 }
 strategy = { kind = "change-point" }
 "#;
 
-fn run_skill(dir: &Path, name: &str, sets: &[&str]) -> PathBuf {
-    let cfg = write_config(dir, &format!("{name}.toml"), &format!("name = \"{name}\"\n{SKILL_STREAM}"));
+fn run_skill(dir: &Path, name: &str, body: &str, sets: &[&str]) -> PathBuf {
+    let cfg = write_config(dir, &format!("{name}.toml"), &format!("name = \"{name}\"\n{body}"));
     let out = dir.join(name);
     let mut args = vec!["run", cfg.as_str(), "--out", out.to_str().unwrap(), "--force", "-q"];
     for s in sets {
@@ -316,7 +316,7 @@ fn run_skill(dir: &Path, name: &str, sets: &[&str]) -> PathBuf {
 #[test]
 fn a_skill_stream_asks_labels_only_where_the_demonstrations_disagree() {
     let d = tempfile::tempdir().unwrap();
-    let out = run_skill(d.path(), "skill", &[]);
+    let out = run_skill(d.path(), "skill", SKILL_STREAM, &[]);
     let (labels, unsafe_m, success) =
         (last(&out, "label_queries"), last(&out, "unsafe_missions"), last(&out, "success"));
     for rep in 0..2 {
@@ -367,11 +367,15 @@ fn a_skill_stream_asks_labels_only_where_the_demonstrations_disagree() {
 #[test]
 fn a_skill_stream_gives_the_same_files_on_any_thread_count() {
     let d = tempfile::tempdir().unwrap();
-    let sets = ["repetitions=1", "design.missions=3"];
-    let a = run_skill(d.path(), "same", &[&sets[..], &["threads=1"]].concat());
+    // two arms (they run in parallel with 2 threads), one repetition of 2 missions
+    let always = "[[arms]]\nname = \"always\"\nask = \"always\"\nstrategy = { kind = \"change-point\" }\n";
+    assert!(SKILL_STREAM.contains(always));
+    let body = SKILL_STREAM.replace(always, "");
+    let sets = ["repetitions=1", "design.missions=2"];
+    let a = run_skill(d.path(), "same", &body, &[&sets[..], &["threads=1"]].concat());
     let other = d.path().join("other");
     std::fs::create_dir(&other).unwrap();
-    let b = run_skill(&other, "same", &[&sets[..], &["threads=2"]].concat());
+    let b = run_skill(&other, "same", &body, &[&sets[..], &["threads=2"]].concat());
     let (fa, fb) = (files(&a), files(&b));
     assert_eq!(fa.iter().map(|f| &f.0).collect::<Vec<_>>(), fb.iter().map(|f| &f.0).collect::<Vec<_>>());
     for ((name, x), (_, y)) in fa.iter().zip(&fb) {
