@@ -8,9 +8,11 @@
 # folder is byte for byte the folder of a single-process run (`diff -r`,
 # nothing excluded). Then it does the same with 1 worker and prints the wall
 # times and each worker's own accounting (units, compute, waiting, claims,
-# merge), the measurement of docs/performance.md. Last, preemption: the
+# merge), the measurement of docs/performance.md. Then preemption: the
 # running array is cancelled (SIGTERM to each task) after its first finished
 # units, and a resubmission with --resume finishes the run, identical again.
+# Last (built-in config only), a two-member suite: a job array and a merge
+# job per member and a suite job after them, identical to a single process.
 #
 # It installs nothing: without Debian's slurm-wlm and munge (`.ci/run`
 # installs them) it says what is missing and exits 0. Usage:
@@ -128,7 +130,9 @@ echo "slurm_test: single-node Slurm up on $host ($cpus CPUs)"
 
 config="$work/sharded.toml"
 set_args=()
+custom=0
 if [ $# -gt 0 ]; then
+    custom=1
     config=$(realpath "$1")
     shift
     set_args=("$@")
@@ -239,7 +243,33 @@ preempted() {
     grep -h "alfd worker" "$out.slurm"/*.out | sed 's/^/  /'
 }
 
+# A suite through Slurm: the built-in config as a two-member suite; each
+# member is its own job array and merge job (submitted at once), and a
+# suite job after both merges writes the suite's files: the folder must be
+# the single-process suite run's.
+suite() {
+    local cfg="$work/suite.toml" out=runs/suite_slurm ids last
+    { sed 's/^name = "slurm_test"/name = "slurm_suite"/' "$config"
+      printf '\n[[suite]]\nname = "first"\n\n[[suite]]\nname = "second"\nseed = 18\n'; } > "$cfg"
+    "$ALFD" run "$cfg" --out runs/suite_single -q
+    ids=$("$ALFD" slurm "$cfg" --out "$out" --workers 2 --time 00:30:00 --merge-time 00:10:00)
+    last=$(echo "$ids" | tail -1 | awk '{ print $2 }')
+    wait_jobs "$(echo "$ids" | awk '{ for (i = 2; i <= NF; i++) printf "%s,", $i }' | sed 's/,$//')"
+    if [ ! -f "$out/suite.json" ]; then
+        echo "slurm_test: suite: no suite folder after job $last"
+        cat "$out.slurm"/*.out "$out.slurm"/*/*.out 2>/dev/null
+        exit 1
+    fi
+    diff -r runs/suite_single "$out"
+    echo "slurm_test: a two-member suite through Slurm (2 job arrays, 2 merge jobs, the suite job $last):" \
+        "identical to the single-process suite run"
+}
+
+# only a custom config's own scenarios when one is given
 sharded 2
 sharded 1
 preempted
+if [ $custom -eq 0 ]; then
+    suite
+fi
 echo "slurm_test: ok"

@@ -101,10 +101,11 @@ pub enum Command {
         dir: PathBuf,
     },
     /// Submit a sharded run to Slurm: a job array of workers and a merge job
-    /// that runs after it. Resources from the config's `[slurm]` table and
-    /// these flags (which win).
+    /// that runs after it (a suite: that per member, and a suite job after
+    /// them all). Resources from the config's `[slurm]` table and these
+    /// flags (which win).
     Slurm {
-        /// The experiment config (TOML).
+        /// The experiment config (TOML), or a suite (`[[suite]]`, `[sweep]`).
         config: PathBuf,
         /// Run folder (default: `runs/<experiment name>`), on a file system every node sees.
         #[arg(long)]

@@ -228,6 +228,7 @@ pub(crate) fn merge(registry: &Registry, dir: PathBuf, quiet: bool) -> Result<()
 }
 
 /// `alfd slurm`'s resource flags (each wins over its `[slurm]` key).
+#[derive(Clone)]
 pub(crate) struct SlurmFlags {
     pub workers: Option<usize>,
     pub cpus_per_task: Option<usize>,
@@ -294,6 +295,9 @@ pub(crate) fn slurm(
     flags: SlurmFlags,
     (force, resume, dry_run): (bool, bool, bool),
 ) -> Result<(), Failure> {
+    if let Some(suite) = alfd_framework::suite::Suite::load(config, set)? {
+        return slurm_suite(registry, config, &suite, out, set, &flags, (force, resume, dry_run));
+    }
     let cfg = load(config, set)?;
     let settings = flags.apply(cfg.slurm.clone().unwrap_or_default())?;
     let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
@@ -338,6 +342,109 @@ pub(crate) fn slurm(
         ids.merge,
         logs.display(),
         out.display()
+    ));
+    Ok(())
+}
+
+/// `alfd slurm SUITE`: every unfinished member as its own job array and
+/// merge job (all submitted at once: members are independent), inside the
+/// suite's partial folder, then a suite job that starts when every merge
+/// has ended well and writes the suite's files (`alfd run SUITE --resume`,
+/// which finds the members finished). Each member's resources are its own
+/// `[slurm]` table (the suite's, unless the member sets one) with the flags
+/// applied. Scripts and logs: `SUITE.slurm/<member>/` and `SUITE.slurm/`.
+fn slurm_suite(
+    registry: &Registry,
+    config: &Path,
+    suite: &alfd_framework::suite::Suite,
+    out: Option<PathBuf>,
+    set: &[String],
+    flags: &SlurmFlags,
+    (force, resume, dry_run): (bool, bool, bool),
+) -> Result<(), Failure> {
+    let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&suite.name));
+    let absolute = |p: &Path| std::path::absolute(p).map_err(|e| Error::io(p, e));
+    let (target, workdir, config) = (absolute(&out)?, absolute(Path::new("."))?, absolute(config)?);
+    let exe = std::env::current_exe().map_err(|e| Error::io("the alfd program", e))?;
+    let logs = slurm::jobs_folder(&target);
+    let settings: Vec<_> = suite
+        .members
+        .iter()
+        .map(|m| flags.clone().apply(m.slurm.clone().unwrap_or_default()))
+        .collect::<Result<_, _>>()?;
+    let staging = alfd_framework::output::partial_folder(&target);
+    let plan_of = |i: usize, member_logs: &'_ Path, member_target: &'_ Path| -> (String, String) {
+        let plan = JobPlan {
+            slurm: &settings[i],
+            name: &suite.members[i].name,
+            exe: &exe,
+            target: member_target,
+            workdir: &workdir,
+            logs: member_logs,
+        };
+        (slurm::array_script(&plan), slurm::merge_script(&plan))
+    };
+    let first = settings.first().cloned().unwrap_or_default();
+    let suite_plan =
+        JobPlan { slurm: &first, name: &suite.name, exe: &exe, target: &target, workdir: &workdir, logs: &logs };
+    let last = slurm::suite_script(&suite_plan, &config, set);
+    if dry_run {
+        suite.validate(registry).map_err(Error::Config)?;
+        let mut text = String::new();
+        for (i, m) in suite.members.iter().enumerate() {
+            let member_logs = logs.join(&m.name);
+            let (array, merge) = plan_of(i, &member_logs, &staging.join(&m.name));
+            text.push_str(&format!(
+                "# ---- {}/worker.sbatch: submitted with `sbatch --parsable`\n{array}\n\
+                 # ---- {0}/merge.sbatch: submitted with `sbatch --parsable --dependency=afterany:ARRAY_JOB_ID`\n{merge}\n",
+                member_logs.display()
+            ));
+        }
+        text.push_str(&format!(
+            "# ---- {}/suite.sbatch: submitted with `sbatch --parsable --dependency=afterok:MERGE_JOB_IDS`\n{last}",
+            logs.display()
+        ));
+        return print_out(&text);
+    }
+    let sbatch = find_sbatch().ok_or_else(|| {
+        Failure::from(Error::Plugin(PluginError::failed(
+            "slurm",
+            "sbatch was not found on PATH (is Slurm installed here, and is this a login node?); `alfd slurm ... \
+             --dry-run` prints the job scripts, and `alfd run CONFIG --workers N` runs the same workers on this \
+             machine",
+        )))
+    })?;
+    let options = RunOptions { out: target.clone(), force, resume, progress: false };
+    let (_, members) = suite.prepare_sharded(registry, &options)?;
+    let mut merges = Vec::new();
+    let mut lines = String::new();
+    for (i, (m, (member_target, finished))) in suite.members.iter().zip(&members).enumerate() {
+        if *finished {
+            message(&format!("member {} is finished; not submitted again", m.name));
+            continue;
+        }
+        let member_logs = logs.join(&m.name);
+        std::fs::create_dir_all(&member_logs).map_err(|e| Error::io(&member_logs, e))?;
+        let (array, merge) = plan_of(i, &member_logs, member_target);
+        let (array_path, merge_path) = (member_logs.join("worker.sbatch"), member_logs.join("merge.sbatch"));
+        write_atomic(&array_path, array.as_bytes())?;
+        write_atomic(&merge_path, merge.as_bytes())?;
+        let ids = slurm::submit(&sbatch, &array_path, &merge_path)?;
+        lines.push_str(&format!("{} {} {}\n", m.name, ids.array, ids.merge));
+        merges.push(ids.merge);
+    }
+    let suite_path = logs.join("suite.sbatch");
+    std::fs::create_dir_all(&logs).map_err(|e| Error::io(&logs, e))?;
+    write_atomic(&suite_path, last.as_bytes())?;
+    let suite_id = slurm::submit_after(&sbatch, &suite_path, &merges)?;
+    lines.push_str(&format!("{} {suite_id}\n", suite.name));
+    print_out(&lines)?;
+    message(&format!(
+        "submitted {} member(s) (a job array and a merge job each) and the suite job {suite_id} after them; \
+         scripts and logs in {}; follow a member with `alfd status {}`",
+        merges.len(),
+        logs.display(),
+        staging.join("MEMBER").display()
     ));
     Ok(())
 }

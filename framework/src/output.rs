@@ -186,6 +186,17 @@ impl RunDir {
         Ok(self.staging.clone())
     }
 
+    /// Leaves this (uncommitted) run folder in place for a later `--resume`,
+    /// whatever it holds, without its lock: a suite prepared for a cluster
+    /// (`alfd slurm`), whose members' jobs fill it and whose last job
+    /// resumes it to write the suite's files. Returns the partial folder.
+    pub fn keep_for_resume(mut self) -> Result<PathBuf, Error> {
+        let lock = self.staging.join(CHECKPOINT).join("lock");
+        std::fs::remove_file(&lock).map_err(|e| Error::io(&lock, e))?;
+        self.shared = true;
+        Ok(self.staging.clone())
+    }
+
     /// The shared folder of the sharded run of `target`, as one of its
     /// workers writes it (atomic writes; nothing removed on drop). `force`:
     /// the commit may replace an old run folder at `target`.

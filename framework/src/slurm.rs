@@ -232,49 +232,82 @@ pub struct Submitted {
     pub merge: String,
 }
 
+/// Runs `sbatch --parsable ARGS…` and returns the job id it prints.
+fn sbatch_parsable(sbatch: &Path, args: &[String]) -> Result<String, Error> {
+    let out = std::process::Command::new(sbatch).arg("--parsable").args(args).output().map_err(|e| {
+        let message = if e.kind() == std::io::ErrorKind::NotFound {
+            format!(
+                "{} was not found (is Slurm installed here, and is this a login node?); `alfd slurm ... --dry-run` \
+                 prints the job scripts, and `alfd run CONFIG --workers N` runs the same workers on this machine",
+                sbatch.display()
+            )
+        } else {
+            format!("cannot run {}: {e}", sbatch.display())
+        };
+        Error::Plugin(PluginError::failed("slurm", message))
+    })?;
+    if !out.status.success() {
+        return Err(Error::Plugin(PluginError::failed(
+            "slurm",
+            format!(
+                "{} --parsable {} failed ({}): {}",
+                sbatch.display(),
+                args.join(" "),
+                out.status,
+                String::from_utf8_lossy(&out.stderr).trim()
+            ),
+        )));
+    }
+    // `--parsable` prints `ID` or `ID;CLUSTER`
+    let text = String::from_utf8_lossy(&out.stdout);
+    let id = text.trim().split(';').next().unwrap_or_default().to_string();
+    if !digits(&id) {
+        return Err(Error::Plugin(PluginError::failed(
+            "slurm",
+            format!("{} printed no job id: {:?}", sbatch.display(), text.trim()),
+        )));
+    }
+    Ok(id)
+}
+
 /// Submits `array` then `merge` (dependent on it) with `sbatch` (`sbatch`:
 /// the program, normally `"sbatch"` found on `PATH`).
 pub fn submit(sbatch: &Path, array: &Path, merge: &Path) -> Result<Submitted, Error> {
-    let run = |args: &[String]| -> Result<String, Error> {
-        let out = std::process::Command::new(sbatch).args(args).output().map_err(|e| {
-            let message = if e.kind() == std::io::ErrorKind::NotFound {
-                format!(
-                    "{} was not found (is Slurm installed here, and is this a login node?); `alfd slurm ... --dry-run` \
-                     prints the job scripts, and `alfd run CONFIG --workers N` runs the same workers on this machine",
-                    sbatch.display()
-                )
-            } else {
-                format!("cannot run {}: {e}", sbatch.display())
-            };
-            Error::Plugin(PluginError::failed("slurm", message))
-        })?;
-        if !out.status.success() {
-            return Err(Error::Plugin(PluginError::failed(
-                "slurm",
-                format!(
-                    "{} {} failed ({}): {}",
-                    sbatch.display(),
-                    args.join(" "),
-                    out.status,
-                    String::from_utf8_lossy(&out.stderr).trim()
-                ),
-            )));
-        }
-        // `--parsable` prints `ID` or `ID;CLUSTER`
-        let text = String::from_utf8_lossy(&out.stdout);
-        let id = text.trim().split(';').next().unwrap_or_default().to_string();
-        if !digits(&id) {
-            return Err(Error::Plugin(PluginError::failed(
-                "slurm",
-                format!("{} printed no job id: {:?}", sbatch.display(), text.trim()),
-            )));
-        }
-        Ok(id)
-    };
-    let array_id = run(&["--parsable".into(), array.to_string_lossy().into_owned()])?;
+    let array_id = sbatch_parsable(sbatch, &[array.to_string_lossy().into_owned()])?;
     let merge_id =
-        run(&["--parsable".into(), format!("--dependency=afterany:{array_id}"), merge.to_string_lossy().into_owned()])?;
+        sbatch_parsable(sbatch, &[format!("--dependency=afterany:{array_id}"), merge.to_string_lossy().into_owned()])?;
     Ok(Submitted { array: array_id, merge: merge_id })
+}
+
+/// Submits `script` to start once every job of `after` has ended
+/// successfully (`--dependency=afterok:…`; at once when `after` is empty).
+pub fn submit_after(sbatch: &Path, script: &Path, after: &[String]) -> Result<String, Error> {
+    let mut args = Vec::new();
+    if !after.is_empty() {
+        args.push(format!("--dependency=afterok:{}", after.join(":")));
+    }
+    args.push(script.to_string_lossy().into_owned());
+    sbatch_parsable(sbatch, &args)
+}
+
+/// The suite job's script: once every member's merge job has ended well,
+/// `alfd run CONFIG --out SUITE --resume` (with the submission's `--set`
+/// overrides) finds the members finished and writes the suite's
+/// `suite.json` and `summary.md` (`plan.target`: the suite's folder).
+pub fn suite_script(plan: &JobPlan<'_>, config: &Path, set: &[String]) -> String {
+    let mut text = header(plan, "Suite summary", &plan.slurm.merge_time, "suite-%j.out");
+    text.push_str(
+        "#SBATCH --cpus-per-task=1
+",
+    );
+    let sets: String = set.iter().map(|s| format!(" --set {}", quote(s))).collect();
+    text.push_str(&format!(
+        "exec {} run {}{sets} --out {} --resume --quiet\n",
+        quote(&plan.exe.to_string_lossy()),
+        quote(&config.to_string_lossy()),
+        quote(&plan.target.to_string_lossy())
+    ));
+    text
 }
 
 /// The folder of the job scripts and logs of the run folder `target`:

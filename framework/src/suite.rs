@@ -46,7 +46,7 @@ use crate::registry::Registry;
 use crate::sweep::{Sweep, SweepMember};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A parsed suite: its name, description and fully merged member configs.
 #[derive(Debug, Clone, PartialEq)]
@@ -259,6 +259,47 @@ impl Suite {
         self.run_with(registry, options, &|m, o| experiment::run(m, registry, o))
     }
 
+    /// The suite's (partial) folder: new, or with `options.resume` the
+    /// interrupted one of the same members.
+    fn create_dir(&self, registry: &Registry, options: &RunOptions) -> Result<RunDir, Error> {
+        let resolved = self.validate(registry)?;
+        let mut fingerprint = String::new();
+        for r in &resolved {
+            fingerprint.push_str(&experiment::fingerprint(r)?);
+        }
+        RunDir::create(
+            &options.out,
+            &DirOptions { force: options.force, resume: options.resume, fingerprint: &fingerprint },
+        )
+    }
+
+    /// Prepares the suite for members sharded by other processes (`alfd
+    /// slurm`): its partial folder, and inside it each unfinished member's
+    /// shared folder ([`crate::experiment::shard::prepare_sharded`]); with
+    /// `options.resume`, members already there are left as they are. The
+    /// member jobs fill the folder; `alfd run SUITE --out OUT --resume`
+    /// then finds every member finished and writes the suite's own files,
+    /// as [`Suite::run_with`] does at its end. Returns the partial folder
+    /// and, per member in order, its run folder and whether it is finished.
+    pub fn prepare_sharded(
+        &self,
+        registry: &Registry,
+        options: &RunOptions,
+    ) -> Result<(PathBuf, Vec<(PathBuf, bool)>), Error> {
+        let dir = self.create_dir(registry, options)?;
+        let mut members = Vec::with_capacity(self.members.len());
+        for m in &self.members {
+            let out = dir.path().join(&m.name);
+            let finished = options.resume && out.is_dir();
+            if !finished {
+                let member = RunOptions { out: out.clone(), force: false, resume: options.resume, progress: false };
+                experiment::shard::prepare_sharded(m, registry, &member)?;
+            }
+            members.push((out, finished));
+        }
+        Ok((dir.keep_for_resume()?, members))
+    }
+
     /// [`Suite::run`], each unfinished member run by `run_member` (its
     /// config and options; `alfd run --workers N` shards it) into its
     /// folder inside the suite's partial folder.
@@ -268,15 +309,7 @@ impl Suite {
         options: &RunOptions,
         run_member: &dyn Fn(&ExperimentConfig, &RunOptions) -> Result<RunOutcome, Error>,
     ) -> Result<SuiteOutcome, Error> {
-        let resolved = self.validate(registry)?;
-        let mut fingerprint = String::new();
-        for r in &resolved {
-            fingerprint.push_str(&experiment::fingerprint(r)?);
-        }
-        let dir = RunDir::create(
-            &options.out,
-            &DirOptions { force: options.force, resume: options.resume, fingerprint: &fingerprint },
-        )?;
+        let dir = self.create_dir(registry, options)?;
         let mut outcomes = Vec::with_capacity(self.members.len());
         for m in &self.members {
             let out = dir.path().join(&m.name);

@@ -296,3 +296,80 @@ fn warm_started_nested_subsets_shard_and_resume_to_the_same_files() {
     assert_eq!(code, 0, "{err}");
     same_files(&reference, &out);
 }
+
+/// A stand-in for `sbatch` on `PATH` (the real Slurm is `scripts/slurm_test.sh`'s): it records
+/// its arguments, runs the job script at once in the script's `--chdir` (as the array's one task;
+/// `run` false: a queue that never starts anything) and prints a job id.
+fn fake_sbatch(dir: &Path, run: bool) {
+    let script = format!(
+        "#!/bin/bash\nd={0}\nn=$(cat \"$d/ids\" 2>/dev/null || echo 100); n=$((n + 1)); echo $n > \"$d/ids\"\n\
+         echo \"$*\" >> \"$d/submitted\"\njob=\"${{@: -1}}\"\ncd \"$(sed -n 's/^#SBATCH --chdir=//p' \"$job\")\"\n\
+         {1}SLURM_CPUS_PER_TASK=1 bash \"$job\" >> \"$d/jobs.log\" 2>&1\necho $n\n",
+        dir.display(),
+        if run { "" } else { "true || " }
+    );
+    let path = dir.join("sbatch");
+    std::fs::write(&path, script).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+}
+
+#[test]
+fn a_suite_goes_to_slurm_as_one_job_array_per_member_and_a_suite_job_after_them() {
+    let d = tempfile::tempdir().unwrap();
+    let suite = format!(
+        "{}\n[[suite]]\nname = \"first\"\n\n[[suite]]\nname = \"second\"\nseed = 18\n[suite.slurm]\nworkers = 3\n",
+        sharded().replace("name = \"sharded\"\n", "name = \"duo\"\n")
+    );
+    let cfg = write_config(d.path(), "duo.toml", &suite);
+    let reference = single(&cfg, d.path());
+    // the dry run: both members' scripts and the suite job, nothing written
+    let out = d.path().join("cluster");
+    let o = out.to_string_lossy().into_owned();
+    let (code, stdout, err) = run_out(&["slurm", &cfg, "--out", &o, "--dry-run"]);
+    assert_eq!(code, 0, "{err}");
+    for line in ["cluster.slurm/first/worker.sbatch", "cluster.slurm/second/merge.sbatch", "#SBATCH --array=0-2"] {
+        assert!(stdout.contains(line), "{line}: {stdout}");
+    }
+    assert!(stdout.contains("--dependency=afterok:MERGE_JOB_IDS") && stdout.contains(" --resume --quiet"), "{stdout}");
+    assert!(!out.exists() && !d.path().join(".cluster.partial").exists() && !d.path().join("cluster.slurm").exists());
+    // submitted: a job array and a merge job per member, then the suite job after both merges
+    fake_sbatch(d.path(), true);
+    let path = format!("{}:{}", d.path().display(), std::env::var("PATH").unwrap_or_default());
+    let submit = |extra: &[&str]| {
+        let mut args = vec!["slurm", cfg.as_str(), "--out", o.as_str()];
+        args.extend(extra);
+        outcome(&alfd().args(&args).env("PATH", &path).output().unwrap())
+    };
+    let (code, stdout, err) = submit(&[]);
+    assert_eq!(code, 0, "{err}");
+    let jobs = std::fs::read_to_string(d.path().join("jobs.log")).unwrap_or_default();
+    assert_eq!(stdout, "first 101 102\nsecond 103 104\nduo 105\n", "{err}\n{jobs}");
+    let submitted = std::fs::read_to_string(d.path().join("submitted")).unwrap();
+    let lines: Vec<&str> = submitted.lines().collect();
+    assert_eq!(lines.len(), 5, "{submitted}");
+    assert!(lines[1].contains("--dependency=afterany:101") && lines[3].contains("--dependency=afterany:103"));
+    assert!(lines[4].contains("--dependency=afterok:102:104") && lines[4].ends_with("cluster.slurm/suite.sbatch"));
+    same_files(&reference, &out);
+    // submitting it again refuses to overwrite the finished suite
+    let (code, _, err) = submit(&[]);
+    assert_ne!(code, 0);
+    assert!(err.contains("already exists"), "{err}");
+    // jobs that never ran (a queue that starts nothing): the prepared suite waits; with --resume
+    // its members are submitted again and finish it, the same folder
+    let o2 = d.path().join("later").to_string_lossy().into_owned();
+    fake_sbatch(d.path(), false);
+    let submit2 = |extra: &[&str]| {
+        let mut args = vec!["slurm", cfg.as_str(), "--out", o2.as_str()];
+        args.extend(extra);
+        outcome(&alfd().args(&args).env("PATH", &path).output().unwrap())
+    };
+    let (code, _, err) = submit2(&[]);
+    assert_eq!(code, 0, "{err}");
+    assert!(d.path().join(".later.partial/.first.partial").is_dir() && !d.path().join("later").exists());
+    fake_sbatch(d.path(), true);
+    let (code, stdout, err) = submit2(&["--resume"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(stdout.lines().count(), 3, "{stdout}");
+    same_files(&reference, &d.path().join("later"));
+}
