@@ -280,10 +280,17 @@ impl SlurmFlags {
     }
 }
 
-/// `sbatch` on `PATH`, if it is there.
-fn find_sbatch() -> Option<PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path).map(|d| d.join("sbatch")).find(|p| p.is_file())
+/// `sbatch` on `PATH`, or the error that says it is not there.
+fn sbatch() -> Result<PathBuf, Failure> {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    std::env::split_paths(&path).map(|d| d.join("sbatch")).find(|p| p.is_file()).ok_or_else(|| {
+        Failure::from(Error::Plugin(PluginError::failed(
+            "slurm",
+            "sbatch was not found on PATH (is Slurm installed here, and is this a login node?); `alfd slurm ... \
+             --dry-run` prints the job scripts, and `alfd run CONFIG --workers N` runs the same workers on this \
+             machine",
+        )))
+    })
 }
 
 /// `alfd slurm CONFIG`.
@@ -319,14 +326,7 @@ pub(crate) fn slurm(
         ));
     }
     // before anything is written: the clear error when there is no Slurm here
-    let sbatch = find_sbatch().ok_or_else(|| {
-        Failure::from(Error::Plugin(PluginError::failed(
-            "slurm",
-            "sbatch was not found on PATH (is Slurm installed here, and is this a login node?); `alfd slurm ... \
-             --dry-run` prints the job scripts, and `alfd run CONFIG --workers N` runs the same workers on this \
-             machine",
-        )))
-    })?;
+    let sbatch = sbatch()?;
     shard::prepare_sharded(&cfg, registry, &RunOptions { out: target.clone(), force, resume, progress: false })?;
     std::fs::create_dir_all(&logs).map_err(|e| Error::io(&logs, e))?;
     let (array_path, merge_path) = (logs.join("worker.sbatch"), logs.join("merge.sbatch"));
@@ -406,14 +406,7 @@ fn slurm_suite(
         ));
         return print_out(&text);
     }
-    let sbatch = find_sbatch().ok_or_else(|| {
-        Failure::from(Error::Plugin(PluginError::failed(
-            "slurm",
-            "sbatch was not found on PATH (is Slurm installed here, and is this a login node?); `alfd slurm ... \
-             --dry-run` prints the job scripts, and `alfd run CONFIG --workers N` runs the same workers on this \
-             machine",
-        )))
-    })?;
+    let sbatch = sbatch()?;
     let options = RunOptions { out: target.clone(), force, resume, progress: false };
     let (_, members) = suite.prepare_sharded(registry, &options)?;
     let mut merges = Vec::new();

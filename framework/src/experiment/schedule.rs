@@ -56,6 +56,27 @@ pub(crate) fn run_in_order<T: Send>(
     Ok(out)
 }
 
+/// `job(j, wait)` for every job of `order` in two passes, as a sharded
+/// worker takes its units: first every job with `wait` false (`None`: the
+/// unit is another process's), then, if `all`, the jobs that came back
+/// `None` again with `wait` true (waiting for them). Results by job index;
+/// without `all` the busy ones stay `None`.
+pub(crate) fn free_then_busy<T: Send>(
+    order: Vec<usize>,
+    all: bool,
+    job: impl Fn(usize, bool) -> Result<Option<T>, Error> + Sync,
+) -> Result<Vec<Option<T>>, Error> {
+    let mut rows = run_in_order(&order, |j| job(j, false))?;
+    if all {
+        let busy: Vec<usize> = order.into_iter().filter(|&j| rows[j].is_none()).collect();
+        let second: Vec<usize> = (0..busy.len()).collect();
+        for (x, later) in run_in_order(&second, |x| job(busy[x], true))?.into_iter().enumerate() {
+            rows[busy[x]] = later;
+        }
+    }
+    Ok(rows)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -14,7 +14,7 @@ use crate::error::Error;
 use crate::experiment::arm::{Answered, ArmResult, effort_of, push_rows};
 use crate::experiment::observe::{Moment, Subset};
 use crate::experiment::runner::Rep;
-use crate::experiment::schedule::{execution_order, run_in_order};
+use crate::experiment::schedule::{execution_order, free_then_busy};
 use crate::experiment::store::{Rows, UnitStore, subset_key};
 use crate::metrics::Measurement;
 use crate::rng::stream;
@@ -167,15 +167,9 @@ impl Subsets {
             }
             Ok(Some(out.0))
         };
-        let order = execution_order(&jobs);
-        let mut rows = run_in_order(&order, |j| job(j, false))?;
+        let rows = free_then_busy(execution_order(&jobs), all, job)?;
         if !all {
             return Ok(Vec::new());
-        }
-        let busy: Vec<usize> = order.into_iter().filter(|&j| rows[j].is_none()).collect();
-        let order: Vec<usize> = (0..busy.len()).collect();
-        for (x, later) in run_in_order(&order, |x| job(busy[x], true))?.into_iter().enumerate() {
-            rows[busy[x]] = later;
         }
         Ok(rows.into_iter().flatten().flatten().collect())
     }
@@ -214,15 +208,9 @@ impl Subsets {
             }
             Ok(Some(out.0))
         };
-        let order = execution_order(&jobs);
-        let mut rows = run_in_order(&order, |j| job(j, false))?;
+        let rows = free_then_busy(execution_order(&jobs), all, job)?;
         if !all {
             return Ok(Vec::new());
-        }
-        let busy: Vec<usize> = order.into_iter().filter(|&j| rows[j].is_none()).collect();
-        let order: Vec<usize> = (0..busy.len()).collect();
-        for (x, later) in run_in_order(&order, |x| job(busy[x], true))?.into_iter().enumerate() {
-            rows[busy[x]] = later;
         }
         let chains: Vec<Vec<Measurement>> = rows.into_iter().flatten().collect();
         // an arm with fewer chains than draws (its set is no larger than any size)

@@ -14,7 +14,7 @@
 //! for them the same way. So the sequential arms of the `subsets` design
 //! are spread over the workers, then the subset fits are; a worker that
 //! would wait for an arm another computes does the finished arms' subset
-//! fits meanwhile ([`super::design::Design::while_arms_run`]).
+//! fits meanwhile (the design's `while_arms_run`).
 //!
 //! The first worker to finish the loop merges: it claims `merge`, waits
 //! until no other worker is still inside the loop, then writes the final
