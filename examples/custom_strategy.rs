@@ -7,7 +7,7 @@
 //! runs with it, so a TOML config selects it with `kind = "longest-plan"`:
 //!
 //! ```text
-//! cargo run --release --example custom_strategy -- run examples/custom_strategy.toml
+//! cargo run --release --features examples --example custom_strategy -- run examples/custom_strategy.toml
 //! ```
 
 use alfd::framework::error::RegistryError;

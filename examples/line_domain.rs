@@ -13,7 +13,7 @@
 //! command line with them (`run`, `validate`, `plugins`, `report`):
 //!
 //! ```sh
-//! cargo run --release --example line_domain -- run examples/line_domain.toml
+//! cargo run --release --features examples --example line_domain -- run examples/line_domain.toml
 //! ```
 
 use alfd::framework::config::ExperimentConfig;

@@ -17,8 +17,8 @@
 //!    enough to pay (see `docs/perf/learch.md`).
 //!
 //! ```text
-//! cargo run --release -p alfd-learners --example learch_landmarks
-//! SIDE=1024 DEMOS=60 ITERS=30 cargo run --release -p alfd-learners --example learch_landmarks
+//! cargo run --release -p alfd-learners --features examples --example learch_landmarks
+//! SIDE=1024 DEMOS=60 ITERS=30 cargo run --release -p alfd-learners --features examples --example learch_landmarks
 //! ```
 //! `SIDE` (map side, default 1024), `DEMOS` (default 60), `ITERS` (LEARCH
 //! iterations per fit, default 30), `SKIP_SHARE=1` skips part 1, `SKIP_FIT=1` part 2, `REUSE=1` adds part 3.

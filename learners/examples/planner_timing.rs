@@ -2,7 +2,7 @@
 //! time and wall time, min and median), for comparing variants on a noisy
 //! machine where criterion's wall-clock means wander.
 //!
-//! `cargo run --release -p alfd-learners --example planner_timing -- GRID N RUNS [what...]`
+//! `cargo run --release -p alfd-learners --features examples --example planner_timing -- GRID N RUNS [what...]`
 //!
 //! `GRID` is a raw little-endian `f64` file of `N × N` costs (the peers'
 //! `grid_<n>.f64`), or `learned:SEED[:SPREAD]`: a learned-like LEARCH

@@ -18,7 +18,7 @@
 //! Errors: RMSE after time normalisation (charges timing and shape) and over
 //! the DTW alignment (shape only), as `skill-metrics` computes them.
 //!
-//! `cargo run --release -p alfd-worlds --example dba_timing -- [seeds]` (default 10)
+//! `cargo run --release -p alfd-worlds --features examples --example dba_timing -- [seeds]` (default 10)
 
 #![expect(clippy::print_stdout, reason = "a measurement program: its tables are its output")]
 

@@ -4,7 +4,7 @@
 //! `band_names.txt`. Useful to try the raster loader, or to hand the
 //! simulated survey to another tool.
 //!
-//! `cargo run --release -p alfd-worlds --example export_raster -- SIZE SEED OUT_DIR`
+//! `cargo run --release -p alfd-worlds --features examples --example export_raster -- SIZE SEED OUT_DIR`
 //!
 //! `configs/data/raster_demo/` was made with `-- 64 3 configs/data/raster_demo`.
 

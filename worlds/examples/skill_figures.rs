@@ -1,7 +1,7 @@
 //! Renders the skill worlds' figures (demonstrations per joint, end-effector
 //! paths, the written page) to a folder, default `/tmp/skill_figures`, with
 //! M_Std standing in for the model motion. Usage:
-//! `cargo run -p alfd-worlds --example skill_figures -- [out_dir] [seed]`.
+//! `cargo run -p alfd-worlds --features examples --example skill_figures -- [out_dir] [seed]`.
 
 use alfd_framework::figure::Figure;
 use alfd_framework::report::render::render;

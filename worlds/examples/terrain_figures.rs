@@ -1,7 +1,7 @@
 //! Generates a `synthetic-terrain` world, times it, and writes its scene
 //! figures (true cost, imagery composite, terrain classes) as PNG files.
 //!
-//! `cargo run --release -p alfd-worlds --example terrain_figures -- [SIZE] [SEED] [OUT_DIR] [--time-only]`
+//! `cargo run --release -p alfd-worlds --features examples --example terrain_figures -- [SIZE] [SEED] [OUT_DIR] [--time-only]`
 //! (defaults: 512, 1, /tmp/alfd-terrain). `--time-only` generates three
 //! times, prints the wall times and writes nothing.
 
