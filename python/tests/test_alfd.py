@@ -327,7 +327,8 @@ def test_the_interpreter_is_released_while_rust_runs(tmp_path):
     try:
         time.sleep(0.05)
         start = time.perf_counter()
-        alfd.run(TINY, out=tmp_path / "run", set={"world.size": 160, "learner.iterations": 8})
+        # big enough to last well over 0.2 s on a fast idle machine (160² and 8 iterations took 0.18 s)
+        alfd.run(TINY, out=tmp_path / "run", set={"world.size": 256, "learner.iterations": 24})
         end = time.perf_counter()
     finally:
         stop.set()
