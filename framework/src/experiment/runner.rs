@@ -152,11 +152,7 @@ impl<D: Domain> Runner<'_, D> {
                     computed = true;
                     self.design.run_arm(rep, i, self.arm_start(rep, i, shared, &finished)?, pool)
                 };
-                let result = if wait {
-                    Some(self.store.get_or_compute(&key, compute)?)
-                } else {
-                    self.store.try_get_or_compute(&key, &mut Some(compute))?
-                };
+                let result = self.store.fetch(&key, wait, compute)?;
                 if result.is_some() && !computed && evaluate {
                     self.observer.observe(&Moment::Steps(self.design.arm_steps(&arms[i])))?;
                 }

@@ -69,6 +69,23 @@ impl dyn UnitStore + '_ {
         }
     }
 
+    /// The finished unit `key`, or `compute()` saved under `key`; while
+    /// another process computes it, waits for it if `wait`
+    /// ([`get_or_compute`](Self::get_or_compute)), else gives `None` and
+    /// leaves it for a later pass ([`try_get_or_compute`](Self::try_get_or_compute)).
+    pub(crate) fn fetch<T: Serialize + DeserializeOwned>(
+        &self,
+        key: &str,
+        wait: bool,
+        compute: impl FnOnce() -> Result<T, Error>,
+    ) -> Result<Option<T>, Error> {
+        if wait {
+            self.get_or_compute(key, compute).map(Some)
+        } else {
+            self.try_get_or_compute(key, &mut Some(compute))
+        }
+    }
+
     /// The finished unit `key`, or `compute()` saved under `key`; `None`
     /// (and `compute` not called) while another process computes it.
     pub(crate) fn try_get_or_compute<T: Serialize + DeserializeOwned, F: FnOnce() -> Result<T, Error>>(

@@ -152,12 +152,7 @@ impl Subsets {
             let key = subset_key(rep.index, &rep.run.cfg.arms[a].name, n, r);
             let compute = || -> Result<Rows, Error> { Ok(Rows(self.fit(rep, a, training, (k, n, r), None)?.0)) };
             let store = rep.run.store;
-            let out = if wait {
-                store.get_or_compute(&key, compute)?
-            } else {
-                let Some(out) = store.try_get_or_compute(&key, &mut Some(compute))? else { return Ok(None) };
-                out
-            };
+            let Some(out) = store.fetch(&key, wait, compute)? else { return Ok(None) };
             if all {
                 let mut d = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                 d.insert((a, k, r));
@@ -197,12 +192,7 @@ impl Subsets {
             let key = chain_key(rep.index, &rep.run.cfg.arms[a].name, r);
             let compute = || -> Result<Rows, Error> { Ok(Rows(self.chain(rep, a, training, r)?)) };
             let store = rep.run.store;
-            let out = if wait {
-                store.get_or_compute(&key, compute)?
-            } else {
-                let Some(out) = store.try_get_or_compute(&key, &mut Some(compute))? else { return Ok(None) };
-                out
-            };
+            let Some(out) = store.fetch(&key, wait, compute)? else { return Ok(None) };
             if all && r < self.0.subsets {
                 rep.run.observer.observe(&Moment::Steps(1))?;
             }
