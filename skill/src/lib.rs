@@ -11,6 +11,7 @@ use alfd_framework::config::ExperimentConfig;
 use alfd_framework::domain::{Answer, Dataset, Domain, Effort};
 use alfd_framework::error::ConfigError;
 use alfd_framework::registry::{DomainDefaults, DomainPlugins, Registry};
+use alfd_framework::rng::StreamRng;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -347,6 +348,24 @@ impl Domain for Skill {
     /// duration (time-normalised, so motions of different lengths compare).
     fn model_signature(_view: &SkillView, model: &SkillModel) -> Option<Vec<f64>> {
         Some(model.motion.resample(SIGNATURE_SAMPLES).data)
+    }
+
+    /// `n` label queries over equal *phase windows* of the task, window `i`
+    /// covering the fraction `[i/n, (i+1)/n]` of whatever motion is
+    /// executed: `segment` in fractions of the motion, `motion_s = 1`,
+    /// `executed` empty (a probe is scored, never asked). The segment
+    /// strategies score a probe by the demonstrations' disagreement over the
+    /// part of the window not yet confirmed. Needs no draw.
+    fn probe_queries(view: &SkillView, n: usize, _rng: &mut StreamRng) -> Vec<SkillQuery> {
+        let executed = Trajectory { names: view.names.clone(), t: Vec::new(), data: Vec::new() };
+        (0..n)
+            .map(|i| SkillQuery::Label {
+                instance: view.target_instance,
+                segment: Segment { start_s: i as f64 / n as f64, end_s: (i + 1) as f64 / n as f64 },
+                motion_s: 1.0,
+                executed: executed.clone(),
+            })
+            .collect()
     }
 }
 

@@ -282,12 +282,21 @@ impl<F: PointFinder> QueryStrategy<Skill> for SegmentQueries<F> {
     ) -> Option<SkillQuery> {
         self.lp.correction_after(ctx, step, answer)
     }
+    /// Scores label queries and phase-window probes
+    /// ([`SegmentLoop::score_labels`]), making the plan for this round's
+    /// M_LfD first if no `select` or `mission_step` has (a stopping rule
+    /// scores before the round's `select`). `random-points` then draws its
+    /// points from the scoring stream.
     fn score_queries(
         &mut self,
         ctx: &QueryContext<'_, Skill>,
         queries: &[SkillQuery],
         rng: &mut StreamRng,
     ) -> Option<Result<Vec<f64>, PluginError>> {
+        let finder = &self.finder;
+        if let Err(e) = self.lp.prepare(ctx, rng, |m, ctx, rng| finder.find(m, ctx, rng)) {
+            return Some(Err(e));
+        }
         Some(self.lp.score_labels(ctx, queries, self.score, rng))
     }
     fn scores_queries(&self) -> bool {
@@ -408,10 +417,16 @@ impl SegmentLoop {
         Some(SkillQuery::Correction { instance: ctx.view.target_instance, segment: *segment, motion_s, executed })
     }
 
-    /// One score per label query of `queries` for the stream design's
-    /// filter ([`SegmentScore`]): 0 for a confirmed segment, else the
-    /// segment's spread or a random draw. A query that is not a label
-    /// query of the current plan's segments scores NaN (never asked).
+    /// One score per label query of `queries` ([`SegmentScore`]), for the
+    /// stream design's filter and the `max-score` stopping rule:
+    /// * a label query of one of the current plan's segments scores 0 when
+    ///   the segment is confirmed, else the segment's spread or a random draw;
+    /// * a *probe* (a label query without executed samples, its segment in
+    ///   fractions of the motion: `Domain::probe_queries` of the skill domain)
+    ///   covers that phase window of M_LfD and scores 0 when every sample in
+    ///   it lies in a confirmed segment, else the spread averaged over the
+    ///   window's samples not yet confirmed, or a random draw;
+    /// * any other query scores NaN (never asked).
     ///
     /// # Errors
     /// The demonstrations cannot be aligned to M_LfD (another dimension,
@@ -432,13 +447,46 @@ impl SegmentLoop {
                     .map_err(|e| PluginError::failed(plugin, format!("aligning the demonstrations to M_LfD: {e}")))?;
             plan.spread = Some(spread);
         }
+        let plan = &*plan;
         let t0 = plan.initial.t.first().copied().unwrap_or(0.0);
+        // seconds from M_LfD's start of each sample, and whether a confirmed segment holds it
+        let at: Vec<f64> = plan.initial.t.iter().map(|t| t - t0).collect();
+        let settled: Vec<bool> = at
+            .iter()
+            .map(|&t| plan.segments.iter().zip(&confirmed).any(|(s, &c)| c && t >= s.start_s && t <= s.end_s))
+            .collect();
+        // the mean spread over the samples in [from, to] (only the unsettled ones if `open`); 0 without any
+        let mean_spread = |from: f64, to: f64, open: bool| -> f64 {
+            let Some(spread) = &plan.spread else { return f64::NAN };
+            let inside: Vec<f64> = (0..at.len())
+                .filter(|&i| at[i] >= from && at[i] <= to && !(open && settled[i]))
+                .map(|i| spread[i])
+                .collect();
+            if inside.is_empty() { 0.0 } else { inside.iter().sum::<f64>() / inside.len() as f64 }
+        };
         let mut out = Vec::with_capacity(queries.len());
         for q in queries {
-            let SkillQuery::Label { segment, .. } = q else {
+            let SkillQuery::Label { segment, motion_s, executed, .. } = q else {
                 out.push(f64::NAN);
                 continue;
             };
+            if executed.is_empty() {
+                // a probe: a phase window of the task
+                if !(*motion_s > 0.0) {
+                    out.push(f64::NAN);
+                    continue;
+                }
+                let duration = plan.initial.duration();
+                let (from, to) = (segment.start_s / motion_s * duration, segment.end_s / motion_s * duration);
+                let draw: f64 = if how == SegmentScore::Random { rng.r#gen() } else { 0.0 };
+                let open = (0..at.len()).any(|i| at[i] >= from && at[i] <= to && !settled[i]);
+                out.push(match (open, how) {
+                    (false, _) => 0.0,
+                    (true, SegmentScore::Random) => draw,
+                    (true, SegmentScore::Spread) => mean_spread(from, to, true),
+                });
+                continue;
+            }
             let Some(k) = plan.segments.iter().position(|s| same(s, segment)) else {
                 out.push(f64::NAN);
                 continue;
@@ -449,20 +497,9 @@ impl SegmentLoop {
                 out.push(0.0);
                 continue;
             }
-            out.push(match (how, &plan.spread) {
-                (SegmentScore::Random, _) => draw,
-                (SegmentScore::Spread, Some(spread)) => {
-                    let inside: Vec<f64> = plan
-                        .initial
-                        .t
-                        .iter()
-                        .zip(spread)
-                        .filter(|&(t, _)| (t - t0) >= segment.start_s && (t - t0) <= segment.end_s)
-                        .map(|(_, &v)| v)
-                        .collect();
-                    if inside.is_empty() { 0.0 } else { inside.iter().sum::<f64>() / inside.len() as f64 }
-                }
-                (SegmentScore::Spread, None) => f64::NAN,
+            out.push(match how {
+                SegmentScore::Random => draw,
+                SegmentScore::Spread => mean_spread(segment.start_s, segment.end_s, false),
             });
         }
         Ok(out)
@@ -815,5 +852,79 @@ mod tests {
         let model = short.fit(&v, &data, &mut stream(0, "f", 0)).unwrap();
         let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &short, round: 1, pool: &[] };
         assert!(matches!(lp.select(&ctx, 1, &mut stream(0, "s", 0), none), Err(PluginError::Precondition { .. })));
+    }
+
+    /// Asks at 0.5 s and 2.0 s of whatever motion it is given.
+    struct TwoWindows;
+    impl PointFinder for TwoWindows {
+        const KIND: &'static str = "two-windows";
+        fn find(
+            &self,
+            _: &Trajectory,
+            _: &QueryContext<'_, Skill>,
+            _: &mut StreamRng,
+        ) -> Result<QueryPoints, PluginError> {
+            Ok(QueryPoints { windows: vec![(0.5, 0.5), (2.0, 2.0)], score: None })
+        }
+    }
+
+    #[test]
+    fn probes_score_the_unconfirmed_part_of_each_phase_window_as_a_direct_mean() {
+        use alfd_framework::domain::Domain;
+        let v = view(1, 0, 100.0);
+        let learner = FixedMotion::ramp(4.0);
+        // two demonstrations that disagree more and more over time (x = t and x = t + t²/4)
+        let other = crate::skill_test_utils::sampled(1, 4.0, 100.0, |t, _| t + t * t / 4.0);
+        let mut data = SkillDataset { demos: vec![learner.0.clone(), other], ..SkillDataset::default() };
+        // the middle segment [0.5, 2.0] is confirmed
+        data.labels.push((Segment { start_s: 0.5, end_s: 2.0 }, true));
+        let model = learner.fit(&v, &data, &mut stream(0, "f", 0)).unwrap();
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
+        let names = FigureNames { points: "p", points_title: "t" };
+        let probes = Skill::probe_queries(&v, 4, &mut stream(0, "p", 0));
+        assert_eq!(probes.len(), 4);
+        // no select before: scoring makes the plan itself
+        let mut spread = SegmentQueries::from_finder(TwoWindows, 0.2, SegmentScore::Spread, names);
+        let got = spread.score_queries(&ctx, &probes, &mut stream(0, "s", 0)).unwrap().unwrap();
+        let segments = spread.segment_loop().segments().to_vec();
+        assert_eq!(segments.len(), 3, "{segments:?}");
+        // direct: the aligned variance per sample, averaged over the window's samples outside [0.5, 2.0]
+        let var = crate::variance_points::aligned_variance(&learner.0, &data.demos, Default::default()).unwrap();
+        let direct = |from: f64, to: f64| -> f64 {
+            let inside: Vec<f64> = (0..learner.0.len())
+                .filter(|&i| {
+                    let t = learner.0.t[i];
+                    t >= from && t <= to && !(0.5..=2.0).contains(&t)
+                })
+                .map(|i| var[i])
+                .collect();
+            if inside.is_empty() { 0.0 } else { inside.iter().sum::<f64>() / inside.len() as f64 }
+        };
+        // phase windows of 1 s each on the 4 s motion: [1, 2] lies inside the confirmed segment
+        let want = [direct(0.0, 1.0), 0.0, direct(2.0, 3.0), direct(3.0, 4.0)];
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-12, "{got:?} vs {want:?}");
+        }
+        assert!(want[3] > want[0] && want[3] > want[2], "the demonstrations part most at the end: {want:?}");
+        // a plan segment's label query scores as before: 0 confirmed, else its whole mean
+        let labels: Vec<SkillQuery> = (0..3).map(|k| spread.lp.label(&ctx, k)).collect();
+        let scored = spread.score_queries(&ctx, &labels, &mut stream(0, "s", 1)).unwrap().unwrap();
+        assert_eq!(scored[1], 0.0);
+        let whole = |a: f64, b: f64| {
+            let inside: Vec<f64> =
+                (0..var.len()).filter(|&i| learner.0.t[i] >= a && learner.0.t[i] <= b).map(|i| var[i]).collect();
+            inside.iter().sum::<f64>() / inside.len() as f64
+        };
+        assert!((scored[2] - whole(2.0, 4.0)).abs() < 1e-12, "{scored:?}");
+        // random scores: 0 where the window is confirmed, draws elsewhere
+        let mut random = SegmentQueries::from_finder(TwoWindows, 0.2, SegmentScore::Random, names);
+        let r = random.score_queries(&ctx, &probes, &mut stream(0, "s", 0)).unwrap().unwrap();
+        assert_eq!(r[1], 0.0);
+        assert!(r.iter().enumerate().all(|(i, x)| i == 1 || (0.0..1.0).contains(x)), "{r:?}");
+        // everything confirmed: every probe scores 0, so max-score fires
+        data.labels.extend(segments.iter().map(|&s| (s, true)));
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 2, pool: &[] };
+        let all = spread.score_queries(&ctx, &probes, &mut stream(0, "s", 2)).unwrap().unwrap();
+        assert_eq!(all, vec![0.0; 4]);
     }
 }

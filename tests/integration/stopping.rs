@@ -142,3 +142,47 @@ fn bad_stop_rules_are_config_errors() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("arms[1].stop") && err.contains("sequential design"), "{err}");
 }
+
+/// Skills: `max-score` over phase-window probes of the change-point loop.
+/// With the stream filter's threshold it fires once nothing unconfirmed is
+/// left worth asking about (here: when every segment is confirmed, score 0),
+/// with the task fixed; relative to round 0's largest score (× 1.0) it fires
+/// at the first round whose largest window score has dropped, before the
+/// loop ends; a relative threshold outside (0, 1] is a config error.
+#[test]
+fn skill_max_score_reads_phase_window_probes() {
+    let d = tempfile::tempdir().unwrap();
+    let arm = |name: &str, stop: &str| {
+        format!(
+            "[[arms]]\nname = \"{name}\"\nrounds = 30\nbatch = 1\nmax_queries = 60\nstop = [{stop}]\nstrategy = {{ \
+             kind = \"change-point\" }}\n"
+        )
+    };
+    let cfg = format!(
+        "name = \"skill_stops\"\nseed = 21\nrepetitions = 1\n[world]\nkind = \"baxter-pick-place-varying\"\n\
+         [oracle]\nkind = \"simulated-teacher\"\n[learner]\nkind = \"dba\"\n[evaluation]\nkind = \"skill-metrics\"\n\
+         [seed_set]\nsize = 4\nstrategy = {{ kind = \"demonstrations\" }}\n[output]\nplots = false\nmaps = \"none\"\n{}{}",
+        arm("score", "{ kind = \"max-score\", threshold = 0.02, probes = 16 }"),
+        arm("relative", "{ kind = \"max-score\", threshold = 1.0, relative = true, probes = 16 }"),
+    );
+    let path = write_config(d.path(), "skill.toml", &cfg);
+    let out = d.path().join("out");
+    run(&path, &out, &[]);
+    let stops = std::fs::read_to_string(out.join("stops.csv")).unwrap();
+    let line =
+        |arm: &str| stops.lines().find(|l| l.starts_with(&format!("{arm},0,"))).unwrap_or_else(|| panic!("{stops}"));
+    let round = |arm: &str| line(arm).split(',').nth(2).unwrap().parse::<usize>().unwrap();
+    assert!(line("score").contains("largest score over 16 probes 0.000000 < threshold 0.02"), "{stops}");
+    assert!(line("relative").contains("× the first check's"), "{stops}");
+    assert!(round("relative") >= 1 && round("relative") < round("score"), "{stops}");
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let success = |arm: &str, r: usize| {
+        csv.lines().any(|l| l.starts_with(&format!("{arm},0,{r},")) && l.contains(",success,1.0"))
+    };
+    assert!(success("score", round("score")), "the task is fixed when score stops: {csv}");
+    let bad = cfg.replace("threshold = 1.0, relative = true", "threshold = 2.0, relative = true");
+    let bad = write_config(d.path(), "bad.toml", &bad);
+    let (code, _, err) = outcome(&alfd(&["validate", &bad]));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("arms[1].stop[0].threshold") && err.contains("fraction"), "{err}");
+}

@@ -20,7 +20,11 @@
 //!   stream `arm/<name>/stop-probes`) is below `threshold` — the "max
 //!   uncertainty" criterion (Zhu, Wang & Hovy 2008, "Multi-criteria-based
 //!   strategy to stop active learning", EMNLP), here for novelty, committee
-//!   spread or plan divergence.
+//!   spread or plan divergence, and for skills the demonstrations'
+//!   disagreement over the parts of the task not yet confirmed (the probes
+//!   are equal phase windows of the motion, scored by the segment
+//!   strategies). With `relative = true` the threshold is a fraction of the
+//!   largest score at round 0, so one value serves scores of any scale.
 //! * `stable-predictions`: consecutive models agree — the mean relative
 //!   change of the model's signature (navigation: the learned costmap;
 //!   skills: the learned motion, time-normalised) stays below `tol` for
@@ -32,7 +36,11 @@
 //! Deviations: the rules look at round ends only (an arm's batch is never
 //! cut short); `plateau` and `stable-predictions` compare consecutive rounds,
 //! not a model with one `window` rounds back. `max-score` needs a domain
-//! with probe queries (navigation) and a strategy that scores given queries.
+//! with probe queries (navigation, skills) and a strategy that scores given
+//! queries (skills: the segment strategies). Skills have no `plateau`
+//! proxy: the label loop confirms a corrected segment only on the next
+//! pass, so any count of confirmed segments stays flat while corrections
+//! are being made and would stop the arm in the middle of fixing it.
 //!
 //! ```toml
 //! [[arms]]

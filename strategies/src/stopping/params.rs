@@ -67,11 +67,13 @@ alfd_framework::params! {
     /// Parameters of [`super::MaxScore`].
     #[derive(Debug, Clone, PartialEq)]
     pub struct MaxScoreParams {
-        /// stop when the largest of the strategy's scores over the probe set is below this (finite; in the strategy's own units: novelty's density scores, qbb's committee spread, ...)
+        /// stop when the largest of the strategy's scores over the probe set is below this (finite; in the strategy's own units: novelty's density scores, qbb's committee spread, the skill segment strategies' aligned variance, ...; with `relative`, a fraction of round 0's largest score)
         pub threshold: f64 = 0.1,
-        /// probe queries drawn once per arm and repetition from the learner's view (navigation: random start–goal pairs), scored every round, ≥ 1
+        /// probe queries drawn once per arm and repetition from the learner's view (navigation: random start–goal pairs; skills: equal phase windows of the task), scored every round, ≥ 1
         #[max = 100_000]
         pub probes: usize = 64,
+        /// read `threshold` as a fraction (0 < threshold ≤ 1) of the largest probe score at the arm's first check (round 0), so one value serves strategies and worlds whose scores differ in scale
+        pub relative: bool = false,
     }
 }
 
@@ -79,6 +81,13 @@ impl Params for MaxScoreParams {
     fn validate(&self) -> Result<(), ParamError> {
         if !self.threshold.is_finite() {
             return Err(ParamError::new("threshold", self.threshold, "a finite number"));
+        }
+        if self.relative && !(self.threshold > 0.0 && self.threshold <= 1.0) {
+            return Err(ParamError::new(
+                "threshold",
+                self.threshold,
+                "with relative = true, a fraction of round 0's largest score in (0, 1]",
+            ));
         }
         check::at_least("probes", self.probes, 1)
     }
@@ -153,6 +162,12 @@ mod tests {
         }
         MaxScoreParams { threshold: -1.0, ..Default::default() }.validate().unwrap();
         assert_eq!(MaxScoreParams { probes: 0, ..Default::default() }.validate().unwrap_err().field, "probes");
+        for t in [0.0, -0.5, 1.5] {
+            let e = MaxScoreParams { threshold: t, relative: true, ..Default::default() }.validate().unwrap_err();
+            assert_eq!(e.field, "threshold", "{t}");
+            assert!(e.allowed.contains("fraction"), "{}", e.allowed);
+        }
+        MaxScoreParams { threshold: 1.0, relative: true, ..Default::default() }.validate().unwrap();
     }
 
     #[test]

@@ -128,14 +128,19 @@ impl<D: Domain> StopRule<D> for Plateau {
     }
 }
 
-/// `max-score`: stops when no probe query scores `threshold` or more.
+/// `max-score`: stops when no probe query scores `threshold` or more
+/// (with `relative`, `threshold` times the largest score of the first check).
 #[derive(Debug, Clone)]
-pub struct MaxScore(MaxScoreParams);
+pub struct MaxScore {
+    params: MaxScoreParams,
+    /// The largest probe score at the first check (`relative` only).
+    first: Option<f64>,
+}
 
 impl MaxScore {
     /// The rule.
     pub fn new(params: MaxScoreParams) -> Self {
-        Self(params)
+        Self { params, first: None }
     }
 }
 
@@ -144,7 +149,7 @@ impl<D: Domain> StopRule<D> for MaxScore {
         "max-score"
     }
     fn probes(&self) -> usize {
-        self.0.probes
+        self.params.probes
     }
     /// # Errors
     /// Without scores (the loop gives them to every rule with probes).
@@ -152,11 +157,18 @@ impl<D: Domain> StopRule<D> for MaxScore {
         let scores = ctx.scores.ok_or_else(|| PluginError::failed("max-score", "no probe scores were given"))?;
         // NaN scores are left out; no finite score at all counts as nothing worth asking
         let max = scores.iter().copied().filter(|s| !s.is_nan()).fold(f64::NEG_INFINITY, f64::max);
-        Ok(if max < self.0.threshold {
+        let p = &self.params;
+        let (threshold, of) = if p.relative {
+            let first = *self.first.get_or_insert(max);
+            (p.threshold * first, format!(" ({} × the first check's {first:.6})", num(p.threshold)))
+        } else {
+            (p.threshold, String::new())
+        };
+        Ok(if max < threshold {
             StopDecision::Stop(format!(
-                "largest score over {} probes {max:.6} < threshold {}",
+                "largest score over {} probes {max:.6} < threshold {}{of}",
                 scores.len(),
-                num(self.0.threshold)
+                num(threshold)
             ))
         } else {
             StopDecision::Continue
@@ -321,11 +333,26 @@ mod tests {
     fn max_score_fires_when_every_probe_is_below_the_threshold() {
         let scores = [vec![0.9, 0.2], vec![0.5, f64::NAN], vec![0.29, 0.1], vec![0.0, 0.0]];
         let rounds: Vec<_> = scores.iter().map(|s| (model(1.0, 1.0), 0, Effort::default(), Some(s.clone()))).collect();
-        let mut rule = MaxScore::new(MaxScoreParams { threshold: 0.3, probes: 2 });
+        let mut rule = MaxScore::new(MaxScoreParams { threshold: 0.3, probes: 2, relative: false });
         assert_eq!(StopRule::<Navigation>::probes(&rule), 2);
         assert_eq!(fires_at(&run(&mut rule, &rounds)), Some(2));
-        let mut rule = MaxScore::new(MaxScoreParams { threshold: 0.0, probes: 2 });
+        let mut rule = MaxScore::new(MaxScoreParams { threshold: 0.0, probes: 2, relative: false });
         assert_eq!(fires_at(&run(&mut rule, &rounds)), None, "0 is not below 0");
+        // relative: a fraction of round 0's largest score (0.9): 0.5 × 0.9 = 0.45 first undercut at round 2
+        let mut rule = MaxScore::new(MaxScoreParams { threshold: 0.5, probes: 2, relative: true });
+        let decisions = run(&mut rule, &rounds);
+        assert_eq!(fires_at(&decisions), Some(2));
+        match &decisions[2] {
+            Ok(StopDecision::Stop(reason)) => assert!(reason.contains("0.45") && reason.contains("0.9"), "{reason}"),
+            other => panic!("{other:?}"),
+        }
+        // the same scores 10 times larger stop at the same round
+        let scaled: Vec<_> = scores
+            .iter()
+            .map(|s| (model(1.0, 1.0), 0, Effort::default(), Some(s.iter().map(|x| 10.0 * x).collect())))
+            .collect();
+        let mut rule = MaxScore::new(MaxScoreParams { threshold: 0.5, probes: 2, relative: true });
+        assert_eq!(fires_at(&run(&mut rule, &scaled)), Some(2));
         let mut rule = MaxScore::new(MaxScoreParams::default());
         assert!(run(&mut rule, &plain(1))[0].is_err(), "no scores");
     }
