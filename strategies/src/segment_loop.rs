@@ -37,8 +37,13 @@
 //!    `select` returns nothing and the arm stops. The arm's `max_queries`
 //!    (labels and demonstrations together) and `rounds` bound the loop.
 //!
-//! A segment is *confirmed* when its latest answered label in the training
-//! set is *yes*, so the loop also resumes correctly from a saved training
+//! A segment is *confirmed* when every instant inside it was last labelled
+//! *yes* in the training set: by its own label, or by any label whose
+//! segment covers the instant (labels are about parts of the task on the
+//! motion's fixed clock, so a `bandit` mixing segment strategies lets one
+//! strategy's answers confirm another's segments, and a re-made plan keeps
+//! what was confirmed). With one plan's segments this is the segment's own
+//! latest label. The loop also resumes correctly from a saved training
 //! set. Each round holds at most one correction, so rounds must exceed the
 //! number of corrections wanted; the arm's `batch` only needs to be ≥ 1.
 
@@ -534,11 +539,29 @@ impl SegmentLoop {
         })
     }
 
-    /// Per segment: its latest label in `data` is yes.
+    /// Per segment: every instant inside it (M_LfD's samples strictly
+    /// between its ends, or its midpoint when it holds none) was last
+    /// labelled yes, by any label covering the instant (see the module docs).
     fn confirmed(&self, data: &SkillDataset) -> Vec<bool> {
-        self.segments()
+        let Some(plan) = &self.plan else { return Vec::new() };
+        let t0 = plan.initial.t.first().copied().unwrap_or(0.0);
+        let yes_at =
+            |t: f64| data.labels.iter().rev().find(|(l, _)| l.start_s <= t && t <= l.end_s).is_some_and(|(_, y)| *y);
+        plan.segments
             .iter()
-            .map(|s| data.labels.iter().rev().find(|(l, _)| same(l, s)).is_some_and(|(_, y)| *y))
+            .map(|s| {
+                let mut inside = plan
+                    .initial
+                    .t
+                    .iter()
+                    .map(|t| t - t0)
+                    .filter(|&t| t > s.start_s + 1e-9 && t < s.end_s - 1e-9)
+                    .peekable();
+                if inside.peek().is_none() {
+                    return yes_at(0.5 * (s.start_s + s.end_s));
+                }
+                inside.all(yes_at)
+            })
             .collect()
     }
 
