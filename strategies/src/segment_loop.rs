@@ -950,4 +950,37 @@ mod tests {
         let all = spread.score_queries(&ctx, &probes, &mut stream(0, "s", 2)).unwrap().unwrap();
         assert_eq!(all, vec![0.0; 4]);
     }
+
+    #[test]
+    fn labels_of_another_segmentation_confirm_what_they_cover() {
+        let v = view(1, 0, 100.0);
+        let learner = FixedMotion::ramp(4.0);
+        let mut data = SkillDataset { demos: vec![learner.0.clone()], ..SkillDataset::default() };
+        // another strategy's segments [0, 1.2] and [1.2, 4], both yes: every segment of this plan is covered
+        data.labels.push((Segment { start_s: 0.0, end_s: 1.2 }, true));
+        data.labels.push((Segment { start_s: 1.2, end_s: 4.0 }, true));
+        let model = learner.fit(&v, &data, &mut stream(0, "f", 0)).unwrap();
+        let names = FigureNames { points: "p", points_title: "t" };
+        let mut s = SegmentQueries::from_finder(TwoWindows, 0.2, SegmentScore::Spread, names);
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
+        assert!(s.select(&ctx, 1, &mut stream(0, "s", 0)).unwrap().is_empty(), "all covered by yes");
+        assert_eq!(s.segment_loop().segments().len(), 3);
+        // a later no over [1.5, 3] un-confirms the two segments it reaches into ([0.5, 2] and [2, 4])
+        data.labels.push((Segment { start_s: 1.5, end_s: 3.0 }, false));
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 2, pool: &[] };
+        let asked = s.select(&ctx, 1, &mut stream(0, "s", 1)).unwrap();
+        let segment = |q: &SkillQuery| match q {
+            SkillQuery::Label { segment, .. } => (segment.start_s, segment.end_s),
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(asked.iter().map(segment).collect::<Vec<_>>(), vec![(0.5, 2.0)]);
+        let yes = SkillAnswer::Label(true);
+        let next = s.follow_up(&ctx, &asked[0], &yes).expect("the next unconfirmed segment");
+        assert_eq!(segment(&next), (2.0, 4.0));
+        // its own latest label still decides a segment of one plan: a yes on [0.5, 2] after the no confirms it
+        data.labels.push((Segment { start_s: 0.5, end_s: 2.0 }, true));
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 3, pool: &[] };
+        let asked = s.select(&ctx, 1, &mut stream(0, "s", 2)).unwrap();
+        assert_eq!(asked.iter().map(segment).collect::<Vec<_>>(), vec![(2.0, 4.0)]);
+    }
 }

@@ -216,3 +216,56 @@ fn bandit_records_its_choices_and_repeats_itself() {
     assert_eq!(a.measurements, b.measurements);
     assert_eq!(a.summary, b.summary);
 }
+
+/// The shipped skill bandit config, one repetition: every round of a bandit
+/// arm records one chooser among its two segment strategies, the summary
+/// counts them, UCB1 tries each once first, the same seed repeats itself; a
+/// skill bandit over one strategy is a config error naming its key.
+#[test]
+fn skill_bandit_shares_confirmations_and_records_its_choices() {
+    let tiny = ["repetitions=1", "output.plots=false"];
+    let (cfg, a, _da) = run("configs/bandit_skill.toml", &tiny);
+    let (_, b, _db) = run("configs/bandit_skill.toml", &tiny);
+    assert_eq!(a.measurements, b.measurements);
+    let last = |arm: &str, rep: usize| {
+        a.measurements.iter().filter(|m| m.arm == arm && m.repetition == rep).map(|m| m.round).max().unwrap()
+    };
+    for arm in cfg.arms.iter().filter(|arm| arm.strategy.kind() == Some("bandit")) {
+        for rep in 0..1 {
+            for round in 1..=last(&arm.name, rep) {
+                let chosen: Vec<f64> = a
+                    .measurements
+                    .iter()
+                    .filter(|m| m.arm == arm.name && m.repetition == rep && m.round == round)
+                    .filter(|m| m.metric.starts_with("chose_"))
+                    .map(|m| m.value)
+                    .collect();
+                assert_eq!(chosen.len(), 2, "{} rep {rep} round {round}", arm.name);
+                assert_eq!(chosen.iter().sum::<f64>(), 1.0, "{} rep {rep} round {round}", arm.name);
+            }
+        }
+        assert!(a.summary.contains(&format!("| {} | 0_change-point |", arm.name)), "{}", a.summary);
+    }
+    // UCB1 tries each sub-strategy once first, in order
+    for rep in 0..1 {
+        assert!(last("bandit-ucb1", rep) >= 2);
+        assert_eq!(metric(&a, "bandit-ucb1", rep, 1, "chose_0_change-point"), 1.0);
+        assert_eq!(metric(&a, "bandit-ucb1", rep, 2, "chose_1_random-points"), 1.0);
+    }
+    // one sub-strategy: refused, naming the key
+    let d = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("configs/bandit_skill.toml")).unwrap();
+    let one = text.replacen(
+        "rule = \"exp3\"\ngamma = 0.3\nstrategies = [{ kind = \"change-point\" }, { kind = \"random-points\", n_points = 12 }]",
+        "rule = \"exp3\"\ngamma = 0.3\nstrategies = [{ kind = \"change-point\" }]",
+        1,
+    );
+    assert_ne!(one, text);
+    let path = d.path().join("one.toml");
+    std::fs::write(&path, one).unwrap();
+    let err = ExperimentConfig::load(&path, &[])
+        .map_err(|e| e.to_string())
+        .and_then(|c| experiment::validate(&c, &alfd::builtin_registry().unwrap()).map_err(|e| e.to_string()))
+        .unwrap_err();
+    assert!(err.contains("arms[2].strategy.strategies") && err.contains("at least 2"), "{err}");
+}

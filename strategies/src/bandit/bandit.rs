@@ -1,9 +1,10 @@
 //! The [`Bandit`] meta-strategy and its learner-visible reward.
 
-use super::params::{BanditParams, BanditRule};
+use super::params::{BanditRule, ChoiceParams};
 use super::rules::{Exp3, Ucb1};
 use alfd_framework::rng::{fnv1a, mix64};
 use alfd_nav::prelude::*;
+use alfd_skill::Skill;
 use std::sync::Arc;
 
 /// A reward in [0, 1] for the queries added to the training set since the
@@ -71,6 +72,52 @@ impl RewardProxy<Navigation> for TrainingFit {
     }
 }
 
+/// The skill reward: how much of the task the round's label queries
+/// confirmed, per question. The *confirmed share* of the motion is the
+/// fraction of instants (1 000 spread over the current motion's duration)
+/// whose latest covering label is *yes* (the segment loop's confirmation,
+/// [`crate::segment_loop`]); the reward is its rise since the last call
+/// divided by the labels asked meanwhile, clamped to [0, 1]. A strategy
+/// whose segments are the task's subtasks confirms a subtask per *yes*; one
+/// that cuts the motion finely needs many questions for the same share. It
+/// reads the teacher's answers and the motion's clock only, nothing of the
+/// hidden ideal motion.
+#[derive(Debug, Clone, Default)]
+pub struct ConfirmedGain {
+    /// Labels in the training set and the confirmed share at the last call.
+    before: Option<(usize, f64)>,
+}
+
+/// Instants the confirmed share is measured at.
+const SHARE_INSTANTS: usize = 1000;
+
+/// The share of `[0, duration_s]` whose latest covering label is yes.
+pub fn confirmed_share(labels: &[(alfd_skill::Segment, bool)], duration_s: f64) -> f64 {
+    if duration_s <= 0.0 || labels.is_empty() {
+        return 0.0;
+    }
+    let yes = (0..SHARE_INSTANTS)
+        .filter(|&i| {
+            let t = duration_s * (i as f64 + 0.5) / SHARE_INSTANTS as f64;
+            labels.iter().rev().find(|(l, _)| l.start_s <= t && t <= l.end_s).is_some_and(|(_, y)| *y)
+        })
+        .count();
+    yes as f64 / SHARE_INSTANTS as f64
+}
+
+impl RewardProxy<Skill> for ConfirmedGain {
+    fn reward(&mut self, ctx: &QueryContext<'_, Skill>) -> Result<Option<f64>, PluginError> {
+        let labels = &ctx.data.labels;
+        let share = confirmed_share(labels, ctx.model.motion.duration());
+        let Some((since, old)) = self.before.replace((labels.len(), share)) else { return Ok(None) };
+        let asked = labels.len().saturating_sub(since);
+        if asked == 0 {
+            return Ok(None);
+        }
+        Ok(Some(((share - old) / asked as f64).clamp(0.0, 1.0)))
+    }
+}
+
 enum Rule {
     Exp3(Exp3),
     Ucb1(Ucb1),
@@ -86,12 +133,16 @@ pub struct Bandit<D: Domain> {
 }
 
 impl<D: Domain> Bandit<D> {
-    /// A bandit over `subs` (at least 2, as `BanditParams` validates) with the
+    /// A bandit over `subs` (at least 2, as the parameters validate) with the
     /// rule of `params`, rewarded by `proxy`.
-    pub fn new(params: &BanditParams, subs: Vec<Box<dyn QueryStrategy<D>>>, proxy: Box<dyn RewardProxy<D>>) -> Self {
-        let rule = match params.rule {
-            BanditRule::Exp3 => Rule::Exp3(Exp3::new(subs.len(), params.gamma)),
-            BanditRule::Ucb1 => Rule::Ucb1(Ucb1::new(subs.len(), params.exploration)),
+    pub fn new(
+        params: &impl ChoiceParams,
+        subs: Vec<Box<dyn QueryStrategy<D>>>,
+        proxy: Box<dyn RewardProxy<D>>,
+    ) -> Self {
+        let rule = match params.rule() {
+            (BanditRule::Exp3, gamma, _) => Rule::Exp3(Exp3::new(subs.len(), gamma)),
+            (BanditRule::Ucb1, _, exploration) => Rule::Ucb1(Ucb1::new(subs.len(), exploration)),
         };
         Self { subs, rule, proxy, last: None }
     }
@@ -180,6 +231,7 @@ impl<D: Domain> QueryStrategy<D> for Bandit<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bandit::BanditParams;
     use alfd_nav::test_utils::{ConstantLearner, SimpleDijkstra, two_terrain_cost, two_terrain_scene};
 
     /// Always the same query, from row `row` of column 0 to the far corner.
@@ -315,5 +367,52 @@ mod tests {
         assert!((r - (ratio_flat - 1.0) / 10.0).abs() < 1e-12, "{r} vs {ratio_flat}");
         assert_eq!(reward(&flat, &truth, 1e-6), 1.0, "clamped to 1");
         assert_eq!(reward(&truth, &flat, 1.0), 0.0, "a rise of the ratio gives 0");
+    }
+
+    #[test]
+    fn the_skill_reward_is_the_share_confirmed_per_label() {
+        use alfd_skill::{Segment, SkillDataset, SkillModel, Trajectory};
+        let motion = Trajectory { names: vec!["x".into()], t: vec![0.0, 10.0], data: vec![0.0, 1.0] };
+        let model = SkillModel { motion, raw_average: None };
+        let view = alfd_skill::SkillView {
+            task: "t".into(),
+            names: vec!["x".into()],
+            rate_hz: 100.0,
+            instances: 1,
+            target_instance: 0,
+            kinematics: None,
+            units: None,
+        };
+        struct Fixed;
+        impl alfd_framework::learner::Learner<Skill> for Fixed {
+            fn name(&self) -> &'static str {
+                "fixed"
+            }
+            fn fit(
+                &self,
+                _: &alfd_skill::SkillView,
+                _: &SkillDataset,
+                _: &mut StreamRng,
+            ) -> Result<SkillModel, PluginError> {
+                Err(PluginError::failed("fixed", "not called"))
+            }
+        }
+        let mut data = SkillDataset::default();
+        let mut r = ConfirmedGain::default();
+        let mut reward = |data: &SkillDataset| {
+            let ctx = QueryContext { view: &view, data, model: &model, learner: &Fixed, round: 1, pool: &[] };
+            r.reward(&ctx).unwrap()
+        };
+        assert_eq!(reward(&data), None, "the first call only remembers");
+        assert_eq!(reward(&data), None, "nothing asked");
+        // two labels, a yes over [0, 5] and a no over [5, 7]: half the motion confirmed by 2 labels
+        data.labels.push((Segment { start_s: 0.0, end_s: 5.0 }, true));
+        data.labels.push((Segment { start_s: 5.0, end_s: 7.0 }, false));
+        assert_eq!(reward(&data), Some(0.25));
+        // a no over confirmed time takes share away: no reward below 0
+        data.labels.push((Segment { start_s: 0.0, end_s: 2.0 }, false));
+        assert_eq!(reward(&data), Some(0.0));
+        assert!((confirmed_share(&data.labels, 10.0) - 0.3).abs() < 1e-12);
+        assert_eq!(confirmed_share(&[], 10.0), 0.0);
     }
 }

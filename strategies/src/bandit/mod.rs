@@ -34,8 +34,19 @@
 //! importance weight is EXP3's 1/p). A batch is one bandit round. A
 //! sub-strategy that has nothing left to ask hands the round to the next
 //! in the list. Only the chosen sub-strategy is called in a round (the
-//! others keep their state from the last round they chose). Navigation
-//! only: the skill domain has no reward proxy yet.
+//! others keep their state from the last round they chose).
+//!
+//! **Skills** (`SkillBanditParams`): the sub-strategies are segment
+//! strategies (`change-point`, `variance-points`, `random-points`), each with
+//! its own segmentation of M_LfD; a round is one chain of label queries of
+//! the chosen one, ended by a *no* and its correction (the thesis loop,
+//! [`crate::segment_loop`]). They share what is confirmed: a segment counts
+//! as confirmed when every instant inside it was last labelled *yes*,
+//! whichever strategy asked, so one strategy's answers spare another its
+//! questions. The reward ([`ConfirmedGain`]) is the share of the motion the
+//! round's answers confirmed, per label asked: a strategy whose segments are
+//! the task's subtasks confirms much per question, one that cuts the motion
+//! finely little. Only answers and the motion's clock are read.
 //!
 //! ```toml
 //! [arms.strategy]
@@ -50,38 +61,57 @@ mod bandit;
 mod params;
 pub mod rules;
 
-pub use bandit::{Bandit, RewardProxy, TrainingFit};
-pub use params::{BanditParams, BanditRule};
+pub use bandit::{Bandit, ConfirmedGain, RewardProxy, TrainingFit, confirmed_share};
+pub use params::{BanditParams, BanditRule, ChoiceParams, SkillBanditParams};
 
 use alfd_framework::config::PluginSpec;
-use alfd_framework::error::ConfigError;
+use alfd_framework::domain::Domain;
+use alfd_framework::error::{ConfigError, RegistryError};
 use alfd_framework::query::QueryStrategy;
 use alfd_framework::registry::Registry;
 use alfd_nav::Navigation;
+use alfd_skill::Skill;
 
-/// Registers `bandit` (navigation).
-pub fn register(registry: &mut Registry) -> Result<(), alfd_framework::error::RegistryError> {
-    registry.domain_mut::<Navigation>()?.strategies.add_staged(
-        "bandit",
+/// Registers `bandit` for navigation (reward: [`TrainingFit`]) and skills
+/// (reward: [`ConfirmedGain`], over the segment strategies).
+pub fn register(registry: &mut Registry) -> Result<(), RegistryError> {
+    add::<Navigation, BanditParams>(
+        registry,
         "picks each round which of several strategies proposes the queries (ALBL: EXP3 or UCB1 on a learner-visible reward)",
-        |p: BanditParams, ctx| {
-            // every sub-strategy table is prepared once, with the bandit's
-            let table = &ctx
-                .registry
-                .domain::<Navigation>()
-                .ok_or_else(|| ConfigError::Usage("the navigation domain is not registered".into()))?
-                .strategies;
-            let subs = p
-                .strategies
-                .iter()
-                .enumerate()
-                .map(|(i, s): (usize, &PluginSpec)| table.prepare(s, ctx.registry, &ctx.key_of(&format!("strategies[{i}]"))))
-                .collect::<Result<Vec<_>, _>>()?;
-            Ok(Box::new(move |ctx| {
-                let built = subs.iter().map(|s| s.build(ctx.registry)).collect::<Result<Vec<_>, _>>()?;
-                Ok(Box::new(Bandit::new(&p, built, Box::new(TrainingFit::new(p.reward_scale))))
-                    as Box<dyn QueryStrategy<Navigation>>)
-            }))
-        },
+        |p| Box::new(TrainingFit::new(p.reward_scale)),
+    )?;
+    add::<Skill, SkillBanditParams>(
+        registry,
+        "picks each round which segment strategy asks (ALBL: EXP3 or UCB1, rewarded by the share of the task confirmed per label)",
+        |_| Box::new(ConfirmedGain::default()),
     )
+}
+
+/// Adds `bandit` to domain `D`'s strategies, with parameters `P` and the
+/// reward `proxy` builds.
+fn add<D: Domain, P: ChoiceParams>(
+    registry: &mut Registry,
+    describe: &'static str,
+    proxy: fn(&P) -> Box<dyn RewardProxy<D>>,
+) -> Result<(), RegistryError> {
+    registry.domain_mut::<D>()?.strategies.add_staged("bandit", describe, move |p: P, ctx| {
+        // every sub-strategy table is prepared once, with the bandit's
+        let table = &ctx
+            .registry
+            .domain::<D>()
+            .ok_or_else(|| ConfigError::Usage(format!("the {} domain is not registered", D::NAME)))?
+            .strategies;
+        let subs = p
+            .strategies()
+            .iter()
+            .enumerate()
+            .map(|(i, s): (usize, &PluginSpec)| {
+                table.prepare(s, ctx.registry, &ctx.key_of(&format!("strategies[{i}]")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Box::new(move |ctx| {
+            let built = subs.iter().map(|s| s.build(ctx.registry)).collect::<Result<Vec<_>, _>>()?;
+            Ok(Box::new(Bandit::new(&p, built, proxy(&p))) as Box<dyn QueryStrategy<D>>)
+        }))
+    })
 }

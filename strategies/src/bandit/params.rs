@@ -37,17 +37,71 @@ alfd_framework::params! {
 
 impl Params for BanditParams {
     fn validate(&self) -> Result<(), ParamError> {
-        if self.strategies.len() < 2 {
-            return Err(ParamError::new(
-                "strategies",
-                format!("{} strategy tables", self.strategies.len()),
-                "a list of at least 2 strategy tables",
-            ));
-        }
-        check::in_half_open("gamma", self.gamma, 0.0, 1.0)?;
-        check::non_negative("exploration", self.exploration)?;
+        validate_choice(&self.strategies, self.gamma, self.exploration)?;
         check::positive("reward_scale", self.reward_scale)
     }
+}
+
+alfd_framework::params! {
+    /// Parameters of the skill domain's bandit: the segment strategies it
+    /// chooses between and the rule (the reward is fixed: the share of the
+    /// task confirmed per label asked, [`super::ConfirmedGain`]).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct SkillBanditParams {
+        /// the label-query strategies to choose from (`change-point`, `variance-points`, `random-points`, each with its own params), at least 2; they share what is confirmed, by time
+        pub strategies: Vec<PluginSpec> = vec![PluginSpec::of_kind("change-point"), PluginSpec::of_kind("variance-points")],
+        /// `exp3` (random draws, importance-weighted rewards) or `ucb1` (deterministic upper confidence bounds)
+        pub rule: BanditRule = BanditRule::Exp3,
+        /// EXP3's γ: the share of uniform exploration mixed into the draw, in (0, 1]
+        pub gamma: f64 = 0.3,
+        /// UCB1's exploration constant c in mean + c·√(ln t / n), ≥ 0 (√2 is Auer et al.'s UCB1)
+        pub exploration: f64 = std::f64::consts::SQRT_2,
+    }
+}
+
+impl Params for SkillBanditParams {
+    fn validate(&self) -> Result<(), ParamError> {
+        validate_choice(&self.strategies, self.gamma, self.exploration)
+    }
+}
+
+/// What every bandit's parameters hold: the sub-strategies and the rule.
+pub trait ChoiceParams: Params + Clone + Send + Sync + 'static {
+    /// The sub-strategy tables.
+    fn strategies(&self) -> &[PluginSpec];
+    /// The rule, EXP3's γ and UCB1's exploration constant.
+    fn rule(&self) -> (BanditRule, f64, f64);
+}
+
+impl ChoiceParams for BanditParams {
+    fn strategies(&self) -> &[PluginSpec] {
+        &self.strategies
+    }
+    fn rule(&self) -> (BanditRule, f64, f64) {
+        (self.rule, self.gamma, self.exploration)
+    }
+}
+
+impl ChoiceParams for SkillBanditParams {
+    fn strategies(&self) -> &[PluginSpec] {
+        &self.strategies
+    }
+    fn rule(&self) -> (BanditRule, f64, f64) {
+        (self.rule, self.gamma, self.exploration)
+    }
+}
+
+/// At least 2 sub-strategies, γ in (0, 1], exploration ≥ 0.
+fn validate_choice(strategies: &[PluginSpec], gamma: f64, exploration: f64) -> Result<(), ParamError> {
+    if strategies.len() < 2 {
+        return Err(ParamError::new(
+            "strategies",
+            format!("{} strategy tables", strategies.len()),
+            "a list of at least 2 strategy tables",
+        ));
+    }
+    check::in_half_open("gamma", gamma, 0.0, 1.0)?;
+    check::non_negative("exploration", exploration)
 }
 
 #[cfg(test)]
@@ -57,6 +111,9 @@ mod tests {
     #[test]
     fn defaults_are_valid() {
         BanditParams::default().validate().unwrap();
+        SkillBanditParams::default().validate().unwrap();
+        let one = SkillBanditParams { strategies: vec![PluginSpec::of_kind("change-point")], ..Default::default() };
+        assert_eq!(one.validate().unwrap_err().field, "strategies");
     }
 
     #[test]
