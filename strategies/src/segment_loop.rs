@@ -477,7 +477,7 @@ impl SegmentLoop {
             };
             if executed.is_empty() {
                 // a probe: a phase window of the task
-                if !(*motion_s > 0.0) {
+                if motion_s.is_nan() || *motion_s <= 0.0 {
                     out.push(f64::NAN);
                     continue;
                 }
