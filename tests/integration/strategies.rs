@@ -223,7 +223,16 @@ fn bandit_records_its_choices_and_repeats_itself() {
 /// skill bandit over one strategy is a config error naming its key.
 #[test]
 fn skill_bandit_shares_confirmations_and_records_its_choices() {
-    let tiny = ["repetitions=1", "output.plots=false"];
+    // the strategies alone are not needed here (rounds 0: M_LfD only); 3 bandit rounds
+    let tiny = [
+        "repetitions=1",
+        "output.plots=false",
+        "arms[0].rounds=0",
+        "arms[1].rounds=0",
+        "arms[2].rounds=3",
+        "arms[3].rounds=3",
+        "arms[4].rounds=3",
+    ];
     let (cfg, a, _da) = run("configs/bandit_skill.toml", &tiny);
     let (_, b, _db) = run("configs/bandit_skill.toml", &tiny);
     assert_eq!(a.measurements, b.measurements);
