@@ -37,14 +37,17 @@
 //!    `select` returns nothing and the arm stops. The arm's `max_queries`
 //!    (labels and demonstrations together) and `rounds` bound the loop.
 //!
-//! A segment is *confirmed* when every instant inside it was last labelled
-//! *yes* in the training set: by its own label, or by any label whose
-//! segment covers the instant (labels are about parts of the task on the
+//! A segment is *confirmed* when a *yes* was answered in the training set
+//! about a segment holding all of it (its own, or a longer one), and no *no*
+//! about any part of it since. Labels are about parts of the task on the
 //! motion's fixed clock, so a `bandit` mixing segment strategies lets one
-//! strategy's answers confirm another's segments, and a re-made plan keeps
-//! what was confirmed). With one plan's segments this is the segment's own
-//! latest label. The loop also resumes correctly from a saved training
-//! set. Each round holds at most one correction, so rounds must exceed the
+//! strategy's *yes* confirm the segments of another that lie inside it, and
+//! a re-made plan keeps what was confirmed. Answers about parts do not add
+//! up: the teacher judges a segment as a whole, and two *yes* about the
+//! halves of a subtask cut where the arm moves are not a *yes* about the
+//! subtask (measured: docs/results.md, "The bandit for skills"). With one
+//! plan's segments this is the segment's own latest label. The loop also
+//! resumes correctly from a saved training set. Each round holds at most one correction, so rounds must exceed the
 //! number of corrections wanted; the arm's `batch` only needs to be ≥ 1.
 
 use alfd_framework::figure::{ChartFigure, Figure, Panel, Series, SeriesStyle, project};
@@ -539,28 +542,36 @@ impl SegmentLoop {
         })
     }
 
-    /// Per segment: every instant inside it (M_LfD's samples strictly
-    /// between its ends, or its midpoint when it holds none) was last
-    /// labelled yes, by any label covering the instant (see the module docs).
+    /// Per segment: a *yes* was answered about a segment holding all of it
+    /// (every instant inside it: M_LfD's samples strictly between its ends,
+    /// or its midpoint when it holds none), and no *no* about any part of it
+    /// since (see the module docs).
     fn confirmed(&self, data: &SkillDataset) -> Vec<bool> {
         let Some(plan) = &self.plan else { return Vec::new() };
         let t0 = plan.initial.t.first().copied().unwrap_or(0.0);
-        let yes_at =
-            |t: f64| data.labels.iter().rev().find(|(l, _)| l.start_s <= t && t <= l.end_s).is_some_and(|(_, y)| *y);
         plan.segments
             .iter()
             .map(|s| {
-                let mut inside = plan
-                    .initial
-                    .t
-                    .iter()
-                    .map(|t| t - t0)
-                    .filter(|&t| t > s.start_s + 1e-9 && t < s.end_s - 1e-9)
-                    .peekable();
-                if inside.peek().is_none() {
-                    return yes_at(0.5 * (s.start_s + s.end_s));
+                let mut inside =
+                    plan.initial.t.iter().map(|t| t - t0).filter(|&t| t > s.start_s + 1e-9 && t < s.end_s - 1e-9);
+                let first = inside.next();
+                let (first, last) = match (first, inside.next_back().or(first)) {
+                    (Some(a), Some(b)) => (a, b),
+                    _ => (0.5 * (s.start_s + s.end_s), 0.5 * (s.start_s + s.end_s)),
+                };
+                // from the latest label back: the first no about a part of it, or yes about all of it, decides
+                for (l, yes) in data.labels.iter().rev() {
+                    if l.start_s > last || l.end_s < first {
+                        continue;
+                    }
+                    if !*yes {
+                        return false;
+                    }
+                    if l.start_s <= first && l.end_s >= last {
+                        return true;
+                    }
                 }
-                inside.all(yes_at)
+                false
             })
             .collect()
     }
@@ -952,35 +963,38 @@ mod tests {
     }
 
     #[test]
-    fn labels_of_another_segmentation_confirm_what_they_cover() {
+    fn a_yes_about_a_longer_segment_confirms_what_lies_inside_it_and_halves_do_not_add_up() {
         let v = view(1, 0, 100.0);
         let learner = FixedMotion::ramp(4.0);
         let mut data = SkillDataset { demos: vec![learner.0.clone()], ..SkillDataset::default() };
-        // another strategy's segments [0, 1.2] and [1.2, 4], both yes: every segment of this plan is covered
-        data.labels.push((Segment { start_s: 0.0, end_s: 1.2 }, true));
-        data.labels.push((Segment { start_s: 1.2, end_s: 4.0 }, true));
         let model = learner.fit(&v, &data, &mut stream(0, "f", 0)).unwrap();
         let names = FigureNames { points: "p", points_title: "t" };
+        // this plan's segments: [0, 0.5], [0.5, 2], [2, 4]
         let mut s = SegmentQueries::from_finder(TwoWindows, 0.2, SegmentScore::Spread, names);
         let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 1, pool: &[] };
-        assert!(s.select(&ctx, 1, &mut stream(0, "s", 0)).unwrap().is_empty(), "all covered by yes");
+        let first = s.select(&ctx, 1, &mut stream(0, "s", 0)).unwrap();
+        assert_eq!(first.len(), 1);
         assert_eq!(s.segment_loop().segments().len(), 3);
-        // a later no over [1.5, 3] un-confirms the two segments it reaches into ([0.5, 2] and [2, 4])
-        data.labels.push((Segment { start_s: 1.5, end_s: 3.0 }, false));
-        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 2, pool: &[] };
-        let asked = s.select(&ctx, 1, &mut stream(0, "s", 1)).unwrap();
-        let segment = |q: &SkillQuery| match q {
-            SkillQuery::Label { segment, .. } => (segment.start_s, segment.end_s),
-            other => panic!("{other:?}"),
+        let mut push = |segment: (f64, f64), yes: bool| {
+            data.labels.push((Segment { start_s: segment.0, end_s: segment.1 }, yes));
+            s.lp.confirmed(&data)
         };
-        assert_eq!(asked.iter().map(segment).collect::<Vec<_>>(), vec![(0.5, 2.0)]);
-        let yes = SkillAnswer::Label(true);
-        let next = s.follow_up(&ctx, &asked[0], &yes).expect("the next unconfirmed segment");
-        assert_eq!(segment(&next), (2.0, 4.0));
-        // its own latest label still decides a segment of one plan: a yes on [0.5, 2] after the no confirms it
-        data.labels.push((Segment { start_s: 0.5, end_s: 2.0 }, true));
+        // another strategy's yes over [0, 2.2] holds the first two; the third is only partly inside it
+        assert_eq!(push((0.0, 2.2), true), [true, true, false]);
+        // a yes over [1.2, 4] holds the third; the second is still held by the earlier yes
+        assert_eq!(push((1.2, 4.0), true), [true, true, true]);
+        // a later no over [1.5, 3] un-confirms the two segments it reaches into
+        assert_eq!(push((1.5, 3.0), false), [true, false, false]);
+        // two yes about the halves of [0.5, 2] do not confirm it; a yes about the whole does
+        push((0.5, 1.2), true);
+        assert_eq!(push((1.2, 2.0), true), [true, false, false], "halves are not the whole");
+        assert_eq!(push((0.5, 2.0), true), [true, true, false]);
+        // select asks about what is not confirmed, and nothing once everything is
+        let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 2, pool: &[] };
+        let next = s.select(&ctx, 1, &mut stream(0, "s", 1)).unwrap();
+        assert!(matches!(&next[..], [SkillQuery::Label { segment, .. }] if segment.start_s == 2.0), "{next:?}");
+        data.labels.push((Segment { start_s: 2.0, end_s: 4.0 }, true));
         let ctx = QueryContext { view: &v, data: &data, model: &model, learner: &learner, round: 3, pool: &[] };
-        let asked = s.select(&ctx, 1, &mut stream(0, "s", 2)).unwrap();
-        assert_eq!(asked.iter().map(segment).collect::<Vec<_>>(), vec![(2.0, 4.0)]);
+        assert!(s.select(&ctx, 1, &mut stream(0, "s", 2)).unwrap().is_empty());
     }
 }

@@ -40,10 +40,10 @@
 //! strategies (`change-point`, `variance-points`, `random-points`), each with
 //! its own segmentation of M_LfD; a round is one chain of label queries of
 //! the chosen one, ended by a *no* and its correction (the thesis loop,
-//! [`crate::segment_loop`]). They share what is confirmed: a segment counts
-//! as confirmed when every instant inside it was last labelled *yes*,
-//! whichever strategy asked, so one strategy's answers spare another its
-//! questions. The reward ([`ConfirmedGain`]) is the share of the motion the
+//! [`crate::segment_loop`]). They share what is confirmed: a *yes* about a
+//! segment confirms every segment of any strategy that lies inside it (until
+//! a *no* about a part of it), so one strategy's answers spare another
+//! questions; *yes* answers about parts do not add up to the whole. The reward ([`ConfirmedGain`]) is the share of the motion the
 //! round's answers confirmed, per label asked: a strategy whose segments are
 //! the task's subtasks confirms much per question, one that cuts the motion
 //! finely little. Only answers and the motion's clock are read.

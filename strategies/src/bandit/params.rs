@@ -48,7 +48,7 @@ alfd_framework::params! {
     /// task confirmed per label asked, [`super::ConfirmedGain`]).
     #[derive(Debug, Clone, PartialEq)]
     pub struct SkillBanditParams {
-        /// the label-query strategies to choose from (`change-point`, `variance-points`, `random-points`, each with its own params), at least 2; they share what is confirmed, by time
+        /// the label-query strategies to choose from (`change-point`, `variance-points`, `random-points`, each with its own params), at least 2; a yes about a segment confirms the segments of the others inside it
         pub strategies: Vec<PluginSpec> = vec![PluginSpec::of_kind("change-point"), PluginSpec::of_kind("variance-points")],
         /// `exp3` (random draws, importance-weighted rewards) or `ucb1` (deterministic upper confidence bounds)
         pub rule: BanditRule = BanditRule::Exp3,
