@@ -75,13 +75,15 @@ impl RewardProxy<Navigation> for TrainingFit {
 /// The skill reward: how much of the task the round's label queries
 /// confirmed, per question. The *confirmed share* of the motion is the
 /// fraction of instants (1 000 spread over the current motion's duration)
-/// whose latest covering label is *yes* (the segment loop's confirmation,
-/// [`crate::segment_loop`]); the reward is its rise since the last call
-/// divided by the labels asked meanwhile, clamped to [0, 1]. A strategy
-/// whose segments are the task's subtasks confirms a subtask per *yes*; one
-/// that cuts the motion finely needs many questions for the same share. It
-/// reads the teacher's answers and the motion's clock only, nothing of the
-/// hidden ideal motion.
+/// whose latest covering label is *yes*. It counts per instant, so *yes*
+/// answers about parts count here, a looser measure than the segment loop's
+/// confirmation ([`crate::segment_loop`], which needs a *yes* about a whole
+/// segment); a reward only has to rank strategies. The reward is the
+/// share's rise since the last call divided by the labels asked meanwhile,
+/// clamped to [0, 1]. A strategy whose segments are the task's subtasks
+/// confirms a subtask per *yes*; one that cuts the motion finely needs many
+/// questions for the same share. It reads the teacher's answers and the
+/// motion's clock only, nothing of the hidden ideal motion.
 #[derive(Debug, Clone, Default)]
 pub struct ConfirmedGain {
     /// Labels in the training set and the confirmed share at the last call.
